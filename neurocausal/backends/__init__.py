@@ -1,0 +1,1 @@
+"""Realisations of a circuit: `rate` (numpy mean-field) and `spiking` (brian2)."""
