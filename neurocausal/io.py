@@ -1,0 +1,56 @@
+"""Files: atomic writes, so that an interruption never leaves a half-written result."""
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import tempfile
+
+import numpy as np
+
+
+def _default(o):
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (set, tuple)):
+        return list(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def atomic_write_bytes(path, data: bytes) -> pathlib.Path:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and
+    `os.replace`, so readers see either the old file or the whole new one."""
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def atomic_write_json(path, obj, indent: int = 2) -> pathlib.Path:
+    """Serialise ``obj`` (numpy scalars and arrays allowed) and write it atomically."""
+    text = json.dumps(obj, indent=indent, default=_default, sort_keys=False)
+    return atomic_write_bytes(path, (text + "\n").encode("utf-8"))
+
+
+def atomic_savefig(fig, path, **kwargs) -> pathlib.Path:
+    """Save a matplotlib figure atomically (the format is taken from the path's suffix)."""
+    import io
+
+    path = pathlib.Path(path)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=path.suffix.lstrip(".") or "png", **kwargs)
+    return atomic_write_bytes(path, buf.getvalue())
