@@ -1,0 +1,139 @@
+"""A fixed eye and a retina image; the visual routine of thesis §4.2.2.
+
+The eye looks at the vertical plane (orthographic, fixed relative to the shoulder: the
+thesis's fixed retina). The attended object's shapes are rasterised onto a square retina of
+``pixels x pixels``; the routine then reads from the *image* (not from the physics) the
+centroid in retinal coordinates in [-1, 1]^2 (0 = the centre of the visual field, +y up)
+and simple shape features for cIPS: area, elongation and orientation from the second
+moments of the mask. Occlusion by the arm is not modelled (the attended object is drawn
+alone).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+
+from neurocausal.errors import ParameterError, check_int, check_positive
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """The eye's field of view in the shoulder frame, and the retina's resolution.
+
+    centre : (x, y) m, the point at the centre of the visual field; half_size : m.
+    """
+
+    centre: tuple = (0.27, 0.02)  # m
+    half_size: float = 0.47  # m: the field spans the whole workspace and the lever's rod
+    pixels: int = 128
+
+    def __post_init__(self):
+        c = self.centre
+        if not (isinstance(c, (tuple, list)) and len(c) == 2 and all(math.isfinite(float(v)) for v in c)):
+            raise ParameterError("CameraConfig.centre", c, "a finite (x, y) pair")
+        check_positive("CameraConfig.half_size", self.half_size)
+        check_int("CameraConfig.pixels", self.pixels, 8, 1024)
+
+
+@dataclass(frozen=True)
+class VisualPercept:
+    """What the visual routine reports about one object (thesis §4.2.2).
+
+    centroid : (2,) array in [-1, 1]^2 (NaN if the object is not in view);
+    area : m^2 (pixel count times pixel area); elongation : 1 - minor/major axis ratio of
+    the mask, in [0, 1]; orientation : rad of the major axis in (-pi/2, pi/2].
+    """
+
+    centroid: np.ndarray
+    area: float
+    elongation: float
+    orientation: float
+
+    @property
+    def visible(self) -> bool:
+        return self.area > 0
+
+
+class Camera:
+    """Rasterise shapes onto the retina and run the visual routine."""
+
+    def __init__(self, config: CameraConfig):
+        self.config = config
+        n = config.pixels
+        self.pixel = 2 * config.half_size / n
+        cx, cy = config.centre
+        # Pixel centres; row 0 is the top of the image.
+        self.xs = cx - config.half_size + (np.arange(n) + 0.5) * self.pixel
+        self.ys = cy + config.half_size - (np.arange(n) + 0.5) * self.pixel
+
+    def to_retina(self, xy) -> np.ndarray:
+        """World point (m) -> retinal coordinates (the image's [-1, 1]^2 frame)."""
+        c, h = self.config.centre, self.config.half_size
+        return (np.asarray(xy, dtype=float) - np.asarray(c)) / h
+
+    def from_retina(self, uv) -> np.ndarray:
+        c, h = self.config.centre, self.config.half_size
+        return np.asarray(uv, dtype=float) * h + np.asarray(c)
+
+    def render(self, shapes) -> np.ndarray:
+        """Boolean retina image (pixels, pixels) of the given pymunk shapes."""
+        n = self.config.pixels
+        img = np.zeros((n, n), dtype=bool)
+        for s in shapes:
+            bb = s.bb
+            c0 = max(0, int((bb.left - self.xs[0]) / self.pixel))
+            c1 = min(n, int(math.ceil((bb.right - self.xs[0]) / self.pixel)) + 1)
+            r0 = max(0, int((self.ys[0] - bb.top) / self.pixel))
+            r1 = min(n, int(math.ceil((self.ys[0] - bb.bottom) / self.pixel)) + 1)
+            if c0 >= c1 or r0 >= r1:
+                continue
+            X, Y = np.meshgrid(self.xs[c0:c1], self.ys[r0:r1])
+            img[r0:r1, c0:c1] |= _inside(s, X, Y)
+        return img
+
+    def percept(self, shapes) -> VisualPercept:
+        """The visual routine: centroid and moment features of the rendered mask."""
+        img = self.render(shapes)
+        rows, cols = np.nonzero(img)
+        if rows.size == 0:
+            return VisualPercept(np.array([np.nan, np.nan]), 0.0, 0.0, 0.0)
+        x = self.xs[cols]
+        y = self.ys[rows]
+        mx, my = x.mean(), y.mean()
+        centroid = self.to_retina((mx, my))
+        cxx = ((x - mx) ** 2).mean() + self.pixel ** 2 / 12
+        cyy = ((y - my) ** 2).mean() + self.pixel ** 2 / 12
+        cxy = ((x - mx) * (y - my)).mean()
+        tr, det = cxx + cyy, cxx * cyy - cxy * cxy
+        disc = math.sqrt(max(tr * tr / 4 - det, 0.0))
+        l1, l2 = tr / 2 + disc, max(tr / 2 - disc, 0.0)
+        elong = 1.0 - math.sqrt(l2 / l1) if l1 > 0 else 0.0
+        theta = 0.5 * math.atan2(2 * cxy, cxx - cyy)
+        if theta <= -math.pi / 2:
+            theta += math.pi
+        return VisualPercept(centroid, float(rows.size * self.pixel ** 2), float(elong), float(theta))
+
+
+def _inside(s, X, Y) -> np.ndarray:
+    body = s.body
+    if isinstance(s, pymunk.Circle):
+        c = body.local_to_world(s.offset)
+        return (X - c.x) ** 2 + (Y - c.y) ** 2 <= s.radius ** 2
+    if isinstance(s, pymunk.Segment):
+        a, b = body.local_to_world(s.a), body.local_to_world(s.b)
+        dx, dy = b.x - a.x, b.y - a.y
+        L2 = dx * dx + dy * dy
+        t = np.clip(((X - a.x) * dx + (Y - a.y) * dy) / L2, 0.0, 1.0) if L2 > 0 else 0.0
+        px, py = a.x + t * dx - X, a.y + t * dy - Y
+        return px * px + py * py <= max(s.radius, 1e-4) ** 2
+    if isinstance(s, pymunk.Poly):
+        v = [body.local_to_world(p) for p in s.get_vertices()]
+        inside = np.ones_like(X, dtype=bool)
+        # Chipmunk polygons are convex and counter-clockwise.
+        for (ax, ay), (bx, by) in zip(v, v[1:] + v[:1]):
+            inside &= (bx - ax) * (Y - ay) - (by - ay) * (X - ax) >= 0
+        return inside
+    raise TypeError(f"cannot rasterise {type(s).__name__}")

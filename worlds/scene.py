@@ -1,0 +1,700 @@
+"""The world: arm, hand, table, shelves and objects in one pymunk Space (thesis §3.2, §4.2, §5.1.5).
+
+`World` follows the Gymnasium contract where it can: ``reset(*, seed=None, options=None) ->
+(obs, info)``, ``step()``, randomness only from ``self.np_random``. ``reset`` *rebuilds* the
+Space: moving bodies back is not a true reset in pymunk (cached contacts drift by millimetres
+over 2 s, measured), and a rebuild costs well under a millisecond.
+
+The frame is centred on the shoulder joint, x forward, y up, SI units. Sensing (contacts,
+touch score, reflex, event detectors, blow-up checks) runs once per control step, after the
+physics sub-steps; the PID runs every sub-step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+import pymunk
+
+from neurocausal.errors import ParameterError, PhysicsError, check_int, check_positive, check_range
+
+from .arm import CAT_OBJECT, CAT_TABLE, Arm, ArmConfig, HandConfig, PID
+from .camera import Camera, CameraConfig, VisualPercept
+from .kinematics import inverse, inverse_any
+from .objects import KINDS, OBJECT_CLASSES, LeverConfig, SquashableConfig, TubeConfig
+
+EVENT_KINDS = ("touch", "grasp", "lift", "squash", "bend", "release")
+REGIONS = ("full", "restricted")
+
+
+class Outcome(IntEnum):
+    """Graded outcome of a reach (thesis §4.1.2, §4.3.4): touch < unstable < stable grasp."""
+
+    NONE = 0
+    TOUCH = 1
+    UNSTABLE_GRASP = 2
+    STABLE_GRASP = 3
+
+    @property
+    def reward(self) -> float:
+        """Reward in [0, 1] for this level (the progression of rewards of §4.1.2)."""
+        return _REWARD[self]
+
+
+_REWARD = {0: 0.0, 1: 0.25, 2: 0.5, 3: 1.0}
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened to an object (thesis §5.1.2: the recognition "oracle").
+
+    time : s since reset; object : its name; kind : one of EVENT_KINDS; part : the hand
+    part or object part involved ("palm", "inner_finger", "finger", "fingers", "plates",
+    "rod", "hand"); value : touch score (touch, grasp), plate gap in m (squash), bend
+    direction +1 up / -1 down (bend), 1.0 stable / 0.0 unstable (lift).
+    """
+
+    time: float
+    object: str
+    kind: str
+    part: str
+    value: float = 0.0
+
+
+@dataclass(frozen=True)
+class WorkspaceConfig:
+    """Workspace regions as annular sectors about the shoulder (thesis §4.2.3, §5.1.6).
+
+    The full region is where objects may be placed (all of it reachable by the palm); the
+    restricted one, used for causative training in §5.1.6, is about 20% of its area.
+    Radii in m, angles in rad from +x.
+    """
+
+    # r_min clears the elbow (always 0.30 m from the shoulder, link radius 0.02 m) so a
+    # sweeping upper arm never hits an object.
+    r_min: float = 0.34
+    r_max: float = 0.47
+    angle_min: float = -0.87  # rad (-50 deg)
+    angle_max: float = 1.05  # rad (60 deg)
+    restricted_r: tuple = (0.37, 0.44)
+    restricted_angle: tuple = (-0.26, 0.52)  # rad (-15 .. 30 deg)
+    arc_points: int = 24
+
+    def __post_init__(self):
+        check_positive("WorkspaceConfig.r_min", self.r_min)
+        check_range("WorkspaceConfig.r_max", self.r_max, self.r_min + 1e-3, 10.0)
+        check_range("WorkspaceConfig.angle_min", self.angle_min, -math.pi, math.pi)
+        check_range("WorkspaceConfig.angle_max", self.angle_max, self.angle_min + 1e-3, math.pi)
+        check_int("WorkspaceConfig.arc_points", self.arc_points, 2, 1000)
+
+
+def _sector(r0, r1, a0, a1, n) -> np.ndarray:
+    a = np.linspace(a0, a1, n)
+    outer = np.c_[r1 * np.cos(a), r1 * np.sin(a)]
+    inner = np.c_[r0 * np.cos(a[::-1]), r0 * np.sin(a[::-1])]
+    return np.vstack([outer, inner])
+
+
+def point_in_polygon(p, poly) -> bool:
+    """Even-odd rule; ``poly`` is (N, 2)."""
+    x, y = float(p[0]), float(p[1])
+    inside = False
+    n = len(poly)
+    for i in range(n):
+        x1, y1 = poly[i]
+        x2, y2 = poly[(i + 1) % n]
+        if (y1 > y) != (y2 > y) and x < (x2 - x1) * (y - y1) / (y2 - y1) + x1:
+            inside = not inside
+    return inside
+
+
+def polygon_area(poly) -> float:
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Everything physical about the world (thesis §3.2, §4.2, §5.1.5). SI units.
+
+    Parameters
+    ----------
+    control_dt : float
+        s, one `World.step` (the brain-world coupling step, 50 Hz).
+    substeps : int
+        Fixed-dt physics sub-steps per control step (physics dt = control_dt / substeps).
+    gravity : float
+        m/s^2, pointing -y.
+    table_y : float
+        m, height of the table top.
+    bound : float
+        m; a body farther than this from the shoulder is a blow-up (PhysicsError).
+    q0 : tuple
+        Rest motor state at reset, rad: the hand tucked in by the body, outside the workspace.
+    reflex : bool
+        Palmar reflex on (close the fingers when the palm / inner fingers touch an object).
+    grasp_settle : float
+        s after the fingers start closing before a grasp is checked.
+    reflex_lapse : float
+        s without any hand contact after which closed fingers open again.
+    """
+
+    control_dt: float = 0.02  # s
+    substeps: int = 5
+    gravity: float = 9.81  # m/s^2
+    iterations: int = 10
+    table_y: float = -0.43  # m
+    bound: float = 2.0  # m
+    q0: tuple = (-1.4, 2.4)  # rad
+    reflex: bool = True
+    grasp_settle: float = 0.16  # s
+    reflex_lapse: float = 0.3  # s
+    arm: ArmConfig = field(default_factory=ArmConfig)
+    hand: HandConfig = field(default_factory=HandConfig)
+    tube: TubeConfig = field(default_factory=TubeConfig)
+    squashable: SquashableConfig = field(default_factory=SquashableConfig)
+    lever: LeverConfig = field(default_factory=LeverConfig)
+    workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    min_separation: float = 0.10  # m between key points of different objects when sampling
+
+    def __post_init__(self):
+        check_positive("WorldConfig.control_dt", self.control_dt)
+        check_int("WorldConfig.substeps", self.substeps, 1, 1000)
+        if self.physics_dt > 0.01:
+            raise ParameterError("WorldConfig.physics_dt", self.physics_dt, "<= 0.01 s (raise substeps)")
+        check_positive("WorldConfig.gravity", self.gravity, allow_zero=True)
+        check_int("WorldConfig.iterations", self.iterations, 1, 1000)
+        check_range("WorldConfig.table_y", self.table_y, -5.0, -0.05)
+        check_positive("WorldConfig.bound", self.bound)
+        check_positive("WorldConfig.grasp_settle", self.grasp_settle)
+        check_positive("WorldConfig.reflex_lapse", self.reflex_lapse)
+        check_positive("WorldConfig.min_separation", self.min_separation, allow_zero=True)
+        for name, typ in (("arm", ArmConfig), ("hand", HandConfig), ("tube", TubeConfig),
+                          ("squashable", SquashableConfig), ("lever", LeverConfig),
+                          ("workspace", WorkspaceConfig), ("camera", CameraConfig)):
+            if not isinstance(getattr(self, name), typ):
+                raise ParameterError(f"WorldConfig.{name}", getattr(self, name), f"a {typ.__name__}")
+        q0 = np.asarray(self.q0, dtype=float)
+        if q0.shape != (2,) or not np.all(np.isfinite(q0)) or not self.arm.geometry.within_limits(q0):
+            raise ParameterError("WorldConfig.q0", self.q0, "a finite (shoulder, elbow) pair within the joint limits")
+
+    @property
+    def physics_dt(self) -> float:
+        return self.control_dt / self.substeps
+
+    def object_config(self, kind: str):
+        return {"tube": self.tube, "squashable": self.squashable, "lever": self.lever}[kind]
+
+
+class World:
+    """The physical world of the model (thesis §3.2, §4.2, §5.1.5).
+
+    Parameters
+    ----------
+    config : WorldConfig
+    objects : sequence of str
+        Object kinds among ``"tube"``, ``"squashable"``, ``"lever"``; each is named after its
+        kind (a repeated kind gets ``_2``, ``_3``...). Several objects share the scene.
+
+    Notes
+    -----
+    ``set_goal`` clips a goal outside the joint limits to the limits (the spinal level cannot
+    command an impossible posture); non-finite or mis-shaped goals raise ParameterError.
+    """
+
+    def __init__(self, config: WorldConfig | None = None, objects=("tube",)):
+        self.config = config if config is not None else WorldConfig()
+        if not isinstance(self.config, WorldConfig):
+            raise ParameterError("World.config", config, "a WorldConfig")
+        if isinstance(objects, str):
+            objects = (objects,)
+        self.kinds, self.names = [], []
+        for k in objects:
+            if k not in KINDS:
+                raise ParameterError("World.objects", k, f"kinds among {KINDS}")
+            n = sum(1 for kk in self.kinds if kk == k)
+            self.kinds.append(k)
+            self.names.append(k if n == 0 else f"{k}_{n + 1}")
+        self.kinds, self.names = tuple(self.kinds), tuple(self.names)
+        self.geometry = self.config.arm.geometry
+        self.camera = Camera(self.config.camera)
+        ws = self.config.workspace
+        self._regions = {
+            "full": _sector(ws.r_min, ws.r_max, ws.angle_min, ws.angle_max, ws.arc_points),
+            "restricted": _sector(*ws.restricted_r, *ws.restricted_angle, ws.arc_points),
+        }
+        self.np_random = None
+        self.space = None
+        self.record_every = 0  # > 0: keep a snapshot every this many control steps
+        self.reset(seed=None)
+
+    # ------------------------------------------------------------------ workspace
+    def workspace(self, region: str = "full") -> np.ndarray:
+        """The region's polygon, (N, 2) array in m (thesis §5.1.6 for "restricted")."""
+        if region not in REGIONS:
+            raise ParameterError("region", region, f"one of {REGIONS}")
+        return self._regions[region].copy()
+
+    def sample_placement(self, rng: np.random.Generator, region: str = "full", kind: str = "tube",
+                         avoid=(), max_tries: int = 10000):
+        """A valid (x, y) for an object of ``kind``: its reference point inside ``region``,
+        all its key points inside the full workspace, and at least ``min_separation`` from
+        the key points in ``avoid`` (an (M, 2) array or a sequence of points)."""
+        if kind not in KINDS:
+            raise ParameterError("kind", kind, f"one of {KINDS}")
+        if not isinstance(rng, np.random.Generator):
+            raise ParameterError("rng", rng, "a numpy.random.Generator")
+        poly = self.workspace(region)
+        full = self._regions["full"]
+        lo, hi = poly.min(axis=0), poly.max(axis=0)
+        cls, cfg = OBJECT_CLASSES[kind], self.config.object_config(kind)
+        avoid = np.asarray(avoid, dtype=float).reshape(-1, 2)
+        for _ in range(max_tries):
+            p = lo + (hi - lo) * rng.random(2)
+            if not point_in_polygon(p, poly):
+                continue
+            kp = cls.key_points(cfg, p)
+            if not all(point_in_polygon(k, full) for k in kp):
+                continue
+            if len(avoid) and np.min(np.linalg.norm(kp[:, None, :] - avoid[None], axis=-1)) < self.config.min_separation:
+                continue
+            return (float(p[0]), float(p[1]))
+        raise ParameterError("sample_placement.region", region, f"a region that can hold a {kind} (none found)")
+
+    # ------------------------------------------------------------------ reset
+    def reset(self, *, seed=None, options=None):
+        """Rebuild the scene and place the objects.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Reseeds ``self.np_random``.
+        options : dict, optional
+            ``"placements"``: {name: (x, y)} (others are sampled from ``np_random``);
+            ``"region"``: "full" (default) or "restricted", for sampled placements;
+            ``"q0"``: initial motor state.
+
+        Returns
+        -------
+        obs : dict
+        info : dict with "placements"
+        """
+        if seed is not None:
+            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+                raise ParameterError("seed", seed, "a non-negative integer or None")
+            self.np_random = np.random.default_rng(int(seed))
+        elif self.np_random is None:
+            self.np_random = np.random.default_rng()
+        options = dict(options or {})
+        unknown = set(options) - {"placements", "region", "q0"}
+        if unknown:
+            raise ParameterError("options", sorted(unknown), "keys among ['placements', 'q0', 'region']")
+        region = options.get("region", "full")
+        if region not in REGIONS:
+            raise ParameterError("options['region']", region, f"one of {REGIONS}")
+        given = dict(options.get("placements") or {})
+        for name in given:
+            if name not in self.names:
+                raise ParameterError("options['placements']", name, f"object names among {self.names}")
+        full = self._regions["full"]
+        placements, taken = {}, []
+        for name, kind in zip(self.names, self.kinds):
+            cfg = self.config.object_config(kind)
+            if name in given:
+                xy = given[name]
+                try:
+                    p = np.asarray(xy, dtype=float)
+                except (TypeError, ValueError):
+                    p = np.array([np.nan])
+                if p.shape != (2,) or not np.all(np.isfinite(p)) or not point_in_polygon(p, full):
+                    raise ParameterError(f"placements[{name!r}]", xy, "a finite (x, y) inside the full workspace")
+                p = (float(p[0]), float(p[1]))
+            else:
+                p = None
+            placements[name] = p
+        for name, kind in zip(self.names, self.kinds):  # given ones first, then sample around them
+            if placements[name] is not None:
+                taken.extend(OBJECT_CLASSES[kind].key_points(self.config.object_config(kind), placements[name]))
+        for name, kind in zip(self.names, self.kinds):
+            if placements[name] is None:
+                placements[name] = self.sample_placement(self.np_random, region, kind, avoid=taken)
+                taken.extend(OBJECT_CLASSES[kind].key_points(self.config.object_config(kind), placements[name]))
+        q0 = options.get("q0", self.config.q0)
+        q0 = np.asarray(q0, dtype=float)
+        if q0.shape != (2,) or not np.all(np.isfinite(q0)) or not self.geometry.within_limits(q0):
+            raise ParameterError("options['q0']", options.get("q0"), "a finite (shoulder, elbow) within the joint limits")
+        self._build(placements, q0)
+        info = {"placements": {k: tuple(v) for k, v in placements.items()}, "region": region}
+        return self._obs(), info
+
+    def _build(self, placements, q0):
+        c = self.config
+        space = pymunk.Space()
+        space.gravity = (0.0, -c.gravity)
+        space.iterations = c.iterations
+        # Defaults are in pixels: 0.1 "units" of slop would be 10 cm here.
+        space.collision_slop = 0.0005
+        space.sleep_time_threshold = float("inf")
+        table = pymunk.Segment(space.static_body, (-1.0, c.table_y - 0.02), (1.5, c.table_y - 0.02), 0.02)
+        table.friction = 1.0
+        table.filter = pymunk.ShapeFilter(categories=CAT_TABLE, mask=CAT_OBJECT | 0b0001)
+        space.add(table)
+        self.table = table
+        self.arm = Arm(space, c.arm, c.hand, q0)
+        self.pid = PID(c.arm, self.arm.inertia)
+        self.objects = {}
+        self._owner = {}
+        for i, (name, kind) in enumerate(zip(self.names, self.kinds)):
+            obj = OBJECT_CLASSES[kind](space, name, 10 + i, c.object_config(kind), placements[name])
+            self.objects[name] = obj
+            for s in obj.shapes:
+                self._owner[s] = name
+        self.placements = placements
+        self.space = space
+        self._dyn = [b for b in space.bodies if b.body_type == pymunk.Body.DYNAMIC]
+        self._obj_bodies = [b for o in self.objects.values() for b in o.bodies]
+        self.goal = np.array(q0, dtype=float)
+        self._goal_f = (float(q0[0]), float(q0[1]))
+        self._integ = [0.0, 0.0]
+        self.time = 0.0
+        self._nstep = 0
+        self.events: list = []
+        self.fingers_closed = False
+        self._closed_at = None
+        self._last_contact = 0.0
+        self._refractory_until = -1.0
+        self._grasped = None
+        self._lift_results = {}
+        self._contacts = {}  # (object, part) -> touch quality
+        self._prev_pairs = set()
+        self._touch = {}
+        self.snapshots = []
+        self._record()
+
+    # ------------------------------------------------------------------ control
+    def set_goal(self, q) -> None:
+        """Set the goal motor state (shoulder, elbow), rad, for the PID (thesis §3.2.3).
+
+        A goal outside the joint limits is clipped to them; NaN, inf or a wrong shape raise
+        ParameterError.
+        """
+        try:
+            g = np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError("goal", q, "a finite (shoulder, elbow) pair in rad") from None
+        if g.shape != (2,) or not np.all(np.isfinite(g)):
+            raise ParameterError("goal", q, "a finite (shoulder, elbow) pair in rad")
+        self.goal = self.geometry.clip(g)
+        self._goal_f = (float(self.goal[0]), float(self.goal[1]))
+
+    def step(self):
+        """Advance one control step (``control_dt``) of fixed-dt physics sub-steps.
+
+        Returns the observation. Raises PhysicsError on a non-finite state or a body leaving
+        the world.
+        """
+        c = self.config
+        dt = c.physics_dt
+        up, fore, space = self.arm.upper, self.arm.fore, self.space
+        kp1, kp2, kd1, kd2, ki1, ki2, tm1, tm2, im1, im2 = self.pid._p
+        g1, g2 = self._goal_f
+        i1, i2 = self._integ
+        for _ in range(c.substeps):
+            # PID per joint (thesis §3.2.3) in scalar floats: the hot loop of the world.
+            a1 = up.angle
+            w1 = up.angular_velocity
+            e1 = g1 - a1
+            e2 = g2 - (fore.angle - a1)
+            i1 = min(max(i1 + e1 * dt, -im1), im1)
+            i2 = min(max(i2 + e2 * dt, -im2), im2)
+            t1 = kp1 * e1 + ki1 * i1 - kd1 * w1
+            t2 = kp2 * e2 + ki2 * i2 - kd2 * (fore.angular_velocity - w1)
+            t1 = min(max(t1, -tm1), tm1)
+            t2 = min(max(t2, -tm2), tm2)
+            # Chipmunk zeroes torques after every step: reapply each sub-step.
+            up.torque = t1 - t2
+            fore.torque = t2
+            space.step(dt)
+        self._integ = [i1, i2]
+        self._nstep += 1
+        self.time = self._nstep * c.control_dt
+        self._check_physics()
+        self._sense()
+        if self.record_every and self._nstep % self.record_every == 0:
+            self._record()
+        return self._obs()
+
+    def run(self, duration: float, until=None):
+        """Step for ``duration`` s, or until ``until(world)`` is true. Returns the time run."""
+        t0 = self.time
+        n = int(round(duration / self.config.control_dt))
+        for _ in range(n):
+            self.step()
+            if until is not None and until(self):
+                break
+        return self.time - t0
+
+    def _check_physics(self):
+        b = self.config.bound
+        floor = self.config.table_y - 0.06
+        for body in self._dyn:
+            x, y = body.position
+            w = body.angular_velocity
+            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(w)):
+                raise PhysicsError(f"non-finite body state at t={self.time:.3f} s")
+            if x * x + y * y > b * b:
+                raise PhysicsError(f"a body left the world at t={self.time:.3f} s: ({x:.3g}, {y:.3g})")
+        for body in self._obj_bodies:
+            if body.position.y < floor:
+                raise PhysicsError(f"an object went through the table at t={self.time:.3f} s")
+
+    # ------------------------------------------------------------------ sensing
+    def _sense(self):
+        arm, hc = self.arm, self.config.hand
+        contacts = {}
+        owner = self._owner
+        hw, flen = hc.palm_half_width, hc.finger_length
+
+        def on_fore(arb):
+            sa, sb = arb.shapes
+            other, mine = (sb, sa) if sa.body is arm.fore else (sa, sb)
+            if mine is not arm.palm or other not in owner:
+                return
+            pts = arb.contact_point_set.points
+            if not pts:
+                return
+            p = (pts[0].point_a + pts[0].point_b) * 0.5
+            u = arm.fore.world_to_local(p).y
+            q = 1.0 - 0.5 * min(1.0, abs(u) / hw)
+            key = (owner[other], "palm")
+            contacts[key] = max(contacts.get(key, 0.0), q)
+
+        arm.fore.each_arbiter(on_fore)
+        for side, fb in zip(arm.sides, arm.fingers):
+            def on_finger(arb, side=side, fb=fb):
+                sa, sb = arb.shapes
+                other = sb if sa.body is fb else sa
+                if other not in owner:
+                    return
+                pts = arb.contact_point_set.points
+                if not pts:
+                    return
+                p = (pts[0].point_a + pts[0].point_b) * 0.5
+                loc = fb.world_to_local(p)
+                inner = side * loc.y < 0 and loc.x < flen
+                part = "inner_finger" if inner else "finger"
+                key = (owner[other], part)
+                contacts[key] = contacts.get(key, 0.0) + (1.0 if inner else 0.0)
+                contacts[(owner[other], "finger_%+d" % side)] = 1.0
+
+            fb.each_arbiter(on_finger)
+        self._contacts = contacts
+        touch = {}
+        for (name, part), v in contacts.items():
+            if part == "palm":
+                touch[name] = touch.get(name, 0.0) + 0.5 * v
+            elif part == "inner_finger":
+                touch[name] = touch.get(name, 0.0) + 0.25 * min(v, 2.0)
+        self._touch = {k: min(1.0, v) for k, v in touch.items()}
+        t = self.time
+        pairs = {k for k in contacts if k[1] in ("palm", "inner_finger", "finger")}
+        for name, part in sorted(pairs - self._prev_pairs):
+            self.events.append(Event(t, name, "touch", part, self._touch.get(name, 0.0)))
+        self._prev_pairs = pairs
+
+        # Palmar reflex (thesis §4.1): close on an inner-surface touch, open when it lapses.
+        inner_touch = [n for n in self._touch if self._touch[n] > 0]
+        if pairs:
+            self._last_contact = t
+        if self.config.reflex and not self.fingers_closed and inner_touch and t >= self._refractory_until:
+            self._close(t)
+        if self.fingers_closed:
+            if self._grasped is None and t - self._closed_at >= self.config.grasp_settle - 1e-9:
+                for name in self.names:
+                    if (name, "finger_+1") in contacts and (name, "finger_-1") in contacts:
+                        self._grasped = name
+                        self.events.append(Event(t, name, "grasp", "fingers", self._touch.get(name, 0.0)))
+                        break
+            if t - self._last_contact >= self.config.reflex_lapse:
+                self.release()
+        for name, obj in self.objects.items():
+            for kind, part, value in obj.detect(t):
+                self.events.append(Event(t, name, kind, part, float(value)))
+
+    def _close(self, t):
+        self.fingers_closed = True
+        self._closed_at = t
+        self.arm.set_fingers(True)
+
+    def close_fingers(self) -> None:
+        """Close the fingers now (as the reflex does)."""
+        if not self.fingers_closed:
+            self._close(self.time)
+
+    def release(self, refractory: float = 0.3) -> None:
+        """Open the fingers; a "release" event if an object was grasped. The reflex stays off
+        for ``refractory`` s so the hand can withdraw."""
+        if self._grasped is not None:
+            self.events.append(Event(self.time, self._grasped, "release", "fingers", 0.0))
+        self._grasped = None
+        self.fingers_closed = False
+        self._closed_at = None
+        self._refractory_until = self.time + refractory
+        self.arm.set_fingers(False)
+
+    # ------------------------------------------------------------------ proprioception
+    def joint_angles(self) -> np.ndarray:
+        """(shoulder, elbow) angles, rad."""
+        a1 = self.arm.upper.angle
+        return np.array([a1, self.arm.fore.angle - a1])
+
+    def joint_velocities(self) -> np.ndarray:
+        """(shoulder, elbow) angular velocities, rad/s."""
+        w1 = self.arm.upper.angular_velocity
+        return np.array([w1, self.arm.fore.angular_velocity - w1])
+
+    def hand_pose(self) -> np.ndarray:
+        """(x, y, theta) of the palm centre, m and rad (theta = the forearm direction)."""
+        p = self.arm.fore.local_to_world((self.geometry.fore_length, 0.0))
+        return np.array([p.x, p.y, self.arm.fore.angle])
+
+    def touch_score(self, name: str | None = None) -> float:
+        """Extent of contact of the hand's inner surfaces now, in [0, 1] (thesis §4.2.3).
+
+        0.5 for the palm (times 1 at its centre down to 0.5 at its edge) plus 0.25 for each
+        finger whose inner face touches; for one object, or the best over objects.
+        """
+        if name is not None:
+            self._check_name(name)
+            return self._touch.get(name, 0.0)
+        return max(self._touch.values(), default=0.0)
+
+    def contacts(self) -> dict:
+        """{(object, part): value} of the hand's contacts at the last control step."""
+        return dict(self._contacts)
+
+    def grasped_object(self):
+        """Name of the object held between the fingers, or None."""
+        return self._grasped
+
+    def _check_name(self, name):
+        if name not in self.objects:
+            raise ParameterError("object", name, f"one of {self.names}")
+
+    # ------------------------------------------------------------------ grasp outcome
+    def lift_test(self, height: float = 0.06, duration: float = 0.6, hold: float = 0.3,
+                  tolerance: float = 0.015) -> Outcome:
+        """The scripted lift of thesis §4.3.4: raise the hand by ``height`` m over
+        ``duration`` s, hold ``hold`` s; the grasp is *stable* when the object moved with the
+        hand (its displacement in the hand frame under ``tolerance`` m, still held).
+
+        Records a "lift" event (value 1 stable, 0 unstable) and returns the Outcome.
+        Without a grasp it returns the current outcome and records nothing.
+        """
+        check_positive("lift_test.height", height)
+        check_positive("lift_test.duration", duration)
+        check_positive("lift_test.hold", hold, allow_zero=True)
+        check_positive("lift_test.tolerance", tolerance)
+        name = self._grasped
+        if name is None:
+            return self.outcome()
+        obj = self.objects[name]
+        fore = self.arm.fore
+        rel0 = fore.world_to_local(tuple(obj.position()))
+        obj0 = obj.position()
+        q_start = self.joint_angles()
+        h = self.hand_pose()
+        elbow = "down" if q_start[1] >= 0 else "up"
+        target = h[:2] + np.array([0.0, height])
+        q_end = inverse_any(target, elbow, self.geometry)
+        if q_end is None:
+            q_end = q_start + np.array([0.05 * np.sign(math.cos(q_start[0])) or 0.05, 0.0])
+        n = max(1, int(round(duration / self.config.control_dt)))
+        g0 = self.goal.copy()
+        for i in range(1, n + 1):
+            self.set_goal(g0 + (q_end - q_start) * i / n)
+            self.step()
+        self.run(hold)
+        rel1 = fore.world_to_local(tuple(obj.position()))
+        rose = obj.position()[1] - obj0[1]
+        stable = (self._grasped == name and (rel1 - rel0).length < tolerance and rose > 0.5 * height)
+        self.events.append(Event(self.time, name, "lift", "hand", 1.0 if stable else 0.0))
+        self._lift_results[name] = stable
+        return self.outcome(name)
+
+    def outcome(self, name: str | None = None) -> Outcome:
+        """Graded outcome so far: STABLE_GRASP only after a passed lift test."""
+        if name is not None:
+            self._check_name(name)
+        best = Outcome.NONE
+        for e in self.events:
+            if name is not None and e.object != name:
+                continue
+            if e.kind == "touch":
+                best = max(best, Outcome.TOUCH)
+            elif e.kind == "grasp":
+                best = max(best, Outcome.UNSTABLE_GRASP)
+            elif e.kind == "lift" and e.value > 0:
+                best = max(best, Outcome.STABLE_GRASP)
+        return Outcome(best)
+
+    def events_of(self, kind: str | None = None, name: str | None = None) -> list:
+        """The events of a kind and/or object."""
+        if kind is not None and kind not in EVENT_KINDS:
+            raise ParameterError("kind", kind, f"one of {EVENT_KINDS}")
+        return [e for e in self.events if (kind is None or e.kind == kind) and (name is None or e.object == name)]
+
+    # ------------------------------------------------------------------ vision
+    def percept(self, name: str) -> VisualPercept:
+        """Camera + visual routine for the attended object (thesis §4.2.2)."""
+        self._check_name(name)
+        return self.camera.percept(self.objects[name].shapes)
+
+    def retina_image(self, name: str | None = None) -> np.ndarray:
+        """The retina image of one object, or of all objects."""
+        shapes = self.objects[name].shapes if name is not None else [s for o in self.objects.values() for s in o.shapes]
+        return self.camera.render(shapes)
+
+    # ------------------------------------------------------------------ observation and snapshots
+    def _obs(self) -> dict:
+        return {
+            "q": self.joint_angles(),
+            "dq": self.joint_velocities(),
+            "hand": self.hand_pose(),
+            "touch": np.array([self.touch_score()]),
+            "fingers_closed": int(self.fingers_closed),
+        }
+
+    def _record(self):
+        self.snapshots.append(self.snapshot())
+
+    def snapshot(self) -> dict:
+        """Geometry of every shape now, in world coordinates (for rendering)."""
+        shapes = []
+        for s in self.space.shapes:
+            b = s.body
+            if isinstance(s, pymunk.Segment):
+                a, e = b.local_to_world(s.a), b.local_to_world(s.b)
+                shapes.append(("segment", (a.x, a.y, e.x, e.y), s.radius, _role(self, s)))
+            elif isinstance(s, pymunk.Circle):
+                p = b.local_to_world(s.offset)
+                shapes.append(("circle", (p.x, p.y), s.radius, _role(self, s)))
+            elif isinstance(s, pymunk.Poly):
+                v = [tuple(b.local_to_world(p)) for p in s.get_vertices()]
+                shapes.append(("poly", v, 0.0, _role(self, s)))
+        return {"time": self.time, "shapes": shapes, "goal": self.goal.copy(),
+                "fingers_closed": self.fingers_closed,
+                "events": [(e.kind, e.object) for e in self.events if e.time > self.time - 0.3]}
+
+
+def _role(world, s) -> str:
+    if s.filter.categories & CAT_OBJECT:
+        return "object:" + world._owner.get(s, "")
+    if s.filter.categories & CAT_TABLE:
+        return "table"
+    if s.body is world.space.static_body:
+        return "shelf"
+    return "arm"
