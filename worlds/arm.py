@@ -100,7 +100,12 @@ class ArmConfig:
     integral_time : float
         s; the integral term removes the gravity offset on this time scale.
     integral_limit : float
-        Fraction of the torque limit the integral term may contribute (anti-windup).
+        Fraction of the torque limit the integral term may contribute (anti-windup). Kept
+        small so a goal just inside an object does not wind up into a hard push (a light
+        touch must not squash or bend).
+    gravity_compensation : bool
+        Add the arm's own gravity torque (from the link masses) as a feed-forward term, as
+        the spinal level does; the PID then only corrects errors.
     """
 
     geometry: ArmGeometry = field(default_factory=ArmGeometry)
@@ -112,7 +117,8 @@ class ArmConfig:
     natural_frequency: float = 18.0  # rad/s
     damping_ratio: float = 1.0
     integral_time: float = 0.25  # s
-    integral_limit: float = 0.5  # fraction of the torque limit
+    integral_limit: float = 0.15  # fraction of the torque limit
+    gravity_compensation: bool = True
     friction: float = 0.6
 
     def __post_init__(self):
@@ -211,6 +217,10 @@ class Arm:
         i_shoulder = (self.upper.moment + self.upper.mass * (l1 / 2) ** 2
                       + i_elbow + m_fore * (l1 ** 2 + 2 * l1 * cog_fore))
         self.inertia = np.array([i_shoulder, i_elbow])
+        # Gravity feed-forward: tau_g1 = g (a1 cos q1 + b cos(q1 + q2)), tau_g2 = g b cos(q1 + q2)
+        # with a1 = m_upper c_upper + m_fore L1 and b = m_fore c_fore (fingers straight).
+        c_up = (self.upper.center_of_gravity.x if self.upper.mass else l1 / 2)
+        self.gravity_moments = (self.upper.mass * c_up + m_fore * l1, m_fore * cog_fore)
 
     def set_fingers(self, closed: bool) -> None:
         """Drive the fingers toward the closed (or open) stop at the configured speed."""

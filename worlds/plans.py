@@ -87,8 +87,10 @@ _HIGH_UP = np.array([1.45, -0.3])
 def _elbow_up_route(world):
     if world.joint_angles()[1] < 0:
         return
-    goto(world, _FOLD_UP, tol=0.15, timeout=1.0)
-    goto(world, _HIGH_UP, tol=0.15, timeout=1.0)
+    # Ramped, not jumped: a saturated swing of the folded arm overshoots into the workspace.
+    ramp(world, _FOLD_UP, 0.6)
+    ramp(world, _HIGH_UP, 0.4)
+    goto(world, _HIGH_UP, tol=0.15, timeout=0.6)
 
 
 def _tip(world) -> float:
@@ -109,21 +111,67 @@ def touch_target(world: World, name: str):
     return np.array([end[0] + 0.02, end[1] + c.lever.radius]), "up", _tip(world) - 0.002
 
 
-def touch(world: World, name: str, hold: float = 1.0) -> PlanResult:
-    """Reach-to-touch (thesis §4.2): approach along the final forearm line, press lightly,
-    hold ``hold`` s. The palmar reflex is left as configured."""
+def ramp(world: World, q, duration: float, until=None) -> bool:
+    """Move the goal linearly in joint space from the current goal to ``q`` over
+    ``duration`` s (a slow, controlled approach); stop early when ``until(world)`` holds."""
+    g0 = world.goal.copy()
+    q = np.asarray(q, dtype=float)
+    n = max(1, int(round(duration / world.config.control_dt)))
+    for i in range(1, n + 1):
+        world.set_goal(g0 + (q - g0) * i / n)
+        world.step()
+        if until is not None and until(world):
+            return True
+    return False
+
+
+def glide(world: World, xy, elbow: str, extension: float, duration: float = 0.8, until=None) -> bool:
+    """Move the point ``extension`` m in front of the palm along a straight Cartesian line
+    from where the goal puts it now to ``xy`` over ``duration`` s (goals from analytic IK on
+    one branch), then settle. Keeps the links from sweeping through objects."""
+    from .kinematics import forward
+
+    p0 = forward(world.goal, world.geometry, extension)
+    p1 = np.asarray(xy, dtype=float)
+    n = max(1, int(round(duration / world.config.control_dt)))
+    for i in range(1, n + 1):
+        q = inverse(p0 + (p1 - p0) * i / n, elbow, world.geometry, extension)
+        if q is not None:
+            world.set_goal(q)
+        world.step()
+        if until is not None and until(world):
+            return True
+    return goto(world, _ik(world, p1, elbow, extension), timeout=0.6, until=until)
+
+
+def _from_above(world, xy, extension):
+    """Elbow-up route, then a vertical descent to ``xy`` from well above it."""
+    _elbow_up_route(world)
+    for dy in (0.10, 0.08, 0.065, 0.05):  # as high as the arm reaches, straight above
+        q = inverse((xy[0], xy[1] + dy), "up", world.geometry, extension)
+        if q is not None:
+            break
+    else:
+        q = _ik(world, (xy[0], xy[1] + 0.05), "up", extension)
+    goto(world, q, timeout=1.2)
+    glide(world, xy, "up", extension, duration=0.6)
+
+
+def touch(world: World, name: str, hold: float = 1.0, press: float = 0.01, approach_time: float = 1.0) -> PlanResult:
+    """Reach-to-touch (thesis §4.2): move to a point in front of the surface, then approach
+    it slowly (the goal ramps to ``press`` m inside the surface over ``approach_time`` s);
+    at the first touch the goal freezes at the current posture (the touch ends the reach,
+    §4.2.1), which keeps the contact light; hold ``hold`` s."""
     t0, n0 = world.time, len(world.events)
     point, elbow, ext = touch_target(world, name)
     if elbow == "up":
-        _elbow_up_route(world)
-        pre = _ik(world, point + np.array([0.0, 0.06]), "up", ext)
-        goto(world, pre, timeout=1.5)
+        _from_above(world, point + np.array([0.0, 0.04]), ext)
     else:
-        pre = _ik(world, point, elbow, ext + 0.07)
-        goto(world, pre, timeout=1.5)
-    q = _ik(world, point, elbow, ext)
-    reached = goto(world, q, tol=0.05, timeout=1.5, until=lambda w: w.touch_score(name) > 0 or
-                   any(e.kind == "touch" and e.object == name for e in w.events[n0:]))
+        goto(world, _ik(world, point, elbow, ext + 0.07), timeout=1.5)
+    touched = _event_on(world, n0, name, "touch")
+    reached = ramp(world, _ik(world, point, elbow, ext - press), approach_time, until=touched)
+    if reached:
+        world.set_goal(world.joint_angles())
     world.run(hold)
     return PlanResult("touch", name, world.outcome(name), world.events[n0:], world.time - t0, reached)
 
@@ -160,8 +208,7 @@ def squash(world: World, name: str, depth: float = 0.06, push_time: float = 1.5)
     x = obj.top.position.x
     top = obj.top.position.y + c.squashable.thickness / 2
     bottom = obj.bottom.position.y - c.squashable.thickness / 2
-    _elbow_up_route(world)
-    goto(world, _ik(world, (x, top + 0.03), "up", _tip(world)), timeout=1.5)
+    _from_above(world, (x, top + 0.03), _tip(world))
     reached = goto(world, _ik(world, (x, bottom - depth), "up", _tip(world)), tol=0.01, timeout=push_time,
                    until=_event_on(world, n0, name, "squash"))
     world.run(0.2)
@@ -180,8 +227,7 @@ def bend(world: World, name: str, direction: str = "down", travel: float = 0.10,
     x = end[0] + 0.025  # a little inboard of the tip so the hand does not slip off it
     clear = c.lever.radius + 0.03
     if direction == "down":
-        _elbow_up_route(world)
-        goto(world, _ik(world, (x, end[1] + clear), "up", _tip(world)), timeout=1.5)
+        _from_above(world, (x, end[1] + clear), _tip(world))
         target = (x, end[1] - travel)
         elbow = "up"
     else:

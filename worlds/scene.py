@@ -345,6 +345,8 @@ class World:
         self.table = table
         self.arm = Arm(space, c.arm, c.hand, q0)
         self.pid = PID(c.arm, self.arm.inertia)
+        gm = self.arm.gravity_moments
+        self._grav = (c.gravity * gm[0], c.gravity * gm[1]) if c.arm.gravity_compensation else (0.0, 0.0)
         self.objects = {}
         self._owner = {}
         for i, (name, kind) in enumerate(zip(self.names, self.kinds)):
@@ -402,6 +404,8 @@ class World:
         kp1, kp2, kd1, kd2, ki1, ki2, tm1, tm2, im1, im2 = self.pid._p
         g1, g2 = self._goal_f
         i1, i2 = self._integ
+        ga, gb = self._grav
+        cos = math.cos
         for _ in range(c.substeps):
             # PID per joint (thesis §3.2.3) in scalar floats: the hot loop of the world.
             a1 = up.angle
@@ -412,6 +416,10 @@ class World:
             i2 = min(max(i2 + e2 * dt, -im2), im2)
             t1 = kp1 * e1 + ki1 * i1 - kd1 * w1
             t2 = kp2 * e2 + ki2 * i2 - kd2 * (fore.angular_velocity - w1)
+            if ga:
+                cf = gb * cos(fore.angle)
+                t1 += ga * cos(a1) + cf
+                t2 += cf
             t1 = min(max(t1, -tm1), tm1)
             t2 = min(max(t2, -tm2), tm2)
             # Chipmunk zeroes torques after every step: reapply each sub-step.
