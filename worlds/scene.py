@@ -142,7 +142,7 @@ class WorldConfig:
     """
 
     control_dt: float = 0.02  # s
-    substeps: int = 5
+    substeps: int = 4
     gravity: float = 9.81  # m/s^2
     iterations: int = 10
     table_y: float = -0.43  # m
@@ -158,7 +158,7 @@ class WorldConfig:
     lever: LeverConfig = field(default_factory=LeverConfig)
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     camera: CameraConfig = field(default_factory=CameraConfig)
-    min_separation: float = 0.10  # m between key points of different objects when sampling
+    min_separation: float = 0.08  # m between key points of different objects when sampling
 
     def __post_init__(self):
         check_positive("WorldConfig.control_dt", self.control_dt)
@@ -222,10 +222,9 @@ class World:
         self.geometry = self.config.arm.geometry
         self.camera = Camera(self.config.camera)
         ws = self.config.workspace
-        self._regions = {
-            "full": _sector(ws.r_min, ws.r_max, ws.angle_min, ws.angle_max, ws.arc_points),
-            "restricted": _sector(*ws.restricted_r, *ws.restricted_angle, ws.arc_points),
-        }
+        self._sectors = {"full": (ws.r_min, ws.r_max, ws.angle_min, ws.angle_max),
+                         "restricted": (*ws.restricted_r, *ws.restricted_angle)}
+        self._regions = {k: _sector(*v, ws.arc_points) for k, v in self._sectors.items()}
         self.np_random = None
         self.space = None
         self.record_every = 0  # > 0: keep a snapshot every this many control steps
@@ -238,6 +237,16 @@ class World:
             raise ParameterError("region", region, f"one of {REGIONS}")
         return self._regions[region].copy()
 
+    def in_region(self, points, region: str = "full") -> np.ndarray:
+        """Whether each point (an (N, 2) array or one (2,) point) lies in the region (the
+        exact annular sector that the polygon of `workspace` approximates)."""
+        r0, r1, a0, a1 = self._sectors[region]
+        p = np.asarray(points, dtype=float)
+        x, y = p[..., 0], p[..., 1]
+        r2 = x * x + y * y
+        a = np.arctan2(y, x)
+        return (r2 >= r0 * r0) & (r2 <= r1 * r1) & (a >= a0) & (a <= a1)
+
     def sample_placement(self, rng: np.random.Generator, region: str = "full", kind: str = "tube",
                          avoid=(), max_tries: int = 10000):
         """A valid (x, y) for an object of ``kind``: its reference point inside ``region``,
@@ -248,16 +257,15 @@ class World:
         if not isinstance(rng, np.random.Generator):
             raise ParameterError("rng", rng, "a numpy.random.Generator")
         poly = self.workspace(region)
-        full = self._regions["full"]
         lo, hi = poly.min(axis=0), poly.max(axis=0)
         cls, cfg = OBJECT_CLASSES[kind], self.config.object_config(kind)
         avoid = np.asarray(avoid, dtype=float).reshape(-1, 2)
         for _ in range(max_tries):
             p = lo + (hi - lo) * rng.random(2)
-            if not point_in_polygon(p, poly):
+            if not self.in_region(p, region):
                 continue
             kp = cls.key_points(cfg, p)
-            if not all(point_in_polygon(k, full) for k in kp):
+            if not self.in_region(kp, "full").all():
                 continue
             if len(avoid) and np.min(np.linalg.norm(kp[:, None, :] - avoid[None], axis=-1)) < self.config.min_separation:
                 continue
@@ -309,19 +317,31 @@ class World:
                     p = np.asarray(xy, dtype=float)
                 except (TypeError, ValueError):
                     p = np.array([np.nan])
-                if p.shape != (2,) or not np.all(np.isfinite(p)) or not point_in_polygon(p, full):
+                if p.shape != (2,) or not np.all(np.isfinite(p)) or not self.in_region(p, "full"):
                     raise ParameterError(f"placements[{name!r}]", xy, "a finite (x, y) inside the full workspace")
                 p = (float(p[0]), float(p[1]))
             else:
                 p = None
             placements[name] = p
+        fixed = []
         for name, kind in zip(self.names, self.kinds):  # given ones first, then sample around them
             if placements[name] is not None:
-                taken.extend(OBJECT_CLASSES[kind].key_points(self.config.object_config(kind), placements[name]))
-        for name, kind in zip(self.names, self.kinds):
-            if placements[name] is None:
-                placements[name] = self.sample_placement(self.np_random, region, kind, avoid=taken)
-                taken.extend(OBJECT_CLASSES[kind].key_points(self.config.object_config(kind), placements[name]))
+                fixed.extend(OBJECT_CLASSES[kind].key_points(self.config.object_config(kind), placements[name]))
+        # Largest objects first; if the region gets too crowded, start the draw again.
+        order = sorted((i for i, n in enumerate(self.names) if placements[n] is None),
+                       key=lambda i: KINDS.index(self.kinds[i]), reverse=True)
+        for attempt in range(100):
+            taken, drawn = list(fixed), {}
+            try:
+                for i in order:
+                    name, kind = self.names[i], self.kinds[i]
+                    drawn[name] = self.sample_placement(self.np_random, region, kind, avoid=taken, max_tries=500)
+                    taken.extend(OBJECT_CLASSES[kind].key_points(self.config.object_config(kind), drawn[name]))
+                break
+            except ParameterError:
+                if attempt == 99:
+                    raise
+        placements.update(drawn)
         q0 = options.get("q0", self.config.q0)
         q0 = np.asarray(q0, dtype=float)
         if q0.shape != (2,) or not np.all(np.isfinite(q0)) or not self.geometry.within_limits(q0):
@@ -341,7 +361,11 @@ class World:
         table = pymunk.Segment(space.static_body, (-1.0, c.table_y - 0.02), (1.5, c.table_y - 0.02), 0.02)
         table.friction = 1.0
         table.filter = pymunk.ShapeFilter(categories=CAT_TABLE, mask=CAT_OBJECT | 0b0001)
-        space.add(table)
+        # Walls at the table's ends keep a knocked object in the room.
+        walls = [pymunk.Segment(space.static_body, (x, c.table_y - 0.02), (x, 1.0), 0.02) for x in (-0.6, 1.0)]
+        for w_ in walls:
+            w_.friction, w_.filter = 0.5, table.filter
+        space.add(table, *walls)
         self.table = table
         self.arm = Arm(space, c.arm, c.hand, q0)
         self.pid = PID(c.arm, self.arm.inertia)
@@ -356,8 +380,8 @@ class World:
                 self._owner[s] = name
         self.placements = placements
         self.space = space
-        self._dyn = [b for b in space.bodies if b.body_type == pymunk.Body.DYNAMIC]
         self._obj_bodies = [b for o in self.objects.values() for b in o.bodies]
+        self._dyn = [(b, b in self._obj_bodies) for b in space.bodies if b.body_type == pymunk.Body.DYNAMIC]
         self.goal = np.array(q0, dtype=float)
         self._goal_f = (float(q0[0]), float(q0[1]))
         self._integ = [0.0, 0.0]
@@ -374,7 +398,8 @@ class World:
         self._prev_pairs = set()
         self._touch = {}
         self.snapshots = []
-        self._record()
+        if self.record_every:
+            self._record()
 
     # ------------------------------------------------------------------ control
     def set_goal(self, q) -> None:
@@ -446,17 +471,14 @@ class World:
         return self.time - t0
 
     def _check_physics(self):
-        b = self.config.bound
+        b2 = self.config.bound ** 2
         floor = self.config.table_y - 0.06
-        for body in self._dyn:
+        for body, is_obj in self._dyn:
             x, y = body.position
-            w = body.angular_velocity
-            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(w)):
-                raise PhysicsError(f"non-finite body state at t={self.time:.3f} s")
-            if x * x + y * y > b * b:
-                raise PhysicsError(f"a body left the world at t={self.time:.3f} s: ({x:.3g}, {y:.3g})")
-        for body in self._obj_bodies:
-            if body.position.y < floor:
+            # NaN fails every comparison, so "not (<=)" catches it as well as a runaway body.
+            if not (x * x + y * y <= b2):
+                raise PhysicsError(f"a body left the world or went non-finite at t={self.time:.3f} s: ({x:.3g}, {y:.3g})")
+            if is_obj and y < floor:
                 raise PhysicsError(f"an object went through the table at t={self.time:.3f} s")
 
     # ------------------------------------------------------------------ sensing
