@@ -209,7 +209,7 @@ class Arm:
         # Joint inertias for gain scaling: the whole arm about the shoulder (elbow straight,
         # the largest), the forearm + hand about the elbow.
         fore_bodies = (self.fore, *self.fingers)
-        i_elbow = sum(b.moment + b.mass * (b.local_to_world(b.center_of_gravity) - self.fore.position).get_length_sqrd()
+        i_elbow = sum(b.moment + b.mass * (b.local_to_world(b.center_of_gravity) - self.fore.position).length_squared
                       for b in fore_bodies)
         m_fore = sum(b.mass for b in fore_bodies)
         cog_fore = sum(((b.local_to_world(b.center_of_gravity) - self.fore.position).length * b.mass

@@ -286,7 +286,8 @@ class Lever(WorldObject):
     @staticmethod
     def key_points(cfg: LeverConfig, xy) -> np.ndarray:
         x, y = xy
-        return np.array([[x, y], [x - cfg.length, y], [x + 2 * cfg.box_half, y]], dtype=float)
+        # The pivot and the end: the box is static and may stand beyond reach.
+        return np.array([[x, y], [x - cfg.length, y]], dtype=float)
 
 
 OBJECT_CLASSES = {"tube": Tube, "squashable": Squashable, "lever": Lever}

@@ -215,7 +215,7 @@ def squash(world: World, name: str, depth: float = 0.06, push_time: float = 1.5)
     return PlanResult("squash", name, world.outcome(name), world.events[n0:], world.time - t0, reached)
 
 
-def bend(world: World, name: str, direction: str = "down", travel: float = 0.10, push_time: float = 1.5) -> PlanResult:
+def bend(world: World, name: str, direction: str = "down", travel: float = 0.16, push_time: float = 1.5) -> PlanResult:
     """Bend (thesis §5.1.5): at the lever's end, then ``travel`` m down (from above) or up
     (from below), until the bend event or ``push_time`` s."""
     if direction not in ("down", "up"):

@@ -78,8 +78,9 @@ class WorkspaceConfig:
     r_max: float = 0.47
     angle_min: float = -0.87  # rad (-50 deg)
     angle_max: float = 1.05  # rad (60 deg)
-    restricted_r: tuple = (0.37, 0.44)
-    restricted_angle: tuple = (-0.26, 0.52)  # rad (-15 .. 30 deg)
+    # Radially as wide as the full region, so that the 16 cm lever fits in it.
+    restricted_r: tuple = (0.36, 0.47)
+    restricted_angle: tuple = (-0.05, 0.40)  # rad (-3 .. 23 deg)
     arc_points: int = 24
 
     def __post_init__(self):
