@@ -1,0 +1,278 @@
+"""Spiking realisation of a `PopulationMap` in brian2 (the model; `RateMap` is its twin).
+
+Poisson input neurons (rate ``max_rate * a_i``) -> LIF output neurons through synapses holding
+``m.weights`` -> an inhibitory pool that every output spike excites and that inhibits every
+output neuron (winner-take-all). Decoded from spike counts over a window.
+
+Performance rules (DESIGN "Measured pitfalls"): one explicit `brian2.Network` per instance,
+built once and reused across trials; explicit namespace; no ``from brian2 import *``;
+weights written in place (``syn.w_[:] = ...``) only when ``m.weights`` changed; state reset
+in place instead of store/restore (restore would revert the weights); spike counts kept in a
+neuron variable (no monitor that grows); ``gc.freeze()`` after building, because every
+``Network.run`` calls ``gc.collect()``.
+"""
+from __future__ import annotations
+
+import gc
+
+import numpy as np
+
+import brian2 as b2
+import brian2.core.network as _netmod
+
+from ..errors import ParameterError, check_positive
+from ..plasticity import RewardModulatedSTDP
+from ..projection import PopulationMap
+from ..versions import versions
+
+__all__ = ["SpikingMap", "plastic_synapses", "catch_up_synapses", "deliver_dopamine", "CODEGEN_TARGETS"]
+
+CODEGEN_TARGETS = ("cython", "numpy")
+
+_OUT_EQS = """
+dv/dt = (-v - gi) / tau_m : 1 (unless refractory)
+dgi/dt = -gi / tau_inh : 1
+nspk : 1
+"""
+_INH_EQS = "dv/dt = -v / tau_m : 1 (unless refractory)"
+
+
+class _QuickGC:
+    """Stand-in for the ``gc`` module inside brian2's ``Network.run``.
+
+    ``Network.run`` calls ``gc.collect()`` on every run only to warn about objects left out
+    of a network; a full collection costs tens of ms per run in a process holding a large
+    model, so during our own runs it collects the youngest generation only.
+    """
+
+    @staticmethod
+    def collect(generation: int = 2) -> int:
+        return gc.collect(0)
+
+    def __getattr__(self, name):
+        return getattr(gc, name)
+
+
+_INSTANCES: dict[str, int] = {}
+
+
+def _run_seed(seed: int, k: int) -> int:
+    # Seed of the k-th run: same (seed, k), same spikes, independent of other instances.
+    return int(np.random.SeedSequence([seed, k]).generate_state(1, dtype=np.uint32)[0] >> 1)
+
+
+def plastic_synapses(source, target, rule: RewardModulatedSTDP, *, transmit: str = "", name: str | None = None,
+                     dt: float | None = None) -> "b2.Synapses":
+    """brian2 ``Synapses`` implementing `RewardModulatedSTDP` (not yet connected).
+
+    Parameters
+    ----------
+    source, target : brian2 groups
+    rule : RewardModulatedSTDP
+    transmit : str
+        Extra ``on_pre`` statement for transmission, e.g. ``"v_post += g * w"``.
+    dt : float, s, optional
+        Clock of the synapses (defaults to brian2's default clock).
+
+    Pass ``rule.namespace()`` to the network's ``run``. Dopamine is delivered between runs by
+    `deliver_dopamine`; read weights after `catch_up_synapses`.
+    """
+    kw = {"dt": dt * b2.second} if dt is not None else {}
+    model = rule.model()
+    if transmit and "g :" not in model and "g * w" in transmit:
+        model += "\ng : 1 (shared)"
+    return b2.Synapses(source, target, model=model, on_pre=rule.on_pre(transmit), on_post=rule.on_post(),
+                       name=name, **kw)
+
+
+def _state(syn) -> dict:
+    return {k: np.asarray(getattr(syn, k + "_")[:], dtype=float) for k in RewardModulatedSTDP.STATE + ("tlast",)}
+
+
+def catch_up_synapses(syn, rule: RewardModulatedSTDP, t: float) -> dict:
+    """Integrate every synapse of ``syn`` exactly to time ``t`` (s) and write it back.
+
+    Returns the state dict (arrays ``w, c, d, apre, apost, tlast``).
+    """
+    st = rule.catch_up(_state(syn), float(t))
+    for k, v in st.items():
+        getattr(syn, k + "_")[:] = v
+    return st
+
+
+def deliver_dopamine(syn, rule: RewardModulatedSTDP, t: float, amount: float) -> None:
+    """A dopamine pulse at time ``t``: catch up, then ``d += amount`` on every synapse."""
+    amount = float(amount)
+    if not np.isfinite(amount):
+        raise ParameterError("deliver_dopamine.amount", amount, "a finite number")
+    st = catch_up_synapses(syn, rule, t)
+    syn.d_[:] = st["d"] + amount
+
+
+class SpikingMap:
+    """Run a `PopulationMap` as a spiking network (brian2).
+
+    Parameters
+    ----------
+    m : PopulationMap
+        Its ``weights`` are written into the synapses before a run whenever they changed,
+        and (with ``plasticity``) written back after it, so `RateMap` sees learned weights.
+    seed : int
+        Seed of this instance: the k-th run uses ``brian2.seed`` derived from (seed, k),
+        so two instances with the same seed give the same counts run for run.
+    codegen : {"cython", "numpy"}
+        brian2 code generation target. Cython compiles once per machine (about a minute
+        cold) and runs about 5x faster.
+    window : float, s
+        Default duration of a run (the 200 ms planning window).
+    plasticity : RewardModulatedSTDP, optional
+        Makes the feedforward synapses plastic (eligibility and dopamine traces). Deliver
+        rewards with `deliver_dopamine` between runs.
+
+    Examples
+    --------
+    >>> spk = SpikingMap(m, seed=1, codegen="numpy")          # doctest: +SKIP
+    >>> counts = spk.run(m.pre.encode([0.2, -0.4]))           # doctest: +SKIP
+    >>> m.post.decode(counts)                                 # doctest: +SKIP
+    """
+
+    realisation = "spiking"
+
+    def __init__(self, m: PopulationMap, seed: int = 0, codegen: str = "cython", window: float = 0.2,
+                 plasticity: RewardModulatedSTDP | None = None):
+        if not isinstance(m, PopulationMap):
+            raise ParameterError("SpikingMap.m", m, "a PopulationMap")
+        if codegen not in CODEGEN_TARGETS:
+            raise ParameterError("SpikingMap.codegen", codegen, f"one of {CODEGEN_TARGETS}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ParameterError("SpikingMap.seed", seed, "a non-negative integer")
+        if plasticity is not None and not isinstance(plasticity, RewardModulatedSTDP):
+            raise ParameterError("SpikingMap.plasticity", plasticity, "None or a RewardModulatedSTDP")
+        self.map, self.seed, self.codegen = m, int(seed), codegen
+        self.window = check_positive("SpikingMap.window", window)
+        self.plasticity = plasticity
+        self.n_runs = 0
+        self._build()
+
+    # -- construction ----------------------------------------------------------------------
+    def _build(self) -> None:
+        m, p = self.map, self.map.spiking
+        dt = p.dt * b2.second
+        n_pre, n_post = m.n_pre, m.n_post
+        # Stable names: brian2 writes them into the generated code, so names unique per
+        # process (not per object id) let the Cython cache hit across processes.
+        k = _INSTANCES.get(m.name, 0)
+        _INSTANCES[m.name] = k + 1
+        uid = m.name if k == 0 else f"{m.name}_{k}"
+        self.namespace = {
+            "tau_m": p.tau_m * b2.second,
+            "tau_inh": p.tau_inh * b2.second,
+            "j_ei": p.j_ei,
+            "j_ie": p.j_ie,
+        }
+        # Jump per unit normalised weight: mean free v of a neuron with drive u is u / theta.
+        self._j = 1.0 / (max(m.wta.threshold, 1e-3) * p.max_rate * p.tau_m)
+        self.inp = b2.PoissonGroup(n_pre, rates=np.zeros(n_pre) * b2.Hz, dt=dt, name=f"inp_{uid}")
+        self.out = b2.NeuronGroup(n_post, _OUT_EQS, threshold="v > 1", reset="v = 0\nnspk += 1",
+                                  refractory=p.refractory * b2.second, method="exponential_euler", dt=dt,
+                                  name=f"out_{uid}")
+        self.inh = b2.NeuronGroup(p.n_inh, _INH_EQS, threshold="v > 1", reset="v = 0",
+                                  refractory=p.refractory * b2.second, method="exponential_euler", dt=dt,
+                                  name=f"inh_{uid}")
+        if self.plasticity is None:
+            self.syn = b2.Synapses(self.inp, self.out, model="w : 1\ng : 1 (shared)", on_pre="v_post += g * w",
+                                   dt=dt, name=f"ff_{uid}")
+        else:
+            self.syn = plastic_synapses(self.inp, self.out, self.plasticity, transmit="v_post += g * w",
+                                        name=f"ff_{uid}", dt=p.dt)
+            self.namespace.update(self.plasticity.namespace())
+        # i-major order, so the synapse array is W.T.ravel() (W is (n_post, n_pre)).
+        self.syn.connect(i=np.repeat(np.arange(n_pre), n_post), j=np.tile(np.arange(n_post), n_pre))
+        self.ei = b2.Synapses(self.out, self.inh, on_pre="v_post += j_ei", dt=dt, name=f"ei_{uid}")
+        self.ei.connect()
+        self.ie = b2.Synapses(self.inh, self.out, on_pre="gi_post += j_ie", dt=dt, name=f"ie_{uid}")
+        self.ie.connect()
+        self.net = b2.Network(self.inp, self.out, self.inh, self.syn, self.ei, self.ie, name=f"net_{uid}")
+        self._w_written = None
+        self._write_weights()
+        # Network.run() calls gc.collect() every run: freeze what exists now so the
+        # collection only walks objects created since.
+        gc.collect()
+        gc.freeze()
+
+    def _write_weights(self) -> None:
+        W = self.map.weights
+        if self._w_written is not None and np.array_equal(W, self._w_written):
+            return
+        self.syn.w_[:] = W.T.ravel()
+        self._w_written = W.copy()
+
+    # -- running ---------------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        """Network time in seconds."""
+        return float(self.net.t_)
+
+    def run(self, pre_activity, duration: float | None = None) -> np.ndarray:
+        """Spike counts of the post neurons over one window, shape (n_post,).
+
+        Parameters
+        ----------
+        pre_activity : array_like (n_pre,), in [0, 1]
+            Scaled to Poisson rates ``max_rate * pre_activity``.
+        duration : float, s, optional
+            Defaults to ``window``.
+
+        The membrane state is reset at the start of each run, so runs are independent
+        trials (plastic traces, by contrast, carry over: they are the memory of the rule).
+        """
+        dur = self.window if duration is None else check_positive("SpikingMap.run.duration", duration)
+        a = self.map.check_pre_activity(pre_activity)
+        self._write_weights()
+        _, peak = self.map.drive(a)
+        p = self.map.spiking
+        self.syn.g = (self._j / peak) if peak > 0 else 0.0
+        self.inp.rates_[:] = a * p.max_rate
+        self.out.v_[:] = 0.0
+        self.out.gi_[:] = 0.0
+        self.out.nspk_[:] = 0.0
+        self.inh.v_[:] = 0.0
+        prev = b2.prefs.codegen.target
+        b2.prefs.codegen.target = self.codegen
+        try:
+            b2.seed(_run_seed(self.seed, self.n_runs))
+            _netmod.gc = _QuickGC()
+            self.net.run(dur * b2.second, namespace=self.namespace)
+        finally:
+            _netmod.gc = gc
+            b2.prefs.codegen.target = prev
+        self.n_runs += 1
+        if self.plasticity is not None:
+            self._read_back()
+        return self.out.nspk_[:].astype(np.int64)
+
+    def _read_back(self) -> None:
+        st = catch_up_synapses(self.syn, self.plasticity, self.t)
+        self.map.weights[...] = st["w"].reshape(self.map.n_pre, self.map.n_post).T
+        self._w_written = self.map.weights.copy()
+
+    def deliver_dopamine(self, amount: float) -> None:
+        """A dopamine pulse now (between runs) into every plastic synapse."""
+        if self.plasticity is None:
+            raise ParameterError("SpikingMap.plasticity", None, "a RewardModulatedSTDP to deliver dopamine")
+        self._write_weights()
+        deliver_dopamine(self.syn, self.plasticity, self.t, amount)
+        self._read_back()
+
+    def traces(self) -> dict:
+        """Current eligibility ``c`` and dopamine ``d`` as (n_post, n_pre) arrays (caught up)."""
+        if self.plasticity is None:
+            raise ParameterError("SpikingMap.plasticity", None, "a RewardModulatedSTDP to have traces")
+        st = catch_up_synapses(self.syn, self.plasticity, self.t)
+        shape = (self.map.n_pre, self.map.n_post)
+        return {"c": st["c"].reshape(shape).T.copy(), "d": st["d"].reshape(shape).T.copy()}
+
+    def info(self) -> dict:
+        """Record of what made a result."""
+        return {"realisation": "spiking", "codegen": self.codegen, "versions": versions(),
+                "dt_s": self.map.spiking.dt, "window_s": self.window}

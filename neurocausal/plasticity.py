@@ -1,0 +1,276 @@
+"""Three-factor plasticity: pre x post eligibility, times dopamine (DESIGN "Learning rule").
+
+Two forms of one rule:
+
+* `ThreeFactorRule` — the rate form, applied to a weight matrix between trials (the thesis's
+  training on logged experiences, §4.1.1, §4.2.3, with the back-propagated error replaced by
+  a dopamine-gated Hebbian association):
+
+  .. math:: e_{ji} = y_j a_i, \\qquad \\Delta W_{ji} = \\eta\\, D\\, e_{ji}\\, B(W_{ji})
+
+  with soft bounds :math:`B = w_{max} - W` when :math:`D e > 0` and :math:`B = W` when
+  :math:`D e < 0`, so weights stay in :math:`[0, w_{max}]` whatever the dopamine history.
+
+* `RewardModulatedSTDP` — the spiking form inside brian2 ``Synapses`` (Izhikevich 2007,
+  "Solving the distal reward problem"; brian2's ``examples/frompapers/Izhikevich_2007.py``):
+
+  .. math:: \\dot c = -c/\\tau_c + \\mathrm{STDP}(\\Delta t)\\,\\delta(t - t_{pre/post}), \\quad
+            \\dot d = -d/\\tau_d + \\textstyle\\sum_k D_k \\delta(t - t_k), \\quad
+            \\dot w = \\eta\\, c\\, d
+
+  The eligibility trace c (tau ~ 1 s) remembers a pre-post pairing long enough for a reward
+  arriving up to about a second later to turn it into a weight change.
+
+This module does not import brian2: `RewardModulatedSTDP` writes the brian2 model strings and
+the namespace (brian2 is imported only inside `RewardModulatedSTDP.namespace`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ParameterError, check_positive, check_range
+
+__all__ = ["ThreeFactorRule", "RewardModulatedSTDP"]
+
+
+def _vector(name: str, value, n: int | None = None) -> np.ndarray:
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, "an array of finite non-negative numbers") from None
+    if v.ndim != 1 or (n is not None and v.shape[0] != n):
+        raise ParameterError(name, f"array of shape {v.shape}", f"shape ({'n' if n is None else n},)")
+    if not np.all(np.isfinite(v)):
+        raise ParameterError(name, "array with non-finite entries", "finite everywhere")
+    if np.any(v < 0):
+        raise ParameterError(name, f"array with minimum {v.min():g}", "non-negative (rates or counts)")
+    return v
+
+
+def _scalar(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, "a finite number") from None
+    if not math.isfinite(v):
+        raise ParameterError(name, value, "a finite number")
+    return v
+
+
+@dataclass(frozen=True)
+class ThreeFactorRule:
+    """Rate-form three-factor rule: ``dW = learning_rate * dopamine * post x pre * bound``.
+
+    Parameters
+    ----------
+    learning_rate : float > 0
+        eta, per unit dopamine and unit eligibility (rates in [0, 1]).
+    w_max : float > 0
+        Upper weight bound; the lower bound is 0 (excitatory synapses).
+    bound : {"soft", "hard"}
+        ``"soft"`` (default): multiplicative bounds, ``(w_max - W)`` for potentiation and
+        ``W`` for depression, so weights approach the bounds smoothly. ``"hard"``: additive
+        change clipped to ``[0, w_max]``.
+    row_max : float or None
+        Optional cap on each post neuron's summed input weight (synaptic scaling): rows
+        whose sum exceeds it are scaled down to it after the update.
+
+    Notes
+    -----
+    Thesis §4.2.3: the reach map associates the retinal input with the output pattern
+    encoding the arm's *actual* joint angles at a touch, the learning rate set by the touch
+    score; here dopamine carries score x reward prediction error.
+    """
+
+    learning_rate: float = 0.1
+    w_max: float = 1.0
+    bound: str = "soft"
+    row_max: float | None = None
+
+    def __post_init__(self):
+        check_positive("ThreeFactorRule.learning_rate", self.learning_rate)
+        check_positive("ThreeFactorRule.w_max", self.w_max)
+        if self.bound not in ("soft", "hard"):
+            raise ParameterError("ThreeFactorRule.bound", self.bound, "'soft' or 'hard'")
+        if self.row_max is not None:
+            check_positive("ThreeFactorRule.row_max", self.row_max)
+
+    def eligibility(self, pre, post) -> np.ndarray:
+        """Eligibility ``e = outer(post, pre)``, shape (n_post, n_pre)."""
+        return np.outer(_vector("ThreeFactorRule.post", post), _vector("ThreeFactorRule.pre", pre))
+
+    def update(self, W: np.ndarray, pre, post, dopamine: float, *, in_place: bool = True) -> np.ndarray:
+        """Apply one update and return the change actually applied.
+
+        Parameters
+        ----------
+        W : ndarray (n_post, n_pre), float
+            Modified in place if ``in_place`` (the default), so every realisation sharing it
+            sees the change.
+        pre : array_like (n_pre,), non-negative
+        post : array_like (n_post,), non-negative
+        dopamine : float
+            The third factor (signed); 0 gives no change.
+
+        Returns
+        -------
+        dW : ndarray (n_post, n_pre)
+        """
+        if not isinstance(W, np.ndarray) or W.ndim != 2 or not np.issubdtype(W.dtype, np.floating):
+            raise ParameterError("ThreeFactorRule.W", type(W).__name__, "a 2-D float numpy array")
+        pre = _vector("ThreeFactorRule.pre", pre, W.shape[1])
+        post = _vector("ThreeFactorRule.post", post, W.shape[0])
+        d = _scalar("ThreeFactorRule.dopamine", dopamine)
+        if d == 0.0:
+            return np.zeros_like(W)
+        step = (self.learning_rate * d) * np.outer(post, pre)
+        if self.bound == "soft":
+            dW = np.where(step > 0, step * (self.w_max - W), step * W)
+        else:
+            dW = step
+        new = np.clip(W + dW, 0.0, self.w_max)
+        if self.row_max is not None:
+            rows = new.sum(axis=1)
+            over = rows > self.row_max
+            if np.any(over):
+                new[over] *= (self.row_max / rows[over])[:, None]
+        dW = new - W
+        if in_place:
+            W[...] = new
+        return dW
+
+
+@dataclass(frozen=True)
+class RewardModulatedSTDP:
+    """Reward-modulated STDP with eligibility and dopamine traces (Izhikevich 2007).
+
+    STDP sets the eligibility: a post spike adds the pre trace
+    :math:`x_{pre}` (each pre spike adds ``a_plus``, decays with ``tau_plus``), a pre spike
+    adds the post trace :math:`x_{post}` (each post spike subtracts ``a_minus``, decays with
+    ``tau_minus``); c is clipped to ``[-c_max, c_max]``. Dopamine pulses add to d; the
+    weight integrates :math:`\\dot w = \\eta c d`, clipped to ``[0, w_max]``.
+
+    Implementation: every variable is integrated *exactly* and lazily, at the synapse's own
+    events (and at `catch_up` between runs), from the closed form
+
+    .. math:: w(t_0+s) = w_0 + \\eta\\, c_0 d_0\\, \\tau_{cd}\\,(1 - e^{-s/\\tau_{cd}}),\\quad
+              \\tau_{cd} = \\frac{\\tau_c \\tau_d}{\\tau_c + \\tau_d}
+
+    so a 640k-synapse map costs nothing per time step (no clock-driven synaptic update).
+
+    Parameters
+    ----------
+    tau_c, tau_d, tau_plus, tau_minus : float, s
+        Eligibility (1 s), dopamine (0.2 s) and STDP window (20 ms) time constants.
+    a_plus, a_minus : float >= 0
+        STDP amplitudes (Izhikevich: 1.0 and 1.5).
+    learning_rate : float > 0
+        eta in 1/s: weight change per unit c, unit d and second.
+    w_max, c_max : float > 0
+    """
+
+    tau_c: float = 1.0
+    tau_d: float = 0.2
+    tau_plus: float = 0.02
+    tau_minus: float = 0.02
+    a_plus: float = 1.0
+    a_minus: float = 1.5
+    learning_rate: float = 1.0
+    w_max: float = 1.0
+    c_max: float = 5.0
+
+    def __post_init__(self):
+        for name in ("tau_c", "tau_d", "tau_plus", "tau_minus", "learning_rate", "w_max", "c_max"):
+            check_positive(f"RewardModulatedSTDP.{name}", getattr(self, name))
+        for name in ("a_plus", "a_minus"):
+            check_positive(f"RewardModulatedSTDP.{name}", getattr(self, name), allow_zero=True)
+
+    @property
+    def tau_cd(self) -> float:
+        """Time constant of the product c·d."""
+        return self.tau_c * self.tau_d / (self.tau_c + self.tau_d)
+
+    # -- brian2 model strings ---------------------------------------------------------------
+    STATE = ("w", "c", "d", "apre", "apost")
+
+    def model(self) -> str:
+        """Variables of the brian2 ``Synapses`` model (no clock-driven equation)."""
+        return "w : 1\nc : 1\nd : 1\napre : 1\napost : 1\ntlast : second"
+
+    def catch_up_code(self) -> str:
+        """Exact integration from ``tlast`` to ``t``; run before any event's own changes."""
+        return (
+            "w = clip(w + rstdp_eta * c * d * rstdp_tau_cd * (1 - exp(-(t - tlast) / rstdp_tau_cd)), 0, rstdp_w_max)\n"
+            "c = c * exp(-(t - tlast) / rstdp_tau_c)\n"
+            "d = d * exp(-(t - tlast) / rstdp_tau_d)\n"
+            "apre = apre * exp(-(t - tlast) / rstdp_tau_plus)\n"
+            "apost = apost * exp(-(t - tlast) / rstdp_tau_minus)\n"
+            "tlast = t\n"
+        )
+
+    def on_pre(self, transmit: str = "") -> str:
+        """Pre spike: catch up, pre trace, depression of c by the post trace, then transmit."""
+        return (
+            self.catch_up_code()
+            + "apre += rstdp_a_plus\n"
+            + "c = clip(c + apost, -rstdp_c_max, rstdp_c_max)\n"
+            + transmit
+        )
+
+    def on_post(self) -> str:
+        """Post spike: catch up, post trace, potentiation of c by the pre trace."""
+        return (
+            self.catch_up_code()
+            + "apost -= rstdp_a_minus\n"
+            + "c = clip(c + apre, -rstdp_c_max, rstdp_c_max)\n"
+        )
+
+    def namespace(self) -> dict:
+        """brian2 namespace entries for the model strings (imports brian2)."""
+        import brian2 as b2
+
+        s = b2.second
+        return {
+            "rstdp_tau_c": self.tau_c * s,
+            "rstdp_tau_d": self.tau_d * s,
+            "rstdp_tau_cd": self.tau_cd * s,
+            "rstdp_tau_plus": self.tau_plus * s,
+            "rstdp_tau_minus": self.tau_minus * s,
+            "rstdp_a_plus": self.a_plus,
+            "rstdp_a_minus": self.a_minus,
+            "rstdp_eta": self.learning_rate / s,
+            "rstdp_w_max": self.w_max,
+            "rstdp_c_max": self.c_max,
+        }
+
+    # -- numpy twin of the event code (used between runs and as the test reference) --------
+    def catch_up(self, state: dict, t: float) -> dict:
+        """Integrate a state dict (arrays w, c, d, apre, apost, tlast in s) exactly to ``t``.
+
+        Modifies the arrays in place and returns ``state``.
+        """
+        s = t - state["tlast"]
+        if np.any(s < -1e-12):
+            raise ParameterError("RewardModulatedSTDP.catch_up.t", t, ">= every synapse's last update")
+        tcd = self.tau_cd
+        w = state["w"] + self.learning_rate * state["c"] * state["d"] * tcd * (1 - np.exp(-s / tcd))
+        state["w"][...] = np.clip(w, 0.0, self.w_max)
+        state["c"][...] = state["c"] * np.exp(-s / self.tau_c)
+        state["d"][...] = state["d"] * np.exp(-s / self.tau_d)
+        state["apre"][...] = state["apre"] * np.exp(-s / self.tau_plus)
+        state["apost"][...] = state["apost"] * np.exp(-s / self.tau_minus)
+        state["tlast"][...] = t
+        return state
+
+    def analytic(self, c0: float, d0: float, s: float) -> tuple[float, float, float]:
+        """(c, d, weight change) a time ``s`` after (c0, d0) with no events and no clipping."""
+        check_positive("RewardModulatedSTDP.analytic.s", s, allow_zero=True)
+        tcd = self.tau_cd
+        return (
+            c0 * math.exp(-s / self.tau_c),
+            d0 * math.exp(-s / self.tau_d),
+            self.learning_rate * c0 * d0 * tcd * (1 - math.exp(-s / tcd)),
+        )
