@@ -157,17 +157,20 @@ def _from_above(world, xy, extension):
     glide(world, xy, "up", extension, duration=0.6)
 
 
-def touch(world: World, name: str, hold: float = 1.0, press: float = 0.01, approach_time: float = 1.0) -> PlanResult:
+def touch(world: World, name: str, hold: float = 1.0, press: float | None = None, approach_time: float = 1.0) -> PlanResult:
     """Reach-to-touch (thesis §4.2): move to a point in front of the surface, then approach
     it slowly (the goal ramps to ``press`` m inside the surface over ``approach_time`` s);
     at the first touch the goal freezes at the current posture (the touch ends the reach,
-    §4.2.1), which keeps the contact light; hold ``hold`` s."""
+    §4.2.1), which keeps the contact light; hold ``hold`` s. ``press`` defaults to 1 cm, and
+    to 7 cm for the lever (its thin rod can pass between the open fingers to the palm)."""
     t0, n0 = world.time, len(world.events)
     point, elbow, ext = touch_target(world, name)
     if elbow == "up":
         _from_above(world, point + np.array([0.0, 0.04]), ext)
     else:
         goto(world, _ik(world, point, elbow, ext + 0.07), timeout=1.5)
+    if press is None:
+        press = 0.07 if world.objects[name].kind == "lever" else 0.01
     touched = _event_on(world, n0, name, "touch")
     reached = ramp(world, _ik(world, point, elbow, ext - press), approach_time, until=touched)
     if reached:
