@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError, check_positive, check_range
+from .errors import ParameterError, check_positive
 
 __all__ = ["ThreeFactorRule", "RewardModulatedSTDP"]
 

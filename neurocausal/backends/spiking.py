@@ -78,11 +78,12 @@ def plastic_synapses(source, target, rule: RewardModulatedSTDP, *, transmit: str
     `deliver_dopamine`; read weights after `catch_up_synapses`.
     """
     kw = {"dt": dt * b2.second} if dt is not None else {}
+    if name is not None:
+        kw["name"] = name
     model = rule.model()
     if transmit and "g :" not in model and "g * w" in transmit:
         model += "\ng : 1 (shared)"
-    return b2.Synapses(source, target, model=model, on_pre=rule.on_pre(transmit), on_post=rule.on_post(),
-                       name=name, **kw)
+    return b2.Synapses(source, target, model=model, on_pre=rule.on_pre(transmit), on_post=rule.on_post(), **kw)
 
 
 def _state(syn) -> dict:
@@ -152,7 +153,12 @@ class SpikingMap:
         self.window = check_positive("SpikingMap.window", window)
         self.plasticity = plasticity
         self.n_runs = 0
-        self._build()
+        prev = b2.prefs.codegen.target
+        b2.prefs.codegen.target = codegen  # synapse creation runs generated code too
+        try:
+            self._build()
+        finally:
+            b2.prefs.codegen.target = prev
 
     # -- construction ----------------------------------------------------------------------
     def _build(self) -> None:
