@@ -197,6 +197,7 @@ class Arm:
             s.filter = arm_filter
             s.friction = hand.friction if s in (self.palm, *self.finger_shapes) else config.friction
         self.link_shapes = (s_up, s_fore)
+        self.hand_shapes = (self.palm, *self.finger_shapes)  # what touches (thesis §4.1)
 
         shoulder = pymunk.PivotJoint(static, self.upper, (0, 0), (0, 0))
         shoulder_lim = pymunk.RotaryLimitJoint(static, self.upper, *g.shoulder_limits)

@@ -611,6 +611,49 @@ class World:
         """Name of the object held between the fingers, or None."""
         return self._grasped
 
+    def hand_distance(self, name: str) -> float:
+        """Distance from the hand to the surface of object ``name`` now, m (thesis §4.2.4,
+        table 4.1: "the distance from the target" of an unsuccessful reach).
+
+        The hand is the palm and both fingers with their real shapes (rounded segments,
+        radii included); the object is every one of its visible shapes (the lever's box
+        too, not the shelves). The result is the minimum over all shape pairs of the
+        gap between the surfaces, and 0 when the hand touches the object (a contact of the
+        last control step) or overlaps it.
+
+        Parameters
+        ----------
+        name : str
+            An object of this world.
+
+        Returns
+        -------
+        float
+            m, >= 0.
+
+        Notes
+        -----
+        For a rounded segment with core ``a + t (b - a)``, ``t`` in [0, 1], and radius
+        ``r``, the gap to a convex shape S is ``min_t sd_S(a + t (b - a)) - r`` with
+        ``sd_S`` the signed distance to S. Every object shape is convex, so the minimum is
+        found exactly from pymunk queries (`_segment_gap`): `Shape.segment_query` with the
+        radius for overlap, else the closest vertex-feature pair.
+        """
+        self._check_name(name)
+        if any(k[0] == name and k[1] in ("palm", "inner_finger", "finger") for k in self._contacts):
+            return 0.0
+        best = math.inf
+        for hs in self.arm.hand_shapes:
+            b = hs.body
+            a, e = b.local_to_world(hs.a), b.local_to_world(hs.b)
+            for os_ in self.objects[name].shapes:
+                d = _segment_gap(a, e, hs.radius, os_)
+                if d < best:
+                    best = d
+                    if best <= 0.0:
+                        return 0.0
+        return float(best)
+
     def _check_name(self, name):
         if name not in self.objects:
             raise ParameterError("object", name, f"one of {self.names}")
@@ -719,6 +762,44 @@ class World:
         return {"time": self.time, "shapes": shapes, "goal": self.goal.copy(),
                 "fingers_closed": self.fingers_closed,
                 "events": [(e.kind, e.object) for e in self.events if e.time > self.time - 0.3]}
+
+
+def _point_segment(px, py, ax, ay, dx, dy, ll) -> float:
+    """Distance from (px, py) to the segment a + t d, t in [0, 1] (``ll`` = |d|^2)."""
+    t = ((px - ax) * dx + (py - ay) * dy) / ll if ll > 0 else 0.0
+    t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+    return math.hypot(px - (ax + t * dx), py - (ay + t * dy))
+
+
+def _segment_gap(a, b, radius, shape) -> float:
+    """Gap between a rounded segment (core a-b, ``radius``) and a convex pymunk shape, m;
+    <= 0 when they touch or overlap.
+
+    Overlap is `Shape.segment_query` with the segment's radius (a swept disc) or an end
+    inside the shape. Otherwise the cores are disjoint convex sets in the plane, whose
+    distance is attained at a vertex of one of them: the segment's ends against the shape
+    (`Shape.point_query`, the shape's own radius included) and the shape's vertices (a
+    circle's centre, a segment's ends, a polygon's corners) against the segment's core
+    minus the shape's radius. Exact up to rounding.
+    """
+    if shape.segment_query(a, b, radius) is not None:
+        return 0.0
+    best = min(shape.point_query(a).distance, shape.point_query(b).distance)
+    ax, ay, dx, dy = a.x, a.y, b.x - a.x, b.y - a.y
+    ll = dx * dx + dy * dy
+    body = shape.body
+    if isinstance(shape, pymunk.Circle):
+        verts = (body.local_to_world(shape.offset),)
+    elif isinstance(shape, pymunk.Segment):
+        verts = (body.local_to_world(shape.a), body.local_to_world(shape.b))
+    else:
+        verts = [body.local_to_world(v) for v in shape.get_vertices()]
+    r = shape.radius
+    for v in verts:
+        d = _point_segment(v.x, v.y, ax, ay, dx, dy, ll) - r
+        if d < best:
+            best = d
+    return best - radius
 
 
 def _role(world, s) -> str:
