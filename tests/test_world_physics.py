@@ -158,3 +158,35 @@ def test_memory_flat_over_1000_resets():
     tracemalloc.stop()
     print(f"memory growth over 800 resets: {grown / 1024:.1f} kB")
     assert grown < 256 * 1024
+
+
+def test_fast_path_equals_the_pymunk_api_path_bit_for_bit():
+    # World.fast calls Chipmunk through pymunk's cffi binding (the same C functions its
+    # properties wrap): trajectories, contacts, touch scores and events must be identical
+    # (==) to the plain-API path, on a touch, a grasp with lift and a squash.
+    def run(fast):
+        World.fast = fast
+        try:
+            out = []
+            for kind, plan in (("tube", "touch"), ("tube", "grasp"), ("squashable", "squash")):
+                w = World(objects=(kind, "lever"))
+                w.reset(seed=21)
+                orig = w.step
+
+                def step():
+                    obs = orig()
+                    out.append((tuple(v for b in w.space.bodies for v in (*b.position, b.angle, b.angular_velocity)),
+                                tuple(sorted(w.contacts().items())), w.touch_score(),
+                                tuple(float(x) for k in ("q", "dq", "hand", "touch") for x in obs[k])))
+                    return obs
+
+                w.step = step
+                plans.run_plan(w, plan, kind)
+                out.append([(e.time, e.object, e.kind, e.part, e.value) for e in w.events])
+            return out
+        finally:
+            World.fast = True
+
+    fast, api = run(True), run(False)
+    assert len(fast) == len(api) and fast == api
+    assert any(step[1] for step in fast if isinstance(step, tuple))  # contacts were compared

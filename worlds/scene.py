@@ -8,6 +8,12 @@ over 2 s, measured), and a rebuild costs well under a millisecond.
 The frame is centred on the shoulder joint, x forward, y up, SI units. Sensing (contacts,
 touch score, reflex, event detectors, blow-up checks) runs once per control step, after the
 physics sub-steps; the PID runs every sub-step.
+
+Speed (`studies/bench_world.py`): the hot loop calls Chipmunk through pymunk's own cffi
+binding (``pymunk._chipmunk.lib``: the very C functions pymunk's properties call, so the
+floats are the same), and `_sense` visits the hand's arbiters with raw pointers. Set
+``World.fast = False`` for the plain pymunk API path; a test checks both give the same
+trajectory bit for bit.
 """
 from __future__ import annotations
 
@@ -17,6 +23,11 @@ from enum import IntEnum
 
 import numpy as np
 import pymunk
+
+try:  # pymunk's own cffi binding of Chipmunk: the same C calls as its properties, minus wrappers
+    from pymunk._chipmunk import ffi as _ffi, lib as _lib
+except ImportError:  # pragma: no cover - every pymunk 7 has it
+    _ffi = _lib = None
 
 from neurocausal.errors import ParameterError, PhysicsError, check_int, check_positive, check_range
 
@@ -206,6 +217,8 @@ class World:
     command an impossible posture); non-finite or mis-shaped goals raise ParameterError.
     """
 
+    fast = True  # raw Chipmunk calls in the hot loop (same floats as the pymunk API path)
+
     def __init__(self, config: WorldConfig | None = None, objects=("tube",)):
         self.config = config if config is not None else WorldConfig()
         if not isinstance(self.config, WorldConfig):
@@ -248,6 +261,15 @@ class World:
         a = np.arctan2(y, x)
         return (r2 >= r0 * r0) & (r2 <= r1 * r1) & (a >= a0) & (a <= a1)
 
+    def _sector_test(self, region):
+        r0, r1, a0, a1 = self._sectors[region]
+        lo2, hi2, atan2 = r0 * r0, r1 * r1, math.atan2
+
+        def inside(x, y):
+            r2 = x * x + y * y
+            return lo2 <= r2 <= hi2 and a0 <= atan2(y, x) <= a1
+        return inside
+
     def sample_placement(self, rng: np.random.Generator, region: str = "full", kind: str = "tube",
                          avoid=(), max_tries: int = 10000):
         """A valid (x, y) for an object of ``kind``: its reference point inside ``region``,
@@ -260,15 +282,19 @@ class World:
         poly = self.workspace(region)
         lo, hi = poly.min(axis=0), poly.max(axis=0)
         cls, cfg = OBJECT_CLASSES[kind], self.config.object_config(kind)
-        avoid = np.asarray(avoid, dtype=float).reshape(-1, 2)
+        avoid = [(float(x), float(y)) for x, y in np.asarray(avoid, dtype=float).reshape(-1, 2)]
+        sep = self.config.min_separation
+        # Scalar tests (the same comparisons as `in_region`): numpy on one point at a time
+        # was a quarter of a reset.
+        inside, inside_full = self._sector_test(region), self._sector_test("full")
         for _ in range(max_tries):
             p = lo + (hi - lo) * rng.random(2)
-            if not self.in_region(p, region):
+            if not inside(float(p[0]), float(p[1])):
                 continue
-            kp = cls.key_points(cfg, p)
-            if not self.in_region(kp, "full").all():
+            kp = cls.key_points(cfg, p).tolist()
+            if not all(inside_full(x, y) for x, y in kp):
                 continue
-            if len(avoid) and np.min(np.linalg.norm(kp[:, None, :] - avoid[None], axis=-1)) < self.config.min_separation:
+            if avoid and min(math.sqrt((x - u) * (x - u) + (y - v) * (y - v)) for x, y in kp for u, v in avoid) < sep:
                 continue
             return (float(p[0]), float(p[1]))
         raise ParameterError("sample_placement.region", region, f"a region that can hold a {kind} (none found)")
@@ -383,6 +409,7 @@ class World:
         self.space = space
         self._obj_bodies = [b for o in self.objects.values() for b in o.bodies]
         self._dyn = [(b, b in self._obj_bodies) for b in space.bodies if b.body_type == pymunk.Body.DYNAMIC]
+        self._raw = self._raw_handles() if (self.fast and _lib is not None) else None
         self.goal = np.array(q0, dtype=float)
         self._goal_f = (float(q0[0]), float(q0[1]))
         self._integ = [0.0, 0.0]
@@ -426,32 +453,75 @@ class World:
         """
         c = self.config
         dt = c.physics_dt
-        up, fore, space = self.arm.upper, self.arm.fore, self.space
+        space = self.space
         kp1, kp2, kd1, kd2, ki1, ki2, tm1, tm2, im1, im2 = self.pid._p
         g1, g2 = self._goal_f
         i1, i2 = self._integ
         ga, gb = self._grav
         cos = math.cos
-        for _ in range(c.substeps):
-            # PID per joint (thesis §3.2.3) in scalar floats: the hot loop of the world.
-            a1 = up.angle
-            w1 = up.angular_velocity
-            e1 = g1 - a1
-            e2 = g2 - (fore.angle - a1)
-            i1 = min(max(i1 + e1 * dt, -im1), im1)
-            i2 = min(max(i2 + e2 * dt, -im2), im2)
-            t1 = kp1 * e1 + ki1 * i1 - kd1 * w1
-            t2 = kp2 * e2 + ki2 * i2 - kd2 * (fore.angular_velocity - w1)
-            if ga:
-                cf = gb * cos(fore.angle)
-                t1 += ga * cos(a1) + cf
-                t2 += cf
-            t1 = min(max(t1, -tm1), tm1)
-            t2 = min(max(t2, -tm2), tm2)
-            # Chipmunk zeroes torques after every step: reapply each sub-step.
-            up.torque = t1 - t2
-            fore.torque = t2
-            space.step(dt)
+        raw = self._raw
+        # Space.step adds nothing to cpSpaceStep but bookkeeping for bodies and shapes added,
+        # removed or post-step callbacks; when there are none, call Chipmunk directly.
+        if raw is not None and not (space._bodies_to_check or space._add_later or space._remove_later
+                                    or space._post_step_callbacks):
+            sp, upb, foreb = raw["space"], raw["upper"], raw["fore"]
+            get_a, get_w, set_t, cp_step = _lib.cpBodyGetAngle, _lib.cpBodyGetAngularVelocity, _lib.cpBodySetTorque, _lib.cpSpaceStep
+            for _ in range(c.substeps):
+                # PID per joint (thesis §3.2.3) in scalar floats: the hot loop of the world.
+                # Clamps written out: the same floats as min(max(x, -m), m), NaN included.
+                a1 = get_a(upb)
+                w1 = get_w(upb)
+                a2 = get_a(foreb)
+                e1 = g1 - a1
+                e2 = g2 - (a2 - a1)
+                i1 += e1 * dt
+                if i1 > im1:
+                    i1 = im1
+                elif i1 < -im1:
+                    i1 = -im1
+                i2 += e2 * dt
+                if i2 > im2:
+                    i2 = im2
+                elif i2 < -im2:
+                    i2 = -im2
+                t1 = kp1 * e1 + ki1 * i1 - kd1 * w1
+                t2 = kp2 * e2 + ki2 * i2 - kd2 * (get_w(foreb) - w1)
+                if ga:
+                    cf = gb * cos(a2)
+                    t1 += ga * cos(a1) + cf
+                    t2 += cf
+                if t1 > tm1:
+                    t1 = tm1
+                elif t1 < -tm1:
+                    t1 = -tm1
+                if t2 > tm2:
+                    t2 = tm2
+                elif t2 < -tm2:
+                    t2 = -tm2
+                # Chipmunk zeroes torques after every step: reapply each sub-step.
+                set_t(upb, t1 - t2)
+                set_t(foreb, t2)
+                cp_step(sp, dt)
+        else:
+            up, fore = self.arm.upper, self.arm.fore
+            for _ in range(c.substeps):
+                a1 = up.angle
+                w1 = up.angular_velocity
+                e1 = g1 - a1
+                e2 = g2 - (fore.angle - a1)
+                i1 = min(max(i1 + e1 * dt, -im1), im1)
+                i2 = min(max(i2 + e2 * dt, -im2), im2)
+                t1 = kp1 * e1 + ki1 * i1 - kd1 * w1
+                t2 = kp2 * e2 + ki2 * i2 - kd2 * (fore.angular_velocity - w1)
+                if ga:
+                    cf = gb * cos(fore.angle)
+                    t1 += ga * cos(a1) + cf
+                    t2 += cf
+                t1 = min(max(t1, -tm1), tm1)
+                t2 = min(max(t2, -tm2), tm2)
+                up.torque = t1 - t2
+                fore.torque = t2
+                space.step(dt)
         self._integ = [i1, i2]
         self._nstep += 1
         self.time = self._nstep * c.control_dt
@@ -474,8 +544,16 @@ class World:
     def _check_physics(self):
         b2 = self.config.bound ** 2
         floor = self.config.table_y - 0.06
-        for body, is_obj in self._dyn:
-            x, y = body.position
+        raw = self._raw
+        if raw is not None:
+            get_p = _lib.cpBodyGetPosition
+            states = []
+            for b, o in raw["dyn"]:
+                v = get_p(b)
+                states.append((v.x, v.y, o))
+        else:
+            states = [(b.position.x, b.position.y, o) for b, o in self._dyn]
+        for x, y, is_obj in states:
             # NaN fails every comparison, so "not (<=)" catches it as well as a runaway body.
             if not (x * x + y * y <= b2):
                 raise PhysicsError(f"a body left the world or went non-finite at t={self.time:.3f} s: ({x:.3g}, {y:.3g})")
@@ -483,61 +561,115 @@ class World:
                 raise PhysicsError(f"an object went through the table at t={self.time:.3f} s")
 
     # ------------------------------------------------------------------ sensing
+    def _raw_handles(self) -> dict:
+        """Chipmunk pointers of this scene for the fast path (rebuilt with the scene)."""
+        arm = self.arm
+        bodies = (arm.fore, *arm.fingers)
+        hits = self._raw_hits = []
+        pa, pb = _ffi.new("cpShape *[1]"), _ffi.new("cpShape *[1]")
+        get_shapes = _lib.cpArbiterGetShapes
+        owner = {sh._shape: name for sh, name in self._owner.items()}
+        mine = (arm.palm._shape, *(f._shape for f in arm.finger_shapes))
+
+        def visitor(k):
+            me = mine[k]
+
+            def visit(arb):
+                # Same filter as the API path: the palm (not the forearm link) or a finger
+                # against an object's shape; the shape pointer identifies both.
+                p = arb._arbiter
+                get_shapes(p, pa, pb)
+                sa, sb = pa[0], pb[0]
+                if sa == me:
+                    other = sb
+                elif sb == me:
+                    other = sa
+                else:
+                    return
+                name = owner.get(other)
+                if name is None:
+                    return
+                cps = _lib.cpArbiterGetContactPointSet(p)
+                if cps.count:
+                    q = cps.points[0]
+                    hits.append((k, name, (q.pointA.x + q.pointB.x) * 0.5, (q.pointA.y + q.pointB.y) * 0.5))
+            return visit
+
+        # Handles kept alive with the scene: pymunk's arbiter iterator reads
+        # (body, func, args, kwargs) from them.
+        keep = [(b, visitor(k), (), {}) for k, b in enumerate(bodies)]
+        return {"space": self.space._space, "upper": arm.upper._body, "fore": arm.fore._body,
+                "bodies": [b._body for b in bodies], "keep": keep,
+                "handles": [_ffi.new_handle(t) for t in keep],
+                "dyn": [(b._body, o) for b, o in self._dyn]}
+
+    def _hand_contacts(self) -> list:
+        """[(k, object, x, y)]: the first contact point of every arbiter of hand shape ``k``
+        (0 palm, 1 finger +1, 2 finger -1) against an object shape, in pymunk's
+        arbiter order."""
+        raw = self._raw
+        if raw is not None:
+            hits = self._raw_hits
+            hits.clear()
+            each, it = _lib.cpBodyEachArbiter, _lib.ext_cpBodyArbiterIteratorFunc
+            for b, h in zip(raw["bodies"], raw["handles"]):
+                each(b, it, h)
+            return list(hits)
+        arm, owner, hits = self.arm, self._owner, []
+        for k, (body, me) in enumerate(zip((arm.fore, *arm.fingers), arm.hand_shapes)):
+            def visit(arb, k=k, body=body, me=me):
+                sa, sb = arb.shapes
+                other, mine = (sb, sa) if sa.body is body else (sa, sb)
+                if mine is not me or other not in owner:
+                    return
+                pts = arb.contact_point_set.points
+                if pts:
+                    p = (pts[0].point_a + pts[0].point_b) * 0.5
+                    hits.append((k, owner[other], p.x, p.y))
+
+            body.each_arbiter(visit)
+        return hits
+
     def _sense(self):
         arm, hc = self.arm, self.config.hand
         contacts = {}
-        owner = self._owner
         hw, flen = hc.palm_half_width, hc.finger_length
-
-        def on_fore(arb):
-            sa, sb = arb.shapes
-            other, mine = (sb, sa) if sa.body is arm.fore else (sa, sb)
-            if mine is not arm.palm or other not in owner:
-                return
-            pts = arb.contact_point_set.points
-            if not pts:
-                return
-            p = (pts[0].point_a + pts[0].point_b) * 0.5
-            u = arm.fore.world_to_local(p).y
-            q = 1.0 - 0.5 * min(1.0, abs(u) / hw)
-            key = (owner[other], "palm")
-            contacts[key] = max(contacts.get(key, 0.0), q)
-
-        arm.fore.each_arbiter(on_fore)
-        for side, fb in zip(arm.sides, arm.fingers):
-            def on_finger(arb, side=side, fb=fb):
-                sa, sb = arb.shapes
-                other = sb if sa.body is fb else sa
-                if other not in owner:
-                    return
-                pts = arb.contact_point_set.points
-                if not pts:
-                    return
-                p = (pts[0].point_a + pts[0].point_b) * 0.5
-                loc = fb.world_to_local(p)
-                inner = side * loc.y < 0 and loc.x < flen
-                part = "inner_finger" if inner else "finger"
-                key = (owner[other], part)
-                contacts[key] = contacts.get(key, 0.0) + (1.0 if inner else 0.0)
-                contacts[(owner[other], "finger_%+d" % side)] = 1.0
-
-            fb.each_arbiter(on_finger)
+        hits = self._hand_contacts()
+        if hits:
+            bodies = (arm.fore, *arm.fingers)
+            for k, name, x, y in hits:
+                loc = bodies[k].world_to_local((x, y))
+                if k == 0:
+                    q = 1.0 - 0.5 * min(1.0, abs(loc.y) / hw)
+                    key = (name, "palm")
+                    contacts[key] = max(contacts.get(key, 0.0), q)
+                else:
+                    side = arm.sides[k - 1]
+                    inner = side * loc.y < 0 and loc.x < flen
+                    part = "inner_finger" if inner else "finger"
+                    key = (name, part)
+                    contacts[key] = contacts.get(key, 0.0) + (1.0 if inner else 0.0)
+                    contacts[(name, "finger_%+d" % side)] = 1.0
         self._contacts = contacts
-        touch = {}
-        for (name, part), v in contacts.items():
-            if part == "palm":
-                touch[name] = touch.get(name, 0.0) + 0.5 * v
-            elif part == "inner_finger":
-                touch[name] = touch.get(name, 0.0) + 0.25 * min(v, 2.0)
-        self._touch = {k: min(1.0, v) for k, v in touch.items()}
         t = self.time
-        pairs = {k for k in contacts if k[1] in ("palm", "inner_finger", "finger")}
-        for name, part in sorted(pairs - self._prev_pairs):
-            self.events.append(Event(t, name, "touch", part, self._touch.get(name, 0.0)))
+        if contacts:
+            touch = {}
+            for (name, part), v in contacts.items():
+                if part == "palm":
+                    touch[name] = touch.get(name, 0.0) + 0.5 * v
+                elif part == "inner_finger":
+                    touch[name] = touch.get(name, 0.0) + 0.25 * min(v, 2.0)
+            self._touch = {k: min(1.0, v) for k, v in touch.items()}
+            pairs = {k for k in contacts if k[1] in ("palm", "inner_finger", "finger")}
+            for name, part in sorted(pairs - self._prev_pairs):
+                self.events.append(Event(t, name, "touch", part, self._touch.get(name, 0.0)))
+        else:  # the common case: the hand touches nothing
+            self._touch = {}
+            pairs = set()
         self._prev_pairs = pairs
 
         # Palmar reflex (thesis §4.1): close on an inner-surface touch, open when it lapses.
-        inner_touch = [n for n in self._touch if self._touch[n] > 0]
+        inner_touch = any(v > 0 for v in self._touch.values())
         if pairs:
             self._last_contact = t
         if self.config.reflex and not self.fingers_closed and inner_touch and t >= self._refractory_until:
@@ -734,6 +866,19 @@ class World:
 
     # ------------------------------------------------------------------ observation and snapshots
     def _obs(self) -> dict:
+        raw = self._raw
+        if raw is not None:
+            upb, foreb = raw["upper"], raw["fore"]
+            a1, a2 = _lib.cpBodyGetAngle(upb), _lib.cpBodyGetAngle(foreb)
+            w1 = _lib.cpBodyGetAngularVelocity(upb)
+            p = _lib.cpBodyLocalToWorld(foreb, (self.geometry.fore_length, 0.0))
+            return {
+                "q": np.array([a1, a2 - a1]),
+                "dq": np.array([w1, _lib.cpBodyGetAngularVelocity(foreb) - w1]),
+                "hand": np.array([p.x, p.y, a2]),
+                "touch": np.array([max(self._touch.values(), default=0.0)]),
+                "fingers_closed": int(self.fingers_closed),
+            }
         return {
             "q": self.joint_angles(),
             "dq": self.joint_velocities(),
