@@ -1,0 +1,187 @@
+"""Two realisations of one circuit: rate (numpy) and spiking (brian2) share weights and
+decode the same values (DESIGN "Two realisations of one circuit").
+
+Fast tests use a 10x10 -> 20x20 map and the numpy codegen target (no Cython compile); the
+full 400 -> 1600 Cython agreement is marked slow.
+"""
+import numpy as np
+import pytest
+
+from neurocausal.backends.rate import RateMap
+from neurocausal.errors import ParameterError
+from neurocausal.plasticity import RewardModulatedSTDP, ThreeFactorRule
+from neurocausal.population import GridCode
+from neurocausal.projection import PopulationMap, SpikingParams, WTAParams
+
+spiking = pytest.importorskip("neurocausal.backends.spiking")
+SpikingMap = spiking.SpikingMap
+
+L1 = L2 = 0.3
+
+
+def ik_elbow_down(x):
+    """Retinal (x, y) in [-1, 1]^2 -> (shoulder, elbow) of a 2-link arm (one solution)."""
+    px, py = 0.30 + 0.12 * x[..., 0], 0.05 + 0.12 * x[..., 1]
+    c = (px**2 + py**2 - L1**2 - L2**2) / (2 * L1 * L2)
+    e = np.arccos(np.clip(c, -1, 1))
+    s = np.arctan2(py, px) - np.arctan2(L2 * np.sin(e), L1 + L2 * np.cos(e))
+    return np.stack([s, e], axis=-1)
+
+
+def trained_map(retina_shape, joint_shape, n_touches, seed=0, name="reach_test"):
+    """A reach map trained as issue 4 will: Hebbian three-factor association of the retinal
+    code with the code of the arm's actual joint angles at a touch, dopamine = touch score."""
+    rng = np.random.default_rng(seed)
+    retina = GridCode(retina_shape)
+    joints = GridCode(joint_shape, low=(-1.2, 0.4), high=(0.8, 2.6))
+    m = PopulationMap(retina, joints, name=name)
+    rule = ThreeFactorRule(learning_rate=0.05, w_max=1.0)
+    X = rng.uniform(-1, 1, (n_touches, 2))
+    Q = ik_elbow_down(X)
+    for x, q, score in zip(retina.encode(X), joints.encode(Q), rng.uniform(0.5, 1.0, n_touches)):
+        rule.update(m.weights, x, q, dopamine=score)
+    return m
+
+
+@pytest.fixture(scope="module")
+def small():
+    return trained_map((10, 10), (20, 20), 1500)
+
+
+def _agreement(m, spk, n_inputs, seed):
+    rng = np.random.default_rng(seed)
+    rate = RateMap(m)
+    X = rng.uniform(-0.9, 0.9, (n_inputs, 2))
+    ds, dr = [], []
+    for x in X:
+        a = m.pre.encode(x)
+        ds.append(m.post.decode(spk.run(a)))
+        dr.append(m.post.decode(rate.run(a)))
+    ds, dr = np.array(ds), np.array(dr)
+    diff = np.abs(ds - dr).max(axis=1) / m.post.spacing.min()  # in grid spacings, worst axis
+    err_rate = np.abs(dr - ik_elbow_down(X)).max(axis=1) / m.post.spacing.min()
+    return diff, err_rate
+
+
+def test_rate_and_spiking_decode_the_same_value_for_a_trained_map(small):
+    # Tolerance: within half a post-grid spacing on both axes for >= 95% of 100 random inputs.
+    # The realisations share the drive; what differs is Poisson noise in ~10-spike counts,
+    # which can move the winner to a neighbour (the local refinement then recovers most of
+    # it). Measured: median 0.09, 95th percentile 0.21, max 0.33 spacings (seed 1).
+    spk = SpikingMap(small, seed=3, codegen="numpy")
+    diff, err_rate = _agreement(small, spk, 100, seed=1)
+    assert np.all(np.isfinite(diff))
+    assert np.mean(diff <= 0.5) >= 0.95, np.percentile(diff, [50, 95, 100])
+    assert np.median(diff) <= 0.25
+    # Learning changed something: the trained map reaches the true joint angles
+    # (an untrained map has W = 0 and reads out nothing).
+    assert np.mean(err_rate <= 1.5) >= 0.9, np.percentile(err_rate, [50, 90])
+    assert np.all(np.isnan(small.post.decode(RateMap(PopulationMap(small.pre, small.post)).run(small.pre.encode([0, 0])))))
+
+
+@pytest.mark.slow
+def test_full_size_cython_agreement():
+    # The issue-4 sizes: retina 20x20 (400) -> F2/F4 40x40 (1600), cython target, 200 inputs.
+    # Same tolerance as the fast test; measured median 0.10, 95th pct 0.22, max 0.51 spacings.
+    m = trained_map((20, 20), (40, 40), 3000, name="reach_full_test")
+    spk = SpikingMap(m, seed=5, codegen="cython")
+    diff, err_rate = _agreement(m, spk, 200, seed=2)
+    assert np.mean(diff <= 0.5) >= 0.95, np.percentile(diff, [50, 95, 100])
+    assert np.mean(err_rate <= 2.0) >= 0.9
+
+
+def test_same_seed_same_result_per_realisation(small):
+    a = small.pre.encode([0.2, -0.3])
+    runs = []
+    for _ in range(2):
+        spk = SpikingMap(small, seed=11, codegen="numpy")
+        runs.append([spk.run(a) for _ in range(3)])
+    assert all(np.array_equal(x, y) for x, y in zip(*runs))
+    assert not np.array_equal(runs[0][0], runs[0][1])  # successive trials differ
+    other = SpikingMap(small, seed=12, codegen="numpy").run(a)
+    assert not np.array_equal(other, runs[0][0])
+    noisy = PopulationMap(small.pre, small.post, small.weights, wta=WTAParams(noise=0.1))
+    r1, r2 = RateMap(noisy).run(a, rng=np.random.default_rng(4)), RateMap(noisy).run(a, rng=np.random.default_rng(4))
+    assert np.array_equal(r1, r2) and not np.array_equal(r1, RateMap(noisy).run(a, rng=np.random.default_rng(5)))
+
+
+def test_realisations_share_the_weights_in_place(small):
+    m = PopulationMap(small.pre, small.post, small.weights.copy(), name="shared_test")
+    spk, rate = SpikingMap(m, seed=0, codegen="numpy"), RateMap(m)
+    a = m.pre.encode([0.0, 0.0])
+    assert spk.run(a).sum() > 0 and rate.run(a).sum() > 0
+    saved = m.weights.copy()
+    m.weights[...] = 0.0  # e.g. a reset; the next run of both must see it
+    assert spk.run(a).sum() == 0 and rate.run(a).sum() == 0
+    m.weights[...] = saved
+    assert spk.run(a).sum() > 0
+    for r, name in ((spk, "spiking"), (rate, "rate")):
+        info = r.info()
+        assert info["realisation"] == name and info["versions"]["numpy"] and "codegen" in info
+    assert spk.info()["codegen"] == "numpy" and spk.info()["versions"]["brian2"]
+
+
+def test_reward_modulated_stdp_on_a_spiking_map_writes_back_to_the_shared_weights(small):
+    m = PopulationMap(small.pre, small.post, np.clip(small.weights, 0.0, 0.9), name="plastic_test")
+    rule = RewardModulatedSTDP(learning_rate=2.0)
+    spk, rate = SpikingMap(m, seed=0, codegen="numpy", plasticity=rule), RateMap(m)
+    a = m.pre.encode([0.3, 0.3])
+    w0 = m.weights.copy()
+    spk.run(a)
+    assert np.array_equal(m.weights, w0)  # spikes alone, no dopamine: no change
+    tr = spk.traces()
+    assert np.abs(tr["c"]).max() > 0 and tr["d"].max() == 0
+    y0 = rate.run(a)
+    spk.deliver_dopamine(1.0)
+    spk.run(np.zeros(m.n_pre), duration=1.0)  # let c*d integrate
+    dW = m.weights - w0
+    assert np.abs(dW).max() > 1e-3  # learning changed the shared weights
+    # Potentiated where eligibility was positive (pre-before-post pairs), depressed where negative.
+    c = tr["c"]
+    assert np.all(dW[c > 0.05] > 0) and np.all(dW[c < -0.05] < 0)
+    assert not np.array_equal(rate.run(a), y0)  # the rate twin sees the learned weights
+
+
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda m: RateMap(m).run(np.ones(3)), "pre_activity"),
+        (lambda m: RateMap(m).run(np.full(m.n_pre, np.nan)), "pre_activity"),
+        (lambda m: RateMap(m).run(np.full(m.n_pre, 2.0)), "pre_activity"),
+        (lambda m: PopulationMap(m.pre, m.post, -m.weights), "weights"),
+        (lambda m: PopulationMap(m.pre, m.post, np.ones((3, 3))), "weights"),
+        (lambda m: SpikingParams(tau_m=-0.01), "tau_m"),
+        (lambda m: SpikingParams(max_rate=-5.0), "max_rate"),
+        (lambda m: SpikingParams(dt=0.01), "dt"),
+        (lambda m: WTAParams(threshold=1.5), "threshold"),
+        (lambda m: WTAParams(noise=-1.0), "noise"),
+        (lambda m: SpikingMap(m, codegen="cpp"), "codegen"),
+        (lambda m: SpikingMap(m, window=-0.2, codegen="numpy"), "window"),
+        (lambda m: SpikingMap(m, seed=-1, codegen="numpy"), "seed"),
+        (lambda m: SpikingMap(m, codegen="numpy").deliver_dopamine(1.0), "plasticity"),
+    ],
+)
+def test_errors_name_the_parameter(small, call, name):
+    with pytest.raises(ParameterError, match=name):
+        call(small)
+
+
+@pytest.mark.parametrize("plastic", [False, True])
+def test_reusing_code_objects_gives_bit_identical_results(small, plastic):
+    # The speed-up keeps brian2's code objects across runs: it must change nothing, also
+    # when inputs, weights (in place) and plastic traces change between runs.
+    results = []
+    for reuse in (False, True):
+        m = PopulationMap(small.pre, small.post, np.clip(small.weights, 0, 0.9), name="reuse_test")
+        rule = RewardModulatedSTDP(learning_rate=2.0) if plastic else None
+        spk = SpikingMap(m, seed=7, codegen="numpy", plasticity=rule, reuse_code=reuse)
+        out = []
+        for k, x in enumerate([(0.1, 0.2), (-0.5, 0.4), (0.7, -0.7)]):
+            out.append(spk.run(m.pre.encode(x)))
+            if plastic:
+                spk.deliver_dopamine(0.5)
+            else:
+                m.weights[:, k] *= 0.5
+        out.append(m.weights.copy())
+        results.append(out)
+    assert all(np.array_equal(a, b) for a, b in zip(*results))
