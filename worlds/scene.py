@@ -12,7 +12,7 @@ physics sub-steps; the PID runs every sub-step.
 Speed (`studies/bench_world.py`): the hot loop calls Chipmunk through pymunk's own cffi
 binding (``pymunk._chipmunk.lib``: the very C functions pymunk's properties call, so the
 floats are the same), and `_sense` visits the hand's arbiters with raw pointers. Set
-``World.fast = False`` for the plain pymunk API path; a test checks both give the same
+``World.fast = False`` (read at each reset) for the plain pymunk API path; a test checks both give the same
 trajectory bit for bit.
 """
 from __future__ import annotations
