@@ -177,7 +177,9 @@ class PopulationMap:
         Returns zeros and 0.0 when no post neuron is driven (untrained map or silent input).
         """
         a = self.check_pre_activity(pre_activity)
-        raw = self.weights @ a
+        # einsum, not BLAS: a multi-threaded gemv this small stalls for milliseconds when the
+        # other core is busy (measured 8 ms vs 0.2 ms on 2 loaded cores).
+        raw = np.einsum("ij,j->i", self.weights, a)
         peak = float(raw.max()) if raw.size else 0.0
         if peak <= 0.0:
             return np.zeros(self.n_post), 0.0
