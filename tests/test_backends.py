@@ -91,14 +91,17 @@ def test_full_size_cython_agreement():
 
 
 def test_same_seed_same_result_per_realisation(small):
+    from neurocausal.seeding import SeedTree
+
     a = small.pre.encode([0.2, -0.3])
+    seed = SeedTree(11).child("reach_map").int_seed("brian2")  # one seed in, a tree out
     runs = []
     for _ in range(2):
-        spk = SpikingMap(small, seed=11, codegen="numpy")
+        spk = SpikingMap(small, seed=seed, codegen="numpy")
         runs.append([spk.run(a) for _ in range(3)])
     assert all(np.array_equal(x, y) for x, y in zip(*runs))
     assert not np.array_equal(runs[0][0], runs[0][1])  # successive trials differ
-    other = SpikingMap(small, seed=12, codegen="numpy").run(a)
+    other = SpikingMap(small, seed=SeedTree(12).child("reach_map").int_seed("brian2"), codegen="numpy").run(a)
     assert not np.array_equal(other, runs[0][0])
     noisy = PopulationMap(small.pre, small.post, small.weights, wta=WTAParams(noise=0.1))
     r1, r2 = RateMap(noisy).run(a, rng=np.random.default_rng(4)), RateMap(noisy).run(a, rng=np.random.default_rng(4))

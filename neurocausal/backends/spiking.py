@@ -8,8 +8,10 @@ Performance rules (DESIGN "Measured pitfalls"): one explicit `brian2.Network` pe
 built once and reused across trials; explicit namespace; no ``from brian2 import *``;
 weights written in place (``syn.w_[:] = ...``) only when ``m.weights`` changed; state reset
 in place instead of store/restore (restore would revert the weights); spike counts kept in a
-neuron variable (no monitor that grows); ``gc.freeze()`` after building, because every
-``Network.run`` calls ``gc.collect()``.
+neuron variable (no monitor that grows); brian2's per-run full ``gc.collect()`` replaced by
+a youngest-generation collection during our runs (no process-wide ``gc.freeze``, which would
+keep every later garbage cycle alive); code objects kept from the first run (see
+``reuse_code``).
 """
 from __future__ import annotations
 
@@ -210,10 +212,6 @@ class SpikingMap:
         self.net = b2.Network(self.inp, self.out, self.inh, self.syn, self.ei, self.ie, name=f"net_{uid}")
         self._w_written = None
         self._write_weights()
-        # Network.run() calls gc.collect() every run: freeze what exists now so the
-        # collection only walks objects created since.
-        gc.collect()
-        gc.freeze()
 
     def _write_weights(self) -> None:
         W = self.map.weights
