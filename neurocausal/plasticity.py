@@ -33,7 +33,7 @@ import numpy as np
 
 from .errors import ParameterError, check_positive
 
-__all__ = ["ThreeFactorRule", "RewardModulatedSTDP"]
+__all__ = ["ThreeFactorRule", "OutstarRule", "RewardModulatedSTDP"]
 
 
 def _vector(name: str, value, n: int | None = None) -> np.ndarray:
@@ -140,6 +140,61 @@ class ThreeFactorRule:
         dW = new - W
         if in_place:
             W[...] = new
+        return dW
+
+
+@dataclass(frozen=True)
+class OutstarRule:
+    """Three-factor outstar rule (Grossberg): each active input learns the post *pattern*.
+
+    .. math:: \Delta W_{ji} = \min(1, \eta D a_i)\,(p_j - W_{ji})
+
+    for dopamine :math:`D > 0`; with :math:`D < 0` the weights move away from the pattern,
+    :math:`\Delta W_{ji} = \eta D a_i\, p_j\, W_{ji}` (depression of the co-active pairs
+    only, proportional to the weight). Weights stay in ``[0, w_max]`` (with patterns in
+    [0, 1]; results are clipped). An input neuron's outgoing weights converge to the
+    dopamine-weighted mean of the patterns seen with it: a mixture of bumps, so two arm
+    solutions stay two bumps for the WTA-local readout instead of being averaged into one
+    value (thesis §4.2.3, §4.3.3).
+
+    Parameters
+    ----------
+    learning_rate : float > 0
+        eta, per unit dopamine and unit pre activity.
+    w_max : float > 0
+    """
+
+    learning_rate: float = 0.1
+    w_max: float = 1.0
+
+    def __post_init__(self):
+        check_positive("OutstarRule.learning_rate", self.learning_rate)
+        check_positive("OutstarRule.w_max", self.w_max)
+
+    def update(self, W: np.ndarray, pre, post, dopamine: float, *, in_place: bool = True) -> np.ndarray:
+        """Apply one update; return the change applied, shape (n_post, n_pre).
+
+        ``post`` is the teaching pattern (e.g. the code of the actual joint angles).
+        """
+        if not isinstance(W, np.ndarray) or W.ndim != 2 or not np.issubdtype(W.dtype, np.floating):
+            raise ParameterError("OutstarRule.W", type(W).__name__, "a 2-D float numpy array")
+        pre = _vector("OutstarRule.pre", pre, W.shape[1])
+        post = _vector("OutstarRule.post", post, W.shape[0])
+        d = _scalar("OutstarRule.dopamine", dopamine)
+        if d == 0.0:
+            return np.zeros_like(W)
+        gate = self.learning_rate * d * pre  # per input neuron
+        cols = np.flatnonzero(gate != 0.0)  # only active inputs' weights move (cheap on bumps)
+        sub = W[:, cols]
+        if d > 0:
+            new = sub + np.minimum(gate[cols], 1.0) * (post[:, None] - sub)
+        else:
+            new = sub + gate[cols] * post[:, None] * sub
+        new = np.clip(new, 0.0, self.w_max)
+        dW = np.zeros_like(W)
+        dW[:, cols] = new - sub
+        if in_place:
+            W[:, cols] = new
         return dW
 
 

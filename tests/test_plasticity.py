@@ -205,3 +205,39 @@ def test_distal_reward_the_paired_synapse_is_the_one_that_grows():
     # <= 0.2 over seeds 0-3), and the others did not grow on average.
     assert D[3, 7] > 0.3 and D[3, 7] > 2 * others.max()
     assert others.mean() < 0.02
+
+
+# -- outstar form -----------------------------------------------------------------------------
+def test_outstar_no_dopamine_no_change_sign_and_bounds():
+    from neurocausal.plasticity import OutstarRule
+
+    rng = np.random.default_rng(3)
+    pre, post = _pre_post(rng)
+    W = np.full((4, 6), 0.5)
+    assert not OutstarRule(0.5).update(W, pre, post, 0.0).any() and np.all(W == 0.5)
+    up = OutstarRule(0.5).update(W.copy(), pre, np.ones(4), +1.0)
+    down = OutstarRule(0.5).update(W.copy(), pre, np.ones(4), -1.0)
+    assert np.all(up > 0) and np.all(down < 0)
+    for _ in range(300):
+        OutstarRule(3.0).update(W, *_pre_post(rng), dopamine=rng.normal(0.5, 3.0))
+        assert W.min() >= 0 and W.max() <= 1.0
+
+
+def test_outstar_learns_the_dopamine_weighted_mean_pattern_and_keeps_two_modes():
+    # One input neuron seen with two joint-space patterns (elbow up / down) at rates 3:2:
+    # its weights converge (atol 0.15: three std, 0.05, of a rate-0.02 running mean of a
+    # 0.6/0.4 Bernoulli mixture) to the
+    # mixture 0.6 p_up + 0.4 p_down, and WTA-local on the result picks the stronger solution.
+    from neurocausal.plasticity import OutstarRule
+    from neurocausal.population import GridCode
+
+    grid = GridCode((21, 21))
+    up, down = grid.encode([0.5, 0.5]), grid.encode([-0.5, -0.5])
+    rule, W = OutstarRule(0.02), np.zeros((grid.n, 1))
+    rng = np.random.default_rng(0)
+    for k in range(2000):
+        rule.update(W, [1.0], up if rng.random() < 0.6 else down, dopamine=1.0)
+    np.testing.assert_allclose(W[:, 0], 0.6 * up + 0.4 * down, atol=0.15)
+    np.testing.assert_allclose(grid.decode(W[:, 0]), [0.5, 0.5], atol=1e-6)
+    avg = grid.decode(W[:, 0], method="mean")  # the population average is neither solution
+    assert min(np.linalg.norm(avg - [0.5, 0.5]), np.linalg.norm(avg + [0.5, 0.5])) > 0.4
