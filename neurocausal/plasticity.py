@@ -171,11 +171,19 @@ class OutstarRule:
         check_positive("OutstarRule.learning_rate", self.learning_rate)
         check_positive("OutstarRule.w_max", self.w_max)
 
-    def update(self, W: np.ndarray, pre, post, dopamine: float, *, in_place: bool = True) -> np.ndarray:
-        """Apply one update; return the change applied, shape (n_post, n_pre).
+    def update(self, W: np.ndarray, pre, post, dopamine: float) -> float:
+        """Apply one update to ``W`` in place; return the size of the change, sum |dW|.
 
         ``post`` is the teaching pattern (e.g. the code of the actual joint angles).
+        (`delta` returns the change itself without applying it.)
         """
+        return float(np.abs(self._apply(W, pre, post, dopamine, in_place=True)).sum())
+
+    def delta(self, W: np.ndarray, pre, post, dopamine: float) -> np.ndarray:
+        """The change one update would make, shape (n_post, n_pre); ``W`` is not modified."""
+        return self._apply(W, pre, post, dopamine, in_place=False)
+
+    def _apply(self, W, pre, post, dopamine, in_place):
         if not isinstance(W, np.ndarray) or W.ndim != 2 or not np.issubdtype(W.dtype, np.floating):
             raise ParameterError("OutstarRule.W", type(W).__name__, "a 2-D float numpy array")
         pre = _vector("OutstarRule.pre", pre, W.shape[1])

@@ -214,10 +214,11 @@ def test_outstar_no_dopamine_no_change_sign_and_bounds():
     rng = np.random.default_rng(3)
     pre, post = _pre_post(rng)
     W = np.full((4, 6), 0.5)
-    assert not OutstarRule(0.5).update(W, pre, post, 0.0).any() and np.all(W == 0.5)
-    up = OutstarRule(0.5).update(W.copy(), pre, np.ones(4), +1.0)
-    down = OutstarRule(0.5).update(W.copy(), pre, np.ones(4), -1.0)
-    assert np.all(up > 0) and np.all(down < 0)
+    assert OutstarRule(0.5).update(W, pre, post, 0.0) == 0.0 and np.all(W == 0.5)
+    up = OutstarRule(0.5).delta(W, pre, np.ones(4), +1.0)
+    down = OutstarRule(0.5).delta(W, pre, np.ones(4), -1.0)
+    assert np.all(up > 0) and np.all(down < 0) and np.all(W == 0.5)
+    assert OutstarRule(0.5).update(W, pre, np.ones(4), +1.0) == pytest.approx(np.abs(up).sum())
     for _ in range(300):
         OutstarRule(3.0).update(W, *_pre_post(rng), dopamine=rng.normal(0.5, 3.0))
         assert W.min() >= 0 and W.max() <= 1.0
