@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError, check_positive
+from .errors import ParameterError, check_positive, check_range
 
 __all__ = ["ThreeFactorRule", "OutstarRule", "RewardModulatedSTDP"]
 
@@ -145,7 +145,7 @@ class ThreeFactorRule:
 
 @dataclass(frozen=True)
 class OutstarRule:
-    """Three-factor outstar rule (Grossberg): each active input learns the post *pattern*.
+    r"""Three-factor outstar rule (Grossberg): each active input learns the post *pattern*.
 
     .. math:: \Delta W_{ji} = \min(1, \eta D a_i)\,(p_j - W_{ji})
 
@@ -166,10 +166,12 @@ class OutstarRule:
 
     learning_rate: float = 0.1
     w_max: float = 1.0
+    pre_threshold: float = 1e-2
 
     def __post_init__(self):
         check_positive("OutstarRule.learning_rate", self.learning_rate)
         check_positive("OutstarRule.w_max", self.w_max)
+        check_range("OutstarRule.pre_threshold", self.pre_threshold, 0.0, 1.0)
 
     def update(self, W: np.ndarray, pre, post, dopamine: float) -> float:
         """Apply one update to ``W`` in place; return the size of the change, sum |dW|.
@@ -177,33 +179,40 @@ class OutstarRule:
         ``post`` is the teaching pattern (e.g. the code of the actual joint angles).
         (`delta` returns the change itself without applying it.)
         """
-        return float(np.abs(self._apply(W, pre, post, dopamine, in_place=True)).sum())
+        cols, new, sub = self._columns(W, pre, post, dopamine)
+        if cols.size == 0:
+            return 0.0
+        W[:, cols] = new
+        return float(np.abs(new - sub).sum())
 
     def delta(self, W: np.ndarray, pre, post, dopamine: float) -> np.ndarray:
         """The change one update would make, shape (n_post, n_pre); ``W`` is not modified."""
-        return self._apply(W, pre, post, dopamine, in_place=False)
+        cols, new, sub = self._columns(W, pre, post, dopamine)
+        dW = np.zeros_like(W)
+        if cols.size:
+            dW[:, cols] = new - sub
+        return dW
 
-    def _apply(self, W, pre, post, dopamine, in_place):
+    def _columns(self, W, pre, post, dopamine):
+        """(columns that move, their new values, their old values)."""
         if not isinstance(W, np.ndarray) or W.ndim != 2 or not np.issubdtype(W.dtype, np.floating):
             raise ParameterError("OutstarRule.W", type(W).__name__, "a 2-D float numpy array")
         pre = _vector("OutstarRule.pre", pre, W.shape[1])
         post = _vector("OutstarRule.post", post, W.shape[0])
         d = _scalar("OutstarRule.dopamine", dopamine)
-        if d == 0.0:
-            return np.zeros_like(W)
-        gate = self.learning_rate * d * pre  # per input neuron
-        cols = np.flatnonzero(gate != 0.0)  # only active inputs' weights move (cheap on bumps)
+        # Only inputs above pre_threshold learn: a population bump has long Gaussian tails,
+        # and updating every column would cost the whole matrix per experience.
+        cols = np.flatnonzero(pre > self.pre_threshold) if d != 0.0 else np.zeros(0, dtype=int)
+        if cols.size == 0:
+            return cols, None, None
+        gate = self.learning_rate * d * pre[cols]
         sub = W[:, cols]
         if d > 0:
-            new = sub + np.minimum(gate[cols], 1.0) * (post[:, None] - sub)
+            new = sub + np.minimum(gate, 1.0) * (post[:, None] - sub)
         else:
-            new = sub + gate[cols] * post[:, None] * sub
-        new = np.clip(new, 0.0, self.w_max)
-        dW = np.zeros_like(W)
-        dW[:, cols] = new - sub
-        if in_place:
-            W[:, cols] = new
-        return dW
+            new = sub + gate * post[:, None] * sub
+        np.clip(new, 0.0, self.w_max, out=new)
+        return cols, new, sub
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,126 @@
+"""The whole wiring: areas, projections, and the realisation that runs them
+(thesis fig 4.1; brain areas from §2.2.1, figs 2.8-2.9).
+
+Stage 1 (reach-to-touch, §4.2): V1 -> F2/F4 -> F1 -> spinal PID, with VTA dopamine gating
+the plasticity of V1 -> F2/F4. Later stages add F5 (perturbation and causative maps), AIP,
+dlPFC and the recognition pathway to the same description.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from neurocausal.errors import ParameterError
+from neurocausal.seeding import SeedTree
+
+from .dopamine import VTA, VTAParams
+from .motor import MotorCortex, MotorParams
+from .premotor import ReachMap, ReachMapParams
+from .retina import Retina, RetinaParams
+
+BACKENDS = ("spiking", "rate")
+
+
+@dataclass(frozen=True)
+class Projection:
+    """An edge of the wiring diagram: ``source -> target``; ``plastic`` if it learns;
+    ``kind`` is "excitatory", "modulatory" (dopamine) or "efference"."""
+
+    source: str
+    target: str
+    plastic: bool = False
+    kind: str = "excitatory"
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class BrainConfig:
+    """Parameters of every area, and the realisation (thesis ch. 4)."""
+
+    retina: RetinaParams = field(default_factory=RetinaParams)
+    reach: ReachMapParams = field(default_factory=ReachMapParams)
+    motor: MotorParams = field(default_factory=MotorParams)
+    vta: VTAParams = field(default_factory=VTAParams)
+    backend: str = "spiking"
+    codegen: str = "cython"
+
+    def __post_init__(self):
+        if self.backend not in BACKENDS:
+            raise ParameterError("BrainConfig.backend", self.backend, f"one of {BACKENDS}")
+        if self.codegen not in ("cython", "numpy"):
+            raise ParameterError("BrainConfig.codegen", self.codegen, "'cython' or 'numpy'")
+
+
+class Brain:
+    """The areas of the model and the realisation of its population maps.
+
+    Parameters
+    ----------
+    joint_limits : array_like (2, 2)
+        The arm's joint limits, rad (the span of the joint-space codes).
+    config : BrainConfig
+    seeds : SeedTree
+        Seeds of the spiking realisation (one stream per map).
+
+    Attributes
+    ----------
+    v1, f2f4, f1, vta : the areas
+    realisation : dict
+        Area name -> `RateMap` or `SpikingMap` running that area's population map. Both read
+        the same weight arrays, so switching realisation keeps what was learned.
+    """
+
+    def __init__(self, joint_limits, config: BrainConfig | None = None, seeds: SeedTree | None = None):
+        self.config = c = config or BrainConfig()
+        self.seeds = seeds or SeedTree(0)
+        self.joint_limits = np.asarray(joint_limits, dtype=float)
+        self.v1 = Retina(c.retina)
+        self.f2f4 = ReachMap(self.v1.code, self.joint_limits, c.reach)
+        self.f1 = MotorCortex(c.motor)
+        self.vta = VTA(self.v1.code.n, c.vta)
+        self.realisation = {}
+        self._rate = {}
+        self.set_backend(c.backend)
+
+    @property
+    def areas(self) -> dict:
+        return {"V1": self.v1, "F2/F4": self.f2f4, "F1": self.f1, "VTA": self.vta}
+
+    @staticmethod
+    def projections() -> list:
+        """The wiring diagram (thesis fig 4.1a)."""
+        return [
+            Projection("retina", "V1", note="visual routine: attended centroid"),
+            Projection("V1", "F2/F4", plastic=True, note="reach map, three-factor outstar"),
+            Projection("F2/F4", "F1", note="goal motor state (WTA-local readout)"),
+            Projection("F1", "spinal PID", note="setpoint"),
+            Projection("proprioception", "F2/F4", kind="efference", note="teaching pattern at touch"),
+            Projection("touch", "VTA", note="touch score = reward"),
+            Projection("V1", "VTA", plastic=True, note="critic: expected reward per context"),
+            Projection("VTA", "F2/F4", kind="modulatory", note="dopamine gates plasticity"),
+        ]
+
+    def set_backend(self, backend: str, codegen: str | None = None) -> None:
+        """Choose the realisation; weights are shared, so learning carries over."""
+        if backend not in BACKENDS:
+            raise ParameterError("backend", backend, f"one of {BACKENDS}")
+        from neurocausal.backends.rate import RateMap
+
+        self.backend = backend
+        codegen = codegen or self.config.codegen
+        self._rate = {"F2/F4": RateMap(self.f2f4.map)}
+        if backend == "rate":
+            self.realisation = dict(self._rate)
+        else:
+            from neurocausal.backends.spiking import SpikingMap  # brian2 only when asked for
+
+            self.realisation = {"F2/F4": SpikingMap(self.f2f4.map, seed=self.seeds.int_seed("F2F4"), codegen=codegen)}
+
+    def rate_twin(self, area: str):
+        """The rate realisation of an area's map (fast evaluation of learning curves)."""
+        return self._rate[area]
+
+    def info(self) -> dict:
+        """What realisation made a result (recorded with every result)."""
+        return {name: r.info() for name, r in self.realisation.items()}

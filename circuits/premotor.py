@@ -1,0 +1,135 @@
+"""Premotor cortex: the F2/F4 reach map (thesis §4.2) — and, in later stages, the F5
+perturbation and causative maps (§4.3, §5.1.3).
+
+F2/F4 maps the retinal location of the attended object (V1 activity) onto a goal motor state
+(shoulder, elbow), population coded over joint space. The readout is winner-take-all with
+local refinement (thesis fig 4.9), so where the map has learned both arm solutions for one
+location (elbow up and elbow down) it returns one of them, never their average.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from neurocausal.errors import ParameterError, check_int, check_positive, check_range
+from neurocausal.plasticity import OutstarRule
+from neurocausal.population import GridCode
+from neurocausal.projection import PopulationMap, WTAParams
+
+
+@dataclass(frozen=True)
+class ReachMapParams:
+    """F2/F4 parameters (thesis §4.2.2-4.2.3).
+
+    shape : (int, int)
+        Neurons along the shoulder and elbow axes; the grid spans the joint limits.
+    sigma_spacings : float
+        Tuning width of a joint-space neuron, in grid spacings.
+    learning_rate : float
+        eta of the outstar three-factor rule, per unit dopamine.
+    wta_threshold : float
+        Lateral inhibition: fraction of the peak drive removed (`WTAParams.threshold`).
+    radius : int
+        Neighbourhood (in neurons) of the winner used by the local readout.
+    """
+
+    shape: tuple = (40, 40)
+    sigma_spacings: float = 1.0
+    learning_rate: float = 0.5
+    wta_threshold: float = 0.5
+    radius: int = 2
+
+    def __post_init__(self):
+        if len(tuple(self.shape)) != 2:
+            raise ParameterError("ReachMapParams.shape", self.shape, "a pair of integers")
+        for d, s in enumerate(self.shape):
+            check_int(f"ReachMapParams.shape[{d}]", s, low=3)
+        check_positive("ReachMapParams.sigma_spacings", self.sigma_spacings)
+        check_range("ReachMapParams.learning_rate", self.learning_rate, 1e-6, 1.0)
+        check_range("ReachMapParams.wta_threshold", self.wta_threshold, 0.0, 0.99)
+        check_int("ReachMapParams.radius", self.radius, low=1)
+
+
+@dataclass
+class ReachProposal:
+    """What F2/F4 proposes for one percept.
+
+    goal : (2,) goal motor state, rad (NaN when the map is silent: nothing learned here yet)
+    activity : (n,) output activity (rates, or spike counts in the spiking realisation)
+    drive : float, the peak raw drive ``max_j (W a)_j`` (how much the map knows here)
+    """
+
+    goal: np.ndarray
+    activity: np.ndarray
+    drive: float
+
+
+class ReachMap:
+    """F2/F4: retina -> goal motor state (thesis §4.2, fig 4.2 recast as a population map).
+
+    Parameters
+    ----------
+    retina_code : GridCode
+        V1's code (the pre population).
+    joint_limits : array_like (2, 2)
+        Rows (shoulder, elbow), columns (low, high), rad: the span of the output grid.
+    params : ReachMapParams
+
+    Notes
+    -----
+    Learning (thesis §4.2.3): after a touch, the V1 activity ``a`` is associated with the
+    pattern ``p = code.encode(q_touch)`` of the arm's *actual* joint angles at the touch,
+    through the three-factor outstar rule (`OutstarRule`),
+
+    .. math:: \\Delta W_{ji} = \\eta\\, D\\, a_i\\,(p_j - W_{ji}),
+
+    where the dopamine ``D`` (VTA) carries the touch score's prediction error. Each V1
+    neuron's outgoing weights track the dopamine-weighted mean of the joint-space *patterns*
+    seen with it: a mixture of bumps, so two arm solutions stay two bumps for the WTA.
+    """
+
+    area = "F2/F4"
+    probeable = ("activity", "goal", "drive")
+
+    def __init__(self, retina_code: GridCode, joint_limits, params: ReachMapParams | None = None):
+        self.params = p = params or ReachMapParams()
+        lim = np.asarray(joint_limits, dtype=float)
+        if lim.shape != (2, 2) or not np.all(np.isfinite(lim)) or np.any(lim[:, 0] >= lim[:, 1]):
+            raise ParameterError("ReachMap.joint_limits", joint_limits, "a (2, 2) array of (low, high) rows")
+        spacing = (lim[:, 1] - lim[:, 0]) / (np.array(p.shape) - 1)
+        self.code = GridCode(p.shape, lim[:, 0], lim[:, 1], sigma=p.sigma_spacings * spacing)
+        self.map = PopulationMap(retina_code, self.code, wta=WTAParams(threshold=p.wta_threshold), name="F2F4")
+        self.rule = OutstarRule(learning_rate=p.learning_rate)
+
+    @property
+    def weights(self) -> np.ndarray:
+        return self.map.weights
+
+    def propose(self, v1_activity, realisation, rng=None) -> ReachProposal:
+        """Run the map (either realisation) on V1 activity and read out the goal."""
+        _, drive = self.map.drive(v1_activity)
+        if drive <= 0.0:
+            return ReachProposal(np.full(2, np.nan), np.zeros(self.code.n), 0.0)
+        if realisation.realisation == "rate":
+            act = realisation.run(v1_activity, rng=rng)
+        else:
+            act = realisation.run(v1_activity)
+        goal = self.code.decode(act, method="wta_local", radius=self.params.radius)
+        return ReachProposal(np.asarray(goal, dtype=float), act, float(drive))
+
+    def target_pattern(self, q) -> np.ndarray:
+        """Proprioceptive teaching pattern: the code of joint angles ``q`` (clipped to the grid)."""
+        q = np.clip(np.asarray(q, dtype=float), self.code.low, self.code.high)
+        return self.code.encode(q)
+
+    def learn(self, v1_activity, q, dopamine: float) -> float:
+        """Associate V1 activity with joint angles ``q`` at dopamine ``dopamine``.
+
+        Returns the size of the change (sum of |dW|).
+        """
+        return self.learn_pattern(v1_activity, self.target_pattern(q), dopamine)
+
+    def learn_pattern(self, v1_activity, pattern, dopamine: float) -> float:
+        """Associate V1 activity with a joint-space activity pattern (replay stores patterns)."""
+        return self.rule.update(self.map.weights, v1_activity, pattern, dopamine)

@@ -1,0 +1,223 @@
+"""The agent: a brain, its exploration, its memory of experiences, and the attempts it makes
+(thesis §4.1.1, §4.2.3).
+
+Stage 1, reach-to-touch: motor babbling around what the reach map proposes; on a touch, the
+retinal location is associated with the arm's *actual* joint angles at the touch, at a rate
+set by the touch score's dopamine; between attempts a sliding window of the last experiences
+is replayed (thesis §4.1.1). The brain is built from `neurocausal.circuits` (imported when an
+agent is made, so that ``import neurocausal`` stays light).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .episode import Episode
+from .errors import ParameterError, check_int, check_positive, check_range
+from .loop import MoveParams, move_until_touch, uniform_goal
+from .replay import Experience, ReplayBuffer
+from .seeding import SeedTree
+
+ANNEALING = ("confidence", "global")
+
+
+@dataclass(frozen=True)
+class ExplorationParams:
+    """Exploratory noise on the proposed goal (thesis §4.1.1: "the amount of noise is reduced
+    during training").
+
+    sigma_max, sigma_min : rad, the noise std at no and at full confidence.
+    annealing : "confidence" (default): the noise shrinks where the reach map is confident
+        (its drive per unit V1 input), so regions it has not learned keep being explored —
+        the thesis's global schedule left hard regions unexplored (§4.2.4). "global": the
+        thesis's schedule, sigma falling with the number of touch events (``anneal_touches``).
+    """
+
+    sigma_max: float = 0.5
+    sigma_min: float = 0.02
+    annealing: str = "confidence"
+    anneal_touches: float = 60.0
+    confidence_power: float = 2.0
+
+    def __post_init__(self):
+        check_positive("ExplorationParams.sigma_max", self.sigma_max)
+        check_range("ExplorationParams.sigma_min", self.sigma_min, 0.0, self.sigma_max)
+        if self.annealing not in ANNEALING:
+            raise ParameterError("ExplorationParams.annealing", self.annealing, f"one of {ANNEALING}")
+        check_positive("ExplorationParams.anneal_touches", self.anneal_touches)
+        check_positive("ExplorationParams.confidence_power", self.confidence_power)
+
+    def sigma(self, confidence: float, n_touches: int) -> float:
+        if self.annealing == "global":
+            u = float(np.exp(-n_touches / self.anneal_touches))
+        else:
+            u = (1.0 - float(np.clip(confidence, 0.0, 1.0))) ** self.confidence_power
+        return self.sigma_min + (self.sigma_max - self.sigma_min) * u
+
+
+@dataclass(frozen=True)
+class TouchTraining:
+    """How stage 1 learns (thesis §4.1.1, §4.2.3).
+
+    replay : bool
+        Replay the sliding window of the last ``window`` experiences between attempts (the
+        thesis's scheme, default) or learn online from each touch only.
+    window : int
+    min_score : float
+        Touches scoring at or below this are not experiences (the outer side of a finger).
+    """
+
+    replay: bool = True
+    window: int = 50
+    min_score: float = 0.0
+    move: MoveParams = field(default_factory=MoveParams)
+
+    def __post_init__(self):
+        check_int("TouchTraining.window", self.window, low=1)
+        check_range("TouchTraining.min_score", self.min_score, 0.0, 1.0)
+
+
+class Agent:
+    """A brain plus how it explores and learns.
+
+    Parameters
+    ----------
+    joint_limits : (2, 2) rad
+    seed : int
+        Root of the seed tree (brain realisation, exploration).
+    backend : "spiking" | "rate"
+    codegen : "cython" | "numpy"
+    brain_config : BrainConfig, optional
+    exploration : ExplorationParams
+    training : TouchTraining
+    """
+
+    def __init__(self, joint_limits, seed: int = 0, backend: str = "spiking", codegen: str = "cython",
+                 brain_config=None, exploration: ExplorationParams | None = None,
+                 training: TouchTraining | None = None):
+        from neurocausal.circuits.brain import Brain, BrainConfig
+
+        self.seeds = SeedTree(seed)
+        cfg = brain_config or BrainConfig()
+        if brain_config is None or backend != cfg.backend or codegen != cfg.codegen:
+            from dataclasses import replace
+
+            cfg = replace(cfg, backend=backend, codegen=codegen)
+        self.brain = Brain(joint_limits, cfg, self.seeds.child("brain"))
+        self.exploration = exploration or ExplorationParams()
+        self.training = training or TouchTraining()
+        self.rng = self.seeds.rng("exploration")
+        self.memory = ReplayBuffer(self.training.window)
+        self.touch_events = 0
+        self.attempts = 0
+
+    # -- perception and planning -------------------------------------------------------------
+    def perceive(self, world, target: str) -> tuple[np.ndarray, np.ndarray, dict]:
+        p = world.percept(target)
+        feats = {"centroid": np.asarray(p.centroid).tolist(), "area": p.area,
+                 "elongation": p.elongation, "orientation": p.orientation}
+        return np.asarray(p.centroid, dtype=float), self.brain.v1.encode(p.centroid), feats
+
+    def confidence(self, v1) -> float:
+        """How much F2/F4 knows here: its peak drive per unit of V1 input, in [0, 1]
+        (outstar weights are at most 1)."""
+        _, drive = self.brain.f2f4.map.drive(v1)
+        s = float(np.sum(v1))
+        return float(np.clip(drive / s, 0.0, 1.0)) if s > 0 else 0.0
+
+    def plan_reach(self, v1, realisation=None):
+        real = realisation or self.brain.realisation["F2/F4"]
+        return self.brain.f2f4.propose(v1, real, rng=self.rng)
+
+    # -- one attempt ------------------------------------------------------------------------
+    def attempt_touch(self, world, target: str, *, learn: bool = True, explore: bool = True,
+                      stage: str = "touch") -> Episode:
+        """One reach-to-touch attempt on a freshly reset world (thesis §4.2.3)."""
+        t_plan = -self.brain.realisation["F2/F4"].window if self.brain.backend == "spiking" else 0.0
+        obj = world.objects[target]
+        ep = Episode(stage, self.attempts, target, obj.kind, tuple(world.placements[target]), plan="touch",
+                     backend=self.brain.backend)
+        centroid, v1, feats = self.perceive(world, target)
+        ep.percept = feats
+        ep.add_phase("perceive", "V1", t_plan, t_plan, centroid=feats["centroid"])
+        prop = self.plan_reach(v1)
+        conf = self.confidence(v1)
+        ep.goal = prop.goal
+        ep.add_phase("plan_reach", "F2/F4", t_plan, 0.0, goal=np.nan_to_num(prop.goal).tolist(),
+                     confidence=conf, silent=bool(np.isnan(prop.goal).any()))
+        if np.isnan(prop.goal).any():
+            # Nothing learned for this location: babble (explore) or stay put (test).
+            goal = uniform_goal(self.brain.joint_limits, self.rng) if explore else world.joint_angles()
+            noise = np.zeros(2)
+        else:
+            sigma = self.exploration.sigma(conf, self.touch_events) if explore else 0.0
+            noise = sigma * self.rng.standard_normal(2)
+            goal = prop.goal + noise
+        ep.exploration = noise
+        setpoint = self.brain.f1.start(goal)
+        ep.executed_goal = setpoint
+        mv = move_until_touch(world, setpoint, target, self.training.move)
+        t_end = float(mv.trajectory["t"][-1]) if len(mv.trajectory["t"]) else 0.0
+        ep.add_phase("move", "F1", 0.0, t_end, setpoint=setpoint.tolist())
+        ep.trajectory = mv.trajectory
+        ep.events = [e.__dict__ if hasattr(e, "__dict__") else dict(e) for e in mv.new_events]
+        ep.q_final = world.joint_angles()
+        ep.success = mv.touched
+        ep.outcome = "TOUCH" if mv.touched else "NONE"
+        ep.miss_distance = 0.0 if mv.touched else hand_distance(world, target)
+        if mv.touched:
+            ep.add_phase("touch", "hand", mv.touch_time, mv.touch_time, score=mv.touch_score, part=mv.touch_part)
+        ep.reward = mv.touch_score if mv.touched else 0.0
+        self.attempts += 1
+        if learn:
+            self._learn_touch(world, ep, v1, centroid, mv, t_end)
+        return ep
+
+    def _learn_touch(self, world, ep: Episode, v1, centroid, mv, t_end: float) -> None:
+        brain, tr = self.brain, self.training
+        if mv.touched and mv.touch_score > tr.min_score:
+            self.touch_events += 1
+            # Associate what the eye sees *at the touch*: a sweeping arm may have pushed the
+            # object since the plan was made, and the posture belongs to where it is now.
+            centroid, v1, _ = self.perceive(world, ep.object_name)
+            da, expected = brain.vta.respond(mv.touch_score, v1)
+            ep.dopamine, ep.expectation = da, expected
+            ep.add_phase("dopamine", "VTA", mv.touch_time, mv.touch_time, dopamine=da, expectation=expected)
+            if da > 0 or brain.vta.params.mode == "signed":
+                brain.f2f4.learn(v1, mv.q_touch, da)
+                ep.learned = da != 0
+            # pre = V1 context, post = the proprioceptive teaching pattern of the touch posture
+            self.memory.add(Experience(v1, brain.f2f4.target_pattern(mv.q_touch), mv.touch_score,
+                                       info={"q": mv.q_touch.copy(), "centroid": centroid}))
+            ep.add_phase("learn", "F2/F4", t_end, t_end, dopamine=da)
+            if tr.replay:
+                # New data: one epoch over the window before the next attempt (§4.2.3).
+                self.replay()
+        elif brain.vta.params.mode == "signed":
+            # A predicted touch that failed: a dip, weakening the association with the goal tried.
+            da, expected = brain.vta.respond(0.0, v1)
+            ep.dopamine, ep.expectation = da, expected
+            ep.add_phase("dopamine", "VTA", t_end, t_end, dopamine=da, expectation=expected)
+            if da < 0 and ep.executed_goal is not None:
+                brain.f2f4.learn(v1, ep.executed_goal, da)
+                ep.learned = True
+
+    def replay(self) -> None:
+        """One epoch over the sliding window (thesis §4.1.1), each experience's dopamine
+        recomputed against the current expectation: data below expectation stops being
+        learned (the blocking of §4.1.2)."""
+        vta, f2f4 = self.brain.vta, self.brain.f2f4
+        for exp in self.memory:
+            da = vta.error(exp.score, exp.pre)
+            if da > 0:
+                f2f4.learn_pattern(exp.pre, exp.post, da)
+
+
+def hand_distance(world, target: str) -> float:
+    """Distance from the hand to the target's surface, m (the world's own measure if it has
+    one, else palm centre to the object's reference point)."""
+    if hasattr(world, "hand_distance"):
+        return float(world.hand_distance(target))
+    h = np.asarray(world.hand_pose())[:2]
+    return float(np.linalg.norm(h - np.asarray(world.objects[target].position())))

@@ -1,0 +1,301 @@
+"""Stage 1: learning to reach and touch by motor babbling (thesis §4.2, table 4.1, figs 4.4-4.6).
+
+The agent sees a tube at a random place, its reach map (V1 -> F2/F4) proposes a goal motor
+state, exploratory noise is added, and the spinal PID drives the arm until a touch or a
+timeout. On a touch the retinal location is associated with the arm's actual joint angles at
+the touch, at a rate set by the touch score's dopamine (VTA). This script reproduces, side by
+side with the thesis:
+
+- table 4.1: after 200 touch events, 30 test trials at new random placements: success rate,
+  and the distance from the target in unsuccessful trials (thesis: 80 %; 3.55 cm +- 1.3);
+- fig 4.4: error on a held-out test set gathered from a prior run, against touch events;
+- fig 4.5: error on the training data, against touch events;
+- fig 4.6: success over a uniform grid of placements spanning the whole workspace.
+
+    python studies/reach_to_touch.py                      # 5 seeds, spiking, full run
+    python studies/reach_to_touch.py --quick --backend rate --seeds 2 --out /tmp/q
+
+Errors are in hand space: the distance between the palm positions of the predicted and the
+recorded postures (cm). A joint-space error would count a correct prediction on the other
+arm solution as wrong. Learning curves are evaluated with the rate twin of the map (it reads
+the same weights); the test trials and the grid run on the chosen realisation.
+"""
+from __future__ import annotations
+
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import _common  # noqa: E402
+
+from neurocausal.agent import Agent  # noqa: E402
+from neurocausal.seeding import SeedTree  # noqa: E402
+from neurocausal.stats import mean_ci, pooled_rate  # noqa: E402
+
+NAME = "reach_to_touch"
+THESIS = {
+    "test_success_rate": 0.80,
+    "test_trials": 30,
+    "miss_distance_cm_mean": 3.55,
+    "miss_distance_cm_std": 1.3,
+    "touch_events": 200,
+    "source": "thesis table 4.1, figs 4.4-4.6 (section 4.2.4)",
+}
+
+
+def _config(quick: bool) -> dict:
+    if quick:
+        return {"touch_events": 40, "test_trials": 10, "grid_spacing_m": 0.06, "heldout": 20,
+                "curve_every": 10, "max_attempts": 600}
+    return {"touch_events": 200, "test_trials": 30, "grid_spacing_m": 0.025, "heldout": 60,
+            "curve_every": 10, "max_attempts": 4000}
+
+
+def make_world():
+    from neurocausal.worlds import World
+
+    return World(objects=("tube",))
+
+
+def heldout_set(world, seeds: SeedTree, n: int) -> list:
+    """Touches from a prior run of the untrained model (thesis §4.2.4): pure motor babbling
+    (uniform goals, no learning), logging (V1 input, posture at the touch)."""
+    from neurocausal.loop import MoveParams, move_until_touch, uniform_goal
+
+    rng = seeds.rng("heldout")
+    out, k = [], 0
+    while len(out) < n and k < 50 * n:
+        world.reset(seed=int(seeds.child("heldout_world").int_seed(str(k))))
+        k += 1
+        c = np.asarray(world.percept("tube").centroid)
+        mv = move_until_touch(world, uniform_goal(world.geometry.limits, rng), "tube", MoveParams())
+        if mv.touched and mv.touch_score > 0:
+            out.append((c, mv.q_touch))
+    return out
+
+
+def hand_error(agent, pairs) -> float:
+    """Median palm-position distance (m) between predicted and recorded postures (rate twin);
+    a silent map (no prediction) counts as its distance from the rest posture."""
+    from neurocausal.worlds.kinematics import forward
+
+    twin = agent.brain.rate_twin("F2/F4")
+    errs = []
+    for c, q in pairs:
+        v1 = agent.brain.v1.encode(c)
+        prop = agent.plan_reach(v1, realisation=twin)
+        qp = prop.goal if not np.isnan(prop.goal).any() else np.asarray(agent_rest(agent))
+        errs.append(float(np.linalg.norm(forward(qp) - forward(q))))
+    return float(np.median(errs)) if errs else float("nan")
+
+
+def agent_rest(agent):
+    from neurocausal.worlds import WorldConfig
+
+    return WorldConfig().q0
+
+
+def grid_placements(world, spacing: float) -> np.ndarray:
+    poly = world.workspace("full")
+    lo, hi = poly.min(axis=0), poly.max(axis=0)
+    xs = np.arange(lo[0], hi[0] + 1e-9, spacing)
+    ys = np.arange(lo[1], hi[1] + 1e-9, spacing)
+    pts = np.array([(x, y) for x in xs for y in ys])
+    return pts[world.in_region(pts, "full")]
+
+
+def evaluate(agent, world, placements, seed_base: int) -> list:
+    """Test trials (no exploration, no learning) at the given placements."""
+    out = []
+    for i, p in enumerate(placements):
+        world.reset(seed=seed_base + i, options={"placements": {"tube": tuple(p)}})
+        ep = agent.attempt_touch(world, "tube", learn=False, explore=False, stage="test")
+        out.append({"x": float(p[0]), "y": float(p[1]), "success": bool(ep.success),
+                    "miss_distance_m": float(ep.miss_distance)})
+    return out
+
+
+def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython",
+        progress: bool = True) -> dict:
+    """Train one agent from scratch and test it (one seed). Returns a JSON-able dict."""
+    cfg = _config(quick)
+    t0 = time.perf_counter()
+    seeds = SeedTree(seed)
+    world = make_world()
+    agent = Agent(world.geometry.limits, seed=seed, backend=backend, codegen=codegen)
+    heldout = heldout_set(world, seeds.child("prior_run"), cfg["heldout"])
+    curve = {"touch_events": [], "test_error_m": [], "train_error_m": [], "attempts": []}
+
+    def record():
+        train_pairs = [(e.info["centroid"], e.info["q"]) for e in agent.memory]
+        curve["touch_events"].append(agent.touch_events)
+        curve["attempts"].append(agent.attempts)
+        curve["test_error_m"].append(hand_error(agent, heldout))
+        curve["train_error_m"].append(hand_error(agent, train_pairs) if train_pairs else float("nan"))
+
+    record()
+    bar = _progress(cfg["touch_events"], f"seed {seed} touches", progress)
+    k = 0
+    while agent.touch_events < cfg["touch_events"] and agent.attempts < cfg["max_attempts"]:
+        world.reset(seed=int(seeds.child("train_world").int_seed(str(k))))
+        k += 1
+        before = agent.touch_events
+        agent.attempt_touch(world, "tube")
+        if agent.touch_events > before:
+            bar.update(agent.touch_events - before)
+            if agent.touch_events % cfg["curve_every"] == 0:
+                record()
+    bar.close()
+    t_train = time.perf_counter() - t0
+
+    rng = seeds.rng("test_placements")
+    test_p = [world.sample_placement(rng, "full", "tube") for _ in range(cfg["test_trials"])]
+    test = evaluate(agent, world, test_p, seed_base=10_000)
+    grid = evaluate(agent, world, grid_placements(world, cfg["grid_spacing_m"]), seed_base=20_000)
+    misses = [t["miss_distance_m"] for t in test if not t["success"]]
+    return {
+        "seed": seed,
+        "backend": backend,
+        "realisation": agent.brain.info(),
+        "touch_events": agent.touch_events,
+        "attempts": agent.attempts,
+        "test": test,
+        "test_successes": sum(t["success"] for t in test),
+        "grid": grid,
+        "grid_successes": sum(t["success"] for t in grid),
+        "miss_distances_cm": [100 * m for m in misses],
+        "curve": curve,
+        "train_s": round(t_train, 2),
+        "elapsed_s": round(time.perf_counter() - t0, 2),
+    }
+
+
+def _progress(total, desc, enabled):
+    try:
+        from tqdm import tqdm
+
+        return tqdm(total=total, desc=desc, disable=not (enabled and sys.stderr.isatty()), leave=False)
+    except ImportError:  # pragma: no cover
+        class _Null:
+            def update(self, n): ...
+            def close(self): ...
+        return _Null()
+
+
+def summarise(per_seed: list) -> dict:
+    test = pooled_rate([r["test_successes"] for r in per_seed], [len(r["test"]) for r in per_seed])
+    grid = pooled_rate([r["grid_successes"] for r in per_seed], [len(r["grid"]) for r in per_seed])
+    misses = [m for r in per_seed for m in r["miss_distances_cm"]]
+    return {
+        "test_success_rate": test["mean"],
+        "test_success": test,
+        "grid_success_rate": grid["mean"],
+        "grid_success": grid,
+        "miss_distance_cm_median": float(np.median(misses)) if misses else 0.0,
+        "miss_distance_cm_mean": float(np.mean(misses)) if misses else 0.0,
+        "miss_distance_cm_std": float(np.std(misses, ddof=1)) if len(misses) > 1 else 0.0,
+        "misses": len(misses),
+        "touch_events": float(np.mean([r["touch_events"] for r in per_seed])),
+        "attempts": float(np.mean([r["attempts"] for r in per_seed])),
+        "attempts_ci": mean_ci([r["attempts"] for r in per_seed]),
+        "final_test_error_cm": mean_ci([100 * r["curve"]["test_error_m"][-1] for r in per_seed]),
+        "train_s_per_seed": mean_ci([r["train_s"] for r in per_seed]),
+    }
+
+
+def plot(result: dict, out_dir) -> list:
+    """Figures 4.4, 4.5 and 4.6; returns the paths written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from neurocausal.io import atomic_savefig
+
+    out = pathlib.Path(out_dir)
+    per_seed = result["per_seed"]
+    paths = []
+    for key, fig_name, title in (("test_error_m", "fig4_4_test_error.png", "Fig 4.4: held-out test error"),
+                                 ("train_error_m", "fig4_5_train_error.png", "Fig 4.5: training error")):
+        fig, ax = plt.subplots(figsize=(5.5, 3.6))
+        for r in per_seed:
+            c = r["curve"]
+            ax.plot(c["touch_events"], 100 * np.asarray(c[key]), lw=1, alpha=0.8, label=f"seed {r['seed']}")
+        ax.set_xlabel("touch events")
+        ax.set_ylabel("median hand-position error (cm)")
+        ax.set_title(f"{title} ({result['config']['backend']})")
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        paths.append(atomic_savefig(fig, out / fig_name, dpi=120))
+        plt.close(fig)
+
+    # Fig 4.6: grid success, the fraction of seeds that touched each grid point.
+    pts = np.array([[g["x"], g["y"]] for g in per_seed[0]["grid"]])
+    frac = np.mean([[g["success"] for g in r["grid"]] for r in per_seed], axis=0)
+    fig, ax = plt.subplots(figsize=(5, 5))
+    from neurocausal.worlds import World
+
+    poly = World(objects=("tube",)).workspace("full")
+    ax.fill(poly[:, 0], poly[:, 1], color="0.92", zorder=0)
+    sc = ax.scatter(pts[:, 0], pts[:, 1], c=frac, s=20 + 60 * frac, cmap="viridis", vmin=0, vmax=1,
+                    edgecolors="k", linewidths=0.3)
+    ax.plot([0], [0], "k+", ms=12)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m, from the shoulder)")
+    ax.set_ylabel("y (m)")
+    gs = result["measured"]["grid_success_rate"]
+    ax.set_title(f"Fig 4.6: touched grid points ({100 * gs:.1f}%)\nfraction of {len(per_seed)} seeds")
+    fig.colorbar(sc, ax=ax, shrink=0.7, label="fraction of seeds touching")
+    fig.tight_layout()
+    paths.append(atomic_savefig(fig, out / "fig4_6_grid_success.png", dpi=120))
+    plt.close(fig)
+    return paths
+
+
+def warmup(backend: str, codegen: str):
+    """Compile the spiking map once in this process, before workers fork."""
+    if backend != "spiking":
+        return
+    world = make_world()
+    agent = Agent(world.geometry.limits, seed=0, backend=backend, codegen=codegen)
+    v1 = agent.brain.v1.encode(np.zeros(2))
+    agent.brain.f2f4.map.weights[:, :] = 0.01
+    agent.brain.realisation["F2/F4"].run(v1)
+
+
+def main(argv=None) -> dict:
+    ap = _common.parser(__doc__)
+    args = ap.parse_args(argv)
+    _common.check_args(args)
+    seeds = list(range(args.seed0, args.seed0 + args.seeds))
+    t0 = time.perf_counter()
+    per_seed = _common.run_seeds(run, seeds, args.jobs, warmup=lambda: warmup(args.backend, args.codegen),
+                                 quick=args.quick, backend=args.backend, codegen=args.codegen)
+    measured = summarise(per_seed)
+    config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
+              "quick": args.quick, "jobs": args.jobs, **_config(args.quick)}
+    elapsed = time.perf_counter() - t0
+    result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
+    path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
+                                per_seed=per_seed, elapsed_s=elapsed)
+    plot(result, args.out)
+    m = measured
+    _common.print_table([
+        ("test success (30 trials)", "80.0% (24/30)", _common.fmt_rate(m["test_success"])),
+        ("grid success", "clusters fail (fig 4.6)", _common.fmt_rate(m["grid_success"])),
+        ("miss distance, cm", "3.55 +- 1.3 (mean, sd)",
+         f"median {m['miss_distance_cm_median']:.2f}, mean {m['miss_distance_cm_mean']:.2f} +- {m['miss_distance_cm_std']:.2f} ({m['misses']} misses)"),
+        ("touch events", "200", f"{m['touch_events']:.0f}"),
+        ("babbling attempts", "not reported", f"{m['attempts']:.0f} [t95 {m['attempts_ci']['ci_low']:.0f}, {m['attempts_ci']['ci_high']:.0f}]"),
+        ("held-out error after training, cm", "SSE ~1.5 (joint units)", f"{m['final_test_error_cm']['mean']:.2f}"),
+    ], f"Reach-to-touch ({args.backend}, {len(seeds)} seeds, {elapsed:.0f} s) -> {path}")
+    return result
+
+
+if __name__ == "__main__":
+    main()

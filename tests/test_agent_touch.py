@@ -1,0 +1,79 @@
+"""End to end, stage 1 (thesis §4.2): babbling learns to reach and touch.
+
+Rate realisation (the spiking one is exercised by the study's quick run and the backend
+tests), a few hundred attempts, against the untrained agent on the same placements.
+"""
+import numpy as np
+import pytest
+
+from neurocausal.agent import Agent, ExplorationParams, TouchTraining
+from neurocausal.worlds import World
+
+
+def _test(agent, world, n=20, seed=7):
+    rng = np.random.default_rng(seed)
+    wins = 0
+    for i in range(n):
+        p = world.sample_placement(rng, "full", "tube")
+        world.reset(seed=100 + i, options={"placements": {"tube": p}})
+        wins += agent.attempt_touch(world, "tube", learn=False, explore=False).success
+    return wins / n
+
+
+@pytest.fixture(scope="module")
+def trained():
+    world = World(objects=("tube",))
+    agent = Agent(world.geometry.limits, seed=3, backend="rate")
+    untrained = _test(agent, world)
+    w0 = agent.brain.f2f4.weights.copy()
+    k = 0
+    while agent.touch_events < 60 and agent.attempts < 600:
+        world.reset(seed=1000 + k)
+        k += 1
+        agent.attempt_touch(world, "tube")
+    return world, agent, untrained, w0
+
+
+def test_learning_beats_the_untrained_agent(trained):
+    world, agent, untrained, w0 = trained
+    after = _test(agent, world)
+    # Untrained: the map is silent and the arm stays at rest (0 %). After 60 touches the rate
+    # twin touched 85-100 % of 20 new placements over seeds 0-5: require >= 60 % (20 trials
+    # have a binomial sd of ~10 %), and at least 50 points above the untrained agent.
+    assert untrained == 0.0
+    assert after >= 0.6 and after - untrained >= 0.5
+    assert not np.array_equal(agent.brain.f2f4.weights, w0)  # learning changed the weights
+    assert agent.touch_events == 60 and agent.attempts > 60
+
+
+def test_episode_records_the_attempt(trained):
+    world, agent, _, _ = trained
+    world.reset(seed=5)
+    ep = agent.attempt_touch(world, "tube", learn=False, explore=False)
+    areas = [p.area for p in ep.timeline]
+    assert areas[:3] == ["V1", "F2/F4", "F1"]
+    assert ep.trajectory["q"].shape[1] == 2 and len(ep.trajectory["t"]) == len(ep.trajectory["q"])
+    assert ep.success == (ep.outcome == "TOUCH")
+    assert ep.success or ep.miss_distance > 0
+
+
+def test_same_seed_same_training():
+    def train(seed):
+        world = World(objects=("tube",))
+        agent = Agent(world.geometry.limits, seed=seed, backend="rate")
+        for k in range(40):
+            world.reset(seed=k)
+            agent.attempt_touch(world, "tube")
+        return agent.brain.f2f4.weights.copy(), agent.touch_events
+
+    (wa, na), (wb, nb) = train(11), train(11)
+    assert na == nb and np.array_equal(wa, wb)
+
+
+def test_bad_parameters_are_named():
+    from neurocausal import ParameterError
+
+    with pytest.raises(ParameterError, match="annealing"):
+        ExplorationParams(annealing="sometimes")
+    with pytest.raises(ParameterError, match="window"):
+        TouchTraining(window=0)
