@@ -1,11 +1,12 @@
 """The world's physics: PID, reflex, grasp, determinism, stress, memory (issue 2)."""
 import gc
+import math
 import tracemalloc
 
 import numpy as np
 import pytest
 
-from neurocausal.worlds import Outcome, World, WorldConfig, inverse_any
+from neurocausal.worlds import Outcome, World, WorldConfig, forward, inverse, inverse_any
 from neurocausal.worlds import plans
 
 
@@ -50,6 +51,9 @@ def test_palmar_reflex_closes_on_touch_and_not_without_it():
     plans.touch(w, "tube", hold=0.3)
     assert any(e.kind == "touch" and e.part in ("palm", "inner_finger") for e in w.events)
     assert w.fingers_closed
+    # The forearm link's distal cap is flush with the palm's face: pressing the palm on the
+    # tube is the palm's touch, not an "arm" one.
+    assert not [e for e in w.events if e.part == "arm"]
     w.release()
     assert not w.fingers_closed
     off = World(WorldConfig(reflex=False))
@@ -107,7 +111,7 @@ def _trajectory(world, seed, options=None):
             world.set_goal(goals[(i // 50) % len(goals)])
         world.step()
         out.append(np.concatenate([[b.position.x, b.position.y, b.angle] for b in world.space.bodies]))
-    return np.array(out), [(e.time, e.object, e.kind, e.part, e.value) for e in world.events]
+    return np.array(out), [(e.time, e.object, e.kind, e.part, e.value, e.q) for e in world.events]
 
 
 def test_determinism_bit_for_bit_and_reset_equals_fresh():
@@ -182,11 +186,105 @@ def test_fast_path_equals_the_pymunk_api_path_bit_for_bit():
 
                 w.step = step
                 plans.run_plan(w, plan, kind)
-                out.append([(e.time, e.object, e.kind, e.part, e.value) for e in w.events])
+                out.append([(e.time, e.object, e.kind, e.part, e.value, e.q) for e in w.events])
+            # Babbling sweeps: touches found at sub-steps (and arm-link hits), both paths.
+            w = World(objects=("tube", "squashable", "lever"))
+            w.reset(seed=3)
+            rng = np.random.default_rng(0)
+            lim = w.geometry.limits
+            for i in range(150):
+                if i % 25 == 0:
+                    w.set_goal(lim[:, 0] + (lim[:, 1] - lim[:, 0]) * rng.random(2))
+                w.step()
+                out.append(tuple(v for b in w.space.bodies for v in (*b.position, b.angle)))
+            out.append([(e.time, e.object, e.kind, e.part, e.value, e.q) for e in w.events])
             return out
         finally:
             World.fast = True
 
     fast, api = run(True), run(False)
     assert len(fast) == len(api) and fast == api
-    assert any(step[1] for step in fast if isinstance(step, tuple))  # contacts were compared
+    assert any(step[1] for step in fast if isinstance(step, tuple) and len(step) == 4)  # contacts compared
+    babble = fast[-1]
+    assert any(e[2] == "touch" and abs(e[0] / 0.02 - round(e[0] / 0.02)) > 1e-6 for e in babble)
+
+
+def _sweep(world, place, q_mid, dq):
+    """Reset with the tube at ``place`` and the arm ``dq`` (rad, shoulder) before ``q_mid``;
+    jump the goal ``dq`` past it. Returns [(t, q, contacts, new events, fingers closed)] at
+    the end of each control step."""
+    q_mid = np.asarray(q_mid, dtype=float)
+    world.reset(seed=0, options={"placements": {"tube": place}, "q0": tuple(q_mid - [dq, 0.0])})
+    world.set_goal(q_mid + [dq, 0.0])
+    rows = []
+    for _ in range(25):
+        n0 = len(world.events)
+        world.step()
+        rows.append((world.time, world.joint_angles(), world.contacts(), world.events[n0:], world.fingers_closed))
+    return rows
+
+
+def test_fast_sweep_records_a_touch_shorter_than_a_control_step():
+    # A 1.4 rad goal jump sweeps the hand through the tube at about 7 rad/s: the palm hits
+    # it and the tube is knocked onto the forearm within one 20 ms control step. The touch
+    # is stamped at its 5 ms sub-step with the touch score and the posture of that moment;
+    # at no control step's end was the palm in contact, so sensing once per control step
+    # would have missed it (it did, before sub-step sensing).
+    w = World(objects=("tube",))
+    cdt = w.config.control_dt
+    rows = _sweep(w, (0.36, 0.10), inverse((0.36, 0.10), "down"), 0.7)
+    touches = [(i, e) for i, (_, _, _, new, _) in enumerate(rows) for e in new if e.kind == "touch" and e.part == "palm"]
+    assert touches
+    i, e = touches[0]
+    t_end, q_end, contacts_end, _, closed = rows[i]
+    q_prev = rows[i - 1][1]
+    print(f"palm touch at {e.time:.3f} s (control step ending {t_end:.3f} s), score {e.value}, q {e.q}")
+    assert abs(e.time / cdt - round(e.time / cdt)) > 1e-6  # a sub-step's time
+    assert t_end - cdt < e.time < t_end
+    assert ("tube", "palm") not in contacts_end
+    assert not any(("tube", "palm") in c for _, _, c, _, _ in rows)
+    assert 0.25 <= e.value <= 0.5  # the palm's share of the touch score at that sub-step
+    # The posture at the touch: between the postures of the surrounding control steps (the
+    # shoulder sweeps one way), not the one of the step's end.
+    assert len(e.q) == 2 and q_prev[0] < e.q[0] < q_end[0]
+    assert not np.allclose(e.q, q_end)
+    # The palm touch is an inner-surface touch: the reflex closed at that control step.
+    assert closed and not rows[i - 1][4]
+    assert w.outcome("tube") == Outcome.TOUCH
+
+
+def test_arm_link_hit_is_an_arm_touch_without_reflex_or_score():
+    # The forearm sweeps into the tube (placed at 55% of the way from the elbow to the palm,
+    # the hand passing beyond it): a "touch" with part "arm" and value 0; no reflex, no touch
+    # score, no Outcome.TOUCH, not `by_hand`; contacts() shows it while it lasts.
+    w = World(objects=("tube",))
+    q = np.array([0.0, 0.9])
+    elbow = w.geometry.upper_length * np.array([math.cos(q[0]), math.sin(q[0])])
+    place = tuple(elbow + 0.55 * (np.asarray(forward(q)) - elbow))
+    rows = _sweep(w, place, q, 0.5)
+    events = [e for _, _, _, new, _ in rows for e in new]
+    arm = [e for e in events if e.kind == "touch" and e.part == "arm"]
+    assert arm and all(e.object == "tube" and e.value == 0.0 and not e.by_hand for e in arm)
+    assert not [e for e in events if e.kind == "touch" and e.part != "arm"]
+    assert any(("tube", "arm") in c for _, _, c, _, _ in rows)
+    assert all(c.get(("tube", "palm"), 0) == 0 for _, _, c, _, _ in rows)
+    assert not any(r[4] for r in rows) and w.touch_score("tube") == 0.0
+    assert w.outcome("tube") == Outcome.NONE
+    # The posture of the hit is the arm's at that sub-step, on the way to the goal.
+    assert arm[0].q is not None and -0.5 < arm[0].q[0] < 0.5
+
+
+def test_dropping_or_resetting_a_world_in_contact_is_safe():
+    # pymunk calls the separate callback while it frees a Space that has contacts; freed by
+    # the cyclic GC after its handler, that was a fatal error (seen once in this suite). The
+    # World removes the callback first, at each rebuild and when it dies.
+    for seed in range(5):
+        w = World()
+        w.reset(seed=seed)
+        plans.touch(w, "tube", hold=0.1)
+        w.reset(seed=seed + 1)
+        gc.collect()
+        plans.touch(w, "tube", hold=0.1)
+        w.cycle = w
+        del w
+        gc.collect()

@@ -28,7 +28,7 @@ def _rate(plan, n, region="full"):
         if plan == "grasp":
             ok += r.outcome.name == "STABLE_GRASP"
         elif plan == "touch":
-            ok += "touch" in kinds
+            ok += any(e.by_hand for e in r.events if e.object == kind)  # not an arm link's hit
         elif plan == "squash":
             ok += "squash" in kinds
         else:
@@ -65,7 +65,7 @@ def test_light_touch_does_not_squash_or_bend(kind):
     for i in range(20):
         w.reset(seed=2000 + i)
         r = plans.touch(w, kind, hold=1.0)
-        touched += "touch" in r.kinds(kind)
+        touched += any(e.by_hand for e in r.events if e.object == kind)
         assert not r.kinds(kind) & {"squash", "bend"}
         o = w.objects[kind]
         if kind == "squashable":

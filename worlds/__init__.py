@@ -3,10 +3,10 @@ from .camera import Camera, CameraConfig, VisualPercept
 from .kinematics import ArmGeometry, forward, inverse, inverse_any
 from .arm import ArmConfig, HandConfig
 from .objects import KINDS, Lever, LeverConfig, Squashable, SquashableConfig, Tube, TubeConfig
-from .scene import EVENT_KINDS, REGIONS, Event, Outcome, World, WorldConfig, WorkspaceConfig
+from .scene import ARM_PART, EVENT_KINDS, HAND_PARTS, REGIONS, Event, Outcome, World, WorldConfig, WorkspaceConfig
 
 __all__ = [
-    "ArmConfig", "ArmGeometry", "Camera", "CameraConfig", "EVENT_KINDS", "Event", "HandConfig", "KINDS",
+    "ARM_PART", "ArmConfig", "ArmGeometry", "Camera", "CameraConfig", "EVENT_KINDS", "Event", "HAND_PARTS", "HandConfig", "KINDS",
     "Lever", "LeverConfig", "Outcome", "REGIONS", "Squashable", "SquashableConfig", "Tube", "TubeConfig",
     "VisualPercept", "World", "WorldConfig", "WorkspaceConfig", "forward", "inverse", "inverse_any",
 ]

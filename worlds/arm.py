@@ -28,6 +28,10 @@ CAT_OBJECT = 0b0010
 CAT_SHELF = 0b0100
 CAT_TABLE = 0b1000
 ARM_GROUP = 1  # all arm shapes share a group: no self-collision
+# Collision types (pymunk handler keys, no effect on the physics): the World's begin/separate
+# handler on (CT_ARM, CT_OBJECT) marks the physics sub-steps where a touch can start or end.
+CT_ARM = 1
+CT_OBJECT = 2
 
 
 @dataclass(frozen=True)
@@ -195,8 +199,9 @@ class Arm:
 
         for s in (s_up, s_fore, self.palm, *self.finger_shapes):
             s.filter = arm_filter
+            s.collision_type = CT_ARM
             s.friction = hand.friction if s in (self.palm, *self.finger_shapes) else config.friction
-        self.link_shapes = (s_up, s_fore)
+        self.link_shapes = (s_up, s_fore)  # the "arm" touch part: no reflex, no touch score
         self.hand_shapes = (self.palm, *self.finger_shapes)  # what touches (thesis §4.1)
 
         shoulder = pymunk.PivotJoint(static, self.upper, (0, 0), (0, 0))

@@ -185,7 +185,9 @@ class ReachEnv(gymnasium.Env):
         if self.task == "outcome":
             return False
         kind = self.task
-        return any(e.kind == kind and e.object == self.target for e in self.world.events[self._n_events:])
+        # A hit with an arm link (touch part "arm") is not the hand's touch.
+        return any(e.kind == kind and e.object == self.target and e.part != "arm"
+                   for e in self.world.events[self._n_events:])
 
     def _reward(self, event_success: bool):
         if self.task != "outcome":

@@ -199,7 +199,8 @@ def grasp(world: World, name: str, lift: bool = True) -> PlanResult:
 
 
 def _event_on(world, n0, name, kind):
-    return lambda w: any(e.kind == kind and e.object == name for e in w.events[n0:])
+    # A touch ends a reach only when the hand made it, not an arm link (part "arm").
+    return lambda w: any(e.kind == kind and e.object == name and e.part != "arm" for e in w.events[n0:])
 
 
 def squash(world: World, name: str, depth: float = 0.06, push_time: float = 1.5) -> PlanResult:

@@ -5,9 +5,18 @@
 Space: moving bodies back is not a true reset in pymunk (cached contacts drift by millimetres
 over 2 s, measured), and a rebuild costs well under a millisecond.
 
-The frame is centred on the shoulder joint, x forward, y up, SI units. Sensing (contacts,
-touch score, reflex, event detectors, blow-up checks) runs once per control step, after the
-physics sub-steps; the PID runs every sub-step.
+The frame is centred on the shoulder joint, x forward, y up, SI units. The PID runs every
+physics sub-step. Sensing (contacts, touch score, reflex, event detectors, blow-up checks)
+runs once per control step, after the physics sub-steps, and in addition touch onsets are
+found at sub-step resolution: a pymunk begin/separate handler on (arm shape, object shape)
+pairs marks the sub-steps where a contact started or ended, and only after those the hand's
+contacts are read again (`World._scan`). A touch that begins and ends within one control step
+(a fast sweep that bounces off or knocks the object away) still gives its "touch" Event,
+stamped with the sub-step's time, the touch score of that moment and the posture of that
+moment (`Event.q`). The palmar reflex closes, at the end of the control step, when an
+inner-surface touch happened at any of its sub-steps. A contact of the upper arm or forearm
+link (not the palm or fingers) gives a "touch" Event with part "arm" and value 0: it neither
+triggers the reflex nor counts in the touch score or the outcome.
 
 Speed (`studies/bench_world.py`): the hot loop calls Chipmunk through pymunk's own cffi
 binding (``pymunk._chipmunk.lib``: the very C functions pymunk's properties call, so the
@@ -18,6 +27,7 @@ trajectory bit for bit.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass, field
 from enum import IntEnum
 
@@ -31,12 +41,15 @@ except ImportError:  # pragma: no cover - every pymunk 7 has it
 
 from neurocausal.errors import ParameterError, PhysicsError, check_int, check_positive, check_range
 
-from .arm import CAT_OBJECT, CAT_TABLE, Arm, ArmConfig, HandConfig, PID
+from .arm import CAT_OBJECT, CAT_TABLE, CT_ARM, CT_OBJECT, Arm, ArmConfig, HandConfig, PID
 from .camera import Camera, CameraConfig, VisualPercept
 from .kinematics import inverse, inverse_any
 from .objects import KINDS, OBJECT_CLASSES, LeverConfig, SquashableConfig, TubeConfig
 
 EVENT_KINDS = ("touch", "grasp", "lift", "squash", "bend", "release")
+HAND_PARTS = ("palm", "inner_finger", "finger")  # touch parts of the hand
+ARM_PART = "arm"  # touch part of the upper arm / forearm links
+TOUCH_PARTS = HAND_PARTS + (ARM_PART,)
 REGIONS = ("full", "restricted")
 
 
@@ -62,9 +75,18 @@ class Event:
     """Something that happened to an object (thesis §5.1.2: the recognition "oracle").
 
     time : s since reset; object : its name; kind : one of EVENT_KINDS; part : the hand
-    part or object part involved ("palm", "inner_finger", "finger", "fingers", "plates",
-    "rod", "hand"); value : touch score (touch, grasp), plate gap in m (squash), bend
-    direction +1 up / -1 down (bend), 1.0 stable / 0.0 unstable (lift).
+    part or object part involved ("palm", "inner_finger", "finger", "arm", "fingers",
+    "plates", "rod", "hand"); value : touch score (touch, grasp), plate gap in m (squash),
+    bend direction +1 up / -1 down (bend), 1.0 stable / 0.0 unstable (lift).
+    q : (shoulder, elbow) joint angles in rad at ``time`` (None only for an Event built by
+    hand).
+
+    A "touch" is the onset of contact between a part and an object, found at physics
+    sub-step resolution: ``time`` is then a sub-step's time (not always a multiple of
+    ``control_dt``), ``value`` the touch score at that sub-step and ``q`` the posture at that
+    sub-step, the arm's *actual* joint angles at the touch (thesis §4.2.3). Part "arm" (the
+    upper arm or forearm link hit the object) has value 0 and is not a touch of the hand:
+    no reflex, no touch score, no Outcome.TOUCH.
     """
 
     time: float
@@ -72,6 +94,12 @@ class Event:
     kind: str
     part: str
     value: float = 0.0
+    q: tuple | None = None
+
+    @property
+    def by_hand(self) -> bool:
+        """A touch by the palm or the fingers (not by an arm link)."""
+        return self.kind == "touch" and self.part != ARM_PART
 
 
 @dataclass(frozen=True)
@@ -405,7 +433,23 @@ class World:
             self.objects[name] = obj
             for s in obj.shapes:
                 self._owner[s] = name
+                s.collision_type = CT_OBJECT
         self.placements = placements
+        # Sub-step touch sensing: the handler only raises a flag (read after each sub-step);
+        # the flag list, not the World, is what the space holds (no reference cycle).
+        flag = self._contact_flag = [False]
+
+        def mark(arbiter, space, data):
+            flag[0] = True
+
+        space.on_collision(CT_ARM, CT_OBJECT, begin=mark, separate=mark)
+        # pymunk calls separate callbacks while it frees a Space (it removes the shapes), and
+        # a Space with a handler is freed by the cyclic GC, possibly after the handler: a
+        # fatal "ffi.from_handle ... garbage" (measured). So the separate callback goes
+        # before the Space is let go: at the next rebuild, or when the World dies.
+        if getattr(self, "_quiet", None) is not None:
+            self._quiet()
+        self._quiet = weakref.finalize(self, _quiet_separate, space)
         self.space = space
         self._obj_bodies = [b for o in self.objects.values() for b in o.bodies]
         self._dyn = [(b, b in self._obj_bodies) for b in space.bodies if b.body_type == pymunk.Body.DYNAMIC]
@@ -425,6 +469,7 @@ class World:
         self._contacts = {}  # (object, part) -> touch quality
         self._prev_pairs = set()
         self._touch = {}
+        self._inner_seen = False  # an inner-surface touch at a sub-step of this control step
         self.snapshots = []
         if self.record_every:
             self._record()
@@ -460,13 +505,16 @@ class World:
         ga, gb = self._grav
         cos = math.cos
         raw = self._raw
+        # A contact of an arm shape with an object began or ended in a sub-step: read the
+        # contacts right after it (the last sub-step's are read by `_sense`).
+        flag, last, t0 = self._contact_flag, c.substeps - 1, self.time
         # Space.step adds nothing to cpSpaceStep but bookkeeping for bodies and shapes added,
         # removed or post-step callbacks; when there are none, call Chipmunk directly.
         if raw is not None and not (space._bodies_to_check or space._add_later or space._remove_later
                                     or space._post_step_callbacks):
             sp, upb, foreb = raw["space"], raw["upper"], raw["fore"]
             get_a, get_w, set_t, cp_step = _lib.cpBodyGetAngle, _lib.cpBodyGetAngularVelocity, _lib.cpBodySetTorque, _lib.cpSpaceStep
-            for _ in range(c.substeps):
+            for k in range(c.substeps):
                 # PID per joint (thesis §3.2.3) in scalar floats: the hot loop of the world.
                 # Clamps written out: the same floats as min(max(x, -m), m), NaN included.
                 a1 = get_a(upb)
@@ -502,9 +550,12 @@ class World:
                 set_t(upb, t1 - t2)
                 set_t(foreb, t2)
                 cp_step(sp, dt)
+                if flag[0] and k < last:
+                    flag[0] = False
+                    self._scan(t0 + (k + 1) * dt)
         else:
             up, fore = self.arm.upper, self.arm.fore
-            for _ in range(c.substeps):
+            for k in range(c.substeps):
                 a1 = up.angle
                 w1 = up.angular_velocity
                 e1 = g1 - a1
@@ -522,6 +573,9 @@ class World:
                 up.torque = t1 - t2
                 fore.torque = t2
                 space.step(dt)
+                if flag[0] and k < last:
+                    flag[0] = False
+                    self._scan(t0 + (k + 1) * dt)
         self._integ = [i1, i2]
         self._nstep += 1
         self.time = self._nstep * c.control_dt
@@ -564,26 +618,29 @@ class World:
     def _raw_handles(self) -> dict:
         """Chipmunk pointers of this scene for the fast path (rebuilt with the scene)."""
         arm = self.arm
-        bodies = (arm.fore, *arm.fingers)
         hits = self._raw_hits = []
         pa, pb = _ffi.new("cpShape *[1]"), _ffi.new("cpShape *[1]")
         get_shapes = _lib.cpArbiterGetShapes
         owner = {sh._shape: name for sh, name in self._owner.items()}
-        mine = (arm.palm._shape, *(f._shape for f in arm.finger_shapes))
 
-        def visitor(k):
-            me = mine[k]
+        def visitor(shapes):
+            ptrs = [(s._shape, k) for s, k in shapes] + [(None, None)]
+            (me, k), (me2, k2) = ptrs[0], ptrs[1]
 
             def visit(arb):
-                # Same filter as the API path: the palm (not the forearm link) or a finger
+                # Same filter as the API path: a hand shape (palm, finger) or a link shape
                 # against an object's shape; the shape pointer identifies both.
                 p = arb._arbiter
                 get_shapes(p, pa, pb)
                 sa, sb = pa[0], pb[0]
                 if sa == me:
-                    other = sb
+                    other, kk = sb, k
                 elif sb == me:
-                    other = sa
+                    other, kk = sa, k
+                elif sa == me2:
+                    other, kk = sb, k2
+                elif sb == me2:
+                    other, kk = sa, k2
                 else:
                     return
                 name = owner.get(other)
@@ -592,21 +649,32 @@ class World:
                 cps = _lib.cpArbiterGetContactPointSet(p)
                 if cps.count:
                     q = cps.points[0]
-                    hits.append((k, name, (q.pointA.x + q.pointB.x) * 0.5, (q.pointA.y + q.pointB.y) * 0.5))
+                    hits.append((kk, name, (q.pointA.x + q.pointB.x) * 0.5, (q.pointA.y + q.pointB.y) * 0.5))
             return visit
 
         # Handles kept alive with the scene: pymunk's arbiter iterator reads
         # (body, func, args, kwargs) from them.
-        keep = [(b, visitor(k), (), {}) for k, b in enumerate(bodies)]
+        keep = [(b, visitor(shapes), (), {}) for b, shapes in self._contact_plan()]
         return {"space": self.space._space, "upper": arm.upper._body, "fore": arm.fore._body,
-                "bodies": [b._body for b in bodies], "keep": keep,
+                "bodies": [b._body for b, _ in self._contact_plan()], "keep": keep,
                 "handles": [_ffi.new_handle(t) for t in keep],
                 "dyn": [(b._body, o) for b, o in self._dyn]}
 
+    def _contact_plan(self):
+        """[(body, ((shape, k), ...))]: the bodies whose arbiters `_hand_contacts` visits, in
+        order, and their shapes that touch: k = 0 palm, 1 finger +1, 2 finger -1, 3 upper
+        arm link, 4 forearm link (which shares the palm's body)."""
+        arm = self.arm
+        up, fore = arm.link_shapes
+        return [(arm.fore, ((arm.palm, 0), (fore, 4))),
+                (arm.fingers[0], ((arm.finger_shapes[0], 1),)),
+                (arm.fingers[1], ((arm.finger_shapes[1], 2),)),
+                (arm.upper, ((up, 3),))]
+
     def _hand_contacts(self) -> list:
-        """[(k, object, x, y)]: the first contact point of every arbiter of hand shape ``k``
-        (0 palm, 1 finger +1, 2 finger -1) against an object shape, in pymunk's
-        arbiter order."""
+        """[(k, object, x, y)]: the first contact point of every arbiter of shape ``k``
+        (0 palm, 1 finger +1, 2 finger -1, 3 upper arm link, 4 forearm link) against an
+        object shape, in pymunk's arbiter order."""
         raw = self._raw
         if raw is not None:
             hits = self._raw_hits
@@ -615,12 +683,17 @@ class World:
             for b, h in zip(raw["bodies"], raw["handles"]):
                 each(b, it, h)
             return list(hits)
-        arm, owner, hits = self.arm, self._owner, []
-        for k, (body, me) in enumerate(zip((arm.fore, *arm.fingers), arm.hand_shapes)):
-            def visit(arb, k=k, body=body, me=me):
+        owner, hits = self._owner, []
+        for body, shapes in self._contact_plan():
+            def visit(arb, body=body, shapes=shapes):
                 sa, sb = arb.shapes
                 other, mine = (sb, sa) if sa.body is body else (sa, sb)
-                if mine is not me or other not in owner:
+                if other not in owner:
+                    return
+                for me, k in shapes:
+                    if mine is me:
+                        break
+                else:
                     return
                 pts = arb.contact_point_set.points
                 if pts:
@@ -630,14 +703,33 @@ class World:
             body.each_arbiter(visit)
         return hits
 
-    def _sense(self):
+    def _q_now(self) -> tuple:
+        """(shoulder, elbow) rad now, the floats of `joint_angles`."""
+        raw = self._raw
+        if raw is not None:
+            a1 = _lib.cpBodyGetAngle(raw["upper"])
+            return (a1, _lib.cpBodyGetAngle(raw["fore"]) - a1)
+        a1 = self.arm.upper.angle
+        return (a1, self.arm.fore.angle - a1)
+
+    def _scan(self, t):
+        """Read the contacts now (at time ``t``, a sub-step's or the control step's end):
+        ``_contacts``, ``_touch``, and a "touch" Event for every (object, part) pair that was
+        not in contact at the previous scan."""
         arm, hc = self.arm, self.config.hand
         contacts = {}
         hw, flen = hc.palm_half_width, hc.finger_length
         hits = self._hand_contacts()
         if hits:
             bodies = (arm.fore, *arm.fingers)
+            # The forearm link's distal cap lies within the palm plate's thickness (its tip
+            # is flush with the palm's face): a contact there is the palm's, not the arm's.
+            wrist = self.geometry.fore_length - hc.palm_radius
             for k, name, x, y in hits:
+                if k >= 3:
+                    if k == 3 or arm.fore.world_to_local((x, y)).x <= wrist:
+                        contacts[(name, ARM_PART)] = 1.0
+                    continue
                 loc = bodies[k].world_to_local((x, y))
                 if k == 0:
                     q = 1.0 - 0.5 * min(1.0, abs(loc.y) / hw)
@@ -651,7 +743,6 @@ class World:
                     contacts[key] = contacts.get(key, 0.0) + (1.0 if inner else 0.0)
                     contacts[(name, "finger_%+d" % side)] = 1.0
         self._contacts = contacts
-        t = self.time
         if contacts:
             touch = {}
             for (name, part), v in contacts.items():
@@ -660,18 +751,31 @@ class World:
                 elif part == "inner_finger":
                     touch[name] = touch.get(name, 0.0) + 0.25 * min(v, 2.0)
             self._touch = {k: min(1.0, v) for k, v in touch.items()}
-            pairs = {k for k in contacts if k[1] in ("palm", "inner_finger", "finger")}
-            for name, part in sorted(pairs - self._prev_pairs):
-                self.events.append(Event(t, name, "touch", part, self._touch.get(name, 0.0)))
+            pairs = {k for k in contacts if k[1] in TOUCH_PARTS}
+            new = pairs - self._prev_pairs
+            if new:
+                q = self._q_now()
+                for name, part in sorted(new):
+                    v = 0.0 if part == ARM_PART else self._touch.get(name, 0.0)
+                    self.events.append(Event(t, name, "touch", part, v, q))
+            if any(v > 0 for v in self._touch.values()):
+                self._inner_seen = True
+            if any(p[1] != ARM_PART for p in pairs):
+                self._last_contact = t
         else:  # the common case: the hand touches nothing
             self._touch = {}
             pairs = set()
         self._prev_pairs = pairs
 
-        # Palmar reflex (thesis §4.1): close on an inner-surface touch, open when it lapses.
-        inner_touch = any(v > 0 for v in self._touch.values())
-        if pairs:
-            self._last_contact = t
+    def _sense(self):
+        t = self.time
+        self._contact_flag[0] = False  # the last sub-step's changes: read now
+        self._scan(t)
+        contacts = self._contacts
+
+        # Palmar reflex (thesis §4.1): close on an inner-surface touch (at any sub-step of
+        # this control step), open when hand contact lapses.
+        inner_touch, self._inner_seen = self._inner_seen, False
         if self.config.reflex and not self.fingers_closed and inner_touch and t >= self._refractory_until:
             self._close(t)
         if self.fingers_closed:
@@ -679,13 +783,14 @@ class World:
                 for name in self.names:
                     if (name, "finger_+1") in contacts and (name, "finger_-1") in contacts:
                         self._grasped = name
-                        self.events.append(Event(t, name, "grasp", "fingers", self._touch.get(name, 0.0)))
+                        self.events.append(Event(t, name, "grasp", "fingers", self._touch.get(name, 0.0),
+                                                 self._q_now()))
                         break
             if t - self._last_contact >= self.config.reflex_lapse:
                 self.release()
         for name, obj in self.objects.items():
             for kind, part, value in obj.detect(t):
-                self.events.append(Event(t, name, kind, part, float(value)))
+                self.events.append(Event(t, name, kind, part, float(value), self._q_now()))
 
     def _close(self, t):
         self.fingers_closed = True
@@ -701,7 +806,7 @@ class World:
         """Open the fingers; a "release" event if an object was grasped. The reflex stays off
         for ``refractory`` s so the hand can withdraw."""
         if self._grasped is not None:
-            self.events.append(Event(self.time, self._grasped, "release", "fingers", 0.0))
+            self.events.append(Event(self.time, self._grasped, "release", "fingers", 0.0, self._q_now()))
         self._grasped = None
         self.fingers_closed = False
         self._closed_at = None
@@ -736,7 +841,8 @@ class World:
         return max(self._touch.values(), default=0.0)
 
     def contacts(self) -> dict:
-        """{(object, part): value} of the hand's contacts at the last control step."""
+        """{(object, part): value} of the hand's and arm's contacts at the last control step
+        (parts "palm", "inner_finger", "finger", "finger_+1", "finger_-1", "arm")."""
         return dict(self._contacts)
 
     def grasped_object(self):
@@ -827,7 +933,7 @@ class World:
         rel1 = fore.world_to_local(tuple(obj.position()))
         rose = obj.position()[1] - obj0[1]
         stable = (self._grasped == name and (rel1 - rel0).length < tolerance and rose > 0.5 * height)
-        self.events.append(Event(self.time, name, "lift", "hand", 1.0 if stable else 0.0))
+        self.events.append(Event(self.time, name, "lift", "hand", 1.0 if stable else 0.0, self._q_now()))
         self._lift_results[name] = stable
         return self.outcome(name)
 
@@ -839,7 +945,7 @@ class World:
         for e in self.events:
             if name is not None and e.object != name:
                 continue
-            if e.kind == "touch":
+            if e.kind == "touch" and e.part != ARM_PART:  # an arm link's hit is no touch
                 best = max(best, Outcome.TOUCH)
             elif e.kind == "grasp":
                 best = max(best, Outcome.UNSTABLE_GRASP)
@@ -907,6 +1013,11 @@ class World:
         return {"time": self.time, "shapes": shapes, "goal": self.goal.copy(),
                 "fingers_closed": self.fingers_closed,
                 "events": [(e.kind, e.object) for e in self.events if e.time > self.time - 0.3]}
+
+
+def _quiet_separate(space) -> None:
+    """Remove the World's separate callback from ``space`` (see `World._build`)."""
+    space.on_collision(CT_ARM, CT_OBJECT, separate=pymunk.empty_callback)
 
 
 def _point_segment(px, py, ax, ay, dx, dy, ll) -> float:
