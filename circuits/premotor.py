@@ -32,6 +32,10 @@ class ReachMapParams:
         Lateral inhibition: fraction of the peak drive removed (`WTAParams.threshold`).
     radius : int
         Neighbourhood (in neurons) of the winner used by the local readout.
+    learn_threshold : float
+        V1 neurons less active than this (of a peak of 1) do not learn: it bounds how far
+        from a touch the association reaches (with RF width sigma, a radius of
+        sigma * sqrt(-2 ln threshold)).
     """
 
     shape: tuple = (40, 40)
@@ -39,6 +43,7 @@ class ReachMapParams:
     learning_rate: float = 0.5
     wta_threshold: float = 0.5
     radius: int = 2
+    learn_threshold: float = 0.01
 
     def __post_init__(self):
         if len(tuple(self.shape)) != 2:
@@ -49,6 +54,7 @@ class ReachMapParams:
         check_range("ReachMapParams.learning_rate", self.learning_rate, 1e-6, 1.0)
         check_range("ReachMapParams.wta_threshold", self.wta_threshold, 0.0, 0.99)
         check_int("ReachMapParams.radius", self.radius, low=1)
+        check_range("ReachMapParams.learn_threshold", self.learn_threshold, 0.0, 0.99)
 
 
 @dataclass
@@ -100,7 +106,7 @@ class ReachMap:
         spacing = (lim[:, 1] - lim[:, 0]) / (np.array(p.shape) - 1)
         self.code = GridCode(p.shape, lim[:, 0], lim[:, 1], sigma=p.sigma_spacings * spacing)
         self.map = PopulationMap(retina_code, self.code, wta=WTAParams(threshold=p.wta_threshold), name="F2F4")
-        self.rule = OutstarRule(learning_rate=p.learning_rate)
+        self.rule = OutstarRule(learning_rate=p.learning_rate, pre_threshold=p.learn_threshold)
 
     @property
     def weights(self) -> np.ndarray:

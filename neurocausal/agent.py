@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .episode import Episode
-from .errors import ParameterError, check_int, check_positive, check_range
+from .errors import ParameterError, PhysicsError, check_int, check_positive, check_range
 from .loop import MoveParams, move_until_touch, uniform_goal
 from .replay import Experience, ReplayBuffer
 from .seeding import SeedTree
@@ -111,6 +111,7 @@ class Agent:
         self.memory = ReplayBuffer(self.training.window)
         self.touch_events = 0
         self.attempts = 0
+        self.physics_errors = 0
 
     # -- perception and planning -------------------------------------------------------------
     def perceive(self, world, target: str) -> tuple[np.ndarray, np.ndarray, dict]:
@@ -157,7 +158,16 @@ class Agent:
         ep.exploration = noise
         setpoint = self.brain.f1.start(goal)
         ep.executed_goal = setpoint
-        mv = move_until_touch(world, setpoint, target, self.training.move)
+        try:
+            mv = move_until_touch(world, setpoint, target, self.training.move)
+        except PhysicsError as err:
+            # A blow-up (e.g. the object knocked out of the world) ends the attempt, is
+            # counted and reported; nothing is learned from it.
+            self.attempts += 1
+            self.physics_errors += 1
+            ep.outcome, ep.success = "PHYSICS_ERROR", False
+            ep.add_phase("physics_error", "world", world.time, world.time, message=str(err))
+            return ep
         t_end = float(mv.trajectory["t"][-1]) if len(mv.trajectory["t"]) else 0.0
         ep.add_phase("move", "F1", 0.0, t_end, setpoint=setpoint.tolist())
         ep.trajectory = mv.trajectory

@@ -95,9 +95,12 @@ def move_until_touch(world: World, setpoint, target: str, params: MoveParams, mo
         hs.append(world.hand_pose())
         ev = world.events
         for e in ev[seen:]:
-            if e.kind == "touch" and e.object == target and not touched:
-                touched, t_touch, q_touch, part = True, e.time, q.copy(), e.part
-                score = float(world.touch_score(target))
+            # A touch of the hand (not an arm link hitting the object), stamped by the world
+            # at the physics sub-step where it began, with the posture and score of then.
+            if e.kind == "touch" and e.object == target and e.part != "arm" and not touched:
+                touched, t_touch, part = True, e.time, e.part
+                q_touch = np.asarray(e.q, dtype=float) if getattr(e, "q", None) is not None else q.copy()
+                score = float(e.value)
         seen = len(ev)
         if touched:
             break

@@ -86,6 +86,8 @@ def print_table(rows, title: str) -> None:
 
 
 def fmt_rate(d: dict) -> str:
-    """'96.7% [91.2, 99.1] (n=150, 5 seeds)' from a pooled_rate dict."""
-    return (f"{100 * d['mean']:.1f}% [t95 {100 * d['ci_low']:.1f}, {100 * d['ci_high']:.1f}] "
+    """'96.7% [t95 91.2, 100.0] (pooled 145/150, Wilson [...])' from a pooled_rate dict; the
+    t-interval over seeds is clipped to [0, 100] %."""
+    lo, hi = max(0.0, d["ci_low"]), min(1.0, d["ci_high"])
+    return (f"{100 * d['mean']:.1f}% [t95 {100 * lo:.1f}, {100 * hi:.1f}] "
             f"(pooled {d['successes']}/{d['trials']}, Wilson [{100 * d['wilson_low']:.1f}, {100 * d['wilson_high']:.1f}])")

@@ -63,6 +63,7 @@ def make_world():
 def heldout_set(world, seeds: SeedTree, n: int) -> list:
     """Touches from a prior run of the untrained model (thesis §4.2.4): pure motor babbling
     (uniform goals, no learning), logging (V1 input, posture at the touch)."""
+    from neurocausal.errors import PhysicsError
     from neurocausal.loop import MoveParams, move_until_touch, uniform_goal
 
     rng = seeds.rng("heldout")
@@ -71,7 +72,10 @@ def heldout_set(world, seeds: SeedTree, n: int) -> list:
         world.reset(seed=int(seeds.child("heldout_world").int_seed(str(k))))
         k += 1
         c = np.asarray(world.percept("tube").centroid)
-        mv = move_until_touch(world, uniform_goal(world.geometry.limits, rng), "tube", MoveParams())
+        try:
+            mv = move_until_touch(world, uniform_goal(world.geometry.limits, rng), "tube", MoveParams())
+        except PhysicsError:
+            continue
         if mv.touched and mv.touch_score > 0:
             out.append((c, mv.q_touch))
     return out
@@ -114,18 +118,37 @@ def evaluate(agent, world, placements, seed_base: int) -> list:
         world.reset(seed=seed_base + i, options={"placements": {"tube": tuple(p)}})
         ep = agent.attempt_touch(world, "tube", learn=False, explore=False, stage="test")
         out.append({"x": float(p[0]), "y": float(p[1]), "success": bool(ep.success),
-                    "miss_distance_m": float(ep.miss_distance)})
+                    "miss_distance_m": float(ep.miss_distance), "outcome": ep.outcome})
     return out
 
 
+def make_agent(world, seed: int, backend: str, codegen: str, training: str = "replay", window: int = 50,
+               rpe: str = "positive", annealing: str = "confidence") -> Agent:
+    """The stage-1 agent with the study's options (thesis defaults: replay, positive-only)."""
+    from dataclasses import replace
+
+    from neurocausal.agent import ExplorationParams, TouchTraining
+    from neurocausal.circuits.brain import BrainConfig
+    from neurocausal.circuits.dopamine import VTAParams
+
+    bc = replace(BrainConfig(), vta=VTAParams(mode=rpe))
+    return Agent(world.geometry.limits, seed=seed, backend=backend, codegen=codegen, brain_config=bc,
+                 exploration=ExplorationParams(annealing=annealing),
+                 training=TouchTraining(replay=(training == "replay"), window=window))
+
+
 def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython",
-        progress: bool = True) -> dict:
-    """Train one agent from scratch and test it (one seed). Returns a JSON-able dict."""
+        progress: bool = True, **options) -> dict:
+    """Train one agent from scratch and test it (one seed). Returns a JSON-able dict.
+
+    ``options``: ``training`` ("replay" | "online"), ``window``, ``rpe`` ("positive" |
+    "signed"), ``annealing`` ("confidence" | "global") — see `make_agent`.
+    """
     cfg = _config(quick)
     t0 = time.perf_counter()
     seeds = SeedTree(seed)
     world = make_world()
-    agent = Agent(world.geometry.limits, seed=seed, backend=backend, codegen=codegen)
+    agent = make_agent(world, seed, backend, codegen, **options)
     heldout = heldout_set(world, seeds.child("prior_run"), cfg["heldout"])
     curve = {"touch_events": [], "test_error_m": [], "train_error_m": [], "attempts": []}
 
@@ -155,13 +178,16 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     test_p = [world.sample_placement(rng, "full", "tube") for _ in range(cfg["test_trials"])]
     test = evaluate(agent, world, test_p, seed_base=10_000)
     grid = evaluate(agent, world, grid_placements(world, cfg["grid_spacing_m"]), seed_base=20_000)
-    misses = [t["miss_distance_m"] for t in test if not t["success"]]
+    # a physics blow-up has no distance: it is counted as a failure and reported apart
+    misses = [t["miss_distance_m"] for t in test if not t["success"] and np.isfinite(t["miss_distance_m"])]
     return {
         "seed": seed,
         "backend": backend,
         "realisation": agent.brain.info(),
         "touch_events": agent.touch_events,
         "attempts": agent.attempts,
+        "physics_errors_training": agent.physics_errors,
+        "physics_errors_testing": sum(t["outcome"] == "PHYSICS_ERROR" for t in test + grid),
         "test": test,
         "test_successes": sum(t["success"] for t in test),
         "grid": grid,
@@ -201,6 +227,7 @@ def summarise(per_seed: list) -> dict:
         "touch_events": float(np.mean([r["touch_events"] for r in per_seed])),
         "attempts": float(np.mean([r["attempts"] for r in per_seed])),
         "attempts_ci": mean_ci([r["attempts"] for r in per_seed]),
+        "physics_errors": int(sum(r["physics_errors_training"] + r["physics_errors_testing"] for r in per_seed)),
         "final_test_error_cm": mean_ci([100 * r["curve"]["test_error_m"][-1] for r in per_seed]),
         "train_s_per_seed": mean_ci([r["train_s"] for r in per_seed]),
     }
@@ -270,15 +297,27 @@ def warmup(backend: str, codegen: str):
 
 def main(argv=None) -> dict:
     ap = _common.parser(__doc__)
+    ap.add_argument("--training", choices=("replay", "online"), default="replay",
+                    help="replay a sliding window between attempts (thesis, default) or learn online only")
+    ap.add_argument("--window", type=int, default=50, help="replay window, experiences (default 50)")
+    ap.add_argument("--rpe", choices=("positive", "signed"), default="positive",
+                    help="dopamine error: positive-only (thesis blocking, default) or signed")
+    ap.add_argument("--annealing", choices=("confidence", "global"), default="confidence",
+                    help="exploration noise shrinks with the map's local confidence (default) or globally")
     args = ap.parse_args(argv)
     _common.check_args(args)
+    if args.window < 1:
+        from neurocausal.errors import ParameterError
+
+        raise ParameterError("--window", args.window, ">= 1")
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
+    options = {"training": args.training, "window": args.window, "rpe": args.rpe, "annealing": args.annealing}
     t0 = time.perf_counter()
     per_seed = _common.run_seeds(run, seeds, args.jobs, warmup=lambda: warmup(args.backend, args.codegen),
-                                 quick=args.quick, backend=args.backend, codegen=args.codegen)
+                                 quick=args.quick, backend=args.backend, codegen=args.codegen, **options)
     measured = summarise(per_seed)
     config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
-              "quick": args.quick, "jobs": args.jobs, **_config(args.quick)}
+              "quick": args.quick, "jobs": args.jobs, **options, **_config(args.quick)}
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
@@ -286,7 +325,7 @@ def main(argv=None) -> dict:
     plot(result, args.out)
     m = measured
     _common.print_table([
-        ("test success (30 trials)", "80.0% (24/30)", _common.fmt_rate(m["test_success"])),
+        (f"test success ({config['test_trials']} trials/seed)", "80.0% (24/30)", _common.fmt_rate(m["test_success"])),
         ("grid success", "clusters fail (fig 4.6)", _common.fmt_rate(m["grid_success"])),
         ("miss distance, cm", "3.55 +- 1.3 (mean, sd)",
          f"median {m['miss_distance_cm_median']:.2f}, mean {m['miss_distance_cm_mean']:.2f} +- {m['miss_distance_cm_std']:.2f} ({m['misses']} misses)"),
