@@ -35,7 +35,9 @@ class ReachMapParams:
     learn_threshold : float
         V1 neurons less active than this (of a peak of 1) do not learn: it bounds how far
         from a touch the association reaches (with RF width sigma, a radius of
-        sigma * sqrt(-2 ln threshold)).
+        sigma * sqrt(-2 ln threshold): 1.55 sigma, 4.4 cm in the world, at 0.3). Measured
+        (rate twin, 4 seeds, 200 touches): 0.3 gave 99.2 % test / 95.5 % grid success, 0.01
+        gave 97.5 % / 94.9 %.
     """
 
     shape: tuple = (40, 40)
@@ -43,7 +45,7 @@ class ReachMapParams:
     learning_rate: float = 0.5
     wta_threshold: float = 0.5
     radius: int = 2
-    learn_threshold: float = 0.01
+    learn_threshold: float = 0.3
 
     def __post_init__(self):
         if len(tuple(self.shape)) != 2:

@@ -61,14 +61,18 @@ class TouchTraining:
     """How stage 1 learns (thesis §4.1.1, §4.2.3).
 
     replay : bool
-        Replay the sliding window of the last ``window`` experiences between attempts (the
-        thesis's scheme, default) or learn online from each touch only.
+        Replay the sliding window of the last ``window`` experiences after each new touch
+        (the thesis's scheme, §4.1.1) or learn online from each touch once (default). The
+        thesis needed replay for back-propagation; for the outstar rule, replay pulls each
+        V1 neuron's weights toward the mean of every pattern in the window, blurring the map.
+        Measured (rate twin, 4 seeds x 30 test trials, 200 touches): online 99.2 % test /
+        95.5 % grid success; replay of 50: 94.2 % / 91.2 %.
     window : int
     min_score : float
         Touches scoring at or below this are not experiences (the outer side of a finger).
     """
 
-    replay: bool = True
+    replay: bool = False
     window: int = 50
     min_score: float = 0.0
     move: MoveParams = field(default_factory=MoveParams)
@@ -190,7 +194,9 @@ class Agent:
             self.touch_events += 1
             # Associate what the eye sees *at the touch*: a sweeping arm may have pushed the
             # object since the plan was made, and the posture belongs to where it is now.
-            centroid, v1, _ = self.perceive(world, ep.object_name)
+            seen = np.asarray(world.percept(ep.object_name).centroid, dtype=float)
+            if np.all(np.isfinite(seen)):      # (out of view: keep the planning percept)
+                centroid, v1 = seen, brain.v1.encode(seen)
             da, expected = brain.vta.respond(mv.touch_score, v1)
             ep.dopamine, ep.expectation = da, expected
             ep.add_phase("dopamine", "VTA", mv.touch_time, mv.touch_time, dopamine=da, expectation=expected)

@@ -122,9 +122,10 @@ def evaluate(agent, world, placements, seed_base: int) -> list:
     return out
 
 
-def make_agent(world, seed: int, backend: str, codegen: str, training: str = "replay", window: int = 50,
+def make_agent(world, seed: int, backend: str, codegen: str, training: str = "online", window: int = 50,
                rpe: str = "positive", annealing: str = "confidence") -> Agent:
-    """The stage-1 agent with the study's options (thesis defaults: replay, positive-only)."""
+    """The stage-1 agent with the study's options (defaults: online learning, positive-only
+    dopamine error, confidence-driven exploration; ``training="replay"`` is the thesis's)."""
     from dataclasses import replace
 
     from neurocausal.agent import ExplorationParams, TouchTraining
@@ -297,8 +298,8 @@ def warmup(backend: str, codegen: str):
 
 def main(argv=None) -> dict:
     ap = _common.parser(__doc__)
-    ap.add_argument("--training", choices=("replay", "online"), default="replay",
-                    help="replay a sliding window between attempts (thesis, default) or learn online only")
+    ap.add_argument("--training", choices=("online", "replay"), default="online",
+                    help="learn online from each touch (default) or replay a sliding window after each touch (thesis §4.1.1)")
     ap.add_argument("--window", type=int, default=50, help="replay window, experiences (default 50)")
     ap.add_argument("--rpe", choices=("positive", "signed"), default="positive",
                     help="dopamine error: positive-only (thesis blocking, default) or signed")
