@@ -1,0 +1,46 @@
+"""Every study smoke-runs with --quick (CONVENTIONS 12): the script runs end to end, writes
+its JSON with the promised keys and its figures. Numbers from --quick are not the study's."""
+import json
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+STUDIES = pathlib.Path(__file__).resolve().parent.parent / "studies"
+
+
+def _run(script, *args, timeout=300):
+    out = subprocess.run([sys.executable, str(STUDIES / script), *args], capture_output=True, text=True,
+                         timeout=timeout)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return out
+
+
+def test_reach_to_touch_quick(tmp_path):
+    out = _run("reach_to_touch.py", "--quick", "--backend", "rate", "--seeds", "2", "--jobs", "2",
+               "--out", str(tmp_path))
+    assert "Reach-to-touch" in out.stdout and "thesis" in out.stdout
+    rec = json.loads((tmp_path / "reach_to_touch.json").read_text())
+    for key in ("thesis", "measured", "config", "seeds", "versions", "elapsed_s", "per_seed"):
+        assert key in rec
+    m = rec["measured"]
+    for key in ("test_success_rate", "grid_success_rate", "miss_distance_cm_median", "touch_events", "attempts"):
+        assert key in m
+    assert 0.0 <= m["test_success_rate"] <= 1.0 and 0.0 <= m["grid_success_rate"] <= 1.0
+    assert m["touch_events"] == 40 and m["attempts"] >= 40
+    assert rec["seeds"] == [0, 1] and rec["config"]["backend"] == "rate"
+    for png in ("fig4_4_test_error.png", "fig4_5_train_error.png", "fig4_6_grid_success.png"):
+        assert (tmp_path / png).stat().st_size > 1000
+
+
+def test_study_refuses_bad_arguments(tmp_path):
+    out = subprocess.run([sys.executable, str(STUDIES / "reach_to_touch.py"), "--seeds", "0", "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode != 0 and "--seeds" in out.stderr
+
+
+def test_benchmark_prints_one_json_object():
+    out = _run("benchmark.py", "--only", "world", "--quick", timeout=120)
+    rec = json.loads(out.stdout)
+    assert rec["physics_realtime_factor"] > 0 and rec["reset_s"] > 0 and "versions" in rec
