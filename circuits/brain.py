@@ -16,7 +16,7 @@ from neurocausal.seeding import SeedTree
 
 from .dopamine import VTA, VTAParams
 from .motor import MotorCortex, MotorParams
-from .premotor import ReachMap, ReachMapParams
+from .premotor import PerturbationMap, PerturbationMapParams, ReachMap, ReachMapParams
 from .retina import Retina, RetinaParams
 
 BACKENDS = ("spiking", "rate")
@@ -79,13 +79,27 @@ class Brain:
         self.f2f4 = ReachMap(self.v1.code, self.joint_limits, c.reach)
         self.f1 = MotorCortex(c.motor)
         self.vta = VTA(self.v1.code.n, c.vta)
+        self.f5 = None  # the F5 perturbation map of stage 2, built by add_f5()
         self.realisation = {}
         self._rate = {}
         self.set_backend(c.backend)
 
     @property
     def areas(self) -> dict:
-        return {"V1": self.v1, "F2/F4": self.f2f4, "F1": self.f1, "VTA": self.vta}
+        a = {"V1": self.v1, "F2/F4": self.f2f4, "F1": self.f1, "VTA": self.vta}
+        if self.f5 is not None:
+            a["F5"] = self.f5
+        return a
+
+    def add_f5(self, params: PerturbationMapParams | None = None) -> PerturbationMap:
+        """Build the F5 perturbation map (stage 2, thesis §4.3) and its realisations
+        (``realisation["F5.0"]``, ``["F5.1"]``: the two serial stages). Idempotent when
+        called again without new parameters."""
+        if self.f5 is not None and (params is None or params == self.f5.params):
+            return self.f5
+        self.f5 = PerturbationMap(self.joint_limits, params)
+        self.set_backend(self.backend)
+        return self.f5
 
     @staticmethod
     def projections() -> list:
@@ -99,6 +113,12 @@ class Brain:
             Projection("touch", "VTA", note="touch score = reward"),
             Projection("V1", "VTA", plastic=True, note="critic: expected reward per context"),
             Projection("VTA", "F2/F4", kind="modulatory", note="dopamine gates plasticity"),
+            # stage 2 (thesis §4.3, fig 4.8), present once add_f5() has built F5
+            Projection("F2/F4", "F5", note="goal motor state -> perturbation stage 0"),
+            Projection("F5", "F5", plastic=True, note="serial stage 1 sees goal x component 0 (conjunctive)"),
+            Projection("F5", "F1", note="perturbation of the goal, removed near the object"),
+            Projection("grasp", "VTA", note="lift test: stable 1, unstable 0.5"),
+            Projection("VTA", "F5", kind="modulatory", note="grasp dopamine gates F5 plasticity"),
         ]
 
     def set_backend(self, backend: str, codegen: str | None = None) -> None:
@@ -109,13 +129,22 @@ class Brain:
 
         self.backend = backend
         codegen = codegen or self.config.codegen
-        self._rate = {"F2/F4": RateMap(self.f2f4.map)}
+        maps = {"F2/F4": self.f2f4.map}
+        if self.f5 is not None:
+            maps.update({"F5.0": self.f5.maps[0], "F5.1": self.f5.maps[1]})
+        self._rate = {k: RateMap(m) for k, m in maps.items()}
         if backend == "rate":
             self.realisation = dict(self._rate)
         else:
             from neurocausal.backends.spiking import SpikingMap  # brian2 only when asked for
 
-            self.realisation = {"F2/F4": SpikingMap(self.f2f4.map, seed=self.seeds.int_seed("F2F4"), codegen=codegen)}
+            old = self.realisation
+            self.realisation = {}
+            for k, m in maps.items():
+                r = old.get(k)
+                if r is None or getattr(r, "realisation", "") != "spiking" or r.map is not m or r.codegen != codegen:
+                    r = SpikingMap(m, seed=self.seeds.int_seed(k.replace("/", "").replace(".", "_")), codegen=codegen)
+                self.realisation[k] = r
 
     def rate_twin(self, area: str):
         """The rate realisation of an area's map (fast evaluation of learning curves)."""

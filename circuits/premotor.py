@@ -141,3 +141,281 @@ class ReachMap:
     def learn_pattern(self, v1_activity, pattern, dopamine: float) -> float:
         """Associate V1 activity with a joint-space activity pattern (replay stores patterns)."""
         return self.rule.update(self.map.weights, v1_activity, pattern, dopamine)
+
+
+# ---------------------------------------------------------------------------------------------
+# F5: the perturbation map (thesis §3.4, §4.3)
+# ---------------------------------------------------------------------------------------------
+
+FRAMES = ("cartesian", "joint")
+READOUTS = ("serial", "averaging")
+
+
+class ConjunctiveCode:
+    """The product (gain-field) code of several population codes: neuron ``(i, k)`` fires at
+    ``r_i(x) * s_k(y)``. The serial stages of F5 see the goal *and* the components already
+    decoded through such a code, so a stage learns the next component conditional on both
+    (a purely additive input would learn the next component's marginal over all goals).
+
+    Parameters
+    ----------
+    codes : sequence of PopulationCode / GridCode
+    """
+
+    def __init__(self, codes):
+        self.codes = list(codes)
+        if len(self.codes) < 1:
+            raise ParameterError("ConjunctiveCode.codes", codes, "at least one code")
+        self.n = int(np.prod([c.n for c in self.codes]))
+
+    def encode(self, values) -> np.ndarray:
+        """``values[k]`` for ``codes[k]``; returns the flattened outer product, (n,)."""
+        out = np.ones(1)
+        for c, v in zip(self.codes, values):
+            out = np.multiply.outer(out, c.encode(v)).ravel()
+        return out
+
+
+@dataclass(frozen=True)
+class PerturbationMapParams:
+    """F5 perturbation map parameters (thesis §4.3.3-4.3.4).
+
+    input_shape : (int, int)
+        Neurons of the goal-motor-state code (shoulder, elbow) over the joint limits.
+    n : int
+        Neurons per perturbation component, preferred values evenly over [-1, 1] (thesis: 40).
+    n_condition : int
+        Neurons of the coarse code of an earlier component in the conjunctive input of a
+        later stage.
+    frame : "cartesian" | "joint"
+        ``"cartesian"`` (default): a component pair is an object-centred displacement
+        (dx, dy) of the perceived target, ``scale`` m per unit (thesis §4.3.1: "a small
+        change to the location that the model perceives the object to be in"; §7.3.1: object
+        centred), turned into a change of the goal through the body schema's inverse
+        kinematics on the goal's arm branch. ``"joint"``: (dq1, dq2), ``scale`` rad per unit
+        (the thesis's joint-space delta of §4.3.2).
+    scale : float
+        m (cartesian) or rad (joint) per unit of a component.
+    learning_rate : float
+        eta of the outstar three-factor rule, per unit dopamine.
+    learn_threshold : float
+        Inputs less active than this do not learn (bounds the reach of one experience).
+    wta_threshold : float
+        Lateral inhibition in each component population.
+    radius : int
+        Neighbourhood of the winner in the WTA-local readout (fig 4.9).
+    upper_length, fore_length : float
+        m, the body schema (shoulder-elbow, elbow-palm) used by the cartesian frame.
+    """
+
+    input_shape: tuple = (16, 16)
+    n: int = 40
+    n_condition: int = 10
+    frame: str = "cartesian"
+    scale: float = 0.12
+    learning_rate: float = 0.3
+    learn_threshold: float = 0.2
+    wta_threshold: float = 0.5
+    radius: int = 2
+    upper_length: float = 0.30
+    fore_length: float = 0.25
+
+    def __post_init__(self):
+        if len(tuple(self.input_shape)) != 2:
+            raise ParameterError("PerturbationMapParams.input_shape", self.input_shape, "a pair of integers")
+        for d, s in enumerate(self.input_shape):
+            check_int(f"PerturbationMapParams.input_shape[{d}]", s, low=3)
+        check_int("PerturbationMapParams.n", self.n, low=5)
+        check_int("PerturbationMapParams.n_condition", self.n_condition, low=2)
+        if self.frame not in FRAMES:
+            raise ParameterError("PerturbationMapParams.frame", self.frame, f"one of {FRAMES}")
+        check_positive("PerturbationMapParams.scale", self.scale)
+        check_range("PerturbationMapParams.learning_rate", self.learning_rate, 1e-6, 1.0)
+        check_range("PerturbationMapParams.learn_threshold", self.learn_threshold, 0.0, 0.99)
+        check_range("PerturbationMapParams.wta_threshold", self.wta_threshold, 0.0, 0.99)
+        check_int("PerturbationMapParams.radius", self.radius, low=1)
+        check_positive("PerturbationMapParams.upper_length", self.upper_length)
+        check_positive("PerturbationMapParams.fore_length", self.fore_length)
+
+
+@dataclass
+class PerturbationProposal:
+    """What F5 proposes for one goal.
+
+    components : (2,) in [-1, 1] (NaN when the map is silent: nothing learned here)
+    delta : (2,) the change of the goal motor state, rad (zeros when silent)
+    activities : list of (n,) activity of each component population
+    drive : float, peak raw drive of the first stage (how much the map knows here)
+    """
+
+    components: np.ndarray
+    delta: np.ndarray
+    activities: list
+    drive: float
+
+
+class PerturbationMap:
+    """F5: goal motor state -> a perturbation of the goal (thesis §4.3.3, fig 4.8).
+
+    Parameters
+    ----------
+    joint_limits : array_like (2, 2), rad
+        Span of the goal code.
+    params : PerturbationMapParams
+
+    Notes
+    -----
+    Two components, computed in series (fig 4.8): stage 0 maps the goal code ``g`` to the
+    first component's population; stage 1 maps the conjunctive code ``g x c(x_0)`` of the
+    goal and the *decoded* first component to the second's. Each population has 40 neurons
+    over [-1, 1] and is read out by WTA with local refinement (fig 4.9), so a stage never
+    returns the mean of two modes, and stage 1 sees which mode stage 0 chose: the two
+    components of two different solutions are never combined.
+
+    For the comparison of fig 4.7 the map also holds the *parallel* network the thesis
+    started with: one map per component from the goal alone, trained on the same data, read
+    out by the average over the whole population (`readout="averaging"`). It is the
+    mean-field of a network without lateral inhibition: the average of the successful
+    perturbations seen at a goal, which the thesis found grasps nothing where they are
+    multimodal.
+
+    Learning: the three-factor outstar rule, :math:`\\Delta W_{ji} = \\eta D a_i (p_j - W_{ji})`,
+    ``p`` the code of the component that led to the grasp, ``D`` the grasp's dopamine
+    (thesis §4.3.4: stable grasps weighted highest; see `neurocausal.grasp`).
+    """
+
+    area = "F5"
+    probeable = ("activities", "components", "delta", "drive")
+
+    def __init__(self, joint_limits, params: PerturbationMapParams | None = None):
+        from neurocausal.population import PopulationCode
+
+        self.params = p = params or PerturbationMapParams()
+        lim = np.asarray(joint_limits, dtype=float)
+        if lim.shape != (2, 2) or not np.all(np.isfinite(lim)) or np.any(lim[:, 0] >= lim[:, 1]):
+            raise ParameterError("PerturbationMap.joint_limits", joint_limits, "a (2, 2) array of (low, high) rows")
+        self.joint_limits = lim
+        spacing = (lim[:, 1] - lim[:, 0]) / (np.array(p.input_shape) - 1)
+        self.goal_code = GridCode(p.input_shape, lim[:, 0], lim[:, 1], sigma=spacing)
+        self.component_code = PopulationCode(p.n, -1.0, 1.0)
+        self.condition_code = PopulationCode(p.n_condition, -1.0, 1.0)
+        self.stage_input = [self.goal_code, ConjunctiveCode([self.goal_code, self.condition_code])]
+        wta = WTAParams(threshold=p.wta_threshold)
+        self.maps = [PopulationMap(self.stage_input[0], self.component_code, wta=wta, name="F5_0"),
+                     PopulationMap(self.stage_input[1], self.component_code, wta=wta, name="F5_1")]
+        # fig 4.7: the parallel network (component 1 from the goal alone), same data
+        self.parallel = PopulationMap(self.goal_code, self.component_code, wta=wta, name="F5_1par")
+        self.rule = OutstarRule(learning_rate=p.learning_rate, pre_threshold=p.learn_threshold)
+
+    # -- frame ------------------------------------------------------------------------------
+    def forward(self, q) -> np.ndarray:
+        """Body schema: palm position for joint angles ``q`` (m, shoulder frame)."""
+        l1, l2 = self.params.upper_length, self.params.fore_length
+        return np.array([l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]), l1 * np.sin(q[0]) + l2 * np.sin(q[0] + q[1])])
+
+    def inverse(self, xy, elbow_sign: float):
+        """Body schema IK on one branch (``elbow_sign`` of q2); None when out of reach."""
+        l1, l2 = self.params.upper_length, self.params.fore_length
+        x, y = float(xy[0]), float(xy[1])
+        c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2 * l1 * l2)
+        if not -1.0 <= c2 <= 1.0:
+            return None
+        q2 = np.arccos(c2) * (1.0 if elbow_sign >= 0 else -1.0)
+        q1 = np.arctan2(y, x) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
+        q1 = (q1 + np.pi) % (2 * np.pi) - np.pi
+        return np.array([q1, q2])
+
+    def delta(self, goal, components) -> np.ndarray:
+        """The change of the goal motor state (rad) for perturbation ``components``.
+
+        Cartesian frame: ``IK(FK(goal) + scale * c) - goal`` on the goal's branch; a target
+        out of reach is pulled back toward the goal until it is reachable.
+        """
+        g = np.asarray(goal, dtype=float)
+        c = np.clip(np.asarray(components, dtype=float), -1.0, 1.0)
+        if self.params.frame == "joint":
+            dq = self.params.scale * c
+        else:
+            h = self.forward(g)
+            dq = np.zeros(2)
+            for s in (1.0, 0.8, 0.6, 0.4, 0.2):
+                q = self.inverse(h + s * self.params.scale * c, g[1])
+                if q is not None:
+                    dq = q - g
+                    break
+        q = np.clip(g + dq, self.joint_limits[:, 0], self.joint_limits[:, 1])
+        return q - g
+
+    def displacement(self, goal, components) -> np.ndarray:
+        """The perturbation as a hand displacement, m (for figs 4.10-4.11)."""
+        g = np.asarray(goal, dtype=float)
+        return self.forward(g + self.delta(g, components)) - self.forward(g)
+
+    # -- running ----------------------------------------------------------------------------
+    def goal_input(self, goal) -> np.ndarray:
+        g = np.clip(np.asarray(goal, dtype=float), self.goal_code.low, self.goal_code.high)
+        return self.goal_code.encode(g)
+
+    def confidence(self, goal) -> float:
+        """Peak drive of stage 0 per unit input, in [0, 1]: how much F5 knows at this goal."""
+        a = self.goal_input(goal)
+        _, drive = self.maps[0].drive(a)
+        s = float(a.sum())
+        return float(np.clip(drive / s, 0.0, 1.0)) if s > 0 else 0.0
+
+    def propose(self, goal, realisations, readout: str = "serial", rng=None) -> PerturbationProposal:
+        """Run the stages in series and read the perturbation out.
+
+        Parameters
+        ----------
+        goal : (2,) rad, the reach map's goal motor state
+        realisations : sequence of two realisations (`RateMap` / `SpikingMap`) of ``maps``
+        readout : "serial" (fig 4.8, WTA-local) or "averaging" (fig 4.7: parallel maps, the
+            population average of the drive)
+        """
+        if readout not in READOUTS:
+            raise ParameterError("PerturbationMap.readout", readout, f"one of {READOUTS}")
+        g = np.asarray(goal, dtype=float)
+        a0 = self.goal_input(g)
+        u0, drive = self.maps[0].drive(a0)
+        if drive <= 0.0:
+            return PerturbationProposal(np.full(2, np.nan), np.zeros(2), [np.zeros(self.params.n)] * 2, 0.0)
+        code = self.component_code
+        if readout == "averaging":
+            u1, d1 = self.parallel.drive(a0)
+            acts = [u0, u1]
+            comps = np.array([code.decode(u0, method="mean"), code.decode(u1, method="mean") if d1 > 0 else 0.0])
+        else:
+            acts = []
+            act0 = _run(realisations[0], a0, rng)
+            c0 = code.decode(act0, method="wta_local", radius=self.params.radius) if act0.sum() > 0 else 0.0
+            a1 = self.stage_input[1].encode([g_clip(g, self.goal_code), c0])
+            _, d1 = self.maps[1].drive(a1)
+            act1 = _run(realisations[1], a1, rng) if d1 > 0 else np.zeros(self.params.n)
+            c1 = code.decode(act1, method="wta_local", radius=self.params.radius) if act1.sum() > 0 else 0.0
+            acts = [act0, act1]
+            comps = np.array([c0, c1], dtype=float)
+        return PerturbationProposal(comps, self.delta(g, comps), acts, float(drive))
+
+    def learn(self, goal, components, dopamine: float) -> float:
+        """Associate goal with the perturbation components that led to a grasp (thesis
+        §4.3.4), in every stage (serial and parallel alike: the same data). Returns sum |dW|."""
+        g = g_clip(np.asarray(goal, dtype=float), self.goal_code)
+        c = np.clip(np.asarray(components, dtype=float), -1.0, 1.0)
+        a0 = self.goal_code.encode(g)
+        a1 = self.stage_input[1].encode([g, c[0]])
+        p0, p1 = self.component_code.encode(c[0]), self.component_code.encode(c[1])
+        n = self.rule.update(self.maps[0].weights, a0, p0, dopamine)
+        n += self.rule.update(self.maps[1].weights, a1, p1, dopamine)
+        n += self.rule.update(self.parallel.weights, a0, p1, dopamine)
+        return n
+
+
+def g_clip(g, code) -> np.ndarray:
+    return np.clip(np.asarray(g, dtype=float), code.low, code.high)
+
+
+def _run(realisation, a, rng):
+    if realisation.realisation == "rate":
+        return np.asarray(realisation.run(a, rng=rng), dtype=float)
+    return np.asarray(realisation.run(a), dtype=float)

@@ -1,0 +1,327 @@
+"""Stage 2: learning reach-to-grasp by perturbing the reach (thesis §3.4, §4.3, table 4.2).
+
+A `GraspLearner` composes a trained stage-1 `Agent` (V1 -> F2/F4 -> F1) with the F5
+perturbation map (`neurocausal.circuits.premotor.PerturbationMap`). One attempt:
+
+1. V1 sees the tube, F2/F4 proposes the goal motor state (the learned reach);
+2. F5 proposes a perturbation of that goal (or, exploring, a random one around it);
+3. F1 applies it at movement onset and removes it once the hand is within
+   ``removal_distance`` of the object (§4.3.2), so the hand comes in on a curved path;
+4. an inner-surface touch closes the fingers by reflex; the grasp is graded by the lift test
+   (§4.3.4): stable 1, unstable 0.5, a touch 0.25, nothing 0;
+5. a grasp logs (goal, perturbation) with its dopamine, ``max(0, r - V(goal))`` from a
+   critic of grasp outcomes per goal context: as the critic's expectation rises above 0.5,
+   unstable grasps stop teaching (the learning rate of non-stable grasps goes to zero over
+   training, §4.3.4 likening it to the reward prediction of §4.1.1), stable ones still do;
+6. a stable grasp also refines the reach map: V1 is associated with the posture *at the
+   grasp*, gated by the stage-1 VTA's error (thesis §3.3: grasping feeds back into
+   reaching). With two joints the posture that puts the palm on the tube is unique per arm
+   branch, and it is rarely the posture of a touch, so without this refinement no
+   perturbation removed near the object can end in a palm grasp at most placements
+   (measured: see the study's ``refine_reach`` ablation).
+
+Two training regimes (table 4.2): `train_random` (trial 1: objects at random placements)
+and `train_grid` (trial 2: a grid of placements presented at random, up to 30 attempts
+each, until a stable grasp).
+
+This module is core: it knows no pymunk, only the `World` protocol plus ``lift_test``,
+``outcome``, ``grasped_object`` and ``hand_distance`` of the world it is given.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .episode import Episode
+from .errors import ParameterError, PhysicsError, check_int, check_positive, check_range
+from .loop import MoveParams, move_until_touch
+
+PERTURB_MODES = ("map", "none", "random")
+STABLE, UNSTABLE, TOUCH = 3, 2, 1  # Outcome levels of the world (NONE < TOUCH < UNSTABLE < STABLE)
+REWARD = {0: 0.0, 1: 0.25, 2: 0.5, 3: 1.0}
+
+
+@dataclass(frozen=True)
+class GraspParams:
+    """How stage 2 acts and learns (thesis §4.3.2-4.3.4).
+
+    removal_distance : m, F1 removes the perturbation when the hand is this close to the
+        object's surface (§4.3.2; §7.3.1 calls it arbitrary: the study sweeps it).
+    p_random_max, p_random_min : probability of a uniformly random perturbation (rather
+        than F5's proposal plus noise) where the grasp critic expects nothing / everything.
+    sigma_component : std of the noise added to F5's proposal, component units.
+    sigma_goal_max, sigma_goal_min : rad, exploratory noise on the reach goal, annealed by
+        the grasp critic's expectation (the goal of a touch is not that of a grasp).
+    critic_rate : learning rate of the grasp critic (expected grasp reward per goal).
+    refine_reach : a stable grasp teaches F2/F4 the posture at the grasp (§3.3).
+    hold : s after the touch to let the reflex close and the grasp settle.
+    lift_height, lift_duration : the lift test (m, s).
+    move : MoveParams of the reach.
+    """
+
+    removal_distance: float = 0.05
+    p_random_max: float = 1.0
+    p_random_min: float = 0.2
+    sigma_component: float = 0.1
+    sigma_goal_max: float = 0.12
+    sigma_goal_min: float = 0.02
+    critic_rate: float = 0.2
+    refine_reach: bool = True
+    hold: float = 0.6
+    lift_height: float = 0.06
+    lift_duration: float = 0.6
+    move: MoveParams = field(default_factory=MoveParams)
+
+    def __post_init__(self):
+        check_positive("GraspParams.removal_distance", self.removal_distance)
+        check_range("GraspParams.p_random_max", self.p_random_max, 0.0, 1.0)
+        check_range("GraspParams.p_random_min", self.p_random_min, 0.0, self.p_random_max)
+        check_positive("GraspParams.sigma_component", self.sigma_component, allow_zero=True)
+        check_positive("GraspParams.sigma_goal_max", self.sigma_goal_max, allow_zero=True)
+        check_range("GraspParams.sigma_goal_min", self.sigma_goal_min, 0.0, self.sigma_goal_max)
+        check_range("GraspParams.critic_rate", self.critic_rate, 0.0, 1.0)
+        check_positive("GraspParams.hold", self.hold)
+        check_positive("GraspParams.lift_height", self.lift_height)
+        check_positive("GraspParams.lift_duration", self.lift_duration)
+        if not isinstance(self.move, MoveParams):
+            raise ParameterError("GraspParams.move", self.move, "a MoveParams")
+
+
+class GraspLearner:
+    """Stage 2 on top of a stage-1 agent: F5 perturbations of the learned reach.
+
+    Parameters
+    ----------
+    agent : neurocausal.agent.Agent
+        Trained (or not) on reach-to-touch; its brain gets the F5 area (`Brain.add_f5`).
+    params : GraspParams
+    f5_params : PerturbationMapParams, optional
+
+    Attributes
+    ----------
+    f5 : PerturbationMap
+    critic : VTA
+        The grasp critic over F5's goal code (mPFC's expectation of the grasp reward).
+    log : list of dict
+        The training data: goal, perturbation components, outcome, dopamine per grasp
+        (figs 4.10-4.11 plot it).
+    """
+
+    def __init__(self, agent, params: GraspParams | None = None, f5_params=None):
+        from neurocausal.circuits.dopamine import VTA, VTAParams
+        from neurocausal.circuits.motor import MotorCortex, MotorParams
+
+        self.agent = agent
+        self.params = p = params or GraspParams()
+        brain = agent.brain
+        self.f5 = brain.add_f5(f5_params)
+        brain.f1 = MotorCortex(MotorParams(removal_distance=p.removal_distance))
+        self.critic = VTA(self.f5.goal_code.n, VTAParams(mode="positive", critic_rate=p.critic_rate))
+        self.rng = agent.seeds.rng("grasp_exploration")
+        self.log: list = []
+        self.attempts = 0
+        self.stable_grasps = 0
+        self.grasps = 0
+        self.physics_errors = 0
+
+    @property
+    def brain(self):
+        return self.agent.brain
+
+    def set_removal_distance(self, d: float) -> None:
+        """F1's removal distance (the study's sweep)."""
+        from neurocausal.circuits.motor import MotorCortex, MotorParams
+
+        self.brain.f1 = MotorCortex(MotorParams(removal_distance=d))
+
+    # -- one attempt ------------------------------------------------------------------------
+    def expectation(self, goal) -> float:
+        return self.critic.expectation(self.f5.goal_input(goal))
+
+    def attempt_grasp(self, world, target: str, *, learn: bool = True, explore: bool = True,
+                      perturb: str = "map", readout: str = "serial", stage: str = "grasp") -> Episode:
+        """One reach-to-grasp attempt on a freshly reset world.
+
+        Parameters
+        ----------
+        perturb : "map" (F5's proposal; plus exploration when ``explore``), "none" (the
+            touch-only reach), "random" (uniform random components)
+        readout : "serial" | "averaging" (F5's readout, fig 4.8 vs 4.7)
+        """
+        if perturb not in PERTURB_MODES:
+            raise ParameterError("attempt_grasp.perturb", perturb, f"one of {PERTURB_MODES}")
+        agent, brain, p = self.agent, self.brain, self.params
+        spiking = brain.backend == "spiking"
+        t_plan = -brain.realisation["F2/F4"].window if spiking else 0.0
+        obj = world.objects[target]
+        ep = Episode(stage, self.attempts, target, obj.kind, tuple(world.placements[target]), plan="grasp",
+                     backend=brain.backend)
+        centroid, v1, feats = agent.perceive(world, target)
+        ep.percept = feats
+        ep.add_phase("perceive", "V1", t_plan, t_plan, centroid=feats["centroid"])
+        prop = agent.plan_reach(v1)
+        ep.goal = prop.goal
+        ep.add_phase("plan_reach", "F2/F4", t_plan, 0.0, goal=np.nan_to_num(prop.goal).tolist(),
+                     silent=bool(np.isnan(prop.goal).any()))
+        self.attempts += 1
+        if np.isnan(prop.goal).any():
+            ep.outcome, ep.success = "NONE", False   # nothing learned here: stay put
+            return ep
+        expected = self.expectation(prop.goal)
+        u = (1.0 - float(np.clip(expected, 0.0, 1.0))) ** 2
+        goal = prop.goal.copy()
+        if explore:
+            sg = p.sigma_goal_min + (p.sigma_goal_max - p.sigma_goal_min) * u
+            goal = goal + sg * self.rng.standard_normal(2)
+            lim = brain.joint_limits
+            goal = np.clip(goal, lim[:, 0], lim[:, 1])
+        ep.exploration = goal - prop.goal
+        # F5: the perturbation, in series (fig 4.8)
+        comps, f5p = np.zeros(2), None
+        if perturb == "map":
+            f5p = self.f5.propose(goal, self.f5_realisations(), readout=readout, rng=self.rng)
+            silent = np.isnan(f5p.components).any()
+            comps = np.zeros(2) if silent else f5p.components.copy()
+            if explore:
+                pr = p.p_random_min + (p.p_random_max - p.p_random_min) * u
+                if silent or self.rng.random() < pr:
+                    comps = self.rng.uniform(-1.0, 1.0, 2)
+                else:
+                    comps = np.clip(comps + p.sigma_component * self.rng.standard_normal(2), -1.0, 1.0)
+            ep.add_phase("plan_perturbation", "F5", t_plan, 0.0, components=comps.tolist(), silent=bool(silent),
+                         readout=readout, drive=f5p.drive)
+        elif perturb == "random":
+            comps = self.rng.uniform(-1.0, 1.0, 2)
+        delta = self.f5.delta(goal, comps)
+        ep.perturbations = [{"components": comps.tolist(), "delta": delta.tolist(),
+                             "displacement": self.f5.displacement(goal, comps).tolist()}]
+        f1 = brain.f1
+        setpoint = f1.start(goal, [delta] if np.any(delta != 0) else [])
+        ep.executed_goal = goal
+        dist = (lambda w: float(w.hand_distance(target)))
+        try:
+            mv = move_until_touch(world, setpoint, target, p.move, motor=f1, distance=dist)
+            t_touch = world.time
+            if mv.touched:
+                # the touch ends the approach: drop what is left of the perturbation, let the
+                # reflex close and the grasp settle, then lift (§4.3.4)
+                f1.active = len(f1.perturbations)
+                world.set_goal(f1.setpoint())
+                n = max(1, int(round(p.hold / getattr(world.config, "control_dt", 0.02))))
+                for _ in range(n):
+                    world.step()
+                    if world.grasped_object() == target:
+                        break
+                if world.grasped_object() == target:
+                    world.lift_test(height=p.lift_height, duration=p.lift_duration)
+            level = int(world.outcome(target))
+        except PhysicsError as err:
+            self.physics_errors += 1
+            ep.outcome, ep.success = "PHYSICS_ERROR", False
+            ep.add_phase("physics_error", "world", world.time, world.time, message=str(err))
+            return ep
+        ep.add_phase("move", "F1", 0.0, t_touch, setpoint=setpoint.tolist(), removed=f1.active >= 1)
+        ep.trajectory = mv.trajectory
+        ep.events = [dict(e.__dict__) for e in world.events]
+        ep.q_final = world.joint_angles()
+        ep.outcome = ("NONE", "TOUCH", "UNSTABLE_GRASP", "STABLE_GRASP")[level]
+        ep.success = level == STABLE
+        ep.reward = REWARD[level]
+        if level >= UNSTABLE:
+            self.grasps += 1
+            self.stable_grasps += level == STABLE
+        if learn:
+            self._learn(world, ep, v1, goal, comps, level)
+        return ep
+
+    def f5_realisations(self):
+        return [self.brain.realisation["F5.0"], self.brain.realisation["F5.1"]]
+
+    def _learn(self, world, ep, v1, goal, comps, level: int) -> None:
+        """Thesis §4.3.4: a grasp is logged with its perturbation and learned at a rate set by
+        its stability against the critic's expectation."""
+        if level < UNSTABLE:
+            return
+        r = REWARD[level]
+        ctx = self.f5.goal_input(goal)
+        da, expected = self.critic.respond(r, ctx)
+        ep.dopamine, ep.expectation = da, expected
+        ep.add_phase("dopamine", "VTA", world.time, world.time, dopamine=da, expectation=expected)
+        self.log.append({"goal": goal.tolist(), "components": comps.tolist(),
+                         "displacement": self.f5.displacement(goal, comps).tolist(),
+                         "placement": list(ep.placement), "outcome": ep.outcome, "dopamine": da})
+        if da > 0:
+            self.f5.learn(goal, comps, da)
+            ep.learned = True
+            ep.add_phase("learn", "F5", world.time, world.time, dopamine=da)
+        if level == STABLE and self.params.refine_reach:
+            q = _grasp_posture(world, ep.object_name)
+            if q is not None:
+                # V1 as seen at planning: the lift has moved the tube since
+                d1, _ = self.brain.vta.respond(r, v1)
+                if d1 > 0:
+                    self.brain.f2f4.learn(v1, q, d1)
+                    ep.add_phase("learn", "F2/F4", world.time, world.time, dopamine=d1)
+
+
+def _grasp_posture(world, name):
+    for e in world.events:
+        if e.kind == "grasp" and e.object == name and e.q is not None:
+            return np.asarray(e.q, dtype=float)
+    return None
+
+
+# -- training regimes (table 4.2) -----------------------------------------------------------
+def train_random(learner: GraspLearner, world, seeds, attempts: int, target: str = "tube", progress=None) -> dict:
+    """Trial 1 of table 4.2: ``attempts`` attempts at random placements over the full
+    workspace. ``seeds`` is a `SeedTree` for the world resets."""
+    check_int("train_random.attempts", attempts, low=1)
+    for k in range(attempts):
+        world.reset(seed=int(seeds.int_seed(str(k))))
+        learner.attempt_grasp(world, target)
+        if progress is not None:
+            progress(k)
+    return {"attempts": attempts, "grasps": learner.grasps, "stable_grasps": learner.stable_grasps}
+
+
+def train_grid(learner: GraspLearner, world, seeds, placements, max_attempts: int = 30, target: str = "tube",
+               rounds: int = 1, progress=None) -> dict:
+    """Trial 2 of table 4.2: a grid of placements presented in random order, each attempted
+    until a stable grasp or ``max_attempts`` attempts (thesis: 30); ``rounds`` passes.
+
+    Returns the attempts spent and the placements grasped in each round.
+    """
+    check_int("train_grid.max_attempts", max_attempts, low=1)
+    rng = seeds.rng("grid_order")
+    total, solved = 0, []
+    k = 0
+    for _ in range(rounds):
+        ok = 0
+        for i in rng.permutation(len(placements)):
+            for _ in range(max_attempts):
+                world.reset(seed=int(seeds.int_seed(str(k))), options={"placements": {target: tuple(placements[i])}})
+                k += 1
+                total += 1
+                ep = learner.attempt_grasp(world, target)
+                if ep.success:
+                    ok += 1
+                    break
+            if progress is not None:
+                progress(i)
+        solved.append(ok)
+    return {"attempts": total, "solved_per_round": solved, "grasps": learner.grasps,
+            "stable_grasps": learner.stable_grasps}
+
+
+def evaluate(learner: GraspLearner, world, placements, seed_base: int, perturb: str = "map",
+             readout: str = "serial", target: str = "tube") -> list:
+    """Test trials (no exploration, no learning) at the given placements."""
+    out = []
+    for i, pl in enumerate(placements):
+        world.reset(seed=seed_base + i, options={"placements": {target: tuple(pl)}})
+        ep = learner.attempt_grasp(world, target, learn=False, explore=False, perturb=perturb, readout=readout,
+                                   stage="test")
+        out.append({"x": float(pl[0]), "y": float(pl[1]), "success": bool(ep.success), "outcome": ep.outcome,
+                    "components": ep.perturbations[0]["components"] if ep.perturbations else None})
+    return out
