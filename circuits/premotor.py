@@ -182,6 +182,9 @@ class PerturbationMapParams:
 
     input_shape : (int, int)
         Neurons of the goal-motor-state code (shoulder, elbow) over the joint limits.
+        Measured (rate, seed 0, 1500 random-regime attempts, 60 test placements): 16 x 16
+        37 % stable grasps, 32 x 32 43 %, 32 x 32 with learn_threshold 0.4 and goal noise
+        0.06 rad 57 % (a coarse goal code averages the perturbations of places 15 cm apart).
     n : int
         Neurons per perturbation component, preferred values evenly over [-1, 1] (thesis: 40).
     n_condition : int
@@ -208,13 +211,13 @@ class PerturbationMapParams:
         m, the body schema (shoulder-elbow, elbow-palm) used by the cartesian frame.
     """
 
-    input_shape: tuple = (16, 16)
+    input_shape: tuple = (32, 32)
     n: int = 40
-    n_condition: int = 10
+    n_condition: int = 8
     frame: str = "cartesian"
     scale: float = 0.12
     learning_rate: float = 0.3
-    learn_threshold: float = 0.2
+    learn_threshold: float = 0.4
     wta_threshold: float = 0.5
     radius: int = 2
     upper_length: float = 0.30

@@ -64,7 +64,7 @@ class GraspParams:
     p_random_max: float = 1.0
     p_random_min: float = 0.2
     sigma_component: float = 0.1
-    sigma_goal_max: float = 0.12
+    sigma_goal_max: float = 0.06
     sigma_goal_min: float = 0.02
     critic_rate: float = 0.2
     refine_reach: bool = True

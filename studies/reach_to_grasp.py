@@ -1,0 +1,267 @@
+"""Stage 2: learning reach-to-grasp with F5 perturbations (thesis §4.3, table 4.2, figs 4.7-4.12).
+
+A stage-1 agent (reach-to-touch, trained here with `reach_to_touch`'s agent and loop on the
+*rate* realisation, 200 touch events, to save time) is given the F5 perturbation map. F5
+perturbs the learned reach's goal; F1 removes the perturbation once the hand is within the
+removal distance of the tube (§4.3.2); the reflex closes the fingers; the lift test grades the
+grasp. Reproduced side by side with the thesis:
+
+- table 4.2: stable-grasp success over 30 test trials after training on random placements
+  (trial 1, thesis 25 %) and on a grid of placements with up to 30 attempts each (trial 2,
+  thesis 50 %);
+- fig 4.7 vs 4.8: the same training data read out by the averaging (parallel) network and by
+  the serial population-code network; and the touch-only reach (no perturbation);
+- fig 4.9: the population activity of a perturbation component and its readout;
+- figs 4.10, 4.11: the perturbations of the training grasps as vectors over the workspace;
+- fig 4.12: grasp success over a uniform grid spanning the workspace (grid-regime agent);
+- the removal distance swept at test time (the map trained at the default 0.05 m).
+
+Training (stage 1 and stage 2) runs on the rate realisation; the tests run on ``--backend``
+(default spiking: V1 -> F2/F4 and both F5 stages as brian2 networks reading the same weights).
+
+    python studies/reach_to_grasp.py                       # 5 seeds, spiking tests
+    python studies/reach_to_grasp.py --quick --backend rate --seeds 1 --out /tmp/q
+"""
+from __future__ import annotations
+
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import _common  # noqa: E402
+import reach_to_touch as rt  # noqa: E402
+
+from neurocausal.grasp import GraspLearner, GraspParams, evaluate, train_grid, train_random  # noqa: E402
+from neurocausal.seeding import SeedTree  # noqa: E402
+from neurocausal.stats import pooled_rate  # noqa: E402
+
+NAME = "reach_to_grasp"
+THESIS = {
+    "random_success_rate": 0.25,
+    "grid_success_rate": 0.50,
+    "test_trials": 30,
+    "source": "thesis table 4.2, figs 4.7-4.12 (section 4.3)",
+}
+
+
+def _config(quick: bool) -> dict:
+    if quick:
+        return {"touch_events": 60, "random_attempts": 300, "grid_spacing_m": 0.08, "grid_max_attempts": 10,
+                "test_trials": 10, "fig412_spacing_m": 0.08, "removal_distances": [0.03, 0.05, 0.08]}
+    return {"touch_events": 200, "random_attempts": 1500, "grid_spacing_m": 0.04, "grid_max_attempts": 30,
+            "test_trials": 30, "fig412_spacing_m": 0.05, "removal_distances": [0.02, 0.035, 0.05, 0.065, 0.08, 0.1]}
+
+
+def train_stage1(world, seed: int, touches: int):
+    """Stage 1 with reach_to_touch's agent and loop (rate realisation)."""
+    agent = rt.make_agent(world, seed, "rate", "cython")
+    seeds = SeedTree(seed)
+    k = 0
+    while agent.touch_events < touches and agent.attempts < 20 * touches:
+        world.reset(seed=int(seeds.child("train_world").int_seed(str(k))))
+        k += 1
+        agent.attempt_touch(world, "tube")
+    return agent
+
+
+def _clone(world, agent, seed):
+    a = rt.make_agent(world, seed, "rate", "cython")
+    a.brain.f2f4.map.weights[...] = agent.brain.f2f4.weights
+    a.brain.vta.v[...] = agent.brain.vta.v
+    a.touch_events = agent.touch_events
+    return a
+
+
+def _rate(tests) -> float:
+    return float(np.mean([t["success"] for t in tests])) if tests else float("nan")
+
+
+def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True) -> dict:
+    cfg = _config(quick)
+    t0 = time.perf_counter()
+    seeds = SeedTree(seed)
+    world = rt.make_world()
+    stage1 = train_stage1(world, seed, cfg["touch_events"])
+    t1 = time.perf_counter() - t0
+    # trial 1: random placements; trial 2: the grid regime; untrained F5 for the baseline
+    rand = GraspLearner(_clone(world, stage1, seed))
+    grid = GraspLearner(_clone(world, stage1, seed))
+    untrained = GraspLearner(_clone(world, stage1, seed))
+    train_random(rand, world, seeds.child("train_random"), cfg["random_attempts"])
+    gp = rt.grid_placements(world, cfg["grid_spacing_m"])
+    ginfo = train_grid(grid, world, seeds.child("train_grid"), gp, max_attempts=cfg["grid_max_attempts"])
+    t_train = time.perf_counter() - t0
+    rng = seeds.rng("test_placements")
+    test_p = [world.sample_placement(rng, "full", "tube") for _ in range(cfg["test_trials"])]
+    # the averaging readout and the removal sweep on the rate twin; the rest on `backend`
+    res = {
+        "averaging": evaluate(rand, world, test_p, 10_000, readout="averaging"),
+        "grid_averaging": evaluate(grid, world, test_p, 10_000, readout="averaging"),
+    }
+    sweep = {}
+    for d in cfg["removal_distances"]:
+        rand.set_removal_distance(d)
+        sweep[str(d)] = _rate(evaluate(rand, world, test_p, 10_000))
+    rand.set_removal_distance(rand.params.removal_distance)
+    for L in (rand, grid, untrained):
+        L.brain.set_backend(backend, codegen)
+    res["random"] = evaluate(rand, world, test_p, 10_000)
+    res["grid"] = evaluate(grid, world, test_p, 10_000)
+    res["touch_only"] = evaluate(rand, world, test_p, 10_000, perturb="none")
+    res["untrained"] = evaluate(untrained, world, test_p, 10_000)
+    fig412 = evaluate(grid, world, rt.grid_placements(world, cfg["fig412_spacing_m"]), 20_000)
+    # fig 4.9: one goal's component-0 activity and readout (the realisation's own activity)
+    c = np.asarray(world.sample_placement(seeds.rng("fig49"), "full", "tube"))
+    world.reset(seed=1, options={"placements": {"tube": tuple(c)}})
+    _, v1, _ = rand.agent.perceive(world, "tube")
+    goal = rand.agent.plan_reach(v1).goal
+    fig49 = {}
+    if np.all(np.isfinite(goal)):
+        pr = rand.f5.propose(goal, rand.f5_realisations())
+        code = rand.f5.component_code
+        fig49 = {"activity": pr.activities[0].tolist(), "preferred": code.preferred.tolist(),
+                 "wta_local": float(code.decode(pr.activities[0])) if pr.activities[0].sum() > 0 else None,
+                 "mean": float(code.decode(pr.activities[0], method="mean")) if pr.activities[0].sum() > 0 else None,
+                 "goal": goal.tolist()}
+    out = {k + "_successes": sum(t["success"] for t in v) for k, v in res.items()}
+    return {
+        "seed": seed, "backend": backend, "realisation": rand.brain.info(),
+        "tests": res, "trials": len(test_p), **out,
+        "removal_sweep": sweep,
+        "fig412": fig412, "fig412_successes": sum(t["success"] for t in fig412),
+        "fig49": fig49,
+        "train_log_random": rand.log, "train_log_grid": grid.log,
+        "random_training": {"attempts": rand.attempts, "grasps": rand.grasps, "stable": rand.stable_grasps},
+        "grid_training": {**ginfo, "placements": len(gp)},
+        "physics_errors": rand.physics_errors + grid.physics_errors,
+        "stage1_s": round(t1, 2), "train_s": round(t_train, 2), "elapsed_s": round(time.perf_counter() - t0, 2),
+    }
+
+
+def summarise(per_seed: list) -> dict:
+    def pooled(key):
+        return pooled_rate([r[key + "_successes"] for r in per_seed], [r["trials"] for r in per_seed])
+
+    m = {k: pooled(k) for k in ("random", "grid", "averaging", "grid_averaging", "touch_only", "untrained")}
+    sweep = {d: float(np.mean([r["removal_sweep"][d] for r in per_seed])) for d in per_seed[0]["removal_sweep"]}
+    best = max(sweep, key=sweep.get)
+    f412 = pooled_rate([r["fig412_successes"] for r in per_seed], [len(r["fig412"]) for r in per_seed])
+    return {
+        "random_success_rate": m["random"]["mean"],
+        "grid_success_rate": m["grid"]["mean"],
+        "averaging_readout_success_rate": m["averaging"]["mean"],
+        "population_readout_success_rate": m["random"]["mean"],
+        "readout_gap": m["random"]["mean"] - m["averaging"]["mean"],
+        "touch_only_success_rate": m["touch_only"]["mean"],
+        "untrained_success_rate": m["untrained"]["mean"],
+        "fig412_success_rate": f412["mean"],
+        "removal_sweep_rate_twin": sweep, "best_removal_distance": float(best),
+        "removal_sensitivity": float(max(sweep.values()) - min(sweep.values())),
+        "detail": {**m, "fig412": f412},
+    }
+
+
+def plot(result: dict, out_dir) -> list:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from neurocausal.io import atomic_savefig
+    from neurocausal.worlds import World
+    from neurocausal.worlds.kinematics import forward
+
+    out = pathlib.Path(out_dir)
+    per_seed = result["per_seed"]
+    poly = World(objects=("tube",)).workspace("full")
+    paths = []
+    r0 = per_seed[0]
+    if r0["fig49"]:
+        f = r0["fig49"]
+        fig, ax = plt.subplots(figsize=(5.5, 3.2))
+        ax.bar(f["preferred"], f["activity"], width=0.04, color="tab:blue")
+        ax.axvline(f["wta_local"], color="k", label=f"WTA-local {f['wta_local']:.3f}")
+        ax.axvline(f["mean"], color="tab:red", ls="--", label=f"mean {f['mean']:.3f}")
+        ax.set_xlabel("component 0 (preferred value)")
+        ax.set_ylabel("activity")
+        ax.set_title(f"Fig 4.9: F5 component population ({result['config']['backend']})")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        paths.append(atomic_savefig(fig, out / "fig4_9_population.png", dpi=120))
+        plt.close(fig)
+    for key, name, title in (("train_log_random", "fig4_10_vectors_random.png", "Fig 4.10: training perturbations (random)"),
+                             ("train_log_grid", "fig4_11_vectors_grid.png", "Fig 4.11: training perturbations (grid)")):
+        fig, ax = plt.subplots(figsize=(5, 5))
+        ax.fill(poly[:, 0], poly[:, 1], color="0.92", zorder=0)
+        log = [e for e in r0[key] if e["outcome"] == "STABLE_GRASP"]
+        if log:
+            h = np.array([forward(e["goal"]) for e in log])
+            d = np.array([e["displacement"] for e in log])
+            ax.quiver(h[:, 0], h[:, 1], d[:, 0], d[:, 1], angles="xy", scale_units="xy", scale=1, width=0.003)
+        ax.set_aspect("equal")
+        ax.set_title(f"{title}\nseed {r0['seed']}, {len(log)} stable grasps")
+        fig.tight_layout()
+        paths.append(atomic_savefig(fig, out / name, dpi=120))
+        plt.close(fig)
+    pts = np.array([[g["x"], g["y"]] for g in r0["fig412"]])
+    frac = np.mean([[g["success"] for g in r["fig412"]] for r in per_seed], axis=0)
+    fig, ax = plt.subplots(figsize=(5, 5))
+    ax.fill(poly[:, 0], poly[:, 1], color="0.92", zorder=0)
+    sc = ax.scatter(pts[:, 0], pts[:, 1], c=frac, s=15 + 60 * frac, cmap="viridis", vmin=0, vmax=1, edgecolors="k",
+                    linewidths=0.3)
+    ax.set_aspect("equal")
+    ax.set_title(f"Fig 4.12: stable grasps over a grid ({100 * result['measured']['fig412_success_rate']:.1f}%)")
+    fig.colorbar(sc, ax=ax, shrink=0.7, label="fraction of seeds")
+    fig.tight_layout()
+    paths.append(atomic_savefig(fig, out / "fig4_12_grid_success.png", dpi=120))
+    plt.close(fig)
+    sw = result["measured"]["removal_sweep_rate_twin"]
+    fig, ax = plt.subplots(figsize=(4.5, 3.2))
+    ax.plot([100 * float(k) for k in sw], [100 * v for v in sw.values()], "o-")
+    ax.set_xlabel("removal distance (cm)")
+    ax.set_ylabel("stable grasps (%)")
+    ax.set_title("Removal distance sweep (§4.3.2, §7.3.1)")
+    fig.tight_layout()
+    paths.append(atomic_savefig(fig, out / "removal_sweep.png", dpi=120))
+    plt.close(fig)
+    return paths
+
+
+def main(argv=None) -> dict:
+    ap = _common.parser(__doc__)
+    args = ap.parse_args(argv)
+    _common.check_args(args)
+    seeds = list(range(args.seed0, args.seed0 + args.seeds))
+    t0 = time.perf_counter()
+    per_seed = _common.run_seeds(run, seeds, args.jobs, warmup=lambda: rt.warmup(args.backend, args.codegen),
+                                 quick=args.quick, backend=args.backend, codegen=args.codegen)
+    measured = summarise(per_seed)
+    config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
+              "quick": args.quick, "jobs": args.jobs, "training_realisation": "rate",
+              "grasp": {k: v for k, v in GraspParams().__dict__.items() if k != "move"}, **_config(args.quick)}
+    elapsed = time.perf_counter() - t0
+    result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
+    path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
+                                per_seed=per_seed, elapsed_s=elapsed)
+    plot(result, args.out)
+    d = measured["detail"]
+    n = config["test_trials"]
+    _common.print_table([
+        (f"trial 1: random placements ({n} trials/seed)", "25%", _common.fmt_rate(d["random"])),
+        (f"trial 2: grid training ({n} trials/seed)", "50%", _common.fmt_rate(d["grid"])),
+        ("averaging readout (fig 4.7), same data", "fails (no number)", _common.fmt_rate(d["averaging"])),
+        ("serial population readout (fig 4.8)", "better", _common.fmt_rate(d["random"])),
+        ("touch-only reach (no perturbation)", "-", _common.fmt_rate(d["touch_only"])),
+        ("untrained F5", "-", _common.fmt_rate(d["untrained"])),
+        ("fig 4.12 grid (grid-regime agent)", "right and middle", _common.fmt_rate(d["fig412"])),
+        ("removal sweep (rate twin)", "fixed, arbitrary",
+         " ".join(f"{100 * float(k):.1f}cm:{100 * v:.0f}%" for k, v in measured["removal_sweep_rate_twin"].items())),
+    ], f"Reach-to-grasp ({args.backend}, {len(seeds)} seeds, {elapsed:.0f} s) -> {path}")
+    return result
+
+
+if __name__ == "__main__":
+    main()
