@@ -163,7 +163,7 @@ class Agent:
         setpoint = self.brain.f1.start(goal)
         ep.executed_goal = setpoint
         try:
-            mv = move_until_touch(world, setpoint, target, self.training.move)
+            mv = move_until_touch(world, setpoint, target, self.training.move, track_closest=not learn)
         except PhysicsError as err:
             # A blow-up (e.g. the object knocked out of the world) ends the attempt, is
             # counted and reported; nothing is learned from it.
@@ -179,7 +179,9 @@ class Agent:
         ep.q_final = world.joint_angles()
         ep.success = mv.touched
         ep.outcome = "TOUCH" if mv.touched else "NONE"
-        ep.miss_distance = 0.0 if mv.touched else hand_distance(world, target)
+        # The distance from the target in a miss (thesis table 4.1): the hand's closest
+        # approach during the movement (an object knocked away by the arm is not "far").
+        ep.miss_distance = 0.0 if mv.touched else (mv.closest if np.isfinite(mv.closest) else hand_distance(world, target))
         if mv.touched:
             ep.add_phase("touch", "hand", mv.touch_time, mv.touch_time, score=mv.touch_score, part=mv.touch_part)
         ep.reward = mv.touch_score if mv.touched else 0.0

@@ -33,17 +33,21 @@ class World(Protocol):
 class MoveParams:
     """How long a movement may run (thesis §4.2.1: "until a state producing a reward occurs").
 
-    timeout : s; settle_speed : rad/s and settle_error : rad, below which the arm has come to
+    timeout : s; hold_after_touch : s a movement goes on after a touch onset while waiting for
+    the hand to rest on the object (a bounce that never rests is a touch with nothing to
+    learn); settle_speed : rad/s and settle_error : rad, below which the arm has come to
     rest at its setpoint (the attempt ends early: nothing more will happen).
     """
 
     timeout: float = 2.0
+    hold_after_touch: float = 0.1
     settle_speed: float = 0.05
     settle_error: float = 0.05
     min_time: float = 0.2
 
     def __post_init__(self):
         check_positive("MoveParams.timeout", self.timeout)
+        check_positive("MoveParams.hold_after_touch", self.hold_after_touch, allow_zero=True)
         check_positive("MoveParams.settle_speed", self.settle_speed)
         check_positive("MoveParams.settle_error", self.settle_error)
         check_positive("MoveParams.min_time", self.min_time, allow_zero=True)
@@ -60,10 +64,11 @@ class Movement:
     touch_part: str
     trajectory: dict
     new_events: list
+    closest: float = float("nan")
 
 
 def move_until_touch(world: World, setpoint, target: str, params: MoveParams, motor=None,
-                     distance=None) -> Movement:
+                     distance=None, track_closest: bool = False) -> Movement:
     """Drive the arm toward ``setpoint`` until the hand touches ``target``, the arm settles,
     or the timeout.
 
@@ -77,6 +82,9 @@ def move_until_touch(world: World, setpoint, target: str, params: MoveParams, mo
     motor : MotorCortex, optional
         If given, F1 updates the setpoint every step from ``distance(world)`` (the hand's
         distance to the perturbation's target), removing perturbations as the hand arrives.
+    track_closest : bool
+        Also record the hand's closest approach to the target over the movement
+        (``Movement.closest``, m; needs ``world.hand_distance``).
     """
     sp = np.asarray(setpoint, dtype=float)
     world.set_goal(sp)
@@ -87,6 +95,7 @@ def move_until_touch(world: World, setpoint, target: str, params: MoveParams, mo
     ts, qs, hs = [], [], []
     touched, t_touch, q_touch, score, part = False, float("nan"), None, 0.0, ""
     seen = n0
+    closest = float("inf") if track_closest else None
     for _ in range(n_steps):
         world.step()
         q = world.joint_angles()
@@ -95,15 +104,23 @@ def move_until_touch(world: World, setpoint, target: str, params: MoveParams, mo
         hs.append(world.hand_pose())
         ev = world.events
         for e in ev[seen:]:
-            # A touch of the hand (not an arm link hitting the object), stamped by the world
-            # at the physics sub-step where it began, with the posture and score of then.
+            # A touch of the hand (not an arm link hitting the object); the world finds its
+            # onset at physics sub-step resolution, so brief contacts are not missed.
             if e.kind == "touch" and e.object == target and e.part != "arm" and not touched:
                 touched, t_touch, part = True, e.time, e.part
-                q_touch = np.asarray(e.q, dtype=float) if getattr(e, "q", None) is not None else q.copy()
-                score = float(e.value)
         seen = len(ev)
-        if touched:
+        # The posture to learn is one with the hand resting on the object at the end of a
+        # control step, not the first instant of a contact: a brief bounce leaves the hand
+        # off the object, and a goal at a contact's onset is reproduced just short of the
+        # surface (measured, rate twin, 4 seeds: 94 % test success, against 99 % below).
+        if touched and _hand_on(world, target):
+            q_touch = q.copy()
+            score = float(world.touch_score(target))
             break
+        if closest is not None:
+            closest = min(closest, float(world.hand_distance(target)))
+        if touched and world.time - t_touch > params.hold_after_touch:
+            break   # touched, but the hand did not stay on the object
         if motor is not None and distance is not None and motor.update(distance(world)):
             sp = motor.setpoint()
             world.set_goal(sp)
@@ -111,7 +128,14 @@ def move_until_touch(world: World, setpoint, target: str, params: MoveParams, mo
                 and np.max(np.abs(q - world.goal if hasattr(world, "goal") else q - sp)) < params.settle_error):
             break
     traj = {"t": np.array(ts), "q": np.array(qs).reshape(-1, 2), "hand": np.array(hs).reshape(-1, 3)}
-    return Movement(touched, t_touch, q_touch, score, part, traj, list(world.events[n0:]))
+    return Movement(touched, t_touch, q_touch, score, part, traj, list(world.events[n0:]),
+                    0.0 if touched else (closest if closest is not None else float("nan")))
+
+
+def _hand_on(world, target: str) -> bool:
+    """The palm or a finger is in contact with ``target`` at the end of this control step."""
+    contacts = world.contacts() if hasattr(world, "contacts") else {}
+    return any(obj == target and part in ("palm", "inner_finger", "finger") for obj, part in contacts)
 
 
 def uniform_goal(limits, rng: np.random.Generator) -> np.ndarray:
