@@ -1,18 +1,64 @@
 """The ``neurocausal`` command line.
 
     neurocausal demo [--out DIR] [--seed S]
+    neurocausal train --stage touch --seed S --backend rate --touch-events N --out agent.npz
+    neurocausal evaluate agent.npz --task touch [--placements FILE.json] [--json out.json]
+    neurocausal workspace --json
+    neurocausal study NAME [ARGS...]
 
 ``demo`` is the README's main job. Until the learning stages land it runs the scripted
 plans of the world (touch, grasp and lift, squash, bend), reports their events and writes an
 animation of each.
+
+Stages and tasks slot in through `TRAIN_STAGES` and `EVAL_TASKS`: a name maps to the
+function that runs it from the parsed arguments, or to ``None`` while its module is being
+built (the command then says "not available yet" and exits with `EXIT_NOT_AVAILABLE`).
+
+Exit codes: 0 success; 2 bad arguments, bad input files or parameters (one line on stderr,
+no traceback); 3 a stage or task that is not available yet; 130 interrupted.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import pathlib
 import sys
 
+EXIT_USAGE = 2
+EXIT_NOT_AVAILABLE = 3
 
+_DESCRIPTION = """\
+A spiking, biologically grounded model of how an agent learns causative actions
+(squash, bend) on top of reach-to-touch and reach-to-grasp (thesis chapters 3-7).
+`neurocausal COMMAND --help` describes each command.
+
+examples:
+  neurocausal train --stage touch --backend rate --touch-events 200 --out agent.npz
+  neurocausal evaluate agent.npz --task touch --trials 30 --json touch.json
+  neurocausal workspace --json
+  neurocausal study reach_to_touch --quick --backend rate --seeds 2
+"""
+
+_EPILOG = """\
+exit codes: 0 success, 2 bad arguments/parameters/files, 3 stage or task not available yet.
+Positions are metres in the vertical plane, relative to the shoulder joint."""
+
+
+class CLIError(Exception):
+    """A user-facing error: printed as one line, exit with ``code``."""
+
+    def __init__(self, message: str, code: int = EXIT_USAGE):
+        super().__init__(message)
+        self.code = code
+
+
+def _not_available(kind: str, name: str, available) -> CLIError:
+    return CLIError(f"{kind} {name!r} is not available yet (being built); available: {', '.join(available)}",
+                    EXIT_NOT_AVAILABLE)
+
+
+# -- demo ---------------------------------------------------------------------------------------
 def _demo(args) -> int:
     # The CLI puts the layers together, so it may import the world (lazily: `import
     # neurocausal` alone must not load pymunk).
@@ -23,20 +69,350 @@ def _demo(args) -> int:
     return 0
 
 
+# -- train --------------------------------------------------------------------------------------
+def _checkpoint_path(out: pathlib.Path) -> pathlib.Path:
+    name = out.name[:-4] if out.name.endswith(".npz") else out.name
+    return out.with_name(name + ".ckpt.npz")
+
+
+def _given(value, default):
+    return default if value is None else value
+
+
+def _train_touch(args) -> int:
+    from neurocausal.agentfile import load_agent, save_agent
+    from neurocausal.training import make_touch_agent, train_touch, touch_world
+
+    from neurocausal.errors import ParameterError
+
+    if args.touch_events is None:
+        raise CLIError("--stage touch needs --touch-events N")
+    for flag, value, low in (("--touch-events", args.touch_events, 1), ("--max-attempts", args.max_attempts, 1),
+                             ("--checkpoint-every", args.checkpoint_every, 0), ("--window", args.window, 1),
+                             ("--seed", args.seed, 0)):
+        if value is not None and value < low:
+            raise ParameterError(flag, value, f">= {low}")
+    fresh_only = {"--training": args.training, "--window": args.window, "--rpe": args.rpe,
+                  "--annealing": args.annealing}
+    world = touch_world()
+    if args.from_path:
+        given = [k for k, v in fresh_only.items() if v is not None]
+        if given:
+            raise CLIError(f"{', '.join(given)} configure a new agent; an agent given with --from keeps its own")
+        agent = load_agent(args.from_path, backend=args.backend, codegen=args.codegen)
+    else:
+        agent = make_touch_agent(args.seed if args.seed is not None else 0, args.backend or "spiking",
+                                 args.codegen or "cython", joint_limits=world.geometry.limits,
+                                 training=_given(args.training, "online"), window=_given(args.window, 50),
+                                 rpe=_given(args.rpe, "positive"), annealing=_given(args.annealing, "confidence"))
+    out = pathlib.Path(args.out)
+    ckpt = None
+    if args.checkpoint_every > 0:
+        ckpt = pathlib.Path(args.checkpoint) if args.checkpoint else _checkpoint_path(out)
+        if ckpt.exists():
+            print(f"resuming from checkpoint {ckpt}", file=sys.stderr)
+    res = train_touch(agent, touch_events=args.touch_events, seed=args.seed if args.from_path else None,
+                      world=world, max_attempts=args.max_attempts, checkpoint=ckpt, every=max(1, args.checkpoint_every),
+                      progress=not args.quiet)
+    save_agent(agent, out)
+    if ckpt is not None and ckpt.exists() and ckpt.resolve() != out.resolve():
+        ckpt.unlink()  # the run finished: its final state is in --out
+    note = "" if res["stopped"] == "touch_events" else f" (stopped at --max-attempts {agent.attempts})"
+    resumed = "" if res["resumed_at"] is None else f", resumed at attempt {res['resumed_at']}"
+    print(f"touch: {agent.touch_events} touch events in {agent.attempts} attempts{note} "
+          f"(seed {agent.seeds.seed}, {agent.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
+    return 0
+
+
+TRAIN_STAGES = {"touch": _train_touch, "grasp": None, "causative": None}
+
+
+def _train(args) -> int:
+    fn = TRAIN_STAGES[args.stage]
+    if fn is None:
+        raise _not_available("stage", args.stage, [k for k, v in TRAIN_STAGES.items() if v is not None])
+    return fn(args)
+
+
+# -- evaluate -----------------------------------------------------------------------------------
+def read_placements(path) -> list:
+    """Read and check a placements file: a JSON list of ``{"object", "x", "y"}``.
+
+    Raises
+    ------
+    neurocausal.errors.ParameterError
+        An unknown object, a coordinate that is not a finite number, or a point outside the
+        full workspace; the message names the entry.
+    FileNotFoundError, neurocausal.errors.FileFormatError
+        No file, or not JSON / not a list of objects.
+    """
+    import math
+    import numbers
+
+    from neurocausal.errors import FileFormatError, ParameterError
+    from neurocausal.training import OBJECT_KINDS, touch_world
+
+    path = pathlib.Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path}: no such placements file") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise FileFormatError(f"{path}: not valid JSON ({err})") from None
+    if not isinstance(data, list) or not data:
+        raise FileFormatError(f"{path}: expected a non-empty JSON list of {{\"object\", \"x\", \"y\"}} objects")
+    world = touch_world()
+    out = []
+    for i, p in enumerate(data):
+        where = f"{path.name}[{i}]"
+        if not isinstance(p, dict):
+            raise FileFormatError(f"{where}: expected an object {{\"object\", \"x\", \"y\"}}, got {json.dumps(p)}")
+        extra = sorted(set(p) - {"object", "x", "y"})
+        if extra:
+            raise ParameterError(f"{where}", extra, "only the keys 'object', 'x', 'y'")
+        if p.get("object") not in OBJECT_KINDS:
+            raise ParameterError(f"{where}.object", p.get("object"), f"one of {', '.join(OBJECT_KINDS)}")
+        for key in ("x", "y"):
+            v = p.get(key)
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+                raise ParameterError(f"{where}.{key}", v, "a finite number (m, from the shoulder)")
+        if not bool(world.in_region((float(p["x"]), float(p["y"])), "full")):
+            raise ParameterError(where, (p["x"], p["y"]), "inside the full workspace (see `neurocausal workspace`)")
+        out.append({"object": p["object"], "x": float(p["x"]), "y": float(p["y"])})
+    return out
+
+
+def _evaluate_touch(args) -> int:
+    from neurocausal.agentfile import load_agent
+    from neurocausal.io import atomic_write_json
+    from neurocausal.stats import wilson_ci
+    from neurocausal.training import evaluate_touch, sample_placements
+    from neurocausal.versions import versions
+
+    if args.placements and args.trials is not None:
+        raise CLIError("--trials samples placements; it cannot be combined with --placements")
+    if args.trials is not None and args.trials < 1:
+        raise CLIError(f"--trials must be >= 1 (got {args.trials})")
+    # Check the inputs before the (slower) agent load.
+    placements = read_placements(args.placements) if args.placements else None
+    agent = load_agent(args.agent, backend=args.backend, codegen=args.codegen)
+    seed = agent.seeds.seed if args.seed is None else args.seed
+    if placements is None:
+        placements = sample_placements(args.trials or 30, seed, region=args.region)
+    per = evaluate_touch(agent, placements, progress=not args.quiet)
+    n, k = len(per), sum(p["success"] for p in per)
+    lo, hi = wilson_ci(k, n)
+    misses = [p["miss_distance_m"] for p in per if not p["success"] and p["miss_distance_m"] is not None]
+    record = {"task": "touch", "trials": n, "success_rate": k / n, "successes": k,
+              "success_wilson95": [lo, hi],
+              "miss_distance_cm_mean": 100 * sum(misses) / len(misses) if misses else None,
+              "per_placement": per,
+              "agent": str(args.agent), "backend": agent.brain.backend,
+              "placements": str(args.placements) if args.placements else {"sampled": "full" if args.region is None else args.region, "seed": seed},
+              "touch_events_trained": agent.touch_events, "versions": versions()}
+    if args.json:
+        atomic_write_json(args.json, record)
+    miss = "" if not misses else f"; misses {record['miss_distance_cm_mean']:.2f} cm from the target on average"
+    print(f"touch: {k}/{n} successes ({100 * k / n:.1f}%, Wilson 95% [{100 * lo:.1f}, {100 * hi:.1f}]){miss}"
+          + (f" -> {args.json}" if args.json else ""))
+    return 0
+
+
+EVAL_TASKS = {"touch": _evaluate_touch, "grasp": None, "squash": None, "bend": None}
+
+
+def _evaluate(args) -> int:
+    fn = EVAL_TASKS[args.task]
+    if fn is None:
+        raise _not_available("task", args.task, [k for k, v in EVAL_TASKS.items() if v is not None])
+    return fn(args)
+
+
+# -- workspace ----------------------------------------------------------------------------------
+def _workspace(args) -> int:
+    import numpy as np
+
+    from neurocausal.training import touch_world
+
+    world = touch_world()
+    polys = {r: world.workspace(r) for r in ("full", "restricted")}
+    if args.json:
+        print(json.dumps({r: p.tolist() for r, p in polys.items()}))
+        return 0
+    for r, p in polys.items():
+        x, y = p[:, 0], p[:, 1]
+        area = 0.5 * abs(float(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1))))
+        print(f"{r:<10} {len(p)} vertices, x [{x.min():.3f}, {x.max():.3f}] m, y [{y.min():.3f}, {y.max():.3f}] m, "
+              f"area {area:.4f} m^2")
+    print("(metres from the shoulder joint; --json for the polygons)")
+    return 0
+
+
+# -- study --------------------------------------------------------------------------------------
+def studies_dir() -> pathlib.Path | None:
+    """The ``studies/`` folder: ``$NEUROCAUSAL_STUDIES``, else next to the package in a
+    source checkout (an editable install); None when not found (e.g. a wheel install)."""
+    env = os.environ.get("NEUROCAUSAL_STUDIES")
+    if env:
+        return pathlib.Path(env)
+    import neurocausal
+
+    d = pathlib.Path(neurocausal.__file__).resolve().parent.parent / "studies"
+    return d if (d / "_common.py").is_file() else None
+
+
+def _study_names(d: pathlib.Path) -> list:
+    return sorted(p.stem for p in d.glob("*.py") if not p.stem.startswith("_"))
+
+
+def _study(args) -> int:
+    import runpy
+
+    d = studies_dir()
+    if d is None or not d.is_dir():
+        raise CLIError("the studies/ folder was not found (it is not installed with the package, e.g. "
+                       "from a wheel); run from a source checkout (pip install -e .) or set NEUROCAUSAL_STUDIES "
+                       "to the folder")
+    names = _study_names(d)
+    if args.name is None or args.name == "--list":
+        print(f"studies in {d}:")
+        for n in names:
+            print(f"  {n}")
+        return 0
+    name = args.name[:-3] if args.name.endswith(".py") else args.name
+    if name not in names:
+        raise CLIError(f"unknown study {args.name!r}; available: {', '.join(names)}")
+    script = d / f"{name}.py"
+    argv, path = sys.argv, list(sys.path)
+    sys.argv = [str(script), *args.args]
+    try:
+        runpy.run_path(str(script), run_name="__main__")
+    except SystemExit as e:  # the study's own argparse (--help, bad arguments)
+        return e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+    finally:
+        sys.argv, sys.path[:] = argv, path
+    return 0
+
+
+# -- parser -------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="neurocausal", description="A spiking model of learning causative actions.")
-    sub = ap.add_subparsers(dest="command", required=True)
-    demo = sub.add_parser("demo", help="run the main job on the embedded defaults")
+    from neurocausal import __version__
+
+
+    def fmt(prog):
+        return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
+    ap = argparse.ArgumentParser(prog="neurocausal", description=_DESCRIPTION, epilog=_EPILOG, formatter_class=fmt)
+    ap.add_argument("--version", action="version", version=f"neurocausal {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND", title="commands")
+
+    demo = sub.add_parser("demo", help="run the main job on the embedded defaults", formatter_class=fmt,
+                          description="Run the main job on the embedded defaults.")
     demo.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
     demo.add_argument("--seed", type=int, default=0, help="root seed (default: 0)")
     demo.add_argument("--no-animation", action="store_true", help="skip writing GIFs")
     demo.set_defaults(func=_demo)
+
+    tr = sub.add_parser(
+        "train", help="train an agent on a stage and save it to one .npz file", formatter_class=fmt,
+        description="Train an agent on a stage and save it to one .npz file.\n\n"
+                    "touch (thesis §4.2): motor babbling until the agent has --touch-events touches in\n"
+                    "total. A checkpoint (<out>.ckpt.npz) is written every --checkpoint-every attempts;\n"
+                    "run the same command again after an interruption and it resumes from it.",
+        epilog="example:\n  neurocausal train --stage touch --backend rate --touch-events 200 --out agent.npz")
+    tr.add_argument("--stage", required=True, choices=tuple(TRAIN_STAGES),
+                    help="stage to train (available now: touch)")
+    tr.add_argument("--seed", type=int, default=None,
+                    help="root seed of a new agent (default 0); with --from, the seed of the world stream "
+                         "(default: the agent's own)")
+    tr.add_argument("--backend", choices=("spiking", "rate"), default=None,
+                    help="realisation: spiking (brian2, the model; default) or rate (numpy twin, fast); "
+                         "with --from, default the agent's")
+    tr.add_argument("--codegen", choices=("cython", "numpy"), default=None,
+                    help="brian2 code generation target of the spiking realisation (default cython)")
+    tr.add_argument("--touch-events", type=int, default=None, metavar="N",
+                    help="touch stage: train until the agent has N touch events in total (thesis: 200)")
+    tr.add_argument("--max-attempts", type=int, default=None, metavar="N",
+                    help="stop after N attempts in total (default max(20 x touch events, 1000))")
+    tr.add_argument("--out", required=True, metavar="FILE.npz", help="where to save the trained agent")
+    tr.add_argument("--from", dest="from_path", default=None, metavar="FILE.npz",
+                    help="continue training a saved agent")
+    tr.add_argument("--checkpoint-every", type=int, default=100, metavar="K",
+                    help="write a checkpoint every K attempts (default 100; 0: none)")
+    tr.add_argument("--checkpoint", default=None, metavar="FILE.npz",
+                    help="checkpoint file (default: <out>.ckpt.npz; removed when the run finishes)")
+    g = tr.add_argument_group("options of a new agent (as in studies/reach_to_touch.py)")
+    g.add_argument("--training", choices=("online", "replay"), default=None,
+                   help="learn online from each touch (default) or replay a sliding window (thesis §4.1.1)")
+    g.add_argument("--window", type=int, default=None, help="replay window, experiences (default 50)")
+    g.add_argument("--rpe", choices=("positive", "signed"), default=None,
+                   help="dopamine error: positive-only (thesis blocking, default) or signed")
+    g.add_argument("--annealing", choices=("confidence", "global"), default=None,
+                   help="exploration noise shrinks with the map's local confidence (default) or globally")
+    tr.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    tr.set_defaults(func=_train)
+
+    ev = sub.add_parser(
+        "evaluate", help="test a saved agent on a task (no exploration, no learning)", formatter_class=fmt,
+        description="Test a saved agent on a task: no exploration, no learning.\n\n"
+                    "Placements come from --placements, a JSON list such as\n"
+                    '  [{"object": "tube", "x": 0.35, "y": 0.10}, {"object": "lever", "x": 0.2, "y": -0.1}]\n'
+                    "(objects: tube, squashable, lever; metres from the shoulder, inside the workspace),\n"
+                    "or are sampled: --trials N placements of a tube in --region, from --seed (the study's\n"
+                    "test set of that seed).",
+        epilog="example:\n  neurocausal evaluate agent.npz --task touch --trials 30 --json touch.json")
+    ev.add_argument("agent", metavar="AGENT.npz", help="a saved agent (neurocausal train --out)")
+    ev.add_argument("--task", required=True, choices=tuple(EVAL_TASKS), help="task (available now: touch)")
+    ev.add_argument("--placements", default=None, metavar="FILE.json", help="placements to test")
+    ev.add_argument("--trials", type=int, default=None, metavar="N",
+                    help="number of sampled placements (default 30, as thesis table 4.1)")
+    ev.add_argument("--region", choices=("full", "restricted"), default="full",
+                    help="region of sampled placements (default full)")
+    ev.add_argument("--seed", type=int, default=None, help="seed of sampled placements (default: the agent's)")
+    ev.add_argument("--backend", choices=("spiking", "rate"), default=None,
+                    help="run on this realisation (default: the agent's)")
+    ev.add_argument("--codegen", choices=("cython", "numpy"), default=None, help="brian2 code generation target")
+    ev.add_argument("--json", default=None, metavar="OUT.json",
+                    help='write {"task", "trials", "success_rate", "per_placement": [...], ...}')
+    ev.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    ev.set_defaults(func=_evaluate)
+
+    ws = sub.add_parser("workspace", help="the workspace and the restricted area as polygons", formatter_class=fmt,
+                        description="The full reachable workspace and the restricted area (thesis §5.1.6) as "
+                                    "polygons, metres from the shoulder joint.")
+    ws.add_argument("--json", action="store_true", help='print {"full": [[x, y], ...], "restricted": [[x, y], ...]}')
+    ws.set_defaults(func=_workspace)
+
+    st = sub.add_parser("study", help="run a studies/ script (thesis tables and figures)", formatter_class=fmt,
+                        description="Run studies/NAME.py with the remaining arguments (its own --help lists them).\n"
+                                    "Without NAME, list the studies. Needs a source checkout (or NEUROCAUSAL_STUDIES).",
+                        epilog="example:\n  neurocausal study reach_to_touch --quick --backend rate --seeds 2 --out /tmp/q")
+    st.add_argument("name", nargs="?", default=None, metavar="NAME", help="study name, e.g. reach_to_touch")
+    st.add_argument("args", nargs=argparse.REMAINDER, metavar="ARGS", help="arguments passed to the study")
+    st.set_defaults(func=_study)
     return ap
 
 
 def main(argv=None) -> int:
+    """Run the command line; returns the exit code (the console script exits with it)."""
+    from neurocausal.errors import FileFormatError, ParameterError
+
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except CLIError as err:
+        print(f"neurocausal {args.command}: error: {err}", file=sys.stderr)
+        return err.code
+    except (ParameterError, FileFormatError, FileNotFoundError) as err:
+        # Bad input, not a bug: one line, no traceback.
+        print(f"neurocausal {args.command}: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    except BrokenPipeError:
+        # stdout closed early (`| head`): not an error of ours; silence the flush at exit.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except KeyboardInterrupt:
+        print(f"neurocausal {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

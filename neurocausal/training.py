@@ -1,0 +1,211 @@
+"""Training and testing loops of reach-to-touch (thesis §4.2), with checkpoints.
+
+`train_touch` is the loop of ``studies/reach_to_touch.py`` (``run``): attempt ``k`` of an
+agent (``k = agent.attempts``) runs on a world reset with the seed
+``SeedTree(seed).child("train_world").int_seed(str(k))``, until the agent has counted
+``touch_events`` touches. The world seed depends only on the attempt index, so a run that
+continues from a saved agent or a checkpoint sees the same worlds as one that never stopped.
+
+The core knows no pymunk: a world is passed in, or the stage-1 world (a tube) is built
+lazily from `neurocausal.worlds` when none is given.
+"""
+from __future__ import annotations
+
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+from .errors import ParameterError, check_int
+from .seeding import SeedTree
+
+__all__ = ["make_touch_agent", "touch_world", "train_touch", "evaluate_touch", "sample_placements",
+           "progress_bar", "OBJECT_KINDS"]
+
+OBJECT_KINDS = ("tube", "squashable", "lever")
+HISTORY_KEYS = ("attempt", "touched", "score", "touch_events", "outcome")
+
+
+def progress_bar(total, desc: str, enabled: bool = True):
+    """A tqdm bar on stderr, shown only when stderr is a terminal (logs and CI stay clean)."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, disable=not (enabled and sys.stderr.isatty()), leave=False,
+                file=sys.stderr)
+
+
+def touch_world(kind: str = "tube"):
+    """The stage-1 world: one object of ``kind`` (imports the physics on first use)."""
+    from neurocausal.worlds import World
+
+    return World(objects=(kind,))
+
+
+def make_touch_agent(seed: int = 0, backend: str = "spiking", codegen: str = "cython", *, joint_limits=None,
+                     training: str = "online", window: int = 50, rpe: str = "positive",
+                     annealing: str = "confidence"):
+    """A fresh stage-1 agent with the options of ``studies/reach_to_touch.py``.
+
+    Parameters
+    ----------
+    seed : int
+        Root of the agent's seed tree.
+    backend : "spiking" | "rate"
+    codegen : "cython" | "numpy"
+    joint_limits : (2, 2) rad, optional
+        Default: the stage-1 world's arm.
+    training : "online" | "replay"
+        Learn once from each touch (default) or replay the sliding window (thesis §4.1.1).
+    window : int
+        Replay window, experiences.
+    rpe : "positive" | "signed"
+        Dopamine error (positive-only is the thesis's blocking, §4.1.2).
+    annealing : "confidence" | "global"
+        How exploration noise shrinks (`neurocausal.agent.ExplorationParams`).
+    """
+    from dataclasses import replace
+
+    from .agent import Agent, ExplorationParams, TouchTraining
+    from neurocausal.circuits.brain import BrainConfig
+    from neurocausal.circuits.dopamine import VTAParams
+
+    if training not in ("online", "replay"):
+        raise ParameterError("training", training, "'online' or 'replay'")
+    if joint_limits is None:
+        joint_limits = touch_world().geometry.limits
+    bc = replace(BrainConfig(), vta=VTAParams(mode=rpe))
+    return Agent(joint_limits, seed=seed, backend=backend, codegen=codegen, brain_config=bc,
+                 exploration=ExplorationParams(annealing=annealing),
+                 training=TouchTraining(replay=(training == "replay"), window=check_int("window", window, low=1)))
+
+
+def _new_history() -> dict:
+    return {k: [] for k in HISTORY_KEYS}
+
+
+def train_touch(agent, *, touch_events: int, seed: int | None = None, world=None, target: str = "tube",
+                max_attempts: int | None = None, checkpoint=None, every: int = 100,
+                progress: bool = False) -> dict:
+    """Motor babbling until the agent has ``touch_events`` touches (thesis §4.2.3).
+
+    Parameters
+    ----------
+    agent : neurocausal.agent.Agent
+        Trained in place. Its ``history`` (a dict of per-attempt lists: ``attempt``,
+        ``touched``, ``score``, ``touch_events``, ``outcome``) is extended.
+    touch_events : int
+        The *total* number of touch events to reach (an agent that has them already does
+        nothing), as in the study.
+    seed : int, optional
+        Root of the world seeds; default the agent's own seed (the study's choice).
+    world : World, optional
+        Default: a fresh world with one tube.
+    target : str
+        The object to touch.
+    max_attempts : int, optional
+        Stop after this many attempts in total; default ``max(20 * touch_events, 1000)``
+        (the study: 4000 for 200; the first touches are rare, about 1 in 40 attempts).
+    checkpoint : path, optional
+        A checkpoint file. If it exists it must come from an agent with this configuration:
+        its state is loaded into ``agent`` and training resumes from it. During training it
+        is rewritten (atomically) every ``every`` attempts and at the end, so an
+        interrupted run loses at most ``every`` attempts.
+    every : int
+        Checkpoint interval, attempts.
+    progress : bool
+        Show a progress bar (only when stderr is a terminal).
+
+    Returns
+    -------
+    dict
+        ``touch_events``, ``attempts``, ``physics_errors``, ``resumed_at`` (the attempt a
+        checkpoint resumed from, or None), ``stopped`` ("touch_events" or "max_attempts"),
+        ``elapsed_s``.
+    """
+    from .agentfile import restore_agent, save_agent
+
+    touch_events = check_int("touch_events", touch_events, low=1)
+    every = check_int("every", every, low=1)
+    max_attempts = max(20 * touch_events, 1000) if max_attempts is None else check_int("max_attempts", max_attempts, low=1)
+    t0 = time.perf_counter()
+    resumed_at = None
+    if checkpoint is not None and pathlib.Path(checkpoint).exists():
+        restore_agent(agent, checkpoint)
+        resumed_at = agent.attempts
+    history = getattr(agent, "history", None)
+    if not isinstance(history, dict) or set(history) != set(HISTORY_KEYS):
+        history = _new_history()
+    agent.history = history
+    stages = list(getattr(agent, "stages", None) or [])
+    if "touch" not in stages:
+        stages.append("touch")
+    agent.stages = stages
+    if world is None:
+        world = touch_world()
+    worlds = SeedTree(agent.seeds.seed if seed is None else seed).child("train_world")
+    bar = progress_bar(touch_events, f"touch events (seed {agent.seeds.seed})", progress)
+    bar.update(min(agent.touch_events, touch_events))
+    last_saved = agent.attempts if resumed_at is not None else None
+    while agent.touch_events < touch_events and agent.attempts < max_attempts:
+        k = agent.attempts
+        world.reset(seed=int(worlds.int_seed(str(k))))
+        before = agent.touch_events
+        ep = agent.attempt_touch(world, target)
+        for key, value in (("attempt", k), ("touched", bool(ep.success)), ("score", float(ep.reward or 0.0)),
+                           ("touch_events", agent.touch_events), ("outcome", ep.outcome)):
+            history[key].append(value)
+        bar.update(agent.touch_events - before)
+        if checkpoint is not None and agent.attempts % every == 0:
+            save_agent(agent, checkpoint)
+            last_saved = agent.attempts
+    bar.close()
+    if checkpoint is not None and last_saved != agent.attempts:
+        save_agent(agent, checkpoint)
+    return {"touch_events": agent.touch_events, "attempts": agent.attempts, "physics_errors": agent.physics_errors,
+            "resumed_at": resumed_at,
+            "stopped": "touch_events" if agent.touch_events >= touch_events else "max_attempts",
+            "elapsed_s": round(time.perf_counter() - t0, 3)}
+
+
+def sample_placements(n: int, seed: int, region: str = "full", kind: str = "tube") -> list:
+    """``n`` random placements of ``kind`` in ``region``: the study's test set for ``seed``
+    (``SeedTree(seed).rng("test_placements")``)."""
+    n = check_int("trials", n, low=1)
+    world = touch_world(kind)
+    rng = SeedTree(seed).rng("test_placements")
+    return [{"object": kind, "x": float(p[0]), "y": float(p[1])}
+            for p in (world.sample_placement(rng, region, kind) for _ in range(n))]
+
+
+def evaluate_touch(agent, placements, *, seed_base: int = 10_000, progress: bool = False) -> list:
+    """Test trials (no exploration, no learning) at the given placements (thesis table 4.1).
+
+    Parameters
+    ----------
+    agent : neurocausal.agent.Agent
+    placements : sequence of dict
+        ``{"object": "tube" | "squashable" | "lever", "x": m, "y": m}`` (from the shoulder).
+    seed_base : int
+        Trial ``i`` resets its world with seed ``seed_base + i`` (the study's 10 000).
+
+    Returns
+    -------
+    list of dict
+        Per placement: ``object``, ``x``, ``y``, ``success``, ``miss_distance_m``, ``outcome``.
+    """
+    worlds, out = {}, []
+    bar = progress_bar(len(placements), "test trials", progress)
+    for i, p in enumerate(placements):
+        kind = p["object"]
+        if kind not in worlds:
+            worlds[kind] = touch_world(kind)
+        world = worlds[kind]
+        world.reset(seed=seed_base + i, options={"placements": {kind: (float(p["x"]), float(p["y"]))}})
+        ep = agent.attempt_touch(world, kind, learn=False, explore=False, stage="test")
+        md = float(ep.miss_distance) if ep.miss_distance is not None else float("nan")
+        out.append({"object": kind, "x": float(p["x"]), "y": float(p["y"]), "success": bool(ep.success),
+                    "miss_distance_m": md if np.isfinite(md) else None, "outcome": ep.outcome})
+        bar.update(1)
+    bar.close()
+    return out

@@ -1,0 +1,198 @@
+"""Saved agents (issue 8): the round trip reproduces the agent bit for bit (rate realisation:
+deterministic given the seeds, so exact equality is the tolerance), and every kind of bad file
+is refused with `FileFormatError` before an agent is handed out."""
+import json
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+
+from neurocausal.agentfile import (FORMAT_VERSION, _checksum, _text_array, agent_config, load_agent,
+                                   read_agent_file, restore_agent, save_agent)
+from neurocausal.errors import FileFormatError
+from neurocausal.seeding import SeedTree
+from neurocausal.training import make_touch_agent, touch_world, train_touch
+
+STUDIES = pathlib.Path(__file__).resolve().parent.parent / "studies"
+
+
+@pytest.fixture(scope="module")
+def world():
+    return touch_world()
+
+
+@pytest.fixture(scope="module")
+def trained(world, tmp_path_factory):
+    """An agent after 4 touch events (about 100 attempts, 1.5 s on the rate twin), saved."""
+    agent = make_touch_agent(3, "rate", "numpy", joint_limits=world.geometry.limits)
+    train_touch(agent, touch_events=4, world=world)
+    path = tmp_path_factory.mktemp("agents") / "agent.npz"
+    save_agent(agent, path)
+    return agent, path
+
+
+def _rewrite(src, dst, edit):
+    """Copy an agent file through ``edit(meta, arrays)``, with a fresh checksum."""
+    meta, arrays = read_agent_file(src)
+    edit(meta, arrays)
+    arrays["meta"] = _text_array(json.dumps(meta))
+    arrays["checksum"] = _text_array(_checksum(arrays))
+    np.savez(dst, **arrays)
+    return dst
+
+
+def test_round_trip_state(trained):
+    agent, path = trained
+    b = load_agent(path)
+    assert b is not agent and agent.touch_events == 4
+    assert np.array_equal(b.brain.f2f4.weights, agent.brain.f2f4.weights)
+    assert np.array_equal(b.brain.vta.v, agent.brain.vta.v)
+    assert b.rng.bit_generator.state == agent.rng.bit_generator.state
+    assert (b.attempts, b.touch_events, b.physics_errors) == (agent.attempts, agent.touch_events, agent.physics_errors)
+    assert agent_config(b) == json.loads(json.dumps(agent_config(agent)))
+    assert b.brain.config == agent.brain.config and b.exploration == agent.exploration and b.training == agent.training
+    assert len(b.memory) == len(agent.memory) == 4 and b.memory.n_added == agent.memory.n_added
+    for e, f in zip(agent.memory, b.memory):
+        assert np.array_equal(e.pre, f.pre) and np.array_equal(e.post, f.post) and e.score == f.score
+        assert np.array_equal(e.info["q"], f.info["q"]) and np.array_equal(e.info["centroid"], f.info["centroid"])
+    assert b.history == agent.history and len(b.history["attempt"]) == agent.attempts
+    assert b.stages == ["touch"]
+    meta, _ = read_agent_file(path)
+    assert meta["format_version"] == FORMAT_VERSION and meta["versions"]["numpy"] == np.__version__
+
+
+def test_loaded_agent_makes_the_same_next_attempts(trained, world):
+    """Same world seeds in, same episodes and weights out, bit for bit (rate realisation)."""
+    agent, path = trained
+    a, b = load_agent(path), load_agent(path)   # `agent` itself stays untouched for other tests
+    for k in range(40):
+        eps = []
+        for x in (a, b):
+            world.reset(seed=1000 + k)
+            eps.append(x.attempt_touch(world, "tube"))
+        assert eps[0].outcome == eps[1].outcome and np.array_equal(eps[0].executed_goal, eps[1].executed_goal)
+    assert a.touch_events == b.touch_events
+    assert np.array_equal(a.brain.f2f4.weights, b.brain.f2f4.weights)
+    # ... and the same as the agent that was saved, continued
+    world.reset(seed=1000)
+    ref = load_agent(path)
+    ep_ref = ref.attempt_touch(world, "tube")
+    world.reset(seed=1000)
+    ep_orig = agent.attempt_touch(world, "tube", learn=False)
+    assert np.array_equal(ep_ref.executed_goal, ep_orig.executed_goal)
+
+
+def test_non_default_configuration_round_trips(world, tmp_path):
+    from neurocausal.circuits.premotor import ReachMapParams
+
+    agent = make_touch_agent(5, "rate", "numpy", joint_limits=world.geometry.limits, training="replay",
+                             window=7, rpe="signed", annealing="global")
+    agent.brain.f2f4.weights[3, 5] = 0.25
+    p = save_agent(agent, tmp_path / "x.npz", compress=False)
+    b = load_agent(p)
+    assert b.training.replay and b.training.window == 7 and b.memory.capacity == 7
+    assert b.brain.config.vta.mode == "signed" and b.exploration.annealing == "global"
+    assert b.brain.config.reach == ReachMapParams() and isinstance(b.brain.config.reach.shape, tuple)
+    assert b.brain.f2f4.weights[3, 5] == 0.25
+
+
+def test_train_touch_is_the_study_loop(world):
+    """train_touch draws the same worlds as studies/reach_to_touch.py `run`, so it learns the same weights."""
+    sys.path.insert(0, str(STUDIES))
+    try:
+        import reach_to_touch as study
+    finally:
+        sys.path.remove(str(STUDIES))
+    a = study.make_agent(world, 2, "rate", "numpy")
+    seeds, k = SeedTree(2), 0
+    while a.touch_events < 3:
+        world.reset(seed=int(seeds.child("train_world").int_seed(str(k))))
+        k += 1
+        a.attempt_touch(world, "tube")
+    b = make_touch_agent(2, "rate", "numpy", joint_limits=world.geometry.limits)
+    train_touch(b, touch_events=3, world=world)
+    assert b.attempts == a.attempts and np.array_equal(a.brain.f2f4.weights, b.brain.f2f4.weights)
+
+
+# -- bad files ----------------------------------------------------------------------------------
+def test_truncated_and_garbage_files(trained, tmp_path):
+    _, path = trained
+    data = path.read_bytes()
+    for name, blob in (("trunc.npz", data[: len(data) // 2]), ("empty.npz", b""), ("text.npz", b"hello\n" * 100)):
+        (tmp_path / name).write_bytes(blob)
+        with pytest.raises(FileFormatError, match="corrupted or truncated"):
+            load_agent(tmp_path / name)
+    with pytest.raises(FileNotFoundError, match="no such agent file"):
+        load_agent(tmp_path / "nothing.npz")
+
+
+def test_flipped_bytes_are_caught(trained, tmp_path):
+    """A changed byte anywhere: the zip CRC or the checksum catches it."""
+    _, path = trained
+    data = bytearray(path.read_bytes())
+    for i, pos in enumerate((len(data) // 3, len(data) // 2, 2 * len(data) // 3)):
+        bad = bytearray(data)
+        bad[pos] ^= 0xFF
+        (tmp_path / f"flip{i}.npz").write_bytes(bytes(bad))
+        with pytest.raises(FileFormatError):
+            load_agent(tmp_path / f"flip{i}.npz")
+
+
+def test_checksum_mismatch(trained, tmp_path):
+    _, path = trained
+    meta, arrays = read_agent_file(path)
+    arrays["vta.v"] = arrays["vta.v"] + 1.0           # edited, checksum left as it was
+    np.savez(tmp_path / "edited.npz", **arrays)
+    with pytest.raises(FileFormatError, match="checksum mismatch"):
+        load_agent(tmp_path / "edited.npz")
+
+
+def test_other_format_version(trained, tmp_path):
+    _, path = trained
+    p = _rewrite(path, tmp_path / "v99.npz", lambda m, a: m.update(format_version=99))
+    with pytest.raises(FileFormatError, match="format version 99.*reads version 1"):
+        load_agent(p)
+
+
+def test_shapes_are_checked_against_the_configuration(trained, tmp_path):
+    _, path = trained
+    p = _rewrite(path, tmp_path / "shape.npz", lambda m, a: a.update({"f2f4.weights": a["f2f4.weights"][:, :-1]}))
+    with pytest.raises(FileFormatError, match="f2f4.weights.*shape"):
+        load_agent(p)
+
+    def smaller_map(m, a):
+        m["brain_config"]["reach"]["shape"] = [20, 20]     # config now implies (400, 1600)
+    p = _rewrite(path, tmp_path / "cfg.npz", smaller_map)
+    with pytest.raises(FileFormatError, match="configuration implies"):
+        load_agent(p)
+
+
+def test_bad_parameters_and_unknown_fields(trained, tmp_path):
+    _, path = trained
+    p = _rewrite(path, tmp_path / "bad.npz", lambda m, a: m["exploration"].update(sigma_max=-1.0))
+    with pytest.raises(FileFormatError, match="sigma_max"):
+        load_agent(p)
+    p = _rewrite(path, tmp_path / "unknown.npz", lambda m, a: m["training"].update(new_knob=3))
+    with pytest.raises(FileFormatError, match="new_knob"):
+        load_agent(p)
+    p = _rewrite(path, tmp_path / "nan.npz", lambda m, a: a["vta.v"].__setitem__(0, np.nan))
+    with pytest.raises(FileFormatError, match="non-finite"):
+        load_agent(p)
+
+
+def test_restore_refuses_another_configuration_and_leaves_the_agent_alone(trained, world):
+    _, path = trained
+    other = make_touch_agent(4, "rate", "numpy", joint_limits=world.geometry.limits)   # another seed
+    before = other.brain.f2f4.weights.copy()
+    with pytest.raises(FileFormatError, match="another configuration.*seed"):
+        restore_agent(other, path)
+    assert np.array_equal(other.brain.f2f4.weights, before) and other.attempts == 0
+
+
+def test_save_is_atomic_and_leaves_no_temporary_files(trained, tmp_path):
+    agent, _ = trained
+    p = save_agent(agent, tmp_path / "sub" / "a.npz")
+    save_agent(agent, p)       # overwrite in place
+    assert sorted(x.name for x in p.parent.iterdir()) == ["a.npz"]
+    load_agent(p)

@@ -1,0 +1,204 @@
+"""The command line in subprocesses (issue 8): exit codes, outputs, one-line errors on bad
+arguments and bad files, and a training run killed with SIGKILL that resumes from its
+checkpoint to the same weights as a run that was never interrupted (rate realisation:
+deterministic, so exact equality)."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from neurocausal.agentfile import load_agent, read_agent_file
+from neurocausal.training import make_touch_agent, touch_world, train_touch
+
+
+def nc(*args, cwd=None, env=None, timeout=120):
+    return subprocess.run([sys.executable, "-m", "neurocausal", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, env=env, timeout=timeout)
+
+
+def assert_clean_error(out, code=2, *needles):
+    """Exit ``code``, one line on stderr naming the problem, no traceback."""
+    assert out.returncode == code, (out.returncode, out.stdout, out.stderr)
+    assert "Traceback" not in out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1, out.stderr
+    for n in needles:
+        assert n in lines[0], lines[0]
+
+
+@pytest.fixture(scope="module")
+def agent_file(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cli")
+    out = nc("train", "--stage", "touch", "--seed", "1", "--backend", "rate", "--touch-events", "3",
+             "--out", d / "agent.npz")
+    assert out.returncode == 0, out.stderr
+    assert "touch: 3 touch events" in out.stdout and "rate" in out.stdout
+    assert not (d / "agent.ckpt.npz").exists()          # removed once the run finished
+    return d / "agent.npz"
+
+
+def test_help_reads_well():
+    out = nc("--help")
+    assert out.returncode == 0
+    for cmd in ("demo", "train", "evaluate", "workspace", "study", "exit codes"):
+        assert cmd in out.stdout
+    out = nc("train", "--help")
+    assert out.returncode == 0 and "--touch-events" in out.stdout and "--checkpoint-every" in out.stdout
+    out = nc("evaluate", "--help")
+    assert out.returncode == 0 and "--placements" in out.stdout and '"object"' in out.stdout
+
+
+def test_bad_arguments():
+    assert nc().returncode == 2                                         # no command
+    assert nc("train", "--out", "x.npz").returncode == 2                # no --stage
+    assert nc("train", "--stage", "reach", "--out", "x.npz").returncode == 2
+    assert_clean_error(nc("train", "--stage", "touch", "--backend", "rate", "--out", "x.npz"), 2, "--touch-events")
+    assert_clean_error(nc("train", "--stage", "touch", "--backend", "rate", "--touch-events", "0", "--out", "x.npz"),
+                       2, "--touch-events", "got 0")
+
+
+def test_stages_and_tasks_not_yet_available(tmp_path):
+    for stage in ("grasp", "causative"):
+        assert_clean_error(nc("train", "--stage", stage, "--out", tmp_path / "x.npz"), 3, "not available yet", stage)
+    for task in ("grasp", "squash", "bend"):
+        assert_clean_error(nc("evaluate", tmp_path / "x.npz", "--task", task), 3, "not available yet", task)
+
+
+def test_evaluate_sampled_with_json(agent_file, tmp_path):
+    js = tmp_path / "touch.json"
+    out = nc("evaluate", agent_file, "--task", "touch", "--trials", "4", "--json", js)
+    assert out.returncode == 0, out.stderr
+    assert "successes" in out.stdout
+    rec = json.loads(js.read_text())
+    assert rec["task"] == "touch" and rec["trials"] == 4 and len(rec["per_placement"]) == 4
+    assert 0.0 <= rec["success_rate"] <= 1.0
+    assert rec["success_rate"] == sum(p["success"] for p in rec["per_placement"]) / 4
+    assert {"object", "x", "y", "success", "miss_distance_m", "outcome"} <= set(rec["per_placement"][0])
+    assert rec["placements"] == {"sampled": "full", "seed": 1}
+
+
+def test_evaluate_placements_file(agent_file, tmp_path):
+    ws = json.loads(nc("workspace", "--json").stdout)
+    inside = np.mean(ws["restricted"], axis=0)           # the restricted area is convex enough
+    pl = [{"object": k, "x": float(inside[0]), "y": float(inside[1])} for k in ("tube", "squashable", "lever")]
+    f = tmp_path / "p.json"
+    f.write_text(json.dumps(pl))
+    js = tmp_path / "out.json"
+    out = nc("evaluate", agent_file, "--task", "touch", "--placements", f, "--json", js)
+    assert out.returncode == 0, out.stderr
+    rec = json.loads(js.read_text())
+    assert rec["trials"] == 3 and [p["object"] for p in rec["per_placement"]] == ["tube", "squashable", "lever"]
+    assert rec["per_placement"][0]["x"] == pytest.approx(inside[0])
+    assert_clean_error(nc("evaluate", agent_file, "--task", "touch", "--placements", f, "--trials", "3"), 2, "--trials")
+
+
+@pytest.mark.parametrize("content, needle", [
+    ('[{"object": "cube", "x": 0.35, "y": 0.1}]', "object"),
+    ('[{"object": "tube", "x": "far", "y": 0.1}]', "[0].x"),
+    ('[{"object": "tube", "x": 0.35, "y": true}]', "[0].y"),
+    ('[{"object": "tube", "x": 0.35, "y": 0.1}, {"object": "tube", "x": 2.0, "y": 0.0}]', "[1]: must be inside the full workspace"),
+    ('[{"object": "tube", "x": 0.35', "not valid JSON"),
+    ('{"object": "tube", "x": 0.35, "y": 0.1}', "list"),
+    ('[]', "non-empty"),
+])
+def test_bad_placements_files(agent_file, tmp_path, content, needle):
+    f = tmp_path / "bad.json"
+    f.write_text(content)
+    assert_clean_error(nc("evaluate", agent_file, "--task", "touch", "--placements", f), 2, needle)
+
+
+def test_bad_agent_files(agent_file, tmp_path):
+    data = agent_file.read_bytes()
+    (tmp_path / "trunc.npz").write_bytes(data[: len(data) // 2])
+    assert_clean_error(nc("evaluate", tmp_path / "trunc.npz", "--task", "touch"), 2, "corrupted or truncated")
+    (tmp_path / "junk.npz").write_text("not an agent")
+    assert_clean_error(nc("evaluate", tmp_path / "junk.npz", "--task", "touch"), 2, "junk.npz")
+    assert_clean_error(nc("evaluate", tmp_path / "none.npz", "--task", "touch"), 2, "no such agent file")
+    assert_clean_error(nc("train", "--stage", "touch", "--touch-events", "4", "--from", tmp_path / "trunc.npz",
+                          "--out", tmp_path / "x.npz"), 2, "corrupted or truncated")
+
+
+def test_workspace():
+    out = nc("workspace", "--json")
+    assert out.returncode == 0
+    ws = json.loads(out.stdout)
+    assert set(ws) == {"full", "restricted"}
+    for poly in ws.values():
+        a = np.asarray(poly)
+        assert a.ndim == 2 and a.shape[1] == 2 and len(a) >= 3 and np.all(np.isfinite(a))
+    assert nc("workspace").returncode == 0
+
+
+def test_study_command(tmp_path):
+    out = nc("study")
+    assert out.returncode == 0 and "reach_to_touch" in out.stdout
+    assert_clean_error(nc("study", "no_such_study"), 2, "unknown study", "reach_to_touch")
+    assert_clean_error(nc("study", "reach_to_touch", "--seeds", "0", "--out", tmp_path), 2, "--seeds")
+    out = nc("study", "reach_to_touch", "--help")
+    assert out.returncode == 0 and "--quick" in out.stdout
+    env = dict(os.environ, NEUROCAUSAL_STUDIES=str(tmp_path / "nowhere"))
+    assert_clean_error(nc("study", "reach_to_touch", env=env), 2, "studies/ folder was not found")
+
+
+def test_continue_from_a_saved_agent_equals_one_long_run(agent_file, tmp_path):
+    """3 touches, saved, then --from to 5 == 5 touches in one go (same world seeds per attempt)."""
+    out = nc("train", "--stage", "touch", "--touch-events", "5", "--from", agent_file, "--out", tmp_path / "b.npz",
+             "--checkpoint-every", "0")
+    assert out.returncode == 0, out.stderr
+    world = touch_world()
+    ref = make_touch_agent(1, "rate", "cython", joint_limits=world.geometry.limits)
+    train_touch(ref, touch_events=5, world=world)
+    b = load_agent(tmp_path / "b.npz")
+    assert b.attempts == ref.attempts and np.array_equal(b.brain.f2f4.weights, ref.brain.f2f4.weights)
+    assert_clean_error(nc("train", "--stage", "touch", "--touch-events", "5", "--from", agent_file, "--rpe", "signed",
+                          "--out", tmp_path / "c.npz"), 2, "--rpe")
+
+
+def test_killed_run_resumes_to_the_same_weights(tmp_path):
+    """SIGKILL a training run after a few checkpoints, run the same command again: it resumes
+    from the last checkpoint (losing at most one interval) and ends where an uninterrupted
+    run ends, bit for bit."""
+    n, every = 10, 20
+    out, ckpt = tmp_path / "agent.npz", tmp_path / "agent.ckpt.npz"
+    cmd = [sys.executable, "-m", "neurocausal", "train", "--stage", "touch", "--seed", "0", "--backend", "rate",
+           "--touch-events", str(n), "--checkpoint-every", str(every), "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    t0, attempts_at_kill = time.monotonic(), None
+    try:
+        while time.monotonic() - t0 < 60 and proc.poll() is None:
+            if ckpt.exists():
+                try:
+                    meta, _ = read_agent_file(ckpt)
+                except Exception:       # pragma: no cover - (the write is atomic: should not happen)
+                    meta = None
+                if meta and meta["counters"]["attempts"] >= 3 * every:
+                    attempts_at_kill = meta["counters"]["attempts"]
+                    os.kill(proc.pid, signal.SIGKILL)
+                    break
+            time.sleep(0.05)
+    finally:
+        proc.wait(timeout=30)
+    assert attempts_at_kill is not None and proc.returncode == -signal.SIGKILL, "the run ended before it was killed"
+    assert not out.exists() and ckpt.exists()
+    saved = read_agent_file(ckpt)[0]["counters"]
+    assert saved["attempts"] % every == 0 and saved["touch_events"] < n
+
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert "resuming from checkpoint" in res.stderr and "resumed at attempt" in res.stdout
+    assert not ckpt.exists()
+
+    world = touch_world()
+    ref = make_touch_agent(0, "rate", "cython", joint_limits=world.geometry.limits)
+    train_touch(ref, touch_events=n, world=world)
+    got = load_agent(out)
+    assert got.touch_events == ref.touch_events == n and got.attempts == ref.attempts
+    assert np.array_equal(got.brain.f2f4.weights, ref.brain.f2f4.weights)
+    assert np.array_equal(got.brain.vta.v, ref.brain.vta.v)
+    assert got.rng.bit_generator.state == ref.rng.bit_generator.state
+    assert got.history == ref.history
