@@ -29,9 +29,11 @@ class ExplorationParams:
 
     sigma_max, sigma_min : rad, the noise std at no and at full confidence.
     annealing : "confidence" (default): the noise shrinks where the reach map is confident
-        (its drive per unit V1 input), so regions it has not learned keep being explored —
-        the thesis's global schedule left hard regions unexplored (§4.2.4). "global": the
-        thesis's schedule, sigma falling with the number of touch events (``anneal_touches``).
+        (its drive per unit V1 input) *and* the VTA's critic expects a touch there (its
+        expected reward over ``reward_ref``), so regions the map has not learned, or where
+        its reaches keep failing, keep being explored — the thesis's global schedule left
+        hard regions unexplored (§4.2.4). "global": the thesis's schedule, sigma falling
+        with the number of touch events (``anneal_touches``).
     """
 
     sigma_max: float = 0.5
@@ -39,6 +41,7 @@ class ExplorationParams:
     annealing: str = "confidence"
     anneal_touches: float = 60.0
     confidence_power: float = 2.0
+    reward_ref: float = 0.25
 
     def __post_init__(self):
         check_positive("ExplorationParams.sigma_max", self.sigma_max)
@@ -47,12 +50,15 @@ class ExplorationParams:
             raise ParameterError("ExplorationParams.annealing", self.annealing, f"one of {ANNEALING}")
         check_positive("ExplorationParams.anneal_touches", self.anneal_touches)
         check_positive("ExplorationParams.confidence_power", self.confidence_power)
+        check_positive("ExplorationParams.reward_ref", self.reward_ref)
 
-    def sigma(self, confidence: float, n_touches: int) -> float:
+    def sigma(self, confidence: float, n_touches: int, expected_reward: float = np.inf) -> float:
+        """Noise std (rad) for a map confidence in [0, 1] and the critic's expected reward."""
         if self.annealing == "global":
             u = float(np.exp(-n_touches / self.anneal_touches))
         else:
-            u = (1.0 - float(np.clip(confidence, 0.0, 1.0))) ** self.confidence_power
+            c = float(np.clip(confidence, 0.0, 1.0)) * float(np.clip(expected_reward / self.reward_ref, 0.0, 1.0))
+            u = (1.0 - c) ** self.confidence_power
         return self.sigma_min + (self.sigma_max - self.sigma_min) * u
 
 
@@ -116,6 +122,8 @@ class Agent:
         self.touch_events = 0
         self.attempts = 0
         self.physics_errors = 0
+        self.history = None   # training history kept with a saved agent (neurocausal.agentfile)
+        self.stages: list = []  # stages trained so far ("touch", "grasp", ...)
 
     # -- perception and planning -------------------------------------------------------------
     def perceive(self, world, target: str) -> tuple[np.ndarray, np.ndarray, dict]:
@@ -156,7 +164,8 @@ class Agent:
             goal = uniform_goal(self.brain.joint_limits, self.rng) if explore else world.joint_angles()
             noise = np.zeros(2)
         else:
-            sigma = self.exploration.sigma(conf, self.touch_events) if explore else 0.0
+            expected = self.brain.vta.expectation(v1)
+            sigma = self.exploration.sigma(conf, self.touch_events, expected) if explore else 0.0
             noise = sigma * self.rng.standard_normal(2)
             goal = prop.goal + noise
         ep.exploration = noise
@@ -212,6 +221,10 @@ class Agent:
             if tr.replay:
                 # New data: one epoch over the window before the next attempt (§4.2.3).
                 self.replay()
+        elif brain.vta.params.mode == "positive":
+            # No reward: no dopamine (blocking), but the critic learns that reaches here
+            # fail, which keeps exploration up where the map's reaches do not work.
+            brain.vta.respond(0.0, v1)
         elif brain.vta.params.mode == "signed":
             # A predicted touch that failed: a dip, weakening the association with the goal tried.
             da, expected = brain.vta.respond(0.0, v1)
