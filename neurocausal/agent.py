@@ -34,6 +34,10 @@ class ExplorationParams:
         its reaches keep failing, keep being explored — the thesis's global schedule left
         hard regions unexplored (§4.2.4). "global": the thesis's schedule, sigma falling
         with the number of touch events (``anneal_touches``).
+    silent_confidence : below this confidence F2/F4 has nothing to say about a location
+        (V1 barely drives any learned synapse; the spiking map emits no spike). The agent
+        then babbles around the posture of the nearest location it has touched before (its
+        motor repertoire), or uniformly over the joint range before any touch.
     """
 
     sigma_max: float = 0.5
@@ -42,6 +46,7 @@ class ExplorationParams:
     anneal_touches: float = 60.0
     confidence_power: float = 2.0
     reward_ref: float = 0.25
+    silent_confidence: float = 0.02
 
     def __post_init__(self):
         check_positive("ExplorationParams.sigma_max", self.sigma_max)
@@ -51,6 +56,7 @@ class ExplorationParams:
         check_positive("ExplorationParams.anneal_touches", self.anneal_touches)
         check_positive("ExplorationParams.confidence_power", self.confidence_power)
         check_positive("ExplorationParams.reward_ref", self.reward_ref)
+        check_range("ExplorationParams.silent_confidence", self.silent_confidence, 0.0, 1.0)
 
     def sigma(self, confidence: float, n_touches: int, expected_reward: float = np.inf) -> float:
         """Noise std (rad) for a map confidence in [0, 1] and the critic's expected reward."""
@@ -122,6 +128,7 @@ class Agent:
         self.touch_events = 0
         self.attempts = 0
         self.physics_errors = 0
+        self.reaches: list = []  # (retinal centroid, posture) of every learned touch
         self.history = None   # training history kept with a saved agent (neurocausal.agentfile)
         self.stages: list = []  # stages trained so far ("touch", "grasp", ...)
 
@@ -154,15 +161,32 @@ class Agent:
         centroid, v1, feats = self.perceive(world, target)
         ep.percept = feats
         ep.add_phase("perceive", "V1", t_plan, t_plan, centroid=feats["centroid"])
-        prop = self.plan_reach(v1)
         conf = self.confidence(v1)
+        if conf >= self.exploration.silent_confidence:
+            prop = self.plan_reach(v1)
+        else:
+            # Too little learned drive for F2/F4 to respond (the spiking map emits no spike
+            # there): skip its planning window.
+            from neurocausal.circuits.premotor import ReachProposal
+
+            prop = ReachProposal(np.full(2, np.nan), np.zeros(self.brain.f2f4.code.n), 0.0)
         ep.goal = prop.goal
         ep.add_phase("plan_reach", "F2/F4", t_plan, 0.0, goal=np.nan_to_num(prop.goal).tolist(),
                      confidence=conf, silent=bool(np.isnan(prop.goal).any()))
-        if np.isnan(prop.goal).any():
-            # Nothing learned for this location: babble (explore) or stay put (test).
-            goal = uniform_goal(self.brain.joint_limits, self.rng) if explore else world.joint_angles()
-            noise = np.zeros(2)
+        silent = bool(np.isnan(prop.goal).any())
+        if silent and not explore:
+            goal, noise = world.joint_angles(), np.zeros(2)   # nothing to reach with: stay put
+        elif silent:
+            # Babble around the posture that touched the nearest place seen so far (a rate
+            # map would hallucinate that bump out of its receptive fields' far tails; a
+            # spiking map is silent), or uniformly before any touch.
+            if self.reaches:
+                cs = np.array([c for c, _ in self.reaches])
+                base = self.reaches[int(np.argmin(np.linalg.norm(cs - centroid, axis=1)))][1]
+                noise = self.exploration.sigma_max * self.rng.standard_normal(2)
+                goal = base + noise
+            else:
+                goal, noise = uniform_goal(self.brain.joint_limits, self.rng), np.zeros(2)
         else:
             expected = self.brain.vta.expectation(v1)
             sigma = self.exploration.sigma(conf, self.touch_events, expected) if explore else 0.0
@@ -215,6 +239,7 @@ class Agent:
                 brain.f2f4.learn(v1, mv.q_touch, da)
                 ep.learned = da != 0
             # pre = V1 context, post = the proprioceptive teaching pattern of the touch posture
+            self.reaches.append((np.asarray(centroid, dtype=float), mv.q_touch.copy()))
             self.memory.add(Experience(v1, brain.f2f4.target_pattern(mv.q_touch), mv.touch_score,
                                        info={"q": mv.q_touch.copy(), "centroid": centroid}))
             ep.add_phase("learn", "F2/F4", t_end, t_end, dopamine=da)

@@ -16,7 +16,7 @@ The file is a numpy ``.npz`` archive (a zip of ``.npy`` arrays, read with
     The learned V1 -> F2/F4 matrix (thesis §4.2.3).
 ``vta.v``
     The critic's weights (the per-context expectation of the VTA, §4.1.2).
-``memory.pre``, ``memory.post``, ``memory.score``, ``memory.q``, ``memory.centroid``
+``memory.pre``, ``memory.post``, ``memory.score``, ``memory.q``, ``memory.centroid``, ``reaches.centroid``, ``reaches.q``
     The replay window (§4.1.1), oldest first.
 ``f5.maps.<i>``, ``f5.parallel``
     The F5 perturbation map of stage 2 when the brain has one (with ``f5_params`` in meta).
@@ -165,6 +165,10 @@ def save_agent(agent, path, *, history=None, stages=None, compress: bool = True)
     arrays["memory.score"] = np.array([e.score for e in mem], dtype=np.float64)
     arrays["memory.q"] = np.array([e.info.get("q", (np.nan, np.nan)) for e in mem], dtype=np.float64).reshape(-1, 2)
     arrays["memory.centroid"] = np.array([e.info.get("centroid", (np.nan, np.nan)) for e in mem], dtype=np.float64).reshape(-1, 2)
+    # the motor repertoire that silent-map babbling starts from (every learned touch)
+    reaches = getattr(agent, "reaches", [])
+    arrays["reaches.centroid"] = np.array([c for c, _ in reaches], dtype=np.float64).reshape(-1, 2)
+    arrays["reaches.q"] = np.array([q for _, q in reaches], dtype=np.float64).reshape(-1, 2)
     if getattr(brain, "f5", None) is not None:
         arrays.update({k: np.asarray(v, dtype=np.float64) for k, v in _f5_arrays(brain.f5).items()})
     if history is None:
@@ -286,6 +290,8 @@ def _check_arrays(agent, meta: dict, arrays: dict, path) -> None:
         "memory.score": (n_mem,),
         "memory.q": (n_mem, 2),
         "memory.centroid": (n_mem, 2),
+        "reaches.centroid": (len(arrays.get("reaches.q", ())), 2),
+        "reaches.q": (len(arrays.get("reaches.q", ())), 2),
     }
     if brain.f5 is not None:
         expected.update({k: v.shape for k, v in _f5_arrays(brain.f5).items()})
@@ -297,7 +303,7 @@ def _check_arrays(agent, meta: dict, arrays: dict, path) -> None:
             raise FileFormatError(f"{path}: array {name!r} has shape {tuple(a.shape)}, the configuration implies {tuple(shape)}")
         if a.dtype.kind != "f":
             raise FileFormatError(f"{path}: array {name!r} has dtype {a.dtype}, expected float")
-    for name in ("f2f4.weights", "vta.v", "memory.pre", "memory.post", "memory.score"):
+    for name in ("f2f4.weights", "vta.v", "memory.pre", "memory.post", "memory.score", "reaches.centroid", "reaches.q"):
         if not np.all(np.isfinite(arrays[name])):
             raise FileFormatError(f"{path}: array {name!r} holds non-finite values")
     if n_mem > agent.memory.capacity:
@@ -336,11 +342,11 @@ def _apply(agent, meta: dict, arrays: dict, path) -> None:
                                     float(arrays["memory.score"][i]), context=contexts[i],
                                     info={"q": arrays["memory.q"][i].copy(), "centroid": arrays["memory.centroid"][i].copy()}))
     agent.memory.n_added = int(meta.get("memory", {}).get("n_added", len(agent.memory)))
+    agent.reaches = [(c.copy(), q.copy()) for c, q in zip(arrays["reaches.centroid"], arrays["reaches.q"])]
     for k, n in (meta.get("spiking_runs") or {}).items():
         r = brain.realisation.get(k)
         if r is not None and hasattr(r, "n_runs"):
             r.n_runs = int(n)
-    # Not (yet) attributes of Agent: kept on the instance so that a later save keeps them.
     agent.history = meta.get("history")
     agent.stages = list(meta.get("stages") or [])
 
