@@ -38,7 +38,7 @@ def test_learning_beats_the_untrained_agent(trained):
     world, agent, untrained, w0 = trained
     after = _test(agent, world)
     # Untrained: the map is silent and the arm stays at rest (0 %). After 100 touches the
-    # rate twin touched 65-95 % of these 20 placements over seeds 0-5 (80 % for seed 3):
+    # rate twin touched 65-100 % of these 20 placements over seeds 0-5 (95 % for seed 3):
     # require >= 55 % (20 trials have a binomial sd of ~10 %), 50 points above untrained.
     assert untrained == 0.0
     assert after >= 0.55 and after - untrained >= 0.5

@@ -44,3 +44,14 @@ def test_benchmark_prints_one_json_object():
     out = _run("benchmark.py", "--only", "world", "--quick", timeout=120)
     rec = json.loads(out.stdout)
     assert rec["physics_realtime_factor"] > 0 and rec["reset_s"] > 0 and "versions" in rec
+
+
+def test_reach_to_grasp_quick(tmp_path):
+    _run("reach_to_grasp.py", "--quick", "--backend", "rate", "--seeds", "1", "--out", str(tmp_path))
+    rec = json.loads((tmp_path / "reach_to_grasp.json").read_text())
+    m = rec["measured"]
+    for key in ("random_success_rate", "grid_success_rate", "averaging_readout_success_rate",
+                "population_readout_success_rate"):
+        assert 0.0 <= m[key] <= 1.0, key
+    assert rec["config"]["backend"] == "rate" and "versions" in rec
+    assert list(tmp_path.glob("*.png"))
