@@ -6,9 +6,9 @@
     neurocausal workspace --json
     neurocausal study NAME [ARGS...]
 
-``demo`` is the README's main job. Until the learning stages land it runs the scripted
-plans of the world (touch, grasp and lift, squash, bend), reports their events and writes an
-animation of each.
+``demo`` is the README's main job (`neurocausal.demo`): it learns reach-to-touch, tests it
+through the spiking realisation beside the thesis's table 4.1, and writes a GIF of a learned
+reach, its LF tree and GIFs of the world's scripted grasp, squash and bend.
 
 Stages and tasks slot in through `TRAIN_STAGES` and `EVAL_TASKS`: a name maps to the
 function that runs it from the parsed arguments, or to ``None`` while its module is being
@@ -62,10 +62,10 @@ def _not_available(kind: str, name: str, available) -> CLIError:
 def _demo(args) -> int:
     # The CLI puts the layers together, so it may import the world (lazily: `import
     # neurocausal` alone must not load pymunk).
-    from neurocausal.worlds.demo import run_demo
+    from neurocausal.demo import run
 
-    summary = run_demo(out_dir=args.out, seed=args.seed, animate=not args.no_animation)
-    print(json.dumps(summary, indent=2))
+    run(out_dir=args.out, seed=args.seed, animate=not args.no_animation, test_backend=args.backend,
+        touch_events=args.touch_events)
     return 0
 
 
@@ -310,6 +310,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
     demo.add_argument("--seed", type=int, default=0, help="root seed (default: 0)")
     demo.add_argument("--no-animation", action="store_true", help="skip writing GIFs")
+    demo.add_argument("--backend", choices=("spiking", "rate"), default="spiking",
+                      help="realisation of the test trials (default spiking; training uses the rate twin)")
+    demo.add_argument("--touch-events", type=int, default=200, help="touch events of stage-1 training (default 200)")
     demo.set_defaults(func=_demo)
 
     tr = sub.add_parser(

@@ -202,3 +202,15 @@ def test_killed_run_resumes_to_the_same_weights(tmp_path):
     assert np.array_equal(got.brain.vta.v, ref.brain.vta.v)
     assert got.rng.bit_generator.state == ref.rng.bit_generator.state
     assert got.history == ref.history
+
+
+def test_demo_runs_the_main_job_small(tmp_path):
+    """The README's main job, made small (20 touch events, rate test trials, no GIFs)."""
+    out = subprocess.run([sys.executable, "-m", "neurocausal", "demo", "--out", str(tmp_path), "--touch-events", "20",
+                          "--backend", "rate", "--no-animation"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "thesis" in out.stdout and "test success" in out.stdout
+    rec = json.loads((tmp_path / "demo.json").read_text())
+    assert rec["stage1"]["touch_events"] == 20 and rec["stage1"]["test_trials"] == 30
+    assert 0.0 <= rec["stage1"]["test_success_rate"] <= 1.0
+    assert (tmp_path / "agent.npz").stat().st_size > 0
