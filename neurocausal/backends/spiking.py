@@ -15,6 +15,7 @@ keep every later garbage cycle alive); code objects kept from the first run (see
 """
 from __future__ import annotations
 
+import contextlib
 import gc
 
 import numpy as np
@@ -226,7 +227,7 @@ class SpikingMap:
         """Network time in seconds."""
         return float(self.net.t_)
 
-    def run(self, pre_activity, duration: float | None = None) -> np.ndarray:
+    def run(self, pre_activity, duration: float | None = None, record: bool = False) -> np.ndarray:
         """Spike counts of the post neurons over one window, shape (n_post,).
 
         Parameters
@@ -235,6 +236,12 @@ class SpikingMap:
             Scaled to Poisson rates ``max_rate * pre_activity``.
         duration : float, s, optional
             Defaults to ``window``.
+        record : bool
+            Opt-in (probes): record the spikes of ``inp``, ``out`` and ``inh`` during this
+            run only, into `last_record`. Monitors are added for this run and removed
+            afterwards (no monitor grows across runs); the counts are identical to an
+            unrecorded run (monitors draw no random numbers). Runs inside `recording` record
+            too.
 
         The membrane state is reset at the start of each run, so runs are independent
         trials (plastic traces, by contrast, carry over: they are the memory of the rule).
@@ -252,6 +259,9 @@ class SpikingMap:
         self.inh.v_[:] = 0.0
         prev = b2.prefs.codegen.target
         b2.prefs.codegen.target = self.codegen
+        record = record or self._recordings is not None
+        mons = self._add_monitors() if record else None
+        t0 = self.t
         try:
             b2.seed(_run_seed(self.seed, self.n_runs))
             _netmod.gc = _QuickGC()
@@ -259,12 +269,66 @@ class SpikingMap:
         finally:
             _netmod.gc = gc
             b2.prefs.codegen.target = prev
+            if mons is not None:
+                rec = self._remove_monitors(mons, t0, dur, a)
         self.n_runs += 1
+        if mons is not None:
+            self.last_record = rec
+            if self._recordings is not None:
+                self._recordings.append(rec)
         if self.reuse_code and not self._code_frozen:
             self._freeze_code_objects()
         if self.plasticity is not None:
             self._read_back()
         return self.out.nspk_[:].astype(np.int64)
+
+    # -- recording (opt-in, for probes) -----------------------------------------------------
+    _recordings = None   # a list while inside `recording()`
+    last_record = None   # the spikes of the last recorded run
+
+    @contextlib.contextmanager
+    def recording(self):
+        """Record every run made inside the block; yields the list of records (see `run`).
+
+        >>> with spk.recording() as recs:              # doctest: +SKIP
+        ...     agent.attempt_touch(world, "tube")
+        >>> recs[0]["out"]["t"]                        # doctest: +SKIP
+        """
+        if self._recordings is not None:
+            raise ParameterError("SpikingMap.recording", "nested", "one recording block at a time")
+        self._recordings = recs = []
+        try:
+            yield recs
+        finally:
+            self._recordings = None
+
+    def _add_monitors(self) -> dict:
+        mons = {}
+        for key in ("inp", "out", "inh"):
+            group = getattr(self, key)
+            name = f"probe_{group.name}"
+            try:
+                mon = b2.SpikeMonitor(group, record=True, name=name)
+            except ValueError:   # an earlier monitor of that name not yet collected
+                gc.collect()
+                try:
+                    mon = b2.SpikeMonitor(group, record=True, name=name)
+                except ValueError:
+                    mon = b2.SpikeMonitor(group, record=True, name=name + "*")
+            mons[key] = mon
+        self.net.add(*mons.values())
+        return mons
+
+    def _remove_monitors(self, mons: dict, t0: float, dur: float, a) -> dict:
+        self.net.remove(*mons.values())
+        rec = {"t0": t0, "duration": float(dur), "dt": float(self.map.spiking.dt),
+               "rates_hz": np.asarray(a * self.map.spiking.max_rate, dtype=float)}
+        for key, mon in mons.items():
+            rec[key] = {"i": np.asarray(mon.i[:], dtype=np.int64),
+                        "t": np.asarray(mon.t_[:], dtype=float) - t0,
+                        "n": int(getattr(self, key).N)}
+        mons.clear()
+        return rec
 
     def _freeze_code_objects(self) -> None:
         # brian2 regenerates every code object at every run (about 60% of a 200 ms window

@@ -1,0 +1,481 @@
+"""Probes: what each brain area did during one attempt, as an experimenter would record it
+(thesis §7.4; DESIGN "Probes"; CONVENTIONS 9: plots read probe data only).
+
+`probe_attempt` runs one attempt through the spiking realisation and returns a `Probe`:
+
+- spike trains of the areas that have a spiking realisation: ``"V1"`` (the Poisson input of
+  the reach map), ``"F2/F4"`` (its LIF output) and ``"F2/F4-inh"`` (the inhibitory pool of
+  its winner-take-all);
+- binned population rates (Hz per neuron) of those areas on a common time axis;
+- rate-level signals of the areas without a spiking realisation yet, from the episode:
+  ``"F1"`` (the setpoint, a step function from movement onset) and ``"VTA"`` (dopamine and
+  expectation, steps at the touch);
+- the episode's phases, and the LF nodes of `neurocausal.syntax.logical_form` when the
+  attempt succeeded, all in episode time: the planning window lies before movement onset
+  ``t = 0`` (``-window .. 0``), the movement after it.
+
+Export with `Probe.save_npz` / `Probe.load_npz`; draw with `plot_raster`, `plot_rates`,
+`plot_snapshot` (fig 4.9 style) and `plot_wiring` (the wiring of `Brain.projections()`).
+matplotlib is imported only by the plot helpers.
+"""
+from __future__ import annotations
+
+import io as _io
+import json
+import pathlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ParameterError, check_positive
+from .io import atomic_savefig, atomic_write_bytes
+from .versions import versions
+
+__all__ = ["Probe", "probe_attempt", "SPIKING_AREAS", "RATE_AREAS", "plot_raster", "plot_rates",
+           "plot_snapshot", "plot_wiring"]
+
+SPIKING_AREAS = ("V1", "F2/F4", "F2/F4-inh")   # area -> SpikingMap group: inp, out, inh
+RATE_AREAS = {"F1": ("setpoint_shoulder", "setpoint_elbow"), "VTA": ("dopamine", "expectation")}
+_GROUP = {"V1": "inp", "F2/F4": "out", "F2/F4-inh": "inh"}
+FORMAT = "neurocausal.probe/1"
+
+
+@dataclass
+class Probe:
+    """The recorded activity of one attempt.
+
+    Attributes
+    ----------
+    spikes : dict
+        Area -> ``(i, t)``: neuron indices (int64) and spike times (s, episode time).
+    n_neurons : dict
+        Area -> population size.
+    bins : (n_bins + 1,) array
+        Bin edges, s, episode time (from the start of the planning window to the end of
+        the movement).
+    rates : dict
+        Spiking area -> (n_bins,) population rate, Hz per neuron.
+    signals : dict
+        ``"F1.setpoint_shoulder"``, ``"VTA.dopamine"``, ...: (n_bins,) rate-level signals
+        sampled at the bin centres (NaN where the area holds no value yet).
+    phases : list of dict
+        The episode's phases: ``name, area, t_start, t_end, detail``.
+    lf_nodes : list of dict
+        LF phrases of a successful attempt: ``category, head, role, circuits, window``.
+    counts : (n_post,) int array
+        F2/F4 spike counts of the planning window (what the WTA-local readout decodes).
+    grid_shape, grid_low, grid_high : the F2/F4 joint-space grid (shoulder, elbow), rad
+    goal : (2,) decoded goal motor state (NaN if the map was silent), rad
+    executed_goal : (2,) the setpoint F1 sent (goal + exploration), rad
+    meta : dict
+        ``versions, seed, backend, codegen, dt_s, window_s, bin_s, target, outcome,
+        success, sentence`` ...
+    episode : Episode or None
+        The probed episode (not saved in the npz; its phases are).
+    """
+
+    spikes: dict
+    n_neurons: dict
+    bins: np.ndarray
+    rates: dict
+    signals: dict
+    phases: list
+    lf_nodes: list
+    counts: np.ndarray
+    grid_shape: tuple
+    grid_low: np.ndarray
+    grid_high: np.ndarray
+    goal: np.ndarray
+    executed_goal: np.ndarray
+    meta: dict = field(default_factory=dict)
+    episode: object = None
+
+    # -- access ------------------------------------------------------------------------------
+    @property
+    def areas(self) -> tuple:
+        """Every probed area: the spiking ones, then the rate-level ones."""
+        return tuple(self.spikes) + tuple(a for a in RATE_AREAS if any(k.startswith(a + ".") for k in self.signals))
+
+    @property
+    def centres(self) -> np.ndarray:
+        return 0.5 * (self.bins[1:] + self.bins[:-1])
+
+    def phase(self, name: str) -> dict:
+        """The first phase called ``name`` (KeyError if the episode has none)."""
+        for p in self.phases:
+            if p["name"] == name:
+                return p
+        raise KeyError(name)
+
+    def spikes_in(self, area: str, t_start: float, t_end: float) -> tuple:
+        """``(i, t)`` of the spikes of ``area`` with ``t_start <= t <= t_end``."""
+        i, t = self.spikes[area]
+        sel = (t >= t_start) & (t <= t_end)
+        return i[sel], t[sel]
+
+    def phase_rates(self) -> dict:
+        """Mean population rate (Hz per neuron) of each spiking area in each phase that has a
+        duration: ``{phase name: {area: rate}}``."""
+        out = {}
+        for p in self.phases:
+            d = p["t_end"] - p["t_start"]
+            if d <= 0:
+                continue
+            out[p["name"]] = {a: len(self.spikes_in(a, p["t_start"], p["t_end"])[0]) / (self.n_neurons[a] * d)
+                              for a in self.spikes}
+        return out
+
+    # -- files -------------------------------------------------------------------------------
+    def save_npz(self, path) -> pathlib.Path:
+        """Write the probe to a ``.npz`` (atomically): arrays, and JSON metadata with the
+        versions, seed, backend, codegen, phases and LF nodes."""
+        arrays = {"bins": self.bins, "counts": self.counts, "grid_low": self.grid_low,
+                  "grid_high": self.grid_high, "goal": self.goal, "executed_goal": self.executed_goal}
+        for k, a in enumerate(self.spikes):
+            arrays[f"spikes_i_{k}"], arrays[f"spikes_t_{k}"] = self.spikes[a]
+        for k, a in enumerate(self.rates):
+            arrays[f"rate_{k}"] = self.rates[a]
+        for k, s in enumerate(self.signals):
+            arrays[f"signal_{k}"] = self.signals[s]
+        header = {"format": FORMAT, "spiking_areas": list(self.spikes), "rate_areas": list(self.rates),
+                  "signals": list(self.signals), "n_neurons": self.n_neurons,
+                  "grid_shape": list(self.grid_shape), "phases": self.phases, "lf_nodes": self.lf_nodes,
+                  "meta": self.meta}
+        arrays["header"] = np.array(json.dumps(header, default=_json_default))
+        buf = _io.BytesIO()
+        np.savez_compressed(buf, **arrays)
+        return atomic_write_bytes(path, buf.getvalue())
+
+    @classmethod
+    def load_npz(cls, path) -> "Probe":
+        """Read a probe written by `save_npz`, checking its format and shapes."""
+        with np.load(path, allow_pickle=False) as z:
+            if "header" not in z.files:
+                raise ParameterError("Probe.load_npz.path", str(path), "a probe .npz (no header)")
+            h = json.loads(str(z["header"]))
+            if h.get("format") != FORMAT:
+                raise ParameterError("Probe.load_npz.format", h.get("format"), FORMAT)
+            bins = z["bins"]
+            nb = len(bins) - 1
+            spikes = {a: (z[f"spikes_i_{k}"].astype(np.int64), z[f"spikes_t_{k}"]) for k, a in enumerate(h["spiking_areas"])}
+            rates = {a: z[f"rate_{k}"] for k, a in enumerate(h["rate_areas"])}
+            signals = {s: z[f"signal_{k}"] for k, s in enumerate(h["signals"])}
+            p = cls(spikes=spikes, n_neurons={k: int(v) for k, v in h["n_neurons"].items()}, bins=bins,
+                    rates=rates, signals=signals, phases=h["phases"], lf_nodes=h["lf_nodes"], counts=z["counts"],
+                    grid_shape=tuple(h["grid_shape"]), grid_low=z["grid_low"], grid_high=z["grid_high"],
+                    goal=z["goal"], executed_goal=z["executed_goal"], meta=h["meta"])
+        for a, (i, t) in p.spikes.items():
+            if i.shape != t.shape or (len(i) and (i.min() < 0 or i.max() >= p.n_neurons[a])):
+                raise ParameterError(f"Probe.load_npz.spikes[{a}]", i.shape, "indices within the population")
+        for name, arr in list(p.rates.items()) + list(p.signals.items()):
+            if arr.shape != (nb,):
+                raise ParameterError(f"Probe.load_npz[{name}]", arr.shape, f"shape ({nb},)")
+        if p.counts.shape != (int(np.prod(p.grid_shape)),):
+            raise ParameterError("Probe.load_npz.counts", p.counts.shape, "one count per grid neuron")
+        return p
+
+
+def _json_default(o):
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (set, tuple)):
+        return list(o)
+    return str(o)
+
+
+# ---------------------------------------------------------------------------------------------
+# running a probed attempt
+# ---------------------------------------------------------------------------------------------
+
+def probe_attempt(agent, world, target: str, *, learn: bool = False, explore: bool = False,
+                  switch_backend: bool = True, codegen: str | None = None, bin_s: float = 0.01,
+                  **attempt_kw) -> Probe:
+    """Run one reach-to-touch attempt through the spiking realisation and record it.
+
+    Parameters
+    ----------
+    agent : neurocausal.agent.Agent
+    world : a World, reset by the caller (the attempt starts from its current state)
+    target : str, the object to reach
+    learn, explore : passed to `Agent.attempt_touch` (default: a test trial, no learning)
+    switch_backend : bool
+        An agent on the rate backend is switched to the spiking realisation for the probe
+        (its weights are shared, so nothing learned is lost) and switched back after it;
+        with ``False`` a rate agent raises `ParameterError`.
+    codegen : "cython" | "numpy", optional
+        brian2 target for the probe (default: the brain's). A spiking agent with another
+        target is switched for the probe and back.
+    bin_s : float, s
+        Width of the rate bins.
+
+    Notes
+    -----
+    The attempt is a real one: it advances the agent's attempt counter and random streams.
+    Switching a spiking agent's codegen rebuilds its spiking map, whose run counter (and so
+    its later spike seeds) restarts.
+    """
+    check_positive("probe_attempt.bin_s", bin_s)
+    brain = agent.brain
+    orig_backend, orig_codegen = brain.backend, brain.config.codegen
+    orig_real = brain.realisation.get("F2/F4")
+    cur_codegen = getattr(orig_real, "codegen", orig_codegen)
+    want = codegen or cur_codegen
+    if orig_backend != "spiking" and not switch_backend:
+        raise ParameterError("probe_attempt.agent", f"backend={orig_backend!r}",
+                             "an agent on the spiking backend (or switch_backend=True)")
+    switched = orig_backend != "spiking" or want != cur_codegen
+    if switched:
+        brain.set_backend("spiking", codegen=want)
+    try:
+        spk = brain.realisation["F2/F4"]
+        with spk.recording() as recs:
+            ep = agent.attempt_touch(world, target, learn=learn, explore=explore, **attempt_kw)
+        return _build_probe(agent, ep, spk, recs, bin_s)
+    finally:
+        if switched:
+            if orig_backend == "spiking":
+                brain.set_backend("spiking", codegen=cur_codegen)
+            else:
+                brain.set_backend(orig_backend)
+
+
+def _build_probe(agent, ep, spk, recs, bin_s: float) -> Probe:
+    brain = agent.brain
+    window = float(spk.window)
+    plan = ep.phases(name="plan_reach")
+    t_plan = plan[0].t_start if plan else -window
+    move = ep.phases(name="move")
+    t_end = max([p.t_end for p in ep.timeline] + [0.0])
+    if move:
+        t_end = max(t_end, move[0].t_end)
+    n_bins = max(1, int(np.ceil((t_end - t_plan) / bin_s - 1e-9)))
+    bins = t_plan + bin_s * np.arange(n_bins + 1)
+    centres = 0.5 * (bins[1:] + bins[:-1])
+    spikes, n_neurons, rates = {}, {}, {}
+    rec = recs[-1] if recs else None
+    for area in SPIKING_AREAS:
+        g = _GROUP[area]
+        n = int(getattr(spk, g).N)
+        if rec is None:   # the map was silent: no planning run, no spikes
+            i, t = np.zeros(0, np.int64), np.zeros(0)
+        else:
+            # the run's own clock starts at 0; its window ends at movement onset
+            i, t = rec[g]["i"], rec[g]["t"] - rec["duration"]
+        spikes[area], n_neurons[area] = (i, t), n
+        rates[area] = np.histogram(t, bins=bins)[0] / (n * bin_s)
+    signals = {}
+    sp = np.full((n_bins, 2), np.nan)
+    if move and "setpoint" in move[0].detail:
+        sp[centres >= move[0].t_start] = np.asarray(move[0].detail["setpoint"], dtype=float)
+    signals["F1.setpoint_shoulder"], signals["F1.setpoint_elbow"] = sp[:, 0], sp[:, 1]
+    da, ex = np.zeros(n_bins), np.zeros(n_bins)
+    for p in ep.phases(area="VTA", name="dopamine"):
+        on = centres >= p.t_start
+        da[on] = p.detail.get("dopamine", 0.0)
+        ex[on] = p.detail.get("expectation", 0.0)
+    signals["VTA.dopamine"], signals["VTA.expectation"] = da, ex
+    phases = [{"name": p.name, "area": p.area, "t_start": p.t_start, "t_end": p.t_end,
+               "detail": json.loads(json.dumps(p.detail, default=_json_default))} for p in ep.timeline]
+    lf_nodes, sentence = [], None
+    if ep.success:
+        from .syntax import logical_form
+
+        lf = logical_form(ep)
+        sentence = lf.sentence
+        lf_nodes = [{"category": x.category, "head": x.head.feature, "role": x.role, "circuits": list(x.circuits),
+                     "window": None if x.window is None else [float(x.window[0]), float(x.window[1])]}
+                    for x in lf.root.walk()]
+    code = brain.f2f4.code
+    counts = np.zeros(code.n, np.int64) if rec is None else np.bincount(rec["out"]["i"], minlength=code.n)
+    meta = {"versions": versions(), "seed": int(agent.seeds.seed),
+            "map_seed": int(spk.seed), "backend": "spiking", "agent_backend": ep.backend, "codegen": spk.codegen,
+            "dt_s": float(spk.map.spiking.dt), "window_s": window, "bin_s": float(bin_s),
+            "target": ep.object_name, "attempt": int(ep.attempt), "outcome": ep.outcome,
+            "success": bool(ep.success), "sentence": sentence, "silent": rec is None,
+            "radius": int(brain.f2f4.params.radius), "n_runs_recorded": len(recs),
+            "input_rates_hz_max": float(rec["rates_hz"].max()) if rec is not None else 0.0}
+    goal = np.asarray(ep.goal if ep.goal is not None else [np.nan, np.nan], dtype=float)
+    exe = np.asarray(ep.executed_goal if ep.executed_goal is not None else [np.nan, np.nan], dtype=float)
+    return Probe(spikes=spikes, n_neurons=n_neurons, bins=bins, rates=rates, signals=signals, phases=phases,
+                 lf_nodes=lf_nodes, counts=counts, grid_shape=tuple(code.shape), grid_low=np.asarray(code.low, float),
+                 grid_high=np.asarray(code.high, float), goal=goal, executed_goal=exe, meta=meta, episode=ep)
+
+
+# ---------------------------------------------------------------------------------------------
+# plots (read probe data only)
+# ---------------------------------------------------------------------------------------------
+
+_PHASE_COLOURS = {"plan_reach": "tab:blue", "move": "tab:green", "touch": "tab:red", "dopamine": "tab:purple",
+                  "perceive": "tab:gray", "learn": "tab:olive"}
+
+
+def _figure(**kw):
+    from matplotlib.figure import Figure   # no pyplot: no global state, no GUI backend
+
+    return Figure(**kw)
+
+
+def _finish(fig, path):
+    if path is not None:
+        atomic_savefig(fig, path, dpi=110, bbox_inches="tight")
+    return fig
+
+
+def _phase_markers(ax, probe: Probe, labels: bool = False):
+    for p in probe.phases:
+        c = _PHASE_COLOURS.get(p["name"], "k")
+        if p["t_end"] > p["t_start"]:
+            ax.axvspan(p["t_start"], p["t_end"], color=c, alpha=0.08, lw=0)
+        else:
+            ax.axvline(p["t_start"], color=c, ls="--", lw=1)
+        if labels:
+            ax.text(p["t_start"], 1.0, p["name"], transform=ax.get_xaxis_transform(), fontsize=7, color=c,
+                    rotation=90, va="top", ha="right", clip_on=True)
+    ax.axvline(0.0, color="k", lw=0.8)
+
+
+def plot_raster(probe: Probe, path=None, areas=None, t_range=None):
+    """Spike raster per spiking area, with the episode's phases (shaded intervals, dashed
+    instants) and movement onset (``t = 0``). ``t_range`` defaults to the planning window
+    (the only time the spiking maps run in stage 1)."""
+    areas = list(areas or probe.spikes)
+    fig = _figure(figsize=(7, 1.6 + 1.5 * len(areas)))
+    axs = fig.subplots(len(areas), 1, sharex=True, squeeze=False)[:, 0]
+    lo = probe.bins[0]
+    t_range = t_range or (lo - 0.01, 0.02)
+    for k, (ax, a) in enumerate(zip(axs, areas)):
+        i, t = probe.spikes[a]
+        ax.plot(t, i, "|", ms=2, color="k")
+        ax.set_ylim(-0.5, probe.n_neurons[a] - 0.5)
+        ax.set_ylabel(f"{a}\nneuron")
+        _phase_markers(ax, probe, labels=(k == 0))
+    axs[-1].set_xlim(*t_range)
+    axs[-1].set_xlabel("episode time (s); movement onset at 0")
+    fig.suptitle(f"{probe.meta.get('target')}: {probe.meta.get('outcome')} ({probe.meta.get('codegen')})")
+    return _finish(fig, path)
+
+
+def plot_rates(probe: Probe, path=None):
+    """Population rates of the spiking areas and the rate-level signals of F1 and VTA over
+    the whole episode, with phase markers and the LF nodes' windows of a success."""
+    fig = _figure(figsize=(8, 7))
+    ax_r, ax_f1, ax_da, ax_lf = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2, 2, 2]})
+    x = probe.centres
+    for a, r in probe.rates.items():
+        ax_r.step(x, r, where="mid", label=a)
+    ax_r.set_ylabel("rate (Hz/neuron)")
+    ax_r.legend(fontsize=7, loc="upper right")
+    for s in ("F1.setpoint_shoulder", "F1.setpoint_elbow"):
+        ax_f1.step(x, probe.signals[s], where="mid", label=s.split(".", 1)[1])
+    ax_f1.set_ylabel("F1 (rad)")
+    ax_f1.legend(fontsize=7)
+    for s in ("VTA.dopamine", "VTA.expectation"):
+        ax_da.step(x, probe.signals[s], where="mid", label=s.split(".", 1)[1])
+    ax_da.set_ylabel("VTA")
+    ax_da.legend(fontsize=7)
+    nodes = [n for n in probe.lf_nodes if n["window"] is not None]
+    for k, n in enumerate(nodes):
+        w0, w1 = n["window"]
+        ax_lf.plot([w0, max(w1, w0 + 1e-3)], [k, k], lw=4)
+        ax_lf.text(w0, k + 0.2, f"{n['category']} {n['head']}", fontsize=6)
+    ax_lf.set_yticks([])
+    ax_lf.set_ylabel("LF nodes" if nodes else "LF (no success)")
+    for k, ax in enumerate((ax_r, ax_f1, ax_da, ax_lf)):
+        _phase_markers(ax, probe, labels=(k == 0))
+    ax_lf.set_xlabel("episode time (s); movement onset at 0")
+    return _finish(fig, path)
+
+
+def plot_snapshot(probe: Probe, path=None):
+    """F2/F4 spike counts of the planning window over the joint grid, with the WTA winner,
+    its readout neighbourhood and the decoded goal (thesis fig 4.9 style)."""
+    counts = probe.counts.reshape(probe.grid_shape)
+    lo, hi = probe.grid_low, probe.grid_high
+    fig = _figure(figsize=(5.5, 4.5))
+    ax = fig.subplots()
+    im = ax.imshow(counts.T, origin="lower", extent=(lo[0], hi[0], lo[1], hi[1]), aspect="auto", cmap="viridis",
+                   interpolation="nearest")
+    fig.colorbar(im, ax=ax, label="spikes in the planning window")
+    if counts.max() > 0:
+        w = np.unravel_index(int(np.argmax(counts)), counts.shape)
+        sp = (hi - lo) / (np.array(probe.grid_shape) - 1)
+        r = probe.meta.get("radius", 1)
+        c = lo + sp * np.array(w)
+        from matplotlib.patches import Rectangle
+
+        ax.add_patch(Rectangle(c - sp * (r + 0.5), *(sp * (2 * r + 1)), fill=False, ec="w", lw=1, ls="--",
+                               label="WTA winner's neighbourhood"))
+    if np.all(np.isfinite(probe.goal)):
+        ax.plot(*probe.goal, "r+", ms=14, mew=2, label="decoded goal (WTA-local)")
+    if np.all(np.isfinite(probe.executed_goal)):
+        ax.plot(*probe.executed_goal, "wx", ms=8, label="executed goal")
+    ax.set_xlabel("shoulder (rad)")
+    ax.set_ylabel("elbow (rad)")
+    ax.legend(fontsize=7, loc="upper right")
+    ax.set_title("F2/F4 population snapshot")
+    return _finish(fig, path)
+
+
+_LAYOUT = {"retina": (0, 2), "V1": (1, 2), "F2/F4": (2, 2), "F1": (3, 2), "spinal PID": (4, 2),
+           "proprioception": (2, 3.2), "touch": (1, 0.2), "VTA": (2, 0.8), "F5": (3, 3.2), "grasp": (3, 0.2)}
+
+
+def plot_wiring(brain_or_projections=None, path=None):
+    """The wiring diagram: areas as nodes, `Projection` s as edges (thesis fig 4.1a, 5.1).
+
+    Solid: excitatory; dashed: modulatory (dopamine); dotted: efference copy / teaching.
+    Plastic projections are drawn thick and red and labelled "plastic". Pass a `Brain` (its
+    stage-2 F5 projections are left out until ``add_f5()`` built F5), a list of
+    projections, or nothing (every projection of `Brain.projections()`).
+    """
+    from neurocausal.circuits.brain import Brain
+
+    if brain_or_projections is None:
+        projs = Brain.projections()
+    elif isinstance(brain_or_projections, Brain):
+        projs = brain_or_projections.projections()
+        if brain_or_projections.f5 is None:
+            projs = [p for p in projs if "F5" not in (p.source, p.target) and p.source != "grasp"]
+    else:
+        projs = list(brain_or_projections)
+    names = []
+    for p in projs:
+        for n in (p.source, p.target):
+            if n not in names:
+                names.append(n)
+    pos = {}
+    extra = [n for n in names if n not in _LAYOUT]
+    for k, n in enumerate(extra):
+        pos[n] = (5 + 0.8 * np.cos(2 * np.pi * k / max(len(extra), 1)), 2 + 0.8 * np.sin(2 * np.pi * k / max(len(extra), 1)))
+    pos.update({n: _LAYOUT[n] for n in names if n in _LAYOUT})
+    fig = _figure(figsize=(9, 5))
+    ax = fig.subplots()
+    style = {"excitatory": "-", "modulatory": "--", "efference": ":"}
+    for p in projs:
+        (x0, y0), (x1, y1) = pos[p.source], pos[p.target]
+        col, lw = ("tab:red", 2.5) if p.plastic else ("0.3", 1.2)
+        if p.source == p.target:
+            ax.annotate("", xy=(x0 + 0.15, y0 + 0.2), xytext=(x0 - 0.15, y0 + 0.2),
+                        arrowprops=dict(arrowstyle="->", color=col, lw=lw, ls=style.get(p.kind, "-"),
+                                        connectionstyle="arc3,rad=-1.5"))
+            xm, ym = x0, y0 + 0.55
+        else:
+            ax.annotate("", xy=(x1, y1), xytext=(x0, y0),
+                        arrowprops=dict(arrowstyle="-|>", color=col, lw=lw, ls=style.get(p.kind, "-"),
+                                        shrinkA=22, shrinkB=22, connectionstyle="arc3,rad=0.12"))
+            xm, ym = (x0 + x1) / 2, (y0 + y1) / 2
+        if p.plastic:
+            ax.text(xm, ym, "plastic", color="tab:red", fontsize=7, ha="center", va="bottom")
+    for n, (x, y) in pos.items():
+        area = not n.islower() or n == "spinal PID"
+        ax.text(x, y, n, ha="center", va="center", fontsize=9,
+                bbox=dict(boxstyle="round", fc="lightyellow" if area else "white", ec="k" if area else "0.6"))
+    ax.set_xlim(-0.6, max(x for x, _ in pos.values()) + 0.6)
+    ax.set_ylim(-0.4, 3.8)
+    ax.axis("off")
+    ax.set_title("wiring (solid excitatory, dashed dopamine, dotted efference; red = plastic)", fontsize=9)
+    return _finish(fig, path)
