@@ -86,7 +86,7 @@ def _new_history() -> dict:
 
 def train_touch(agent, *, touch_events: int, seed: int | None = None, world=None, target: str = "tube",
                 max_attempts: int | None = None, checkpoint=None, every: int = 100,
-                progress: bool = False) -> dict:
+                progress: bool = False, on_touch=None) -> dict:
     """Motor babbling until the agent has ``touch_events`` touches (thesis §4.2.3).
 
     Parameters
@@ -115,6 +115,9 @@ def train_touch(agent, *, touch_events: int, seed: int | None = None, world=None
         Checkpoint interval, attempts.
     progress : bool
         Show a progress bar (only when stderr is a terminal).
+    on_touch : callable, optional
+        ``on_touch(agent)`` after every attempt that added a touch event (the study records
+        its learning curves there).
 
     Returns
     -------
@@ -156,6 +159,8 @@ def train_touch(agent, *, touch_events: int, seed: int | None = None, world=None
                            ("touch_events", agent.touch_events), ("outcome", ep.outcome)):
             history[key].append(value)
         bar.update(agent.touch_events - before)
+        if on_touch is not None and agent.touch_events > before:
+            on_touch(agent)
         if checkpoint is not None and agent.attempts % every == 0:
             save_agent(agent, checkpoint)
             last_saved = agent.attempts

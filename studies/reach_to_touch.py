@@ -32,6 +32,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import _common  # noqa: E402
 
 from neurocausal.agent import Agent  # noqa: E402
+from neurocausal.training import train_touch  # noqa: E402
 from neurocausal.seeding import SeedTree  # noqa: E402
 from neurocausal.stats import mean_ci, pooled_rate  # noqa: E402
 
@@ -126,16 +127,10 @@ def make_agent(world, seed: int, backend: str, codegen: str, training: str = "on
                rpe: str = "positive", annealing: str = "confidence") -> Agent:
     """The stage-1 agent with the study's options (defaults: online learning, positive-only
     dopamine error, confidence-driven exploration; ``training="replay"`` is the thesis's)."""
-    from dataclasses import replace
+    from neurocausal.training import make_touch_agent
 
-    from neurocausal.agent import ExplorationParams, TouchTraining
-    from neurocausal.circuits.brain import BrainConfig
-    from neurocausal.circuits.dopamine import VTAParams
-
-    bc = replace(BrainConfig(), vta=VTAParams(mode=rpe))
-    return Agent(world.geometry.limits, seed=seed, backend=backend, codegen=codegen, brain_config=bc,
-                 exploration=ExplorationParams(annealing=annealing),
-                 training=TouchTraining(replay=(training == "replay"), window=window))
+    return make_touch_agent(seed, backend, codegen, joint_limits=world.geometry.limits, training=training,
+                            window=window, rpe=rpe, annealing=annealing)
 
 
 def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython",
@@ -161,18 +156,9 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         curve["train_error_m"].append(hand_error(agent, train_pairs) if train_pairs else float("nan"))
 
     record()
-    bar = _progress(cfg["touch_events"], f"seed {seed} touches", progress)
-    k = 0
-    while agent.touch_events < cfg["touch_events"] and agent.attempts < cfg["max_attempts"]:
-        world.reset(seed=int(seeds.child("train_world").int_seed(str(k))))
-        k += 1
-        before = agent.touch_events
-        agent.attempt_touch(world, "tube")
-        if agent.touch_events > before:
-            bar.update(agent.touch_events - before)
-            if agent.touch_events % cfg["curve_every"] == 0:
-                record()
-    bar.close()
+    train_touch(agent, touch_events=cfg["touch_events"], seed=seed, world=world, max_attempts=cfg["max_attempts"],
+                progress=progress and sys.stderr.isatty(),
+                on_touch=lambda a: record() if a.touch_events % cfg["curve_every"] == 0 else None)
     t_train = time.perf_counter() - t0
 
     rng = seeds.rng("test_placements")
@@ -198,18 +184,6 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         "train_s": round(t_train, 2),
         "elapsed_s": round(time.perf_counter() - t0, 2),
     }
-
-
-def _progress(total, desc, enabled):
-    try:
-        from tqdm import tqdm
-
-        return tqdm(total=total, desc=desc, disable=not (enabled and sys.stderr.isatty()), leave=False)
-    except ImportError:  # pragma: no cover
-        class _Null:
-            def update(self, n): ...
-            def close(self): ...
-        return _Null()
 
 
 def summarise(per_seed: list) -> dict:
