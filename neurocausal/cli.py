@@ -4,6 +4,7 @@
     neurocausal train --stage touch --seed S --backend rate --touch-events N --out agent.npz
     neurocausal evaluate agent.npz --task touch [--placements FILE.json] [--json out.json]
     neurocausal workspace --json
+    neurocausal probe agent.npz --out DIR [--x X --y Y]
     neurocausal study NAME [ARGS...]
 
 ``demo`` is the README's main job (`neurocausal.demo`): it learns reach-to-touch, tests it
@@ -248,6 +249,37 @@ def _workspace(args) -> int:
     return 0
 
 
+# -- probe --------------------------------------------------------------------------------------
+def _probe(args) -> int:
+    """One test reach of a saved agent through the spiking realisation, recorded per area."""
+    from neurocausal.agentfile import load_agent
+    from neurocausal.probe import plot_raster, plot_rates, plot_snapshot, plot_wiring, probe_attempt
+    from neurocausal.training import touch_world
+
+    agent = load_agent(args.agent, codegen=args.codegen)
+    world = touch_world("tube")
+    options = {}
+    if (args.x is None) != (args.y is None):
+        raise CLIError("--x and --y go together (a placement of the tube, metres from the shoulder)")
+    if args.x is not None:
+        options = {"placements": {"tube": (args.x, args.y)}}   # validated by the world
+    world.reset(seed=args.seed, options=options)
+    p = probe_attempt(agent, world, "tube", codegen=args.codegen)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    p.save_npz(out / "probe.npz")
+    plot_raster(p, out / "raster.png")
+    plot_rates(p, out / "rates.png")
+    plot_snapshot(p, out / "f2f4_snapshot.png")
+    plot_wiring(agent.brain, out / "wiring.png")
+    files = ("probe.npz", "raster.png", "rates.png", "f2f4_snapshot.png", "wiring.png")
+    ep = p.episode
+    print(f"probe: {'touched' if ep.success else 'missed'} the tube at {tuple(round(v, 3) for v in ep.placement)}; "
+          + ", ".join(f"{a} {len(p.spikes[a][0])} spikes" for a in p.spikes)
+          + f" -> {out}/ ({', '.join(files)})")
+    return 0
+
+
 # -- study --------------------------------------------------------------------------------------
 def studies_dir() -> pathlib.Path | None:
     """The ``studies/`` folder: ``$NEUROCAUSAL_STUDIES``, else next to the package in a
@@ -384,6 +416,19 @@ def build_parser() -> argparse.ArgumentParser:
                                     "polygons, metres from the shoulder joint.")
     ws.add_argument("--json", action="store_true", help='print {"full": [[x, y], ...], "restricted": [[x, y], ...]}')
     ws.set_defaults(func=_workspace)
+
+    pr = sub.add_parser("probe", help="record what each area did in one reach of a saved agent", formatter_class=fmt,
+                        description="One test reach of a saved agent through the spiking realisation: spike trains\n"
+                                    "of V1, F2/F4 and its inhibitory pool, binned rates, F1 and VTA signals, aligned to\n"
+                                    "the episode's phases (probe.npz) and plotted (raster, rates, F2/F4 snapshot, wiring).",
+                        epilog="example:\n  neurocausal probe agent.npz --out probe/ --x 0.38 --y 0.05")
+    pr.add_argument("agent", metavar="AGENT.npz", help="a saved agent (neurocausal train)")
+    pr.add_argument("--out", default="probe", help="output folder (default: probe/)")
+    pr.add_argument("--seed", type=int, default=0, help="world seed (placement when --x/--y are not given)")
+    pr.add_argument("--x", type=float, default=None, help="tube placement x, m from the shoulder")
+    pr.add_argument("--y", type=float, default=None, help="tube placement y, m from the shoulder")
+    pr.add_argument("--codegen", choices=("cython", "numpy"), default=None, help="brian2 code generation target")
+    pr.set_defaults(func=_probe)
 
     st = sub.add_parser("study", help="run a studies/ script (thesis tables and figures)", formatter_class=fmt,
                         description="Run studies/NAME.py with the remaining arguments (its own --help lists them).\n"

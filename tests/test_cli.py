@@ -214,3 +214,20 @@ def test_demo_runs_the_main_job_small(tmp_path):
     assert rec["stage1"]["touch_events"] == 20 and rec["stage1"]["test_trials"] == 30
     assert 0.0 <= rec["stage1"]["test_success_rate"] <= 1.0
     assert (tmp_path / "agent.npz").stat().st_size > 0
+
+
+def test_probe_command_writes_the_recording_and_figures(tmp_path):
+    agent = make_touch_agent(0, backend="rate")
+    train_touch(agent, touch_events=30, seed=0)
+    from neurocausal.agentfile import save_agent
+
+    path = save_agent(agent, tmp_path / "a.npz")
+    out = subprocess.run([sys.executable, "-m", "neurocausal", "probe", str(path), "--out", str(tmp_path / "p"),
+                          "--codegen", "numpy", "--x", "0.38", "--y", "0.05"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "spikes" in out.stdout
+    for name in ("probe.npz", "raster.png", "rates.png", "f2f4_snapshot.png", "wiring.png"):
+        assert (tmp_path / "p" / name).stat().st_size > 0
+    bad = subprocess.run([sys.executable, "-m", "neurocausal", "probe", str(path), "--x", "0.9", "--y", "0.0",
+                          "--out", str(tmp_path / "q")], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "placements" in bad.stderr
