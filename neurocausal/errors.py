@@ -54,6 +54,19 @@ def check_positive(name: str, value: float, *, allow_zero: bool = False) -> floa
     return v
 
 
+def check_finite(name: str, value) -> float:
+    """Return ``float(value)`` if it is a finite number, else raise ParameterError."""
+    import math
+
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, "a finite number") from None
+    if not math.isfinite(v):
+        raise ParameterError(name, value, "a finite number")
+    return v
+
+
 def check_range(name: str, value: float, low: float, high: float) -> float:
     """Return ``float(value)`` if it is finite and in [low, high], else raise ParameterError."""
     import math

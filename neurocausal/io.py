@@ -9,7 +9,9 @@ import tempfile
 import numpy as np
 
 
-def _default(o):
+def json_default(o, fallback=None):
+    """``json.dumps(default=...)`` for numpy scalars and arrays, sets and tuples; other
+    objects go to ``fallback(o)`` if given, else raise TypeError."""
     if isinstance(o, np.integer):
         return int(o)
     if isinstance(o, np.floating):
@@ -18,6 +20,8 @@ def _default(o):
         return o.tolist()
     if isinstance(o, (set, tuple)):
         return list(o)
+    if fallback is not None:
+        return fallback(o)
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
@@ -46,7 +50,7 @@ def atomic_write_bytes(path, data: bytes) -> pathlib.Path:
 
 def atomic_write_json(path, obj, indent: int = 2) -> pathlib.Path:
     """Serialise ``obj`` (numpy scalars and arrays allowed) and write it atomically."""
-    text = json.dumps(obj, indent=indent, default=_default, sort_keys=False)
+    text = json.dumps(obj, indent=indent, default=json_default, sort_keys=False)
     return atomic_write_bytes(path, (text + "\n").encode("utf-8"))
 
 

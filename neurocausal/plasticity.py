@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError, check_positive, check_range
+from .errors import ParameterError, check_finite, check_positive, check_range
 
 __all__ = ["ThreeFactorRule", "OutstarRule", "RewardModulatedSTDP"]
 
@@ -50,14 +50,7 @@ def _vector(name: str, value, n: int | None = None) -> np.ndarray:
     return v
 
 
-def _scalar(name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, "a finite number") from None
-    if not math.isfinite(v):
-        raise ParameterError(name, value, "a finite number")
-    return v
+_scalar = check_finite  # one finite-number check for the core (errors.check_finite)
 
 
 @dataclass(frozen=True)

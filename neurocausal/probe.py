@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ParameterError, check_positive
-from .io import atomic_savefig, atomic_write_bytes
+from .io import atomic_savefig, atomic_write_bytes, json_default
 from .versions import versions
 
 __all__ = ["Probe", "probe_attempt", "SPIKING_AREAS", "RATE_AREAS", "plot_raster", "plot_rates",
@@ -176,15 +176,8 @@ class Probe:
 
 
 def _json_default(o):
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (set, tuple)):
-        return list(o)
-    return str(o)
+    # metadata is descriptive: anything else is written as its string
+    return json_default(o, fallback=str)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -16,27 +16,19 @@ The core of the VTA/SNc area (``circuits/dopamine.py`` wraps it):
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Hashable
 
 import numpy as np
 
-from .errors import ParameterError, check_int, check_positive, check_range
+from .errors import ParameterError, check_finite, check_int, check_positive, check_range
 
 __all__ = ["Critic", "RewardPredictionError", "RewardWeighting", "RPE_MODES"]
 
 RPE_MODES = ("positive", "signed")
 
 
-def _finite(name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, "a finite number") from None
-    if not math.isfinite(v):
-        raise ParameterError(name, value, "a finite number")
-    return v
+_finite = check_finite  # one finite-number check for the core (errors.check_finite)
 
 
 class Critic:
