@@ -8,9 +8,7 @@ from __future__ import annotations
 import argparse
 import os
 import pathlib
-import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 from neurocausal.errors import ParameterError
 from neurocausal.io import atomic_write_json
@@ -24,35 +22,65 @@ def parser(description: str, default_seeds: int = 5) -> argparse.ArgumentParser:
     ap.add_argument("--backend", choices=("spiking", "rate"), default="spiking", help="realisation (default spiking)")
     ap.add_argument("--codegen", choices=("cython", "numpy"), default="cython", help="brian2 codegen target for the spiking realisation")
     ap.add_argument("--quick", action="store_true", help="a CI-sized run (fewer trials; numbers are not the study's)")
-    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="parallel worker processes (default: 2 or the core count)")
+    ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
+                    help="parallel worker processes on this machine, through joblib (default: 2 or the core count)")
+    ap.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="run the seeds on a Dask distributed cluster: the scheduler's address, e.g. "
+                         "tcp://10.0.0.5:8786 (start one with `dask scheduler`, workers with "
+                         "`dask worker ADDRESS --nthreads 1`); --jobs is then ignored")
     ap.add_argument("--out", default="results", help="output folder (default results/)")
     return ap
 
 
 def check_args(args) -> None:
+    """Refuse bad common arguments (`ParameterError`), and remember ``--scheduler`` so that
+    `run_seeds` uses it for the study that parsed it."""
     if args.seeds < 1:
         raise ParameterError("--seeds", args.seeds, ">= 1")
     if args.jobs < 1:
         raise ParameterError("--jobs", args.jobs, ">= 1")
+    scheduler = getattr(args, "scheduler", None)
+    if scheduler is not None and not str(scheduler).strip():
+        raise ParameterError("--scheduler", scheduler, "a Dask scheduler address such as tcp://host:8786")
+    _SWEEP["scheduler"] = scheduler
 
 
-def run_seeds(fn, seeds, jobs: int, warmup=None, **kwargs) -> list:
-    """Run ``fn(seed, **kwargs)`` for every seed; in ``jobs`` forked workers when jobs > 1.
+# What ran the last sweep of this process (`run_seeds`); `write_result` records it.
+_SWEEP: dict = {"scheduler": None, "last": None}
 
-    ``warmup()`` runs first in this process: it compiles brian2's Cython code into the shared
-    cache so that the workers only read it (no two workers compile and write one cache entry).
+
+def run_seeds(fn, seeds, jobs: int, warmup=None, scheduler=None, **kwargs) -> list:
+    """Run ``fn(seed, **kwargs)`` for every seed, in the order of ``seeds``.
+
+    Serially when ``jobs`` is 1, on ``jobs`` local worker processes through joblib, or on a
+    Dask distributed cluster when a scheduler is given (``scheduler=`` or the study's
+    ``--scheduler``, remembered by `check_args`). See `neurocausal.sweep.run_tasks`.
+
+    ``warmup()`` runs first in this process: it compiles brian2's Cython code into the cache
+    here; each worker then gets its own cache folder, seeded from the warmed one (no two
+    workers write one cache).
+
+    Each seed's numbers depend on the seed only, so every engine returns the serial results.
     """
-    seeds = list(seeds)
-    if warmup is not None:
-        warmup()
-    if jobs <= 1 or len(seeds) <= 1:
-        return [fn(s, **kwargs) for s in seeds]
-    import multiprocessing as mp
+    from neurocausal.sweep import run_tasks
 
-    ctx = mp.get_context("fork") if sys.platform.startswith("linux") else mp.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(jobs, len(seeds)), mp_context=ctx) as ex:
-        futures = [ex.submit(fn, s, **kwargs) for s in seeds]
-        return [f.result() for f in futures]
+    if scheduler is None:
+        scheduler = _SWEEP.get("scheduler")
+    info: dict = {}
+    out = run_tasks(_SeedCall(fn, kwargs), [{"seed": s} for s in seeds], jobs=jobs, scheduler=scheduler,
+                    warmup=warmup, info=info)
+    _SWEEP["last"] = info
+    return out
+
+
+class _SeedCall:
+    """``fn(seed, **kwargs)`` as a picklable callable of ``seed=`` (sent to workers)."""
+
+    def __init__(self, fn, kwargs):
+        self.fn, self.kwargs = fn, dict(kwargs)
+
+    def __call__(self, seed):
+        return self.fn(seed, **self.kwargs)
 
 
 def write_result(out_dir, name: str, *, thesis: dict, measured: dict, config: dict, seeds: list,
@@ -68,6 +96,8 @@ def write_result(out_dir, name: str, *, thesis: dict, measured: dict, config: di
         "elapsed_s": round(float(elapsed_s), 2),
         "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
+    if _SWEEP.get("last"):
+        record["sweep"] = dict(_SWEEP["last"])
     if extra:
         record.update(extra)
     return atomic_write_json(pathlib.Path(out_dir) / f"{name}.json", record)
