@@ -1,0 +1,324 @@
+"""Who performs an action while the agent's circuits observe it (issue 7; thesis ch. 6, §7.4).
+
+The syntax and predictions studies need episodes of every kind (touch, grasp, squash, bend,
+a failed squash, an effect seen without acting) with the activity of the areas that realise
+them. Until the trained causative agent (`neurocausal.causative`) exists, the *scripted*
+executor of `neurocausal.worlds.plans` (analytic IK plus waypoints) moves the arm, and the
+agent's own circuits run on what happens:
+
+- V1 encodes the attended object's retinal centroid; F2/F4 (the stage-1 reach map the agent
+  learned by babbling) runs its planning window on it, through the spiking realisation when
+  asked (its spikes are recorded) -- the agent's own goal for that object;
+- F1's setpoint is what the executor sent to the spinal PID, step by step (a rate-level
+  signal of the world's controller: the scripted executor, not a learned circuit, chose it);
+- the recognition pathway (`neurocausal.circuits.recognition`: STS -> PF -> F5 mirror)
+  observes the world's events with attention on the acted-on object, and its attention gate
+  and the VTA's prediction error give the reward the causative stage would learn from.
+
+Every rate here is produced by a circuit; the executor is recorded in each `Trial`.
+``touch`` can also be performed by the agent itself (`agent_touch`: its learned reach).
+"""
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from neurocausal.episode import Episode
+from neurocausal.errors import ParameterError
+from neurocausal.reward import RewardPredictionError
+from neurocausal.seeding import SeedTree
+from neurocausal.worlds import World
+from neurocausal.worlds import plans as _plans
+
+OBJECTS = ("tube", "squashable", "lever")
+# scripted plan -> (verb held as the plan, object acted on)
+ACTIONS = {"touch": ("touch", "tube"), "grasp": ("grasp", "tube"), "squash": ("squash", "squashable"),
+           "bend_down": ("bend", "lever"), "bend_up": ("bend", "lever"),
+           # a squash plan carried out with too little force: the hand presses the top plate
+           # (the touch plan's light press) and the plates stay apart -- a failed squash
+           "failed_squash": ("squash", "squashable")}
+PLANNING_WINDOW = 0.2   # s before movement onset (the F2/F4 window, SpikingMap.window)
+
+
+def recognition_available() -> bool:
+    return importlib.util.find_spec("neurocausal.circuits.recognition") is not None
+
+
+def causative_available() -> bool:
+    return importlib.util.find_spec("neurocausal.causative") is not None
+
+
+def make_world() -> World:
+    return World(objects=OBJECTS)
+
+
+def train_observer(seed: int, touches: int, codegen: str = "cython"):
+    """A stage-1 agent (reach-to-touch by babbling on the tube, rate twin, thesis §4.2): the
+    F2/F4 map whose goal for each object is probed. Returned on the rate backend."""
+    from neurocausal.training import make_touch_agent, touch_world, train_touch
+
+    world = touch_world("tube")
+    agent = make_touch_agent(seed, "rate", codegen, joint_limits=world.geometry.limits)
+    train_touch(agent, touch_events=touches, seed=seed, world=world)
+    return agent
+
+
+def make_recognition(seeds: SeedTree, backend: str, codegen: str = "cython"):
+    """The STS -> PF -> F5m pathway (helper 6a's `ActionRecognition`) and its attention gate."""
+    from neurocausal.circuits.recognition import ActionRecognition, AttentionGate, RecognitionParams
+
+    kw = {}
+    try:
+        rec = ActionRecognition(object_names=OBJECTS, params=RecognitionParams(), backend=backend,
+                                seeds=seeds.child("recognition"), **({"codegen": codegen} if backend == "spiking" else {}))
+    except TypeError:
+        rec = ActionRecognition(object_names=OBJECTS, params=RecognitionParams(), backend=backend,
+                                seeds=seeds.child("recognition"), **kw)
+    return rec, AttentionGate(enabled=True)
+
+
+@dataclass
+class Trial:
+    """One executed (or observed) episode and the activity recorded while it ran.
+
+    episode : Episode (phases of V1, F2/F4, F1, hand, STS/PF/F5m, VTA; the world's events)
+    recognition : the `Recognition` of the pathway (rates, spikes, reports)
+    f2f4 : the recorded F2/F4 planning run (``{"inp", "out", "inh", "duration"}``) or None
+    setpoint : {"t", "q"}: F1's setpoint per control step (rad), the hand path ``"hand"``
+    executor : "scripted", "agent" (its learned reach) or "trained" (the causative agent)
+    """
+
+    plan: str
+    verb: str
+    target: str
+    episode: Episode
+    recognition: object = None
+    f2f4: dict | None = None
+    f2f4_goal: np.ndarray | None = None
+    setpoint: dict = field(default_factory=dict)
+    executor: str = "scripted"
+    effect: bool = False
+    reward: float = 0.0
+    dopamine: float = 0.0
+
+    def summary(self) -> dict:
+        ep = self.episode
+        return {"plan": self.plan, "verb": self.verb, "target": self.target, "executor": self.executor,
+                "outcome": ep.outcome, "success": bool(ep.success), "effect": bool(self.effect),
+                "reward": float(self.reward), "dopamine": float(self.dopamine),
+                "placement": [float(v) for v in ep.placement],
+                "events": [{k: (round(float(v), 4) if isinstance(v, (float, np.floating)) else v)
+                            for k, v in e.items() if k != "q"} for e in ep.events]}
+
+
+class _Recorder:
+    """The world seen through a recorder of F1's setpoint: forwards everything to the world
+    and logs the goal, the joint angles and the hand after every control step."""
+
+    def __init__(self, world):
+        self.__dict__["_w"] = world
+        self.__dict__["log"] = {"t": [], "q": [], "setpoint": [], "hand": []}
+
+    def __getattr__(self, name):
+        return getattr(self._w, name)
+
+    def step(self):
+        obs = self._w.step()
+        lg = self.log
+        lg["t"].append(self._w.time)
+        lg["setpoint"].append(np.array(self._w.goal, dtype=float))
+        lg["q"].append(self._w.joint_angles())
+        lg["hand"].append(np.asarray(self._w.hand_pose(), dtype=float)[:2])
+        return obs
+
+    def run(self, duration: float, until=None):
+        t0 = self._w.time
+        n = int(round(duration / self._w.config.control_dt))
+        for _ in range(n):
+            self.step()
+            if until is not None and until(self._w):
+                break
+        return self._w.time - t0
+
+    def arrays(self) -> dict:
+        lg = self.log
+        return {"t": np.asarray(lg["t"], float), "q": np.asarray(lg["q"], float).reshape(-1, 2),
+                "setpoint": np.asarray(lg["setpoint"], float).reshape(-1, 2),
+                "hand": np.asarray(lg["hand"], float).reshape(-1, 2)}
+
+
+def _perceive_and_plan(agent, world, target: str, ep: Episode, spiking: bool) -> tuple:
+    """V1 and the F2/F4 planning window on the attended object (the agent's own goal)."""
+    centroid, v1, feats = agent.perceive(world, target)
+    ep.percept = feats
+    ep.add_phase("perceive", "V1", -PLANNING_WINDOW, -PLANNING_WINDOW, centroid=feats["centroid"])
+    brain = agent.brain
+    conf = agent.confidence(v1)
+    rec = None
+    goal = np.full(2, np.nan)
+    if conf >= agent.exploration.silent_confidence:
+        real = brain.realisation["F2/F4"]
+        if spiking:
+            with real.recording() as recs:
+                prop = agent.plan_reach(v1, realisation=real)
+            rec = recs[-1] if recs else None
+        else:
+            prop = agent.plan_reach(v1, realisation=brain.rate_twin("F2/F4"))
+        goal = prop.goal
+    ep.goal = goal
+    ep.add_phase("plan_reach", "F2/F4", -PLANNING_WINDOW, 0.0, goal=np.nan_to_num(goal).tolist(), confidence=conf,
+                 silent=bool(np.isnan(goal).any()), used_by_executor=False)
+    return rec, goal
+
+
+def _observe(trial: Trial, rec, gate, rpe: RewardPredictionError, t_end: float) -> None:
+    """Run the recognition pathway on the episode's events, attention on the target; add its
+    phases, and the gated reward's dopamine at the first attended report."""
+    ep = trial.episode
+    r = rec.observe(ep.events, attended=trial.target, t_end=t_end, gate=True)
+    trial.recognition = r
+    for name, area, t0, t1, detail in r.phases():
+        ep.add_phase(name, area, t0, t1, **(detail or {}))
+    effect = trial.verb if trial.verb in ("squash", "bend") else None
+    reward = float(gate.reward(r, attended=trial.target, effect=effect))
+    trial.reward = reward
+    trial.dopamine = float(rpe(reward, 0.0))
+    att = r.recognised(object=trial.target, attended_only=True)
+    if reward > 0 and att:
+        t = min(float(x["onset"]) for x in att if effect is None or x["kind"] == effect) if effect else \
+            min(float(x["onset"]) for x in att)
+        ep.add_phase("dopamine", "VTA", t, t, dopamine=trial.dopamine, expectation=0.0, reward=reward)
+
+
+def _events_since(world, n0: int) -> list:
+    out = []
+    for e in world.events[n0:]:
+        d = dict(e.__dict__)
+        d["q"] = None if d.get("q") is None else [float(v) for v in d["q"]]
+        out.append(d)
+    return out
+
+
+def _finish(trial: Trial, world, n0: int, log: dict, plan_outcome: str | None) -> float:
+    ep = trial.episode
+    ep.events = _events_since(world, n0)
+    t_end = float(log["t"][-1]) if len(log["t"]) else 0.0
+    ep.trajectory = {"t": log["t"], "q": log["q"], "hand": log["hand"]}
+    trial.setpoint = log
+    on = [e for e in ep.events if e["object"] == trial.target]
+    hand = [e for e in on if e["kind"] == "touch" and e["part"] != "arm"]
+    if hand:
+        ep.add_phase("touch", "hand", hand[0]["time"], hand[0]["time"], part=hand[0]["part"], score=hand[0]["value"])
+    for e in on:
+        if e["kind"] in ("grasp", "lift"):
+            ep.add_phase(e["kind"], "hand", e["time"], e["time"], value=e["value"])
+    kinds = {e["kind"] for e in on}
+    if trial.verb in ("squash", "bend"):
+        trial.effect = trial.verb in kinds
+        ep.outcome = trial.verb.upper() if trial.effect else ("TOUCH" if hand else "NONE")
+    elif trial.verb == "grasp":
+        trial.effect = "grasp" in kinds
+        ep.outcome = plan_outcome or ("UNSTABLE_GRASP" if trial.effect else "NONE")
+    else:
+        trial.effect = bool(hand)
+        ep.outcome = "TOUCH" if hand else "NONE"
+    ep.success = trial.effect
+    ep.q_final = world.joint_angles()
+    return t_end
+
+
+def execute(plan: str, world, agent, rec, gate, *, seed: int, attempt: int = 0, spiking: bool = False,
+            rpe: RewardPredictionError | None = None, region: str = "full", tail: float = 0.3) -> Trial:
+    """One scripted execution of ``plan`` (an `ACTIONS` key) on a world reset with ``seed``,
+    observed by the agent's V1, F2/F4, F1 and recognition pathway (see the module notes).
+
+    Movement onset is ``t = 0`` (the world's clock after the reset); the F2/F4 planning window
+    lies before it (``-0.2 .. 0``), as in `Agent.attempt_touch`.
+    """
+    if plan not in ACTIONS:
+        raise ParameterError("plan", plan, f"one of {tuple(ACTIONS)}")
+    verb, target = ACTIONS[plan]
+    world.reset(seed=int(seed), options={"region": region})
+    ep = Episode("scripted", attempt, target, world.objects[target].kind, tuple(world.placements[target]),
+                 plan=verb, backend="spiking" if spiking else "rate")
+    trial = Trial(plan, verb, target, ep, executor="scripted")
+    trial.f2f4, trial.f2f4_goal = _perceive_and_plan(agent, world, target, ep, spiking)
+    n0 = len(world.events)
+    w = _Recorder(world)
+    if plan == "failed_squash":
+        res = _plans.touch(w, target, hold=0.6)
+    else:
+        res = _plans.run_plan(w, plan, target)
+    log = w.arrays()
+    t_end = _finish(trial, world, n0, log, res.outcome.name)
+    ep.add_phase("move", "F1", 0.0, t_end, executor="scripted", plan=plan)
+    _observe(trial, rec, gate, rpe or RewardPredictionError(), t_end + tail)
+    return trial
+
+
+def agent_touch(world, agent, rec, gate, *, seed: int, attempt: int = 0, spiking: bool = False,
+                rpe: RewardPredictionError | None = None, tail: float = 0.3) -> Trial:
+    """The agent's own learned reach to the tube (stage 1, no exploration, no learning),
+    observed by the recognition pathway: a touch -- or a miss -- performed by the model."""
+    world.reset(seed=int(seed))
+    brain = agent.brain
+    real = brain.realisation["F2/F4"]
+    rec_f2 = None
+    if spiking and brain.backend == "spiking":
+        with real.recording() as recs:
+            ep = agent.attempt_touch(world, "tube", learn=False, explore=False, stage="agent")
+        rec_f2 = recs[-1] if recs else None
+    else:
+        ep = agent.attempt_touch(world, "tube", learn=False, explore=False, stage="agent")
+    trial = Trial("touch", "touch", "tube", ep, f2f4=rec_f2, f2f4_goal=ep.goal, executor="agent")
+    tr = ep.trajectory or {}
+    if len(tr.get("t", [])):
+        sp = np.tile(np.asarray(ep.executed_goal, float), (len(tr["t"]), 1))
+        trial.setpoint = {"t": np.asarray(tr["t"]), "q": np.asarray(tr["q"]), "setpoint": sp,
+                          "hand": np.asarray(tr["hand"])[:, :2]}
+    trial.effect = bool(ep.success)
+    t_end = max([p.t_end for p in ep.timeline] + [0.0])
+    if ep.outcome != "PHYSICS_ERROR":
+        _observe(trial, rec, gate, rpe or RewardPredictionError(), t_end + tail)
+    return trial
+
+
+def observe_only(world, agent, rec, gate, *, seed: int, target: str = "lever", impulse: float = 0.2,
+                 at: float = 0.3, duration: float = 1.0, attempt: int = 0,
+                 rpe: RewardPredictionError | None = None) -> Trial:
+    """An effect seen without acting (thesis §2.3, §6.1.5): the agent attends to the lever and
+    does not move; an external push (an impulse on the rod's end, N s) bends it. The agent's
+    V1 perceives the lever; no reach, no F1 movement: the LF is the intransitive
+    "the lever bent"."""
+    world.reset(seed=int(seed))
+    ep = Episode("observed", attempt, target, world.objects[target].kind, tuple(world.placements[target]),
+                 plan="bend", backend="observed")
+    centroid, v1, feats = agent.perceive(world, target)
+    ep.percept = feats
+    ep.add_phase("perceive", "V1", 0.0, 0.0, centroid=feats["centroid"])
+    trial = Trial("observed", "bend", target, ep, executor="none (external push)")
+    n0 = len(world.events)
+    w = _Recorder(world)
+    w.run(at)
+    lev = world.objects[target]
+    lev.rod.apply_impulse_at_local_point((0.0, -float(impulse)), (-lev.cfg.length, 0.0))
+    w.run(duration)
+    log = w.arrays()
+    ep.events = _events_since(world, n0)
+    trial.setpoint = log
+    ep.trajectory = {"t": log["t"], "q": log["q"], "hand": log["hand"]}
+    trial.effect = any(e["kind"] == "bend" and e["object"] == target for e in ep.events)
+    ep.outcome = "BEND" if trial.effect else "NONE"
+    ep.success = trial.effect
+    t_end = float(log["t"][-1])
+    _observe(trial, rec, gate, rpe or RewardPredictionError(), t_end)
+    return trial
+
+
+def trained_supported() -> bool:
+    """Whether the trained causative agent can drive these studies. `neurocausal.causative`
+    (helper 6b) had not landed when this was written: its API is unknown here, so the
+    studies run the scripted executor and say so (``executor`` in the JSON)."""
+    return False
