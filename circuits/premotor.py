@@ -422,3 +422,288 @@ def _run(realisation, a, rng):
     if realisation.realisation == "rate":
         return np.asarray(realisation.run(a, rng=rng), dtype=float)
     return np.asarray(realisation.run(a), dtype=float)
+
+
+# ---------------------------------------------------------------------------------------------
+# F5: the causative map (thesis §5.1.3, fig 5.1; waypoints §7.3.1)
+# ---------------------------------------------------------------------------------------------
+
+CAUSATIVE_ACTIONS = ("squash", "bend")
+# The unfolded simple recurrent network computes the four waypoint components in series, in
+# the order (w1y, w1x, w2y, w2x); each later stage sees the goal context and the decoded
+# output of its parent stage (the recurrent copy of the SRN, unfolded): w1x and w2y that of
+# w1y (above or below the object: it decides the direction of the push), w2x that of w1x.
+WAYPOINT_ORDER = ((0, 1), (0, 0), (1, 1), (1, 0))   # (waypoint, axis) of each stage
+WAYPOINT_PARENTS = (None, 0, 0, 1)
+
+
+@dataclass(frozen=True)
+class CausativeMapParams:
+    """F5 causative map parameters (thesis §5.1.3-5.1.4, §7.3.1).
+
+    input_shape : (int, int)
+        Neurons of the goal-context code (shoulder, elbow) over the joint limits. The goal
+        context is the grasp plan of the object: the reach goal plus the F5 grasp
+        perturbation (§5.1.6: "this perturbation is used as input to the new networks").
+    n : int
+        Neurons per waypoint component, preferred values evenly over [-1, 1] (thesis: 40,
+        as the perturbation map's).
+    n_condition : int
+        Neurons of the coarse code of a parent stage's output in a later stage's
+        conjunctive input.
+    scale : float
+        m per unit of a component. A waypoint ``c`` (two components) is the point
+        ``FK(goal) + scale * c``: object-centred, the displacement from where the reach
+        goal puts the hand, i.e. from the perceived object (§7.3.1: "all calculated in an
+        object centered reference frame"); it becomes a change of the goal motor state
+        through the body schema's inverse kinematics on the goal's arm branch.
+    learning_rate, learn_threshold, wta_threshold, radius : as `PerturbationMapParams`.
+    reach_distance : m, F1 removes a waypoint when the hand (body schema: FK of the actual
+        joint angles) is this close to it (§7.3.1: removed "when the arm reached the
+        perturbed goal arm state"), then applies the next.
+    actions : the causative actions (effects) the map has outputs for.
+    upper_length, fore_length : m, the body schema.
+    """
+
+    input_shape: tuple = (24, 24)
+    n: int = 40
+    n_condition: int = 8
+    scale: float = 0.12
+    learning_rate: float = 0.3
+    learn_threshold: float = 0.4
+    wta_threshold: float = 0.5
+    radius: int = 2
+    reach_distance: float = 0.03
+    actions: tuple = CAUSATIVE_ACTIONS
+    upper_length: float = 0.30
+    fore_length: float = 0.25
+
+    def __post_init__(self):
+        if len(tuple(self.input_shape)) != 2:
+            raise ParameterError("CausativeMapParams.input_shape", self.input_shape, "a pair of integers")
+        for d, s in enumerate(self.input_shape):
+            check_int(f"CausativeMapParams.input_shape[{d}]", s, low=3)
+        check_int("CausativeMapParams.n", self.n, low=5)
+        check_int("CausativeMapParams.n_condition", self.n_condition, low=2)
+        check_positive("CausativeMapParams.scale", self.scale)
+        check_range("CausativeMapParams.learning_rate", self.learning_rate, 1e-6, 1.0)
+        check_range("CausativeMapParams.learn_threshold", self.learn_threshold, 0.0, 0.99)
+        check_range("CausativeMapParams.wta_threshold", self.wta_threshold, 0.0, 0.99)
+        check_int("CausativeMapParams.radius", self.radius, low=1)
+        check_positive("CausativeMapParams.reach_distance", self.reach_distance)
+        acts = tuple(self.actions)
+        if not acts or len(set(acts)) != len(acts) or not all(isinstance(a, str) and a for a in acts):
+            raise ParameterError("CausativeMapParams.actions", self.actions, "distinct non-empty action names")
+        check_positive("CausativeMapParams.upper_length", self.upper_length)
+        check_positive("CausativeMapParams.fore_length", self.fore_length)
+
+
+@dataclass
+class CausativeProposal:
+    """What the causative map proposes for one goal context and action.
+
+    action : str
+    waypoints : (2, 2) components in [-1, 1], rows (first, second) waypoint, columns (x, y);
+        NaN when the map is silent (nothing learned for this action here)
+    activities : list of (n,) activity of each stage, in stage order (`WAYPOINT_ORDER`)
+    drive : float, peak raw drive of the first stage
+    """
+
+    action: str
+    waypoints: np.ndarray
+    activities: list
+    drive: float
+
+    @property
+    def silent(self) -> bool:
+        return bool(np.isnan(self.waypoints).any())
+
+
+class CausativeMap:
+    """F5 causative map: goal context and action -> two waypoint perturbations (thesis §5.1.3,
+    fig 5.1, an unfolded simple recurrent network).
+
+    Parameters
+    ----------
+    joint_limits : array_like (2, 2), rad
+        Span of the goal-context code.
+    params : CausativeMapParams
+
+    Notes
+    -----
+    For each action (the effect the plan is to cause: squash, bend) four serial stages,
+    each a population of ``n`` neurons over [-1, 1] read out by WTA with local refinement
+    (fig 4.9), compute the components of two waypoints in the order of `WAYPOINT_ORDER`;
+    a later stage sees the conjunctive code of the goal context and its parent stage's
+    decoded output (`WAYPOINT_PARENTS`): the unfolded recurrence, which keeps the two modes
+    of a bend (from above, then down; from below, then up) from being averaged.
+
+    The selected action gates which set of stages runs (the dlPFC plan, held through the
+    movement): a conjunction of the plan units with the goal context, written as one weight
+    block per action.
+
+    Learning is the three-factor outstar rule of the perturbation map,
+    :math:`\\Delta W_{ji} = \\eta D a_i (p_j - W_{ji})`, with ``p`` the code of the component
+    of a plan that *caused* the effect and ``D`` the dopamine of the recognised effect
+    (thesis §5.1.4, §5.1.6): the plan is stored under the effect it caused, whatever action
+    was selected when it was tried. No action is defined by its movement.
+
+    Execution (§7.3.1): F1 applies waypoint 1, removes it when the hand reaches it
+    (`reach_distance`), then waypoint 2, then returns to the reach goal.
+    """
+
+    area = "F5"
+    probeable = ("activities", "waypoints", "drive")
+
+    def __init__(self, joint_limits, params: CausativeMapParams | None = None):
+        from neurocausal.population import PopulationCode
+
+        self.params = p = params or CausativeMapParams()
+        lim = np.asarray(joint_limits, dtype=float)
+        if lim.shape != (2, 2) or not np.all(np.isfinite(lim)) or np.any(lim[:, 0] >= lim[:, 1]):
+            raise ParameterError("CausativeMap.joint_limits", joint_limits, "a (2, 2) array of (low, high) rows")
+        self.joint_limits = lim
+        spacing = (lim[:, 1] - lim[:, 0]) / (np.array(p.input_shape) - 1)
+        self.goal_code = GridCode(p.input_shape, lim[:, 0], lim[:, 1], sigma=spacing)
+        self.component_code = PopulationCode(p.n, -1.0, 1.0)
+        self.condition_code = PopulationCode(p.n_condition, -1.0, 1.0)
+        conj = ConjunctiveCode([self.goal_code, self.condition_code])
+        self.stage_input = [self.goal_code if par is None else conj for par in WAYPOINT_PARENTS]
+        wta = WTAParams(threshold=p.wta_threshold)
+        self.actions = tuple(p.actions)
+        self.maps = {a: [PopulationMap(self.stage_input[k], self.component_code, wta=wta, name=f"F5c_{a}_{k}")
+                         for k in range(len(WAYPOINT_ORDER))] for a in self.actions}
+        self.rule = OutstarRule(learning_rate=p.learning_rate, pre_threshold=p.learn_threshold)
+        self.realisation: dict = {}
+        self.backend = None
+        self.set_backend("rate")
+
+    # -- realisations -----------------------------------------------------------------------
+    def set_backend(self, backend: str, codegen: str = "cython", seeds=None) -> None:
+        """Run the stages as rates (`RateMap`) or spiking networks (`SpikingMap`); both read
+        the same weight arrays (as `Brain.set_backend`). ``seeds``: a `SeedTree` for the
+        spiking networks (one stream per stage)."""
+        from neurocausal.backends.rate import RateMap
+
+        if backend not in ("rate", "spiking"):
+            raise ParameterError("CausativeMap.backend", backend, "'rate' or 'spiking'")
+        if backend == "rate":
+            self.realisation = {k: RateMap(m) for k, m in self._named_maps().items()}
+        else:
+            from neurocausal.backends.spiking import SpikingMap
+            from neurocausal.seeding import SeedTree
+
+            seeds = seeds or SeedTree(0)
+            old = self.realisation
+            self.realisation = {}
+            for k, m in self._named_maps().items():
+                r = old.get(k)
+                if r is None or getattr(r, "realisation", "") != "spiking" or r.codegen != codegen:
+                    r = SpikingMap(m, seed=seeds.int_seed(k), codegen=codegen)
+                self.realisation[k] = r
+        self.backend = backend
+
+    def _named_maps(self) -> dict:
+        return {m.name: m for a in self.actions for m in self.maps[a]}
+
+    def _check_action(self, action) -> str:
+        if action not in self.actions:
+            raise ParameterError("CausativeMap.action", action, f"one of {self.actions}")
+        return action
+
+    # -- frame ------------------------------------------------------------------------------
+    def forward(self, q) -> np.ndarray:
+        """Body schema: palm position for joint angles ``q`` (m, shoulder frame)."""
+        l1, l2 = self.params.upper_length, self.params.fore_length
+        return np.array([l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]), l1 * np.sin(q[0]) + l2 * np.sin(q[0] + q[1])])
+
+    def _inverse(self, xy, elbow_sign: float):
+        l1, l2 = self.params.upper_length, self.params.fore_length
+        x, y = float(xy[0]), float(xy[1])
+        c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2 * l1 * l2)
+        if not -1.0 <= c2 <= 1.0:
+            return None
+        q2 = np.arccos(c2) * (1.0 if elbow_sign >= 0 else -1.0)
+        q1 = np.arctan2(y, x) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
+        return np.array([(q1 + np.pi) % (2 * np.pi) - np.pi, q2])
+
+    def points(self, goal, waypoints) -> np.ndarray:
+        """The waypoints as hand positions, (2, 2) m: ``FK(goal) + scale * c`` (object-centred)."""
+        w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)
+        return self.forward(np.asarray(goal, dtype=float)) + self.params.scale * w
+
+    def deltas(self, goal, waypoints) -> list:
+        """The waypoints as changes of the goal motor state (rad), one (2,) per waypoint, on
+        the goal's arm branch; a point out of reach is pulled back toward the object until it
+        is reachable, and joint limits clip."""
+        g = np.asarray(goal, dtype=float)
+        h = self.forward(g)
+        w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)
+        out = []
+        for c in w:
+            dq = np.zeros(2)
+            for s in (1.0, 0.8, 0.6, 0.4, 0.2):
+                q = self._inverse(h + s * self.params.scale * c, g[1])
+                if q is not None:
+                    dq = q - g
+                    break
+            q = np.clip(g + dq, self.joint_limits[:, 0], self.joint_limits[:, 1])
+            out.append(q - g)
+        return out
+
+    def distance(self, q, setpoint) -> float:
+        """Body-schema distance of the hand at joint angles ``q`` from where ``setpoint`` puts
+        it, m: what F1 compares with `reach_distance` to remove a waypoint."""
+        return float(np.linalg.norm(self.forward(np.asarray(q, dtype=float)) - self.forward(np.asarray(setpoint, dtype=float))))
+
+    # -- running ----------------------------------------------------------------------------
+    def context_input(self, context) -> np.ndarray:
+        return self.goal_code.encode(g_clip(context, self.goal_code))
+
+    def confidence(self, context, action) -> float:
+        """Peak drive of the first stage per unit input, in [0, 1]."""
+        a = self.context_input(context)
+        _, drive = self.maps[self._check_action(action)][0].drive(a)
+        s = float(a.sum())
+        return float(np.clip(drive / s, 0.0, 1.0)) if s > 0 else 0.0
+
+    def _stage_inputs(self, g, decoded, k):
+        par = WAYPOINT_PARENTS[k]
+        if par is None:
+            return self.goal_code.encode(g)
+        return self.stage_input[k].encode([g, decoded[par]])
+
+    def propose(self, context, action, rng=None) -> CausativeProposal:
+        """Run the stages of ``action`` in series on the goal context and read the two
+        waypoints out (WTA-local readout of each stage's realisation)."""
+        self._check_action(action)
+        g = g_clip(context, self.goal_code)
+        maps = self.maps[action]
+        _, drive = maps[0].drive(self.goal_code.encode(g))
+        if drive <= 0.0:
+            return CausativeProposal(action, np.full((2, 2), np.nan), [np.zeros(self.params.n)] * 4, 0.0)
+        decoded, acts = [], []
+        w = np.zeros((2, 2))
+        for k, m in enumerate(maps):
+            a = self._stage_inputs(g, decoded, k)
+            _, d = m.drive(a)
+            act = _run(self.realisation[m.name], a, rng) if d > 0 else np.zeros(self.params.n)
+            c = self.component_code.decode(act, method="wta_local", radius=self.params.radius) if act.sum() > 0 else 0.0
+            decoded.append(float(c))
+            acts.append(act)
+            i, j = WAYPOINT_ORDER[k]
+            w[i, j] = c
+        return CausativeProposal(action, w, acts, float(drive))
+
+    def learn(self, context, action, waypoints, dopamine: float) -> float:
+        """Store the plan (two waypoints) that caused the effect ``action`` at this goal
+        context, at rate ``dopamine`` (thesis §5.1.6). Returns sum |dW|."""
+        self._check_action(action)
+        g = g_clip(context, self.goal_code)
+        w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)
+        comps = [float(w[i, j]) for i, j in WAYPOINT_ORDER]
+        n = 0.0
+        for k, m in enumerate(self.maps[action]):
+            a = self._stage_inputs(g, comps, k)
+            n += self.rule.update(m.weights, a, self.component_code.encode(comps[k]), dopamine)
+        return n

@@ -959,6 +959,24 @@ class World:
             raise ParameterError("kind", kind, f"one of {EVENT_KINDS}")
         return [e for e in self.events if (kind is None or e.kind == kind) and (name is None or e.object == name)]
 
+    def poke(self, name: str, direction: float = -1.0, impulse: float = 0.2) -> None:
+        """An external cause, not the agent (the distractor of the attention ablation, thesis
+        §5.1.2): an impulse of ``impulse`` N s now on the object's moving part -- the top
+        plate of a squashable (pressed down), the end of a lever's rod (down for
+        ``direction`` < 0, up otherwise). The object's own detector reports what follows
+        (0.2 N s squashes the default squashable and bends the default lever; 0.05 does
+        neither). A tube has no such part: ParameterError."""
+        self._check_name(name)
+        check_positive("poke.impulse", impulse)
+        obj = self.objects[name]
+        if obj.kind == "squashable":
+            obj.top.apply_impulse_at_local_point((0.0, -float(impulse)), (0.0, 0.0))
+        elif obj.kind == "lever":
+            j = float(impulse) if direction >= 0 else -float(impulse)
+            obj.rod.apply_impulse_at_local_point((0.0, j), (-obj.cfg.length, 0.0))
+        else:
+            raise ParameterError("poke.name", name, "a squashable or a lever")
+
     # ------------------------------------------------------------------ vision
     def percept(self, name: str) -> VisualPercept:
         """Camera + visual routine for the attended object (thesis §4.2.2)."""
