@@ -71,6 +71,11 @@ class RecognitionParams:
         Jump of the membrane (threshold 1) per input spike; every PF neuron receives from
         every STS neuron of its pool, every F5m neuron from every PF neuron of its kind.
         Defaults put the peak drive of a full attended event at about 3 thresholds.
+    p_connect : float in (0, 1]
+        Spiking: each of those synapses exists with this probability (a fixed random
+        structure, the same in every process), its jump scaled by 1 / p_connect so that the
+        mean drive is the rate twin's. Without it every neuron of a pool sees the same
+        spikes and the pool fires in lockstep.
     unattended_gain : float in [0, 1]
         Attention gain on the STS -> PF drive of objects not attended (0 = the gate is on).
     threshold : float in (0, 1)
@@ -99,10 +104,11 @@ class RecognitionParams:
     refractory: float = 0.002
     j_sts_pf: float = 0.125
     j_pf_f5m: float = 0.15
+    p_connect: float = 0.5
     unattended_gain: float = 0.0
     threshold: float = 0.3
     merge_window: float = 0.5
-    dt: float = 0.0005
+    dt: float = 0.001
     bin: float = 0.01
     smooth: float = 0.03
 
@@ -119,6 +125,7 @@ class RecognitionParams:
             raise ParameterError("RecognitionParams.tau_decay", self.tau_decay, f"> tau_rise ({self.tau_rise})")
         check_range("RecognitionParams.sts_baseline", self.sts_baseline, 0.0, self.sts_max_rate)
         check_range("RecognitionParams.unattended_gain", self.unattended_gain, 0.0, 1.0)
+        check_range("RecognitionParams.p_connect", self.p_connect, 1e-3, 1.0)
         check_range("RecognitionParams.threshold", self.threshold, 1e-6, 1.0 - 1e-6)
         if self.dt > 0.002:
             raise ParameterError("RecognitionParams.dt", self.dt, "<= 0.002 s (LIF integration)")
@@ -508,7 +515,7 @@ _NETS: dict = {}
 
 
 def _pathway(n_sts: int, nk: int, no: int, p: RecognitionParams, codegen: str) -> "_SpikingPathway":
-    key = (n_sts, nk, no, p.n_sts, p.n_pf, p.n_f5m, p.dt, codegen)
+    key = (n_sts, nk, no, p.n_sts, p.n_pf, p.n_f5m, p.p_connect, p.dt, codegen)
     net = _NETS.get(key)
     if net is None:
         net = _NETS[key] = _SpikingPathway(nk, no, p, codegen, uid="recog" if not _NETS else f"recog{len(_NETS)}")
@@ -529,10 +536,12 @@ class _SpikingPathway:
     before each run (none grows across runs).
     """
 
+    reuse_code = True
+
     def __init__(self, nk: int, no: int, p: RecognitionParams, codegen: str, uid: str):
         import brian2 as b2
 
-        self.b2, self.codegen = b2, codegen
+        self.b2, self.codegen, self._frozen = b2, codegen, False
         dt = p.dt * b2.second
         n_sts, n_pf, n_f5 = nk * no * p.n_sts, nk * no * p.n_pf, nk * p.n_f5m
         prev = b2.prefs.codegen.target
@@ -546,12 +555,15 @@ class _SpikingPathway:
                                      reset="v = 0", refractory="t_ref", method="exact", dt=dt, name=f"f5m_{uid}")
             # STS pool (k, o) -> PF pool (k, o), all to all
             pool_sts, pool_pf = np.arange(n_sts) // p.n_sts, np.arange(n_pf) // p.n_pf
-            i, j = np.nonzero(pool_sts[:, None] == pool_pf[None, :])
+            # fixed structure: seeded by the sizes only (same network in every process)
+            struct = np.random.default_rng(np.random.SeedSequence([n_sts, n_pf, n_f5, int(p.p_connect * 1e6)]))
+            i, j = np.nonzero((pool_sts[:, None] == pool_pf[None, :])
+                              & (struct.random((n_sts, n_pf)) < p.p_connect))
             self.s1 = b2.Synapses(self.sts, self.pf, on_pre="v_post += j_sts_pf * gain_post", dt=dt,
                                   name=f"stspf_{uid}")
             self.s1.connect(i=i, j=j)
             kind_pf, kind_f5 = pool_pf // no, np.arange(n_f5) // p.n_f5m
-            i, j = np.nonzero(kind_pf[:, None] == kind_f5[None, :])
+            i, j = np.nonzero((kind_pf[:, None] == kind_f5[None, :]) & (struct.random((n_pf, n_f5)) < p.p_connect))
             self.s2 = b2.Synapses(self.pf, self.f5, on_pre="v_post += j_pf_f5m", dt=dt, name=f"pff5m_{uid}")
             self.s2.connect(i=i, j=j)
             self.m_pf = b2.SpikeMonitor(self.pf, name=f"monpf_{uid}")
@@ -579,7 +591,7 @@ class _SpikingPathway:
         for m in (self.m_pf, self.m_f5):
             self._empty(m)
         ns = {"tau_m": p.tau_m * b2.second, "t_ref": p.refractory * b2.second,
-              "j_sts_pf": p.j_sts_pf, "j_pf_f5m": p.j_pf_f5m}
+              "j_sts_pf": p.j_sts_pf / p.p_connect, "j_pf_f5m": p.j_pf_f5m / p.p_connect}
         prev = b2.prefs.codegen.target
         b2.prefs.codegen.target = self.codegen
         try:
@@ -588,10 +600,24 @@ class _SpikingPathway:
         finally:
             netmod.gc = gc
             b2.prefs.codegen.target = prev
+        if self.reuse_code and not self._frozen:
+            # As neurocausal.backends.spiking: nothing the code objects depend on changes
+            # between runs (structure, namespace constants of one parameter set, arrays
+            # written in place), so keep them from the first run (tests check identical spikes).
+            # The spike generator and the monitors change their arrays' sizes: they regenerate.
+            for obj in (self.pf, self.f5, self.s1, self.s2):
+                for sub in [obj] + list(obj.contained_objects):
+                    if hasattr(sub, "create_code_objects"):
+                        sub.create_code_objects = _keep_code_objects
+            self._frozen = True
         out = {}
         for area, m in (("PF", self.m_pf), ("F5m", self.m_f5)):
             out[area] = (np.asarray(m.i[:], dtype=np.int64), np.asarray(m.t_[:], dtype=float) - t0)
         return out
+
+
+def _keep_code_objects(run_namespace) -> None:
+    """Replaces ``create_code_objects`` once an object's code objects exist."""
 
 
 class _QuickGC:

@@ -136,6 +136,7 @@ def test_spiking_gate_silences_pf_and_is_reproducible(spiking_pair):
     ({"n_sts": 0}, "n_sts"), ({"latency": -0.1}, "latency"), ({"tau_decay": 0.01}, "tau_decay"),
     ({"unattended_gain": 1.5}, "unattended_gain"), ({"threshold": 0.0}, "threshold"),
     ({"dt": 0.01}, "dt"), ({"sts_baseline": 500.0}, "sts_baseline"), ({"j_sts_pf": 0.001}, "j_sts_pf"),
+    ({"p_connect": 0.0}, "p_connect"),
 ])
 def test_bad_parameters_raise(kw, name):
     with pytest.raises(ParameterError, match=name):
