@@ -97,6 +97,7 @@ class Trial:
     recognition: object = None
     f2f4: dict | None = None
     f2f4_goal: np.ndarray | None = None
+    f2f4_activity: np.ndarray | None = None   # spike counts (spiking) or rates (rate) of the window
     setpoint: dict = field(default_factory=dict)
     executor: str = "scripted"
     effect: bool = False
@@ -114,33 +115,32 @@ class Trial:
 
 
 class _Recorder:
-    """The world seen through a recorder of F1's setpoint: forwards everything to the world
-    and logs the goal, the joint angles and the hand after every control step."""
+    """Logs F1's setpoint (the world's goal), the joint angles and the hand after every control
+    step while a plan runs: the world's ``step`` is wrapped on the instance for the duration
+    (so the steps of `World.run` and `World.lift_test` are logged too), then restored."""
 
     def __init__(self, world):
-        self.__dict__["_w"] = world
-        self.__dict__["log"] = {"t": [], "q": [], "setpoint": [], "hand": []}
+        self.world = world
+        self.log = {"t": [], "q": [], "setpoint": [], "hand": []}
 
-    def __getattr__(self, name):
-        return getattr(self._w, name)
+    def __enter__(self):
+        w, lg = self.world, self.log
+        cls_step = type(w).step
 
-    def step(self):
-        obs = self._w.step()
-        lg = self.log
-        lg["t"].append(self._w.time)
-        lg["setpoint"].append(np.array(self._w.goal, dtype=float))
-        lg["q"].append(self._w.joint_angles())
-        lg["hand"].append(np.asarray(self._w.hand_pose(), dtype=float)[:2])
-        return obs
+        def step():
+            obs = cls_step(w)
+            lg["t"].append(w.time)
+            lg["setpoint"].append(np.array(w.goal, dtype=float))
+            lg["q"].append(w.joint_angles())
+            lg["hand"].append(np.asarray(w.hand_pose(), dtype=float)[:2])
+            return obs
 
-    def run(self, duration: float, until=None):
-        t0 = self._w.time
-        n = int(round(duration / self._w.config.control_dt))
-        for _ in range(n):
-            self.step()
-            if until is not None and until(self._w):
-                break
-        return self._w.time - t0
+        w.step = step
+        return self
+
+    def __exit__(self, *exc):
+        del self.world.step
+        return False
 
     def arrays(self) -> dict:
         lg = self.log
@@ -158,6 +158,7 @@ def _perceive_and_plan(agent, world, target: str, ep: Episode, spiking: bool) ->
     conf = agent.confidence(v1)
     rec = None
     goal = np.full(2, np.nan)
+    activity = np.zeros(brain.f2f4.code.n)
     if conf >= agent.exploration.silent_confidence:
         real = brain.realisation["F2/F4"]
         if spiking:
@@ -166,11 +167,11 @@ def _perceive_and_plan(agent, world, target: str, ep: Episode, spiking: bool) ->
             rec = recs[-1] if recs else None
         else:
             prop = agent.plan_reach(v1, realisation=brain.rate_twin("F2/F4"))
-        goal = prop.goal
+        goal, activity = prop.goal, np.asarray(prop.activity, dtype=float)
     ep.goal = goal
     ep.add_phase("plan_reach", "F2/F4", -PLANNING_WINDOW, 0.0, goal=np.nan_to_num(goal).tolist(), confidence=conf,
                  silent=bool(np.isnan(goal).any()), used_by_executor=False)
-    return rec, goal
+    return rec, goal, activity
 
 
 def _observe(trial: Trial, rec, gate, rpe: RewardPredictionError, t_end: float) -> None:
@@ -244,13 +245,13 @@ def execute(plan: str, world, agent, rec, gate, *, seed: int, attempt: int = 0, 
     ep = Episode("scripted", attempt, target, world.objects[target].kind, tuple(world.placements[target]),
                  plan=verb, backend="spiking" if spiking else "rate")
     trial = Trial(plan, verb, target, ep, executor="scripted")
-    trial.f2f4, trial.f2f4_goal = _perceive_and_plan(agent, world, target, ep, spiking)
+    trial.f2f4, trial.f2f4_goal, trial.f2f4_activity = _perceive_and_plan(agent, world, target, ep, spiking)
     n0 = len(world.events)
-    w = _Recorder(world)
-    if plan == "failed_squash":
-        res = _plans.touch(w, target, hold=0.6)
-    else:
-        res = _plans.run_plan(w, plan, target)
+    with _Recorder(world) as w:
+        if plan == "failed_squash":
+            res = _plans.touch(world, target, hold=0.6)
+        else:
+            res = _plans.run_plan(world, plan, target)
     log = w.arrays()
     t_end = _finish(trial, world, n0, log, res.outcome.name)
     ep.add_phase("move", "F1", 0.0, t_end, executor="scripted", plan=plan)
@@ -300,11 +301,11 @@ def observe_only(world, agent, rec, gate, *, seed: int, target: str = "lever", i
     ep.add_phase("perceive", "V1", 0.0, 0.0, centroid=feats["centroid"])
     trial = Trial("observed", "bend", target, ep, executor="none (external push)")
     n0 = len(world.events)
-    w = _Recorder(world)
-    w.run(at)
-    lev = world.objects[target]
-    lev.rod.apply_impulse_at_local_point((0.0, -float(impulse)), (-lev.cfg.length, 0.0))
-    w.run(duration)
+    with _Recorder(world) as w:
+        world.run(at)
+        lev = world.objects[target]
+        lev.rod.apply_impulse_at_local_point((0.0, -float(impulse)), (-lev.cfg.length, 0.0))
+        world.run(duration)
     log = w.arrays()
     ep.events = _events_since(world, n0)
     trial.setpoint = log
