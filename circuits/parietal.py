@@ -1,0 +1,228 @@
+"""Parietal cortex: cIPS shape features -> AIP affordances (thesis §5.1.4, §2.2.1: the
+dorsal "grasp" pathway, Sakata et al. 1995, Murata et al. 2000; Fagg & Arbib 1998).
+
+cIPS receives the camera's visual routine (`neurocausal.worlds.camera.VisualPercept`: area,
+elongation, orientation of the attended object's mask; `neurocausal.agent.Agent.perceive`
+returns them as a dict) and codes the object's shape as a 3-D Gaussian population over
+(log10 area, e cos 2θ, e sin 2θ), e the elongation and θ the orientation of the major axis:
+the elongation as an axial vector, so that a round blob (the tube; its orientation is
+arbitrary, its elongation pixel noise) sits near the origin in every direction, while the
+squashable's plates (elongated along x, θ = 0) and the lever's rod sit on the positive axis.
+Measured on the world's camera: with (log area, elongation) only, a tube seen at e = 0.15
+overlaps the squashable (e = 0.13) and 22-45 % of test tubes were taken for squashables.
+
+AIP holds, per candidate plan, a linear read of the cIPS population: the affordance of plan
+p for a shape is
+
+.. math:: b_p(f) = \\sum_k W_{pk}\\, \\hat a_k(f), \\qquad \\hat a = a / \\sum_k a_k ,
+
+which biases the dlPFC competition (`circuits.prefrontal.ActionSelection`). It is learned by
+a three-factor rule — presynaptic cIPS activity x the selected plan (postsynaptic, one-hot) x
+dopamine — from which plans were rewarded on which shapes:
+
+.. math:: \\Delta W_{pk} = \\eta\\, D\\, [p = p_{sel}]\\, \\hat a_k / \\textstyle\\sum_j \\hat a_j^2
+
+(normalised so that one update moves :math:`b_{p_{sel}}(f)` by exactly eta D; weights kept
+in [0, w_max]).
+
+With the signed error of the affordance's own prediction as dopamine,
+:math:`D = r - b_{p_{sel}}(f)` (`Affordances.error`), this is the delta rule: b converges to
+the expected reward of each plan on each shape, so a plan that fails on a shape loses its
+affordance there. With a positive-only D, affordances only grow.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from neurocausal.errors import ParameterError, check_finite, check_int, check_positive, check_range
+
+__all__ = ["PLANS", "CIPSParams", "AffordanceParams", "CIPS", "Affordances", "shape_vector"]
+
+PLANS = ("touch", "grasp", "squash", "bend")
+
+
+def shape_vector(features) -> np.ndarray:
+    """(log10 area [m^2], e cos 2θ, e sin 2θ) from a percept dict (``Agent.perceive``: keys
+    area, elongation, orientation), a `VisualPercept`, or a 3-vector already in those units."""
+    if isinstance(features, dict):
+        area, elong, theta = (features.get(k) for k in ("area", "elongation", "orientation"))
+    elif all(hasattr(features, k) for k in ("area", "elongation", "orientation")):
+        area, elong, theta = features.area, features.elongation, features.orientation
+    else:
+        try:
+            v = np.asarray(features, dtype=float).ravel()
+        except (TypeError, ValueError):
+            v = np.zeros(0)
+        if v.shape != (3,) or not np.all(np.isfinite(v)):
+            raise ParameterError("shape_features", features,
+                                 "a percept dict, a VisualPercept or (log10 area, e cos 2θ, e sin 2θ)")
+        return v
+    for key, val in (("area", area), ("elongation", elong), ("orientation", theta)):
+        if val is None:
+            raise ParameterError(f"shape_features.{key}", features, f"a percept with '{key}'")
+    area = check_finite("shape_features.area", area)
+    elong = check_finite("shape_features.elongation", elong)
+    theta = check_finite("shape_features.orientation", theta)
+    if area <= 0:
+        raise ParameterError("shape_features.area", area, "> 0 (the object is not in view)")
+    return np.array([np.log10(area), elong * np.cos(2 * theta), elong * np.sin(2 * theta)])
+
+
+@dataclass(frozen=True)
+class CIPSParams:
+    """cIPS shape population (thesis §5.1.4). Ranges cover the objects of the world (measured
+    over 40 placements: tube area 1.2-1.35 cm^2, elongation 0-0.15, any orientation;
+    squashable 1.3-2.8 cm^2, 0.12-0.20, θ = 0; lever 2.3-3.8 cm^2, 0.81-0.84, |θ| < 0.04).
+
+    shape : (int, int, int)
+        Neurons along log10 area, e cos 2θ and e sin 2θ.
+    low, high : (float, float, float)
+        Span of each axis (shapes outside saturate at the edge).
+    sigma_spacings : float
+        Tuning width in grid spacings.
+    """
+
+    shape: tuple = (16, 36, 9)
+    low: tuple = (-3.1, -0.3, -0.3)
+    high: tuple = (-2.3, 1.0, 0.3)
+    sigma_spacings: float = 1.0
+
+    def __post_init__(self):
+        if len(tuple(self.shape)) != 3:
+            raise ParameterError("CIPSParams.shape", self.shape, "three integers")
+        for d, s in enumerate(self.shape):
+            check_int(f"CIPSParams.shape[{d}]", s, low=2, high=1000)
+        if len(tuple(self.low)) != 3 or len(tuple(self.high)) != 3:
+            raise ParameterError("CIPSParams.low/high", (self.low, self.high), "two triples")
+        for d in range(3):
+            lo = check_finite(f"CIPSParams.low[{d}]", self.low[d])
+            if not check_finite(f"CIPSParams.high[{d}]", self.high[d]) > lo:
+                raise ParameterError("CIPSParams.low/high", (self.low, self.high), "low < high on every axis")
+        check_positive("CIPSParams.sigma_spacings", self.sigma_spacings)
+
+
+class CIPS:
+    """Caudal intraparietal sulcus: shape features as a population code (thesis §2.2.1, §5.1.4)."""
+
+    area = "cIPS"
+    probeable = ("activity",)
+
+    def __init__(self, params: CIPSParams | None = None):
+        if params is not None and not isinstance(params, CIPSParams):
+            raise ParameterError("CIPS.params", params, "a CIPSParams")
+        self.params = p = params or CIPSParams()
+        self.low, self.high = np.array(p.low, dtype=float), np.array(p.high, dtype=float)
+        self.axes = [np.linspace(lo, hi, n) for lo, hi, n in zip(self.low, self.high, p.shape)]
+        self.sigma = p.sigma_spacings * (self.high - self.low) / (np.array(p.shape) - 1)
+        self.n = int(np.prod(p.shape))
+
+    def encode(self, features) -> np.ndarray:
+        """cIPS activity (n,) in [0, 1] for one object's shape features: separable Gaussian
+        tuning, neuron (i, j, k) flat in C order."""
+        x = np.clip(shape_vector(features), self.low, self.high)   # out-of-range shapes saturate
+        e = [np.exp(-0.5 * ((x[d] - self.axes[d]) / self.sigma[d]) ** 2) for d in range(3)]
+        return np.einsum("i,j,k->ijk", *e).ravel()
+
+
+@dataclass(frozen=True)
+class AffordanceParams:
+    """AIP affordances (thesis §5.1.4).
+
+    learning_rate : float in (0, 1]
+        eta of the three-factor rule per unit dopamine. Measured (rate, 60 placements per
+        object x 3 epochs, 100 test placements each): 0.1 gave 95 % / 100 % / 100 % right
+        choices on tube / squashable / lever, 0.2 gave 94 %, 0.3 89 % on tube.
+    w_max : float > 0
+        Weights are kept in [0, w_max].
+    initial : float >= 0
+        Initial weight (no plan favoured before learning).
+    cips : CIPSParams
+    """
+
+    learning_rate: float = 0.1
+    w_max: float = 1.0
+    initial: float = 0.0
+    cips: CIPSParams = CIPSParams()
+
+    def __post_init__(self):
+        check_range("AffordanceParams.learning_rate", self.learning_rate, 1e-9, 1.0)
+        check_positive("AffordanceParams.w_max", self.w_max)
+        check_range("AffordanceParams.initial", self.initial, 0.0, self.w_max)
+        if not isinstance(self.cips, CIPSParams):
+            raise ParameterError("AffordanceParams.cips", self.cips, "a CIPSParams")
+
+
+class Affordances:
+    """AIP: learned affordances of each plan for a shape, read from cIPS (module doc).
+
+    Parameters
+    ----------
+    params : AffordanceParams
+    plans : tuple of str
+        The candidate plans of dlPFC, in its order.
+
+    Examples
+    --------
+    >>> aip = Affordances()
+    >>> f = {"area": 1.25e-3, "elongation": 0.08, "orientation": 0.3}
+    >>> aip.learn(f, "grasp", aip.error(f, "grasp", reward=1.0))
+    >>> int(np.argmax(aip.bias(f))) == PLANS.index("grasp")
+    True
+    """
+
+    area = "AIP"
+    probeable = ("bias", "weights")
+
+    def __init__(self, params: AffordanceParams | None = None, plans: tuple = PLANS):
+        if params is not None and not isinstance(params, AffordanceParams):
+            raise ParameterError("Affordances.params", params, "an AffordanceParams")
+        plans = tuple(plans)
+        if not plans or len(set(plans)) != len(plans):
+            raise ParameterError("Affordances.plans", plans, "distinct plan names")
+        self.params = p = params or AffordanceParams()
+        self.plans = plans
+        self.cips = CIPS(p.cips)
+        self.weights = np.full((len(plans), self.cips.n), p.initial)
+        self.n_updates = 0
+
+    def _plan(self, plan: str) -> int:
+        if plan not in self.plans:
+            raise ParameterError("Affordances.plan", plan, f"one of {self.plans}")
+        return self.plans.index(plan)
+
+    def activity(self, shape_features) -> np.ndarray:
+        """Normalised cIPS activity :math:`\\hat a` (sums to 1)."""
+        a = self.cips.encode(shape_features)
+        return a / a.sum()
+
+    def bias(self, shape_features) -> np.ndarray:
+        """Affordance of every plan for this shape, (n_plans,) in [0, w_max]."""
+        return self.weights @ self.activity(shape_features)
+
+    def error(self, shape_features, plan: str, reward: float) -> float:
+        """Signed prediction error of the affordance, ``reward - b_plan(shape)`` (the
+        dopamine of the delta-rule form of the rule)."""
+        r = check_finite("Affordances.reward", reward)
+        return r - float(self.bias(shape_features)[self._plan(plan)])
+
+    def learn(self, shape_features, plan: str, dopamine: float) -> np.ndarray:
+        """Three-factor update of the selected plan's weights; returns the weight change."""
+        d = check_finite("Affordances.dopamine", dopamine)
+        i = self._plan(plan)
+        a = self.activity(shape_features)
+        old = self.weights[i].copy()
+        self.weights[i] = np.clip(old + self.params.learning_rate * d * a / (a @ a), 0.0, self.params.w_max)
+        self.n_updates += 1
+        return self.weights[i] - old
+
+    def state(self) -> dict:
+        """Arrays to save with an agent."""
+        return {"weights": self.weights.copy()}
+
+    def load_state(self, state: dict) -> None:
+        w = np.asarray(state["weights"], dtype=float)
+        if w.shape != self.weights.shape or not np.all(np.isfinite(w)):
+            raise ParameterError("Affordances.weights", f"array of shape {w.shape}", f"finite, shape {self.weights.shape}")
+        self.weights[...] = w

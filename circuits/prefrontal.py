@@ -1,0 +1,283 @@
+"""Prefrontal cortex: dlPFC action selection and the mPFC expected effect (thesis §5.1.4,
+§5.1.6, ch. 6; §2.2.1: dlPFC holds the plan, Tanji & Hoshi 2001; Fagg & Arbib 1998).
+
+**dlPFC** — candidate plans (touch, grasp, squash, bend) are pools of a rate population that
+compete by winner-take-all: self-excitation within a pool, inhibition between pools,
+
+.. math:: \\tau \\dot u_i = -u_i + I_i + \\alpha\\, r_i - \\beta \\sum_{j \\ne i} r_j, \\qquad
+          r_i = \\min(1, [u_i]_+), \\qquad I_i = I_0 + g\\, b_i + \\xi_i ,
+
+where :math:`b_i` is the AIP affordance bias (`circuits.parietal.Affordances.bias`) and
+:math:`\\xi_i` the exploration noise (fixed over one selection, drawn from the circuit's
+``rng``). With :math:`\\alpha > 1` the winner's pool is bistable: once the input is removed it
+stays active, so the selected plan is held through execution (`ActionSelection.hold`; ch. 6
+reads the verb from it), and the losers stay silent.
+
+**mPFC** — the expected effect of a plan in a shape context: the effect kind the plan is meant
+to cause, and the expected recognition reward, a linear read of the context population (AIP /
+cIPS activity) per plan, taught by the delta rule. It is the prediction VTA compares the
+recognition reward with (`neurocausal.reward.RewardPredictionError`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from neurocausal.errors import ParameterError, check_finite, check_int, check_positive, check_range
+from neurocausal.reward import RewardPredictionError
+from neurocausal.seeding import as_generator
+
+from .parietal import PLANS
+
+__all__ = ["PLANS", "EXPECTED_EFFECT", "SelectionParams", "Selection", "ActionSelection", "ExpectedEffect"]
+
+# The effect a plan is meant to cause (the event the recognition pathway should report).
+EXPECTED_EFFECT = {"touch": "touch", "grasp": "grasp", "squash": "squash", "bend": "bend"}
+
+
+@dataclass(frozen=True)
+class SelectionParams:
+    """dlPFC winner-take-all (thesis §5.1.4).
+
+    n_per_plan : int
+        Neurons per plan pool (all of a pool share its rate in this rate realisation).
+    tau : float, s
+        Time constant of the pools.
+    self_excitation : float > 1
+        alpha: above 1 the winner holds itself once the input is gone.
+    inhibition : float > 0
+        beta, between pools.
+    baseline : float
+        I_0, drive common to every plan.
+    bias_gain : float >= 0
+        g, gain of the AIP affordance bias.
+    explore : float >= 0
+        Default standard deviation of the exploration noise xi.
+    noise : float > 0
+        Small fixed noise that breaks exact ties (no plan favoured).
+    duration, dt : float, s
+        Length and step of one selection.
+    win_rate : float in (0, 1)
+        A selection is decided when one pool is above this and all others below 1 - it.
+    """
+
+    n_per_plan: int = 20
+    tau: float = 0.02
+    self_excitation: float = 1.5
+    inhibition: float = 2.0
+    baseline: float = 0.3
+    bias_gain: float = 1.0
+    explore: float = 0.0
+    noise: float = 0.01
+    duration: float = 0.3
+    dt: float = 0.001
+    win_rate: float = 0.9
+
+    def __post_init__(self):
+        check_int("SelectionParams.n_per_plan", self.n_per_plan, low=1, high=10000)
+        check_positive("SelectionParams.tau", self.tau)
+        check_range("SelectionParams.self_excitation", self.self_excitation, 1.0 + 1e-6, 10.0)
+        check_positive("SelectionParams.inhibition", self.inhibition)
+        check_finite("SelectionParams.baseline", self.baseline)
+        check_positive("SelectionParams.bias_gain", self.bias_gain, allow_zero=True)
+        check_positive("SelectionParams.explore", self.explore, allow_zero=True)
+        check_positive("SelectionParams.noise", self.noise)
+        check_positive("SelectionParams.duration", self.duration)
+        check_positive("SelectionParams.dt", self.dt)
+        if self.dt > self.tau / 2:
+            raise ParameterError("SelectionParams.dt", self.dt, f"<= tau / 2 ({self.tau / 2})")
+        check_range("SelectionParams.win_rate", self.win_rate, 0.5 + 1e-6, 1.0 - 1e-6)
+
+
+@dataclass
+class Selection:
+    """One dlPFC decision.
+
+    plan : str
+        The winner.
+    activity : (T, n_plans) array
+        Pool rates in [0, 1] over the selection.
+    winner_rate : float
+        The winner's final rate.
+    t : (T,) array, s
+    decided_at : float, s
+        When one pool won (NaN if the competition had not settled by the end).
+    inputs : (n_plans,) array
+        I_i (baseline + gain x bias + noise).
+    """
+
+    plan: str
+    activity: np.ndarray
+    winner_rate: float
+    t: np.ndarray
+    decided_at: float
+    inputs: np.ndarray
+    plans: tuple = PLANS
+
+    @property
+    def index(self) -> int:
+        return self.plans.index(self.plan)
+
+
+class ActionSelection:
+    """dlPFC: winner-take-all over candidate plans, biased by affordances, holding the winner.
+
+    Parameters
+    ----------
+    plans : tuple of str
+    params : SelectionParams
+    rng : numpy Generator or int seed
+        Source of the exploration noise.
+
+    Examples
+    --------
+    >>> sel = ActionSelection(rng=1).select(np.array([0.0, 0.9, 0.1, 0.0]))
+    >>> sel.plan
+    'grasp'
+    """
+
+    area = "dlPFC"
+    probeable = ("activity",)
+
+    def __init__(self, plans: tuple = PLANS, params: SelectionParams | None = None, rng=None):
+        plans = tuple(plans)
+        if len(plans) < 2 or len(set(plans)) != len(plans):
+            raise ParameterError("ActionSelection.plans", plans, "at least two distinct plan names")
+        if params is not None and not isinstance(params, SelectionParams):
+            raise ParameterError("ActionSelection.params", params, "a SelectionParams")
+        self.plans = plans
+        self.params = params or SelectionParams()
+        self.rng = as_generator(rng, "ActionSelection.rng")
+        self.held: Selection | None = None
+
+    def _bias(self, aip_bias) -> np.ndarray:
+        if aip_bias is None:
+            return np.zeros(len(self.plans))
+        b = np.asarray(aip_bias, dtype=float)
+        if b.shape != (len(self.plans),) or not np.all(np.isfinite(b)):
+            raise ParameterError("ActionSelection.aip_bias", aip_bias, f"a finite array of shape ({len(self.plans)},)")
+        return b
+
+    def _integrate(self, u: np.ndarray, inputs: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+        p = self.params
+        a = p.dt / p.tau
+        out = np.empty((steps, u.size))
+        for k in range(steps):
+            r = np.clip(u, 0.0, 1.0)
+            u = u + a * (-u + inputs + p.self_excitation * r - p.inhibition * (r.sum() - r))
+            out[k] = np.clip(u, 0.0, 1.0)
+        return u, out
+
+    def select(self, aip_bias=None, explore: float | None = None, mask=None) -> Selection:
+        """Run the competition and hold its winner.
+
+        Parameters
+        ----------
+        aip_bias : (n_plans,) array or None
+            Affordances from AIP (None: no bias).
+        explore : float >= 0, optional
+            Standard deviation of the exploration noise (default ``params.explore``).
+        mask : sequence of bool, optional
+            Plans allowed to compete (others get no input; e.g. a curriculum stage).
+        """
+        p = self.params
+        b = self._bias(aip_bias)
+        sd = p.explore if explore is None else check_positive("ActionSelection.explore", explore, allow_zero=True)
+        n = len(self.plans)
+        xi = self.rng.normal(0.0, 1.0, n) * np.hypot(sd, p.noise)
+        inputs = p.baseline + p.bias_gain * b + xi
+        if mask is not None:
+            m = np.asarray(mask, dtype=bool)
+            if m.shape != (n,) or not m.any():
+                raise ParameterError("ActionSelection.mask", mask, f"({n},) booleans with at least one True")
+            inputs = np.where(m, inputs, -1.0)
+        steps = max(1, int(round(p.duration / p.dt)))
+        u, act = self._integrate(np.zeros(n), inputs, steps)
+        t = (np.arange(steps) + 1) * p.dt
+        order = np.sort(act, axis=1)
+        decided = (order[:, -1] >= p.win_rate) & (order[:, -2] <= 1.0 - p.win_rate)
+        decided_at = float(t[np.argmax(decided)]) if decided.any() else float("nan")
+        win = int(np.argmax(act[-1] + 1e-9 * inputs))   # ties: the larger input
+        self._u = u
+        self.held = Selection(self.plans[win], act, float(act[-1, win]), t, decided_at, inputs, self.plans)
+        return self.held
+
+    def hold(self, duration: float) -> np.ndarray:
+        """Continue the dlPFC dynamics without input for ``duration`` s (execution): the pool
+        rates (T, n_plans). The winner's self-excitation keeps it active."""
+        if self.held is None:
+            raise ParameterError("ActionSelection.hold", None, "called after select()")
+        d = check_positive("ActionSelection.hold.duration", duration)
+        steps = max(1, int(round(d / self.params.dt)))
+        self._u, act = self._integrate(self._u, np.zeros(len(self.plans)), steps)
+        return act
+
+    def release(self) -> None:
+        """End of the episode: the held plan is dropped."""
+        self.held, self._u = None, None
+
+    def neurons(self, activity) -> np.ndarray:
+        """Per-neuron rates of pool activity ((..., n_plans) -> (..., n_plans * n_per_plan))."""
+        return np.repeat(np.asarray(activity, dtype=float), self.params.n_per_plan, axis=-1)
+
+
+class ExpectedEffect:
+    """mPFC: the expected effect of a plan in a shape context, the prediction VTA uses.
+
+    :math:`V_p(a) = v_p \\cdot a / \\sum a`, taught by the normalised delta rule
+    :math:`v_p \\leftarrow v_p + \\alpha (r - V_p(a))\\, a \\sum a / \\sum a^2`, which moves
+    :math:`V_p(a)` a fraction alpha of the way to r.
+
+    Parameters
+    ----------
+    n_context : int
+        Size of the context population (e.g. ``Affordances.cips.n``).
+    plans : tuple of str
+    learning_rate : float in (0, 1]
+    rpe : RewardPredictionError
+        The dopamine rule ("positive": the thesis; "signed": the option).
+    """
+
+    area = "mPFC"
+    probeable = ("expectation",)
+
+    def __init__(self, n_context: int, plans: tuple = PLANS, learning_rate: float = 0.2,
+                 rpe: RewardPredictionError | None = None):
+        self.n_context = check_int("ExpectedEffect.n_context", n_context, low=1)
+        self.plans = tuple(plans)
+        self.learning_rate = check_range("ExpectedEffect.learning_rate", learning_rate, 1e-9, 1.0)
+        if rpe is not None and not isinstance(rpe, RewardPredictionError):
+            raise ParameterError("ExpectedEffect.rpe", rpe, "a RewardPredictionError")
+        self.rpe = rpe or RewardPredictionError()
+        self.v = np.zeros((len(self.plans), self.n_context))
+
+    def _args(self, context, plan):
+        if plan not in self.plans:
+            raise ParameterError("ExpectedEffect.plan", plan, f"one of {self.plans}")
+        a = np.asarray(context, dtype=float)
+        if a.shape != (self.n_context,) or not np.all(np.isfinite(a)) or np.any(a < 0):
+            raise ParameterError("ExpectedEffect.context", f"array of shape {a.shape}",
+                                 f"a finite non-negative array of shape ({self.n_context},)")
+        return a, self.plans.index(plan)
+
+    def effect(self, plan: str) -> str:
+        """The effect kind the plan is meant to cause."""
+        if plan not in self.plans:
+            raise ParameterError("ExpectedEffect.plan", plan, f"one of {self.plans}")
+        return EXPECTED_EFFECT.get(plan, plan)
+
+    def expectation(self, context, plan: str) -> float:
+        a, i = self._args(context, plan)
+        s = a.sum()
+        return float(self.v[i] @ a / s) if s > 0 else 0.0
+
+    def dopamine(self, context, plan: str, reward: float, learn: bool = True) -> tuple[float, float]:
+        """VTA's response to a recognition reward: (dopamine, expectation), then learn."""
+        r = check_finite("ExpectedEffect.reward", reward)
+        a, i = self._args(context, plan)
+        v = self.expectation(a, plan)
+        d = self.rpe(r, v)
+        if learn and a.max() > 0:
+            self.v[i] += self.learning_rate * (r - v) * a * a.sum() / (a @ a)
+        return d, v

@@ -1,0 +1,122 @@
+"""dlPFC action selection biased by AIP affordances learned from cIPS shape features, and
+the mPFC expected effect (thesis §5.1.4, §5.1.6)."""
+import numpy as np
+import pytest
+
+from neurocausal.circuits.parietal import PLANS, CIPS, AffordanceParams, Affordances, CIPSParams, shape_vector
+from neurocausal.circuits.prefrontal import ActionSelection, ExpectedEffect, Selection, SelectionParams
+from neurocausal.errors import ParameterError
+from neurocausal.reward import RewardPredictionError
+from neurocausal.seeding import SeedTree
+
+RIGHT = {"tube": "grasp", "squashable": "squash", "lever": "bend"}
+
+
+@pytest.fixture(scope="module")
+def shapes():
+    """cIPS features of each object at 30 random placements in the full workspace (camera)."""
+    from neurocausal.worlds import World
+
+    out = {}
+    for kind in RIGHT:
+        w = World(objects=(kind,))
+        feats = []
+        for s in range(30):
+            w.reset(seed=1000 + s)
+            p = w.percept(kind)
+            feats.append({"area": p.area, "elongation": p.elongation, "orientation": p.orientation})
+        out[kind] = feats
+    return out
+
+
+def reward_of(kind, plan):
+    # What the world would reward: a touch happens on every object (the graded touch
+    # reward, 0.25, thesis §4.1.2); the object's own effect rewards fully; others nothing.
+    return 1.0 if plan == RIGHT[kind] else (0.25 if plan == "touch" else 0.0)
+
+
+def accuracy(aip, sel, shapes, split):
+    hits = [sel.select(aip.bias(f), explore=0.0).plan == RIGHT[k] for k, fs in shapes.items() for f in split(fs)]
+    return float(np.mean(hits))
+
+
+def test_learned_affordances_make_the_right_plan_win_on_each_shape(shapes):
+    aip, sel = Affordances(), ActionSelection(rng=SeedTree(1).rng("dlPFC"))
+    train, test = (lambda fs: fs[:20]), (lambda fs: fs[20:])
+    before = {k: [sel.select(aip.bias(f), explore=0.0).plan for f in test(fs)] for k, fs in shapes.items()}
+    assert np.all(aip.bias(shapes["lever"][0]) == 0.0)            # no plan favoured before learning
+    assert accuracy(aip, sel, shapes, test) < 0.6                  # ... so no better than chance-ish
+    rng = np.random.default_rng(2)
+    for epoch in range(4):
+        for kind, fs in shapes.items():
+            for f in train(fs):
+                # exploration: dlPFC picks with a large noise, the world rewards, AIP learns
+                plan = sel.select(aip.bias(f), explore=1.0).plan
+                aip.learn(f, plan, aip.error(f, plan, reward_of(kind, plan)))
+                other = PLANS[rng.integers(len(PLANS))]
+                aip.learn(f, other, aip.error(f, other, reward_of(kind, other)))
+    for kind, fs in shapes.items():
+        chosen = [sel.select(aip.bias(f), explore=0.0).plan for f in test(fs)]
+        assert np.mean([c == RIGHT[kind] for c in chosen]) >= 0.9, (kind, chosen, before[kind])
+    assert aip.n_updates > 0 and aip.weights.max() > 0.5
+
+
+def test_wta_holds_one_winner_through_execution():
+    sel = ActionSelection(rng=3)
+    s = sel.select(np.array([0.2, 0.6, 0.1, 0.0]))
+    assert isinstance(s, Selection) and s.plan == "grasp" and s.winner_rate > 0.9
+    assert np.isfinite(s.decided_at) and s.decided_at < 0.2
+    final = s.activity[-1]
+    assert (final > 0.9).sum() == 1 and np.all(np.delete(final, s.index) < 0.1)
+    held = sel.hold(1.0)                                 # input removed: the winner stays active
+    assert np.all(held[:, s.index] > 0.9) and np.all(np.delete(held, s.index, axis=1) < 0.1)
+    assert sel.neurons(held).shape == (held.shape[0], 4 * sel.params.n_per_plan)
+    # exploration: a large noise lets other plans win sometimes
+    plans = {ActionSelection(rng=k).select(np.array([0.2, 0.6, 0.1, 0.0]), explore=1.0).plan for k in range(30)}
+    assert len(plans) >= 3
+    masked = sel.select(np.array([0.2, 0.6, 0.1, 0.0]), mask=[True, False, True, True])
+    assert masked.plan == "touch"
+
+
+def test_mpfc_expected_effect_feeds_vta():
+    cips = CIPS()
+    a = cips.encode({"area": 1.7e-3, "elongation": 0.14, "orientation": 0.0})
+    for mode in ("positive", "signed"):
+        mpfc = ExpectedEffect(cips.n, rpe=RewardPredictionError(mode))
+        assert mpfc.effect("squash") == "squash"
+        das = [mpfc.dopamine(a, "squash", 1.0)[0] for _ in range(30)]
+        assert das[0] == pytest.approx(1.0) and das[-1] < 0.05      # a predicted effect teaches little
+        d_fail, v = mpfc.dopamine(a, "squash", 0.0)                 # the predicted effect fails
+        assert v > 0.9 and (d_fail == 0.0 if mode == "positive" else d_fail < -0.9)
+        assert mpfc.expectation(a, "bend") == 0.0
+
+
+def test_shape_vector_and_parameters():
+    assert shape_vector({"area": 1e-3, "elongation": 0.5, "orientation": np.pi / 4}) == pytest.approx([-3.0, 0.0, 0.5])
+    tube = CIPS().encode({"area": 1.19e-3, "elongation": 0.15, "orientation": np.pi / 2})
+    squashable = CIPS().encode({"area": 1.29e-3, "elongation": 0.13, "orientation": 0.0})
+    assert tube @ squashable / np.linalg.norm(tube) / np.linalg.norm(squashable) < 0.2   # an axial elongation
+    for bad, name in [
+        (lambda: shape_vector({"area": 0.0, "elongation": 0.1, "orientation": 0.0}), "area"),
+        (lambda: shape_vector({"elongation": 0.1, "orientation": 0.0}), "area"),
+        (lambda: shape_vector({"area": 1e-3, "elongation": 0.1}), "orientation"),
+        (lambda: shape_vector([1.0, 2.0]), "shape_features"),
+        (lambda: CIPSParams(shape=(1, 5, 5)), "shape"),
+        (lambda: CIPSParams(shape=(5, 5)), "shape"),
+        (lambda: CIPSParams(low=(-2.0, 0.0, 0.0), high=(-3.0, 1.0, 1.0)), "low/high"),
+        (lambda: AffordanceParams(learning_rate=0.0), "learning_rate"),
+        (lambda: AffordanceParams(initial=2.0), "initial"),
+        (lambda: Affordances().learn({"area": 1e-3, "elongation": 0.1, "orientation": 0.0}, "kick", 1.0), "plan"),
+        (lambda: Affordances().learn({"area": 1e-3, "elongation": 0.1, "orientation": 0.0}, "grasp", float("nan")), "dopamine"),
+        (lambda: SelectionParams(self_excitation=0.9), "self_excitation"),
+        (lambda: SelectionParams(dt=0.05), "dt"),
+        (lambda: SelectionParams(win_rate=0.3), "win_rate"),
+        (lambda: ActionSelection(plans=("touch",)), "plans"),
+        (lambda: ActionSelection().select(np.zeros(3)), "aip_bias"),
+        (lambda: ActionSelection().select(None, explore=-1.0), "explore"),
+        (lambda: ActionSelection().hold(0.5), "hold"),
+        (lambda: ExpectedEffect(10).dopamine(np.ones(9), "grasp", 1.0), "context"),
+        (lambda: ExpectedEffect(10, rpe="signed"), "rpe"),
+    ]:
+        with pytest.raises(ParameterError, match=name):
+            bad()
