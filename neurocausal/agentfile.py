@@ -20,8 +20,17 @@ The file is a numpy ``.npz`` archive (a zip of ``.npy`` arrays, read with
     The replay window (§4.1.1), oldest first.
 ``f5.maps.<i>``, ``f5.parallel``
     The F5 perturbation map of stage 2 when the brain has one (with ``f5_params`` in meta).
+``grasp.critic.v``, ``grasp.state.<name>`` (format 2, a saved `GraspLearner` only)
+    The grasp critic's weights (mPFC's expected grasp reward per F5 goal context, §4.3.4)
+    and any array-valued attribute of the learner.
 ``checksum``
     SHA-256 (hex, as ``uint8``) over the name, dtype, shape and bytes of every other array.
+
+Format 2 adds ``kind`` to ``meta`` (``"agent"`` or ``"grasp_learner"``) and, for a stage-2
+learner (`neurocausal.grasp.GraspLearner`), a ``grasp`` section: its ``params``
+(``GraspParams``), the critic's ``VTAParams``, F1's removal distance, the exploration
+generator's state and its other attributes (counters, the training ``log``). Format-1 files
+(stage 1 only) are still read; they hold an agent.
 
 A file that cannot be read, fails its checksum, has another format version, or holds arrays
 whose shapes disagree with its configuration raises `FileFormatError`; the agent is built
@@ -42,11 +51,14 @@ from .errors import FileFormatError, ParameterError
 from .io import atomic_write_bytes
 from .versions import versions
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "save_agent", "load_agent", "read_agent_file", "restore_agent",
-           "agent_config"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "READABLE_VERSIONS", "save_agent", "load_agent", "load_learner", "load",
+           "read_agent_file", "restore_agent", "restore_learner", "agent_config", "file_kind", "is_learner"]
 
 FORMAT = "neurocausal.agent"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)
+# attributes of a GraspLearner saved through their own entries, not as plain state
+_LEARNER_OBJECTS = ("agent", "params", "f5", "critic", "rng")
 
 
 # -- configuration <-> JSON -------------------------------------------------------------------
@@ -132,27 +144,13 @@ def _f5_arrays(f5) -> dict:
 
 
 # -- save -------------------------------------------------------------------------------------
-def save_agent(agent, path, *, history=None, stages=None, compress: bool = True) -> pathlib.Path:
-    """Write ``agent`` to one ``.npz`` file, atomically (readers see the old file or the whole
-    new one, never a partial write).
+def is_learner(obj) -> bool:
+    """Whether ``obj`` is a stage-2 learner (a `neurocausal.grasp.GraspLearner`: it wraps an
+    agent and owns an F5 map and a grasp critic) rather than an `Agent`."""
+    return all(hasattr(obj, k) for k in ("agent", "f5", "critic", "params"))
 
-    Parameters
-    ----------
-    agent : neurocausal.agent.Agent
-    path : str or path-like
-    history : dict, optional
-        Training history to keep with the agent (JSON-able); default ``agent.history`` if the
-        agent has one.
-    stages : sequence of str, optional
-        Stages the agent has been trained on; default ``agent.stages`` if present, else
-        ``["touch"]`` once it has made an attempt.
-    compress : bool
-        Deflate the arrays (default; the learned maps are sparse, about 10x smaller).
 
-    Returns
-    -------
-    pathlib.Path
-    """
+def _agent_payload(agent, history, stages) -> tuple[dict, dict]:
     brain = agent.brain
     arrays = {
         "f2f4.weights": np.asarray(brain.f2f4.weights, dtype=np.float64),
@@ -178,6 +176,7 @@ def save_agent(agent, path, *, history=None, stages=None, compress: bool = True)
     meta = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
+        "kind": "agent",
         **agent_config(agent),
         "rng_state": agent.rng.bit_generator.state,
         "counters": {"attempts": int(agent.attempts), "touch_events": int(agent.touch_events),
@@ -189,10 +188,104 @@ def save_agent(agent, path, *, history=None, stages=None, compress: bool = True)
         "spiking_runs": {k: int(r.n_runs) for k, r in brain.realisation.items() if hasattr(r, "n_runs")},
         "stages": list(stages),
         "history": _to_jsonable(history),
-        "versions": versions(),
-        "saved_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "arrays": {k: {"shape": list(v.shape), "dtype": v.dtype.str} for k, v in arrays.items()},
     }
+    return meta, arrays
+
+
+def _jsonable_or_none(value):
+    """``value`` as JSON if it survives a round trip unchanged in kind, else None."""
+    try:
+        text = json.dumps(_to_jsonable(value), allow_nan=True)
+    except (TypeError, ValueError):
+        return None
+    return json.loads(text)
+
+
+def _learner_payload(learner) -> tuple[dict, dict]:
+    """The ``grasp`` section and arrays of a stage-2 learner: everything `GraspLearner`
+    learns or counts. Beside the critic, the parameters and the generator, every other
+    attribute is kept generically (arrays as arrays, JSON-able values in the metadata), so
+    counters a later `GraspLearner` adds are saved too; what cannot be kept is listed in
+    ``skipped``."""
+    arrays = {"grasp.critic.v": np.asarray(learner.critic.v, dtype=np.float64)}
+    state, generators, skipped, array_attrs = {}, {}, [], []
+    for name, value in sorted(vars(learner).items()):
+        if name in _LEARNER_OBJECTS or name.startswith("__"):
+            continue
+        if isinstance(value, np.random.Generator):
+            generators[name] = value.bit_generator.state
+        elif isinstance(value, np.ndarray) and value.dtype.kind in "fiub":
+            arrays[f"grasp.state.{name}"] = np.asarray(value)
+            array_attrs.append(name)
+        else:
+            j = _jsonable_or_none(value)
+            if j is None and value is not None:
+                skipped.append(name)
+            else:
+                state[name] = j
+    f1 = getattr(learner.agent.brain, "f1", None)
+    removal = getattr(getattr(f1, "params", None), "removal_distance", None)
+    section = {
+        "params": _to_jsonable(learner.params),
+        "critic_params": _to_jsonable(learner.critic.params),
+        "removal_distance": None if removal is None else float(removal),
+        "rng_state": learner.rng.bit_generator.state,
+        "generators": generators,
+        "state": state,
+        "array_state": array_attrs,
+        "skipped": skipped,
+    }
+    return section, arrays
+
+
+def save_agent(agent, path, *, history=None, stages=None, compress: bool = True) -> pathlib.Path:
+    """Write an agent, or a stage-2 learner, to one ``.npz`` file, atomically (readers see the
+    old file or the whole new one, never a partial write).
+
+    Parameters
+    ----------
+    agent : neurocausal.agent.Agent or neurocausal.grasp.GraspLearner
+        A learner is saved with its agent (``kind = "grasp_learner"``); `load_learner`
+        rebuilds it, `load_agent` its agent.
+    path : str or path-like
+    history : dict, optional
+        Training history to keep with the agent (JSON-able); default ``agent.history`` if the
+        agent has one (a learner: the learner's ``history`` if it has one, else its agent's).
+    stages : sequence of str, optional
+        Stages trained; default ``agent.stages`` if present, else ``["touch"]`` once it has
+        made an attempt (a learner adds ``"grasp"``).
+    compress : bool
+        Deflate the arrays (default; the learned maps are sparse, about 10x smaller).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Examples
+    --------
+    >>> save_agent(agent, "touch.npz")                      # doctest: +SKIP
+    >>> agent = load_agent("touch.npz")                     # doctest: +SKIP
+    """
+    learner = agent if is_learner(agent) else None
+    if learner is not None:
+        agent = learner.agent
+        if history is None:
+            history = getattr(learner, "history", None)
+        if stages is None:
+            stages = list(getattr(agent, "stages", None) or (["touch"] if agent.touch_events else []))
+            if "grasp" not in stages:
+                stages.append("grasp")
+    meta, arrays = _agent_payload(agent, history, stages)
+    if learner is not None:
+        if getattr(agent.brain, "f5", None) is not learner.f5:
+            raise ParameterError("save_agent.agent", "a GraspLearner whose F5 is not its brain's",
+                                 "a learner built with GraspLearner(agent, params)")
+        meta["kind"] = "grasp_learner"
+        meta["grasp"], extra = _learner_payload(learner)
+        arrays.update(extra)
+    meta["versions"] = versions()
+    meta["saved_at"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    meta["arrays"] = {k: {"shape": list(v.shape), "dtype": v.dtype.str} for k, v in arrays.items()}
     arrays["meta"] = _text_array(json.dumps(meta, allow_nan=True))
     arrays["checksum"] = _text_array(_checksum(arrays))
     buf = io.BytesIO()
@@ -238,10 +331,13 @@ def read_agent_file(path) -> tuple[dict, dict]:
         raise FileFormatError(f"{path}: unreadable metadata ({err})") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise FileFormatError(f"{path}: not a neurocausal agent file (format {meta.get('format') if isinstance(meta, dict) else None!r})")
-    if meta.get("format_version") != FORMAT_VERSION:
+    if meta.get("format_version") not in READABLE_VERSIONS or isinstance(meta.get("format_version"), bool):
         made_by = (meta.get("versions") or {}).get("neurocausal")
         raise FileFormatError(f"{path}: agent file format version {meta.get('format_version')!r} (written by neurocausal "
-                              f"{made_by}); this neurocausal reads version {FORMAT_VERSION}")
+                              f"{made_by}); this neurocausal reads versions {', '.join(map(str, READABLE_VERSIONS))}")
+    kind = meta.setdefault("kind", "agent")          # format 1: always an agent
+    if kind not in ("agent", "grasp_learner") or (kind == "grasp_learner" and not isinstance(meta.get("grasp"), dict)):
+        raise FileFormatError(f"{path}: unknown kind of saved object {kind!r} (or its 'grasp' section is missing)")
     if _checksum(arrays) != stored:
         raise FileFormatError(f"{path}: checksum mismatch: the file is corrupted (or was edited)")
     missing = sorted(set(meta.get("arrays", {})) - set(arrays))
@@ -366,15 +462,21 @@ def load_agent(path, *, backend: str | None = None, codegen: str | None = None):
     Returns
     -------
     neurocausal.agent.Agent
-        With ``history`` (the saved training history or None) and ``stages`` set.
+        With ``history`` (the saved training history or None) and ``stages`` set. From a
+        stage-2 file, the learner's agent (with its F5 map); `load_learner` gives the
+        learner.
 
     Raises
     ------
     FileNotFoundError, FileFormatError
     """
+    meta, arrays = read_agent_file(path)
+    return _build_agent(meta, arrays, path, backend, codegen)
+
+
+def _build_agent(meta, arrays, path, backend, codegen):
     from neurocausal.agent import Agent
 
-    meta, arrays = read_agent_file(path)
     cfg = _configs(meta, path)
     bc = cfg["brain_config"]
     try:
@@ -410,4 +512,151 @@ def restore_agent(agent, path) -> dict:
         raise FileFormatError(f"{path}: saved from an agent with another configuration (differs in {diff}); "
                               "remove the file or use the matching configuration")
     _apply(agent, meta, arrays, path)
+    return meta
+
+
+# -- stage 2: GraspLearner --------------------------------------------------------------------
+def file_kind(path) -> str:
+    """What a saved file holds: ``"agent"`` (stage 1; every format-1 file) or
+    ``"grasp_learner"`` (stage 2). Reads and checks the whole file (`read_agent_file`)."""
+    return read_agent_file(path)[0]["kind"]
+
+
+def _learner_configs(meta: dict, path) -> dict:
+    from neurocausal.circuits.dopamine import VTAParams
+    from neurocausal.grasp import GraspParams
+
+    g = meta["grasp"]
+    try:
+        out = {"params": _from_dict(GraspParams, g["params"], f"{path}: grasp.params"),
+               "critic_params": _from_dict(VTAParams, g["critic_params"], f"{path}: grasp.critic_params"),
+               "removal_distance": g.get("removal_distance")}
+    except KeyError as err:
+        raise FileFormatError(f"{path}: the grasp section lacks {err}") from None
+    rd = out["removal_distance"]
+    if rd is not None and (isinstance(rd, bool) or not isinstance(rd, (int, float)) or not np.isfinite(rd) or rd <= 0):
+        raise FileFormatError(f"{path}: grasp.removal_distance is {rd!r}, expected a positive number (m)")
+    for name in ("rng_state",):
+        try:
+            np.random.default_rng(0).bit_generator.state = g[name]
+        except (KeyError, TypeError, ValueError) as err:
+            raise FileFormatError(f"{path}: bad grasp exploration generator state ({err})") from None
+    for name, st in (g.get("generators") or {}).items():
+        try:
+            np.random.default_rng(0).bit_generator.state = st
+        except (TypeError, ValueError) as err:
+            raise FileFormatError(f"{path}: bad generator state of grasp.{name} ({err})") from None
+    return out
+
+
+def _apply_learner(learner, meta: dict, arrays: dict, cfg: dict, path) -> None:
+    """Write the saved stage-2 state into a freshly built learner (checks first)."""
+    from neurocausal.circuits.dopamine import VTA
+
+    g = meta["grasp"]
+    v = arrays.get("grasp.critic.v")
+    if v is None:
+        raise FileFormatError(f"{path}: array 'grasp.critic.v' is missing")
+    if v.shape != np.shape(learner.critic.v) or v.dtype.kind != "f" or not np.all(np.isfinite(v)):
+        raise FileFormatError(f"{path}: array 'grasp.critic.v' has shape {v.shape} / non-finite values; the F5 goal "
+                              f"code implies {np.shape(learner.critic.v)}")
+    for name in g.get("array_state") or []:
+        if f"grasp.state.{name}" not in arrays:
+            raise FileFormatError(f"{path}: array 'grasp.state.{name}' is missing")
+    state = g.get("state") or {}
+    if not isinstance(state, dict):
+        raise FileFormatError(f"{path}: grasp.state is not an object")
+    # everything checked: write
+    if learner.critic.params != cfg["critic_params"]:
+        learner.critic = VTA(len(v), cfg["critic_params"])
+    learner.critic.v[...] = v
+    learner.rng.bit_generator.state = g["rng_state"]
+    for name, st in (g.get("generators") or {}).items():
+        gen = getattr(learner, name, None)
+        if isinstance(gen, np.random.Generator):
+            gen.bit_generator.state = st
+    for name, value in state.items():
+        if name in _LEARNER_OBJECTS:
+            continue
+        setattr(learner, name, value)
+    for name in g.get("array_state") or []:
+        setattr(learner, name, arrays[f"grasp.state.{name}"].copy())
+    rd = cfg["removal_distance"]
+    if rd is not None and hasattr(learner, "set_removal_distance"):
+        f1p = getattr(getattr(learner.agent.brain, "f1", None), "params", None)
+        if getattr(f1p, "removal_distance", None) != rd:
+            learner.set_removal_distance(float(rd))
+
+
+def load_learner(path, *, backend: str | None = None, codegen: str | None = None):
+    """Rebuild a saved stage-2 learner (`neurocausal.grasp.GraspLearner`).
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file written by `save_agent` from a learner (``kind = "grasp_learner"``).
+    backend, codegen : str, optional
+        As in `load_agent`.
+
+    Returns
+    -------
+    neurocausal.grasp.GraspLearner
+        Built with ``GraspLearner(agent, params)`` on the loaded agent (its F2/F4, VTA and
+        F5 weights), then given the saved grasp critic, exploration generator, counters
+        and training log: with the same world seeds it makes the same attempts as the
+        learner that was saved.
+
+    Raises
+    ------
+    FileNotFoundError, FileFormatError
+        Also when the file holds a stage-1 agent only.
+    """
+    from neurocausal.grasp import GraspLearner
+
+    meta, arrays = read_agent_file(path)
+    if meta["kind"] != "grasp_learner":
+        raise FileFormatError(f"{path}: holds a stage-1 agent, not a stage-2 grasp learner "
+                              "(train one with `neurocausal train --stage grasp --from FILE`)")
+    cfg = _learner_configs(meta, path)
+    agent = _build_agent(meta, arrays, path, backend, codegen)
+    learner = GraspLearner(agent, cfg["params"])
+    if learner.f5 is not agent.brain.f5:        # pragma: no cover - GraspLearner must reuse the built F5
+        raise FileFormatError(f"{path}: GraspLearner rebuilt F5; the saved F5 weights would be lost")
+    _apply_learner(learner, meta, arrays, cfg, path)
+    return learner
+
+
+def load(path, *, backend: str | None = None, codegen: str | None = None):
+    """Whatever the file holds: an `Agent` (stage 1) or a `GraspLearner` (stage 2)."""
+    if file_kind(path) == "grasp_learner":
+        return load_learner(path, backend=backend, codegen=codegen)
+    return load_agent(path, backend=backend, codegen=codegen)
+
+
+def restore_learner(learner, path) -> dict:
+    """Load a stage-2 checkpoint into ``learner`` in place (its agent too).
+
+    The file must come from a learner with the same agent configuration and the same
+    ``GraspParams``; otherwise `FileFormatError` and nothing is changed.
+
+    Returns
+    -------
+    dict
+        The file's metadata.
+    """
+    meta, arrays = read_agent_file(path)
+    if meta["kind"] != "grasp_learner":
+        raise FileFormatError(f"{path}: a stage-1 agent, not a stage-2 checkpoint")
+    cfg = _learner_configs(meta, path)
+    if cfg["params"] != learner.params:
+        raise FileFormatError(f"{path}: saved from a learner with other GraspParams; remove the file or use the "
+                              "matching parameters")
+    mine = json.loads(json.dumps(agent_config(learner.agent)))
+    theirs = {k: meta.get(k) for k in mine}
+    if mine != theirs:
+        diff = sorted(k for k in mine if mine[k] != theirs[k])
+        raise FileFormatError(f"{path}: saved from an agent with another configuration (differs in {diff})")
+    _check_arrays(learner.agent, meta, arrays, path)
+    _apply(learner.agent, meta, arrays, path)
+    _apply_learner(learner, meta, arrays, cfg, path)
     return meta

@@ -80,6 +80,31 @@ def _given(value, default):
     return default if value is None else value
 
 
+def _checkpoint_for(args, out: pathlib.Path):
+    """The checkpoint file of this run (None with ``--checkpoint-every 0``), after the
+    ``--resume`` rule: an existing checkpoint is continued only with ``--resume``; without
+    it, the command refuses to overwrite it (an interrupted run's progress is never lost
+    by accident)."""
+    if args.checkpoint_every <= 0:
+        if args.resume:
+            raise CLIError("--resume needs checkpoints (--checkpoint-every K > 0)")
+        return None
+    ckpt = pathlib.Path(args.checkpoint) if args.checkpoint else _checkpoint_path(out)
+    if ckpt.exists():
+        if not args.resume:
+            raise CLIError(f"{ckpt} exists (an interrupted run's checkpoint): pass --resume to continue from it, "
+                           "or remove it to start again")
+        print(f"resuming from checkpoint {ckpt}", file=sys.stderr)
+    elif args.resume:
+        print(f"no checkpoint {ckpt} yet: starting from the beginning", file=sys.stderr)
+    return ckpt
+
+
+def _finish_checkpoint(ckpt, out: pathlib.Path) -> None:
+    if ckpt is not None and ckpt.exists() and ckpt.resolve() != out.resolve():
+        ckpt.unlink()  # the run finished: its final state is in --out
+
+
 def _train_touch(args) -> int:
     from neurocausal.agentfile import load_agent, save_agent
     from neurocausal.training import make_touch_agent, train_touch, touch_world
@@ -88,6 +113,8 @@ def _train_touch(args) -> int:
 
     if args.touch_events is None:
         raise CLIError("--stage touch needs --touch-events N")
+    if args.attempts is not None:
+        raise CLIError("--attempts counts grasp attempts (--stage grasp); the touch stage counts --touch-events")
     for flag, value, low in (("--touch-events", args.touch_events, 1), ("--max-attempts", args.max_attempts, 1),
                              ("--checkpoint-every", args.checkpoint_every, 0), ("--window", args.window, 1),
                              ("--seed", args.seed, 0)):
@@ -95,6 +122,8 @@ def _train_touch(args) -> int:
             raise ParameterError(flag, value, f">= {low}")
     fresh_only = {"--training": args.training, "--window": args.window, "--rpe": args.rpe,
                   "--annealing": args.annealing}
+    out = pathlib.Path(args.out)
+    ckpt = _checkpoint_for(args, out)        # before the (slower) agent build
     world = touch_world()
     if args.from_path:
         given = [k for k, v in fresh_only.items() if v is not None]
@@ -106,18 +135,11 @@ def _train_touch(args) -> int:
                                  args.codegen or "cython", joint_limits=world.geometry.limits,
                                  training=_given(args.training, "online"), window=_given(args.window, 50),
                                  rpe=_given(args.rpe, "positive"), annealing=_given(args.annealing, "confidence"))
-    out = pathlib.Path(args.out)
-    ckpt = None
-    if args.checkpoint_every > 0:
-        ckpt = pathlib.Path(args.checkpoint) if args.checkpoint else _checkpoint_path(out)
-        if ckpt.exists():
-            print(f"resuming from checkpoint {ckpt}", file=sys.stderr)
     res = train_touch(agent, touch_events=args.touch_events, seed=args.seed if args.from_path else None,
                       world=world, max_attempts=args.max_attempts, checkpoint=ckpt, every=max(1, args.checkpoint_every),
                       progress=not args.quiet)
     save_agent(agent, out)
-    if ckpt is not None and ckpt.exists() and ckpt.resolve() != out.resolve():
-        ckpt.unlink()  # the run finished: its final state is in --out
+    _finish_checkpoint(ckpt, out)
     note = "" if res["stopped"] == "touch_events" else f" (stopped at --max-attempts {agent.attempts})"
     resumed = "" if res["resumed_at"] is None else f", resumed at attempt {res['resumed_at']}"
     print(f"touch: {agent.touch_events} touch events in {agent.attempts} attempts{note} "
@@ -125,7 +147,46 @@ def _train_touch(args) -> int:
     return 0
 
 
-TRAIN_STAGES = {"touch": _train_touch, "grasp": None, "causative": None}
+def _train_grasp(args) -> int:
+    """Stage 2 (thesis §4.3): F5 perturbations of a saved stage-1 reach, random regime."""
+    from neurocausal.agentfile import file_kind, load_agent, load_learner, save_agent
+    from neurocausal.errors import ParameterError
+    from neurocausal.grasp import GraspLearner
+    from neurocausal.training import train_grasp, touch_world
+
+    if not args.from_path:
+        raise CLIError("--stage grasp needs --from FILE.npz: a stage-1 agent (neurocausal train --stage touch) "
+                       "or a grasp learner to continue")
+    given = [k for k, v in {"--touch-events": args.touch_events, "--max-attempts": args.max_attempts,
+                            "--training": args.training, "--window": args.window, "--rpe": args.rpe,
+                            "--annealing": args.annealing}.items() if v is not None]
+    if given:
+        raise CLIError(f"{', '.join(given)} belong to the touch stage; --stage grasp takes --attempts N")
+    for flag, value, low in (("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
+                             ("--seed", args.seed, 0)):
+        if value is not None and value < low:
+            raise ParameterError(flag, value, f">= {low}")
+    attempts = 1500 if args.attempts is None else args.attempts
+    out = pathlib.Path(args.out)
+    ckpt = _checkpoint_for(args, out)
+    if file_kind(args.from_path) == "grasp_learner":
+        learner = load_learner(args.from_path, backend=args.backend, codegen=args.codegen)
+    else:
+        agent = load_agent(args.from_path, backend=args.backend, codegen=args.codegen)
+        if agent.touch_events == 0:
+            print(f"warning: {args.from_path} has no touch events (an untrained reach)", file=sys.stderr)
+        learner = GraspLearner(agent)
+    res = train_grasp(learner, attempts=attempts, seed=args.seed, world=touch_world("tube"), checkpoint=ckpt,
+                      every=max(1, args.checkpoint_every), progress=not args.quiet)
+    save_agent(learner, out)
+    _finish_checkpoint(ckpt, out)
+    resumed = "" if res["resumed_at"] is None else f", resumed at attempt {res['resumed_at']}"
+    print(f"grasp: {learner.stable_grasps} stable grasps ({learner.grasps} grasps) in {learner.attempts} attempts "
+          f"(seed {learner.agent.seeds.seed}, {learner.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
+    return 0
+
+
+TRAIN_STAGES = {"touch": _train_touch, "grasp": _train_grasp, "causative": None}
 
 
 def _train(args) -> int:
@@ -219,7 +280,49 @@ def _evaluate_touch(args) -> int:
     return 0
 
 
-EVAL_TASKS = {"touch": _evaluate_touch, "grasp": None, "squash": None, "bend": None}
+def _evaluate_grasp(args) -> int:
+    """Stable-grasp test trials of a saved stage-2 learner (thesis table 4.2)."""
+    from neurocausal.agentfile import load_learner
+    from neurocausal.errors import ParameterError
+    from neurocausal.io import atomic_write_json
+    from neurocausal.stats import wilson_ci
+    from neurocausal.training import evaluate_grasp, sample_placements
+    from neurocausal.versions import versions
+
+    if args.placements and args.trials is not None:
+        raise CLIError("--trials samples placements; it cannot be combined with --placements")
+    if args.trials is not None and args.trials < 1:
+        raise CLIError(f"--trials must be >= 1 (got {args.trials})")
+    placements = read_placements(args.placements) if args.placements else None
+    if placements is not None:
+        for i, p in enumerate(placements):
+            if p["object"] != "tube":
+                raise ParameterError(f"{pathlib.Path(args.placements).name}[{i}].object", p["object"],
+                                     "'tube' (the graspable object of stage 2)")
+    learner = load_learner(args.agent, backend=args.backend, codegen=args.codegen)
+    seed = learner.agent.seeds.seed if args.seed is None else args.seed
+    if placements is None:
+        placements = sample_placements(args.trials or 30, seed, region=args.region)
+    per = evaluate_grasp(learner, placements, progress=not args.quiet)
+    n, k = len(per), sum(p["success"] for p in per)
+    lo, hi = wilson_ci(k, n)
+    outcomes = {o: sum(p["outcome"] == o for p in per) for o in ("STABLE_GRASP", "UNSTABLE_GRASP", "TOUCH", "NONE")}
+    record = {"task": "grasp", "trials": n, "success_rate": k / n, "successes": k,
+              "success_wilson95": [lo, hi], "success": "stable grasp (lift test, thesis §4.3.4)",
+              "outcomes": outcomes, "per_placement": per,
+              "agent": str(args.agent), "backend": learner.brain.backend,
+              "placements": str(args.placements) if args.placements else {"sampled": args.region, "seed": seed},
+              "grasp_attempts_trained": learner.attempts, "touch_events_trained": learner.agent.touch_events,
+              "versions": versions()}
+    if args.json:
+        atomic_write_json(args.json, record)
+    print(f"grasp: {k}/{n} stable grasps ({100 * k / n:.1f}%, Wilson 95% [{100 * lo:.1f}, {100 * hi:.1f}]); "
+          f"{outcomes['UNSTABLE_GRASP']} unstable, {outcomes['TOUCH']} touches only"
+          + (f" -> {args.json}" if args.json else ""))
+    return 0
+
+
+EVAL_TASKS = {"touch": _evaluate_touch, "grasp": _evaluate_grasp, "squash": None, "bend": None}
 
 
 def _evaluate(args) -> int:
@@ -351,11 +454,20 @@ def build_parser() -> argparse.ArgumentParser:
         "train", help="train an agent on a stage and save it to one .npz file", formatter_class=fmt,
         description="Train an agent on a stage and save it to one .npz file.\n\n"
                     "touch (thesis §4.2): motor babbling until the agent has --touch-events touches in\n"
-                    "total. A checkpoint (<out>.ckpt.npz) is written every --checkpoint-every attempts;\n"
-                    "run the same command again after an interruption and it resumes from it.",
-        epilog="example:\n  neurocausal train --stage touch --backend rate --touch-events 200 --out agent.npz")
+                    "total.\n"
+                    "grasp (thesis §4.3): F5 perturbations of the reach of a saved agent (--from), at\n"
+                    "random placements, until --attempts grasp attempts in total (random regime of\n"
+                    "table 4.2). Saves a stage-2 learner (agent file format 2).\n\n"
+                    "A checkpoint (<out>.ckpt.npz: the agent with its generators and counters) is written\n"
+                    "every --checkpoint-every attempts. After an interruption, run the same command with\n"
+                    "--resume: it continues from the last checkpoint (losing at most one interval) and\n"
+                    "ends with the agent an uninterrupted run makes.",
+        epilog="examples:\n  neurocausal train --stage touch --backend rate --touch-events 200 --out touch.npz\n"
+               "  neurocausal train --stage grasp --from touch.npz --attempts 1500 --out grasp.npz\n"
+               "  neurocausal train --stage grasp --from touch.npz --attempts 1500 --out grasp.npz --resume")
     tr.add_argument("--stage", required=True, choices=tuple(TRAIN_STAGES),
-                    help="stage to train (available now: touch)")
+                    help="stage to train (available now: "
+                         + ", ".join(k for k, v in TRAIN_STAGES.items() if v is not None) + ")")
     tr.add_argument("--seed", type=int, default=None,
                     help="root seed of a new agent (default 0); with --from, the seed of the world stream "
                          "(default: the agent's own)")
@@ -367,14 +479,19 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--touch-events", type=int, default=None, metavar="N",
                     help="touch stage: train until the agent has N touch events in total (thesis: 200)")
     tr.add_argument("--max-attempts", type=int, default=None, metavar="N",
-                    help="stop after N attempts in total (default max(20 x touch events, 1000))")
+                    help="touch stage: stop after N attempts in total (default max(20 x touch events, 1000))")
+    tr.add_argument("--attempts", type=int, default=None, metavar="N",
+                    help="grasp stage: train until N grasp attempts in total (default 1500, as the study)")
     tr.add_argument("--out", required=True, metavar="FILE.npz", help="where to save the trained agent")
     tr.add_argument("--from", dest="from_path", default=None, metavar="FILE.npz",
-                    help="continue training a saved agent")
+                    help="continue training a saved agent (grasp: the stage-1 agent to build on)")
     tr.add_argument("--checkpoint-every", type=int, default=100, metavar="K",
                     help="write a checkpoint every K attempts (default 100; 0: none)")
     tr.add_argument("--checkpoint", default=None, metavar="FILE.npz",
                     help="checkpoint file (default: <out>.ckpt.npz; removed when the run finishes)")
+    tr.add_argument("--resume", action="store_true",
+                    help="continue from the checkpoint of an interrupted run (start afresh when there is none); "
+                         "without it an existing checkpoint is an error, never silently overwritten")
     g = tr.add_argument_group("options of a new agent (as in studies/reach_to_touch.py)")
     g.add_argument("--training", choices=("online", "replay"), default=None,
                    help="learn online from each touch (default) or replay a sliding window (thesis §4.1.1)")
@@ -394,9 +511,12 @@ def build_parser() -> argparse.ArgumentParser:
                     "(objects: tube, squashable, lever; metres from the shoulder, inside the workspace),\n"
                     "or are sampled: --trials N placements of a tube in --region, from --seed (the study's\n"
                     "test set of that seed).",
-        epilog="example:\n  neurocausal evaluate agent.npz --task touch --trials 30 --json touch.json")
+        epilog="examples:\n  neurocausal evaluate agent.npz --task touch --trials 30 --json touch.json\n"
+               "  neurocausal evaluate grasp.npz --task grasp --placements tubes.json --json grasp.json")
     ev.add_argument("agent", metavar="AGENT.npz", help="a saved agent (neurocausal train --out)")
-    ev.add_argument("--task", required=True, choices=tuple(EVAL_TASKS), help="task (available now: touch)")
+    ev.add_argument("--task", required=True, choices=tuple(EVAL_TASKS),
+                    help="task (available now: " + ", ".join(k for k, v in EVAL_TASKS.items() if v is not None)
+                         + "); grasp needs a stage-2 file, success = a stable grasp")
     ev.add_argument("--placements", default=None, metavar="FILE.json", help="placements to test")
     ev.add_argument("--trials", type=int, default=None, metavar="N",
                     help="number of sampled placements (default 30, as thesis table 4.1)")

@@ -21,10 +21,11 @@ from .errors import ParameterError, check_int
 from .seeding import SeedTree
 
 __all__ = ["make_touch_agent", "touch_world", "train_touch", "evaluate_touch", "sample_placements",
-           "progress_bar", "OBJECT_KINDS"]
+           "train_grasp", "evaluate_grasp", "progress_bar", "OBJECT_KINDS"]
 
 OBJECT_KINDS = ("tube", "squashable", "lever")
 HISTORY_KEYS = ("attempt", "touched", "score", "touch_events", "outcome")
+GRASP_HISTORY_KEYS = ("attempt", "outcome", "reward", "stable_grasps")
 
 
 def progress_bar(total, desc: str, enabled: bool = True):
@@ -171,6 +172,120 @@ def train_touch(agent, *, touch_events: int, seed: int | None = None, world=None
             "resumed_at": resumed_at,
             "stopped": "touch_events" if agent.touch_events >= touch_events else "max_attempts",
             "elapsed_s": round(time.perf_counter() - t0, 3)}
+
+
+def train_grasp(learner, *, attempts: int, seed: int | None = None, world=None, target: str = "tube",
+                checkpoint=None, every: int = 100, progress: bool = False) -> dict:
+    """Stage 2, the random regime of table 4.2 (thesis §4.3.4, trial 1): grasp attempts at
+    random placements until the learner has made ``attempts`` in total, with checkpoints.
+
+    Attempt ``k`` (``k = learner.attempts``) runs on a world reset with the seed
+    ``SeedTree(seed).child("train_random").int_seed(str(k))``: the worlds of
+    `neurocausal.grasp.train_random` with that seed tree, so a fresh learner trained here
+    learns what ``train_random`` teaches it, and a resumed run sees the worlds an
+    uninterrupted one sees.
+
+    Parameters
+    ----------
+    learner : neurocausal.grasp.GraspLearner
+        Trained in place; its ``history`` (per-attempt lists ``attempt``, ``outcome``,
+        ``reward``, ``stable_grasps``) is extended.
+    attempts : int
+        The total number of grasp attempts to reach.
+    seed : int, optional
+        Root of the world seeds; default the agent's own seed.
+    world : World, optional
+        Default: a fresh world with one tube.
+    target : str
+    checkpoint : path, optional
+        A checkpoint file (`neurocausal.agentfile`, a saved learner). If it exists, it is
+        restored into ``learner`` (same configuration required) and training resumes from
+        it; it is rewritten atomically every ``every`` attempts and at the end.
+    every : int
+        Checkpoint interval, attempts.
+    progress : bool
+        A progress bar (only when stderr is a terminal).
+
+    Returns
+    -------
+    dict
+        ``attempts``, ``grasps``, ``stable_grasps``, ``physics_errors``, ``resumed_at``,
+        ``elapsed_s``.
+    """
+    from .agentfile import restore_learner, save_agent
+
+    attempts = check_int("attempts", attempts, low=1)
+    every = check_int("every", every, low=1)
+    t0 = time.perf_counter()
+    resumed_at = None
+    if checkpoint is not None and pathlib.Path(checkpoint).exists():
+        restore_learner(learner, checkpoint)
+        resumed_at = learner.attempts
+    history = getattr(learner, "history", None)
+    if not isinstance(history, dict) or set(history) != set(GRASP_HISTORY_KEYS):
+        history = {k: [] for k in GRASP_HISTORY_KEYS}
+    learner.history = history
+    agent = learner.agent
+    stages = list(getattr(agent, "stages", None) or ["touch"])
+    if "grasp" not in stages:
+        stages.append("grasp")
+    agent.stages = stages
+    if world is None:
+        world = touch_world(target if target in OBJECT_KINDS else "tube")
+    worlds = SeedTree(agent.seeds.seed if seed is None else seed).child("train_random")
+    bar = progress_bar(attempts, f"grasp attempts (seed {agent.seeds.seed})", progress)
+    bar.update(min(learner.attempts, attempts))
+    last_saved = learner.attempts if resumed_at is not None else None
+    while learner.attempts < attempts:
+        k = learner.attempts
+        world.reset(seed=int(worlds.int_seed(str(k))))
+        ep = learner.attempt_grasp(world, target)
+        for key, value in (("attempt", k), ("outcome", ep.outcome), ("reward", float(ep.reward or 0.0)),
+                           ("stable_grasps", int(learner.stable_grasps))):
+            history[key].append(value)
+        bar.update(1)
+        if checkpoint is not None and learner.attempts % every == 0:
+            save_agent(learner, checkpoint)
+            last_saved = learner.attempts
+    bar.close()
+    if checkpoint is not None and last_saved != learner.attempts:
+        save_agent(learner, checkpoint)
+    return {"attempts": learner.attempts, "grasps": learner.grasps, "stable_grasps": learner.stable_grasps,
+            "physics_errors": learner.physics_errors, "resumed_at": resumed_at,
+            "elapsed_s": round(time.perf_counter() - t0, 3)}
+
+
+def evaluate_grasp(learner, placements, *, seed_base: int = 10_000, progress: bool = False) -> list:
+    """Grasp test trials (no exploration, no learning) at the given placements (table 4.2).
+
+    Parameters
+    ----------
+    learner : neurocausal.grasp.GraspLearner
+    placements : sequence of dict
+        ``{"object", "x", "y"}`` (metres from the shoulder); the object is the one grasped.
+    seed_base : int
+        Trial ``i`` resets its world with seed ``seed_base + i`` (the study's 10 000).
+
+    Returns
+    -------
+    list of dict
+        Per placement: ``object``, ``x``, ``y``, ``success`` (a stable grasp), ``outcome``
+        (``NONE``, ``TOUCH``, ``UNSTABLE_GRASP``, ``STABLE_GRASP``), ``components`` (F5's
+        perturbation).
+    """
+    from .grasp import evaluate
+
+    worlds, out = {}, []
+    bar = progress_bar(len(placements), "grasp test trials", progress)
+    for i, p in enumerate(placements):
+        kind = p["object"]
+        if kind not in worlds:
+            worlds[kind] = touch_world(kind)
+        [r] = evaluate(learner, worlds[kind], [(float(p["x"]), float(p["y"]))], seed_base + i, target=kind)
+        out.append({"object": kind, **r})
+        bar.update(1)
+    bar.close()
+    return out
 
 
 def sample_placements(n: int, seed: int, region: str = "full", kind: str = "tube") -> list:

@@ -1,6 +1,8 @@
 """Saved agents (issue 8): the round trip reproduces the agent bit for bit (rate realisation:
 deterministic given the seeds, so exact equality is the tolerance), and every kind of bad file
-is refused with `FileFormatError` before an agent is handed out."""
+is refused with `FileFormatError` before an agent is handed out. Format 2 also saves a
+stage-2 `GraspLearner` (F5, the grasp critic, its parameters, generator and counters) that
+loads back to make the same grasp attempts; format-1 files are still read."""
 import json
 import pathlib
 import sys
@@ -8,8 +10,8 @@ import sys
 import numpy as np
 import pytest
 
-from neurocausal.agentfile import (FORMAT_VERSION, _checksum, _text_array, agent_config, load_agent,
-                                   read_agent_file, restore_agent, save_agent)
+from neurocausal.agentfile import (FORMAT_VERSION, _checksum, _text_array, agent_config, file_kind, load,
+                                   load_agent, load_learner, read_agent_file, restore_agent, save_agent)
 from neurocausal.errors import FileFormatError
 from neurocausal.seeding import SeedTree
 from neurocausal.training import make_touch_agent, touch_world, train_touch
@@ -151,8 +153,96 @@ def test_checksum_mismatch(trained, tmp_path):
 def test_other_format_version(trained, tmp_path):
     _, path = trained
     p = _rewrite(path, tmp_path / "v99.npz", lambda m, a: m.update(format_version=99))
-    with pytest.raises(FileFormatError, match="format version 99.*reads version 1"):
+    with pytest.raises(FileFormatError, match="format version 99.*reads versions 1, 2"):
         load_agent(p)
+
+
+def test_format_1_files_are_still_read(trained, tmp_path):
+    """A stage-1 file as format 1 wrote it (no ``kind``) loads to the same agent."""
+    agent, path = trained
+
+    def as_v1(m, a):
+        m["format_version"] = 1
+        m.pop("kind")
+    p = _rewrite(path, tmp_path / "v1.npz", as_v1)
+    assert read_agent_file(p)[0]["format_version"] == 1 and file_kind(p) == "agent"
+    b, ref = load_agent(p), load_agent(path)     # (`agent` itself has made test attempts since)
+    assert np.array_equal(b.brain.f2f4.weights, ref.brain.f2f4.weights) and b.attempts == ref.attempts
+    assert b.rng.bit_generator.state == ref.rng.bit_generator.state and b.history == ref.history
+    assert type(load(p)).__name__ == "Agent"
+    with pytest.raises(FileFormatError, match="stage-1 agent, not a stage-2"):
+        load_learner(p)
+
+
+# -- stage 2: a GraspLearner (format 2) ----------------------------------------------------------
+@pytest.fixture(scope="module")
+def learner_file(trained, world, tmp_path_factory):
+    """A grasp learner on the 4-touch agent after 40 random-regime attempts (rate), saved."""
+    from neurocausal.grasp import GraspLearner, GraspParams
+    from neurocausal.training import train_grasp
+
+    _, path = trained
+    learner = GraspLearner(load_agent(path), GraspParams(removal_distance=0.06, critic_rate=0.3))
+    train_grasp(learner, attempts=40, world=world)
+    assert learner.grasps > 0, "no grasp in 40 attempts: the round trip would not test the critic"
+    return learner, save_agent(learner, tmp_path_factory.mktemp("grasp") / "grasp.npz")
+
+
+def test_learner_round_trip_state(learner_file):
+    learner, path = learner_file
+    meta, arrays = read_agent_file(path)
+    assert meta["format_version"] == FORMAT_VERSION == 2 and meta["kind"] == "grasp_learner"
+    assert meta["stages"] == ["touch", "grasp"] and meta["grasp"]["skipped"] == []
+    b = load_learner(path)
+    assert b is not learner and type(load(path)) is type(learner)
+    assert b.params == learner.params and b.critic.params == learner.critic.params
+    assert b.brain.f1.params.removal_distance == learner.brain.f1.params.removal_distance == 0.06
+    assert all(np.array_equal(x.weights, y.weights) for x, y in zip(b.f5.maps, learner.f5.maps))
+    assert np.array_equal(b.critic.v, learner.critic.v) and np.any(b.critic.v != 0)
+    assert np.array_equal(b.brain.f2f4.weights, learner.brain.f2f4.weights)
+    assert b.rng.bit_generator.state == learner.rng.bit_generator.state
+    assert (b.attempts, b.grasps, b.stable_grasps, b.physics_errors) == (
+        learner.attempts, learner.grasps, learner.stable_grasps, learner.physics_errors)
+    assert b.log == learner.log and b.history == learner.history
+    # a stage-2 file still gives its agent (with F5) to load_agent
+    a = load_agent(path)
+    assert a.brain.f5 is not None and a.stages == ["touch", "grasp"]
+
+
+def test_loaded_learner_makes_the_same_grasp_attempts(learner_file, world):
+    """Same world seeds in, same grasp episodes, F5 weights and critic out, bit for bit."""
+    _, path = learner_file
+    a, b = load_learner(path), load_learner(path)
+    for k in range(30):
+        eps = []
+        for x in (a, b):
+            world.reset(seed=5000 + k)
+            eps.append(x.attempt_grasp(world, "tube"))
+        assert eps[0].outcome == eps[1].outcome and np.array_equal(eps[0].executed_goal, eps[1].executed_goal)
+        assert eps[0].perturbations == eps[1].perturbations
+    assert a.log == b.log and np.array_equal(a.critic.v, b.critic.v)
+    assert all(np.array_equal(x.weights, y.weights) for x, y in zip(a.f5.maps, b.f5.maps))
+
+
+def test_bad_learner_files(learner_file, tmp_path):
+    _, path = learner_file
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    (tmp_path / "flip.npz").write_bytes(bytes(data))
+    with pytest.raises(FileFormatError):
+        load_learner(tmp_path / "flip.npz")
+    p = _rewrite(path, tmp_path / "nograsp.npz", lambda m, a: m.pop("grasp"))
+    with pytest.raises(FileFormatError, match="grasp"):
+        load_learner(p)
+    p = _rewrite(path, tmp_path / "critic.npz", lambda m, a: a.update({"grasp.critic.v": a["grasp.critic.v"][:-1]}))
+    with pytest.raises(FileFormatError, match="grasp.critic.v"):
+        load_learner(p)
+    p = _rewrite(path, tmp_path / "params.npz", lambda m, a: m["grasp"]["params"].update(removal_distance=-1))
+    with pytest.raises(FileFormatError, match="removal_distance"):
+        load_learner(p)
+    p = _rewrite(path, tmp_path / "kind.npz", lambda m, a: m.update(kind="causative_learner"))
+    with pytest.raises(FileFormatError, match="unknown kind"):
+        load(p)
 
 
 def test_shapes_are_checked_against_the_configuration(trained, tmp_path):

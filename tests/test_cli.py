@@ -1,18 +1,16 @@
 """The command line in subprocesses (issue 8): exit codes, outputs, one-line errors on bad
-arguments and bad files, and a training run killed with SIGKILL that resumes from its
-checkpoint to the same weights as a run that was never interrupted (rate realisation:
-deterministic, so exact equality)."""
+arguments and bad files, both stages (touch, grasp) trained and evaluated, and continuing
+from a saved agent equal to one long run (rate realisation: deterministic, so exact
+equality). Killing a run and resuming it: ``tests/test_resume.py``."""
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
 
-from neurocausal.agentfile import load_agent, read_agent_file
+from neurocausal.agentfile import load_agent, load_learner, read_agent_file
 from neurocausal.training import make_touch_agent, touch_world, train_touch
 
 
@@ -49,6 +47,7 @@ def test_help_reads_well():
         assert cmd in out.stdout
     out = nc("train", "--help")
     assert out.returncode == 0 and "--touch-events" in out.stdout and "--checkpoint-every" in out.stdout
+    assert "--resume" in out.stdout and "--attempts" in out.stdout and "grasp" in out.stdout
     out = nc("evaluate", "--help")
     assert out.returncode == 0 and "--placements" in out.stdout and '"object"' in out.stdout
 
@@ -63,10 +62,73 @@ def test_bad_arguments():
 
 
 def test_stages_and_tasks_not_yet_available(tmp_path):
-    for stage in ("grasp", "causative"):
+    from neurocausal.cli import EVAL_TASKS, TRAIN_STAGES
+
+    for stage in (k for k, v in TRAIN_STAGES.items() if v is None):
         assert_clean_error(nc("train", "--stage", stage, "--out", tmp_path / "x.npz"), 3, "not available yet", stage)
-    for task in ("grasp", "squash", "bend"):
+    for task in (k for k, v in EVAL_TASKS.items() if v is None):
         assert_clean_error(nc("evaluate", tmp_path / "x.npz", "--task", task), 3, "not available yet", task)
+
+
+@pytest.fixture(scope="module")
+def grasp_file(agent_file):
+    out = agent_file.with_name("grasp.npz")
+    res = nc("train", "--stage", "grasp", "--from", agent_file, "--attempts", "60", "--out", out)
+    assert res.returncode == 0, res.stderr
+    assert "grasp:" in res.stdout and "in 60 attempts" in res.stdout
+    return out
+
+
+def test_train_grasp_from_a_touch_agent(grasp_file, agent_file):
+    """The saved learner is a format-2 file that carries the stage-1 agent and F5; continuing
+    it with --from to 90 attempts equals 90 attempts in one go."""
+    meta, _ = read_agent_file(grasp_file)
+    assert meta["format_version"] == 2 and meta["kind"] == "grasp_learner" and meta["stages"] == ["touch", "grasp"]
+    learner = load_learner(grasp_file)
+    assert learner.attempts == 60 and learner.agent.touch_events == 3
+    more = grasp_file.with_name("grasp90.npz")
+    res = nc("train", "--stage", "grasp", "--from", grasp_file, "--attempts", "90", "--out", more,
+             "--checkpoint-every", "0")
+    assert res.returncode == 0, res.stderr
+    once = grasp_file.with_name("grasp90b.npz")
+    assert nc("train", "--stage", "grasp", "--from", agent_file, "--attempts", "90", "--out", once).returncode == 0
+    a, b = load_learner(more), load_learner(once)
+    assert a.attempts == b.attempts == 90 and a.log == b.log and np.array_equal(a.critic.v, b.critic.v)
+    assert all(np.array_equal(x.weights, y.weights) for x, y in zip(a.f5.maps, b.f5.maps))
+
+
+def test_train_grasp_bad_arguments(agent_file, tmp_path):
+    assert_clean_error(nc("train", "--stage", "grasp", "--out", tmp_path / "g.npz"), 2, "--from")
+    assert_clean_error(nc("train", "--stage", "grasp", "--from", agent_file, "--touch-events", "5",
+                          "--out", tmp_path / "g.npz"), 2, "--touch-events")
+    assert_clean_error(nc("train", "--stage", "grasp", "--from", agent_file, "--attempts", "0",
+                          "--out", tmp_path / "g.npz"), 2, "--attempts")
+    assert_clean_error(nc("train", "--stage", "touch", "--touch-events", "3", "--attempts", "5",
+                          "--out", tmp_path / "g.npz"), 2, "--attempts")
+
+
+def test_evaluate_grasp(grasp_file, agent_file, tmp_path):
+    js = tmp_path / "grasp.json"
+    out = nc("evaluate", grasp_file, "--task", "grasp", "--trials", "3", "--json", js)
+    assert out.returncode == 0, out.stderr
+    assert "stable grasps" in out.stdout
+    rec = json.loads(js.read_text())
+    assert rec["task"] == "grasp" and rec["trials"] == 3 and len(rec["per_placement"]) == 3
+    assert rec["success_rate"] == sum(p["success"] for p in rec["per_placement"]) / 3
+    assert {"object", "x", "y", "success", "outcome"} <= set(rec["per_placement"][0])
+    assert sum(rec["outcomes"].values()) == 3
+    ws = json.loads(nc("workspace", "--json").stdout)
+    c = np.mean(ws["restricted"], axis=0)
+    f = tmp_path / "p.json"
+    f.write_text(json.dumps([{"object": "tube", "x": float(c[0]), "y": float(c[1])}]))
+    out = nc("evaluate", grasp_file, "--task", "grasp", "--placements", f, "--json", js)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(js.read_text())["per_placement"][0]["x"] == pytest.approx(c[0])
+    f.write_text(json.dumps([{"object": "lever", "x": float(c[0]), "y": float(c[1])}]))
+    assert_clean_error(nc("evaluate", grasp_file, "--task", "grasp", "--placements", f), 2, "object", "tube")
+    assert_clean_error(nc("evaluate", agent_file, "--task", "grasp"), 2, "stage-1 agent")
+    # a stage-2 file still holds its reach: the touch task runs on it
+    assert nc("evaluate", grasp_file, "--task", "touch", "--trials", "2").returncode == 0
 
 
 def test_evaluate_sampled_with_json(agent_file, tmp_path):
@@ -157,51 +219,6 @@ def test_continue_from_a_saved_agent_equals_one_long_run(agent_file, tmp_path):
     assert b.attempts == ref.attempts and np.array_equal(b.brain.f2f4.weights, ref.brain.f2f4.weights)
     assert_clean_error(nc("train", "--stage", "touch", "--touch-events", "5", "--from", agent_file, "--rpe", "signed",
                           "--out", tmp_path / "c.npz"), 2, "--rpe")
-
-
-def test_killed_run_resumes_to_the_same_weights(tmp_path):
-    """SIGKILL a training run after a few checkpoints, run the same command again: it resumes
-    from the last checkpoint (losing at most one interval) and ends where an uninterrupted
-    run ends, bit for bit."""
-    n, every = 10, 20
-    out, ckpt = tmp_path / "agent.npz", tmp_path / "agent.ckpt.npz"
-    cmd = [sys.executable, "-m", "neurocausal", "train", "--stage", "touch", "--seed", "0", "--backend", "rate",
-           "--touch-events", str(n), "--checkpoint-every", str(every), "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    t0, attempts_at_kill = time.monotonic(), None
-    try:
-        while time.monotonic() - t0 < 60 and proc.poll() is None:
-            if ckpt.exists():
-                try:
-                    meta, _ = read_agent_file(ckpt)
-                except Exception:       # pragma: no cover - (the write is atomic: should not happen)
-                    meta = None
-                if meta and meta["counters"]["attempts"] >= 3 * every:
-                    attempts_at_kill = meta["counters"]["attempts"]
-                    os.kill(proc.pid, signal.SIGKILL)
-                    break
-            time.sleep(0.05)
-    finally:
-        proc.wait(timeout=30)
-    assert attempts_at_kill is not None and proc.returncode == -signal.SIGKILL, "the run ended before it was killed"
-    assert not out.exists() and ckpt.exists()
-    saved = read_agent_file(ckpt)[0]["counters"]
-    assert saved["attempts"] % every == 0 and saved["touch_events"] < n
-
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    assert res.returncode == 0, res.stderr
-    assert "resuming from checkpoint" in res.stderr and "resumed at attempt" in res.stdout
-    assert not ckpt.exists()
-
-    world = touch_world()
-    ref = make_touch_agent(0, "rate", "cython", joint_limits=world.geometry.limits)
-    train_touch(ref, touch_events=n, world=world)
-    got = load_agent(out)
-    assert got.touch_events == ref.touch_events == n and got.attempts == ref.attempts
-    assert np.array_equal(got.brain.f2f4.weights, ref.brain.f2f4.weights)
-    assert np.array_equal(got.brain.vta.v, ref.brain.vta.v)
-    assert got.rng.bit_generator.state == ref.rng.bit_generator.state
-    assert got.history == ref.history
 
 
 def test_demo_runs_the_main_job_small(tmp_path):
