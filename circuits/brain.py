@@ -3,7 +3,8 @@
 
 Stage 1 (reach-to-touch, §4.2): V1 -> F2/F4 -> F1 -> spinal PID, with VTA dopamine gating
 the plasticity of V1 -> F2/F4. Later stages add F5 (perturbation and causative maps), AIP,
-dlPFC and the recognition pathway to the same description.
+dlPFC and the recognition pathway to the same description (stage 3, §5.1: `add_recognition`,
+`add_selection`).
 """
 from __future__ import annotations
 
@@ -80,6 +81,8 @@ class Brain:
         self.f1 = MotorCortex(c.motor)
         self.vta = VTA(self.v1.code.n, c.vta)
         self.f5 = None  # the F5 perturbation map of stage 2, built by add_f5()
+        self.recognition = None  # stage 3: STS -> PF -> F5m, built by add_recognition()
+        self.aip = self.dlpfc = self.mpfc = None  # stage 3: built by add_selection()
         self.realisation = {}
         self._rate = {}
         self.set_backend(c.backend)
@@ -89,7 +92,37 @@ class Brain:
         a = {"V1": self.v1, "F2/F4": self.f2f4, "F1": self.f1, "VTA": self.vta}
         if self.f5 is not None:
             a["F5"] = self.f5
+        if self.recognition is not None:
+            a["STS/PF/F5m"] = self.recognition
+        for name, area in (("AIP", self.aip), ("dlPFC", self.dlpfc), ("mPFC", self.mpfc)):
+            if area is not None:
+                a[name] = area
         return a
+
+    def add_recognition(self, object_names=("tube", "squashable", "lever"), params=None, codegen=None):
+        """Build the action-recognition pathway STS -> PF -> F5m (stage 3, thesis §5.1.2-5.1.3);
+        it runs in the brain's realisation (``set_backend`` switches it too)."""
+        from .recognition import ActionRecognition
+
+        self.recognition = ActionRecognition(object_names, params, backend=self.backend, seeds=self.seeds,
+                                             codegen=codegen or self.config.codegen)
+        return self.recognition
+
+    def add_selection(self, affordances=None, selection=None, rpe=None):
+        """Build cIPS/AIP affordances, dlPFC plan selection and the mPFC expected effect
+        (stage 3, thesis §5.1.4). ``affordances``: `AffordanceParams`; ``selection``:
+        `SelectionParams`; ``rpe``: the `RewardPredictionError` of the recognition dopamine
+        (default: the VTA's mode)."""
+        from neurocausal.reward import RewardPredictionError
+
+        from .parietal import Affordances
+        from .prefrontal import ActionSelection, ExpectedEffect
+
+        self.aip = Affordances(affordances)
+        self.dlpfc = ActionSelection(self.aip.plans, selection, rng=self.seeds.rng("dlPFC"))
+        rpe = rpe or RewardPredictionError(self.config.vta.mode, self.config.vta.gain)
+        self.mpfc = ExpectedEffect(self.aip.cips.n, self.aip.plans, rpe=rpe)
+        return self.aip, self.dlpfc, self.mpfc
 
     def add_f5(self, params: PerturbationMapParams | None = None) -> PerturbationMap:
         """Build the F5 perturbation map (stage 2, thesis §4.3) and its realisations
@@ -119,6 +152,19 @@ class Brain:
             Projection("F5", "F1", note="perturbation of the goal, removed near the object"),
             Projection("grasp", "VTA", note="lift test: stable 1, unstable 0.5"),
             Projection("VTA", "F5", kind="modulatory", note="grasp dopamine gates F5 plasticity"),
+            # stage 3 (thesis §5.1, fig 5.1), present once add_recognition() / add_selection() built them
+            Projection("events", "STS", note="the world's event detectors (the oracle, §5.1.3)"),
+            Projection("STS", "PF", note="event kind, bound to the object by its location"),
+            Projection("attention", "PF", kind="modulatory", note="attention gate: gain 1 on the attended object"),
+            Projection("PF", "F5m", note="mirror pools: the recognised action"),
+            Projection("PF", "VTA", note="recognition reward of the attended object"),
+            Projection("cIPS", "AIP", plastic=True, note="shape features -> affordances, three-factor"),
+            Projection("AIP", "dlPFC", note="affordance bias of the plan competition"),
+            Projection("dlPFC", "dlPFC", note="winner-take-all, the winner holds itself"),
+            Projection("dlPFC", "F5", note="the selected plan"),
+            Projection("dlPFC", "mPFC", note="the plan's expected effect"),
+            Projection("mPFC", "VTA", plastic=True, note="expectation of the recognition reward"),
+            Projection("VTA", "AIP", kind="modulatory", note="dopamine gates affordance learning"),
         ]
 
     def set_backend(self, backend: str, codegen: str | None = None) -> None:
@@ -129,6 +175,8 @@ class Brain:
 
         self.backend = backend
         codegen = codegen or self.config.codegen
+        if self.recognition is not None:
+            self.recognition.backend = backend
         maps = {"F2/F4": self.f2f4.map}
         if self.f5 is not None:
             maps.update({"F5.0": self.f5.maps[0], "F5.1": self.f5.maps[1]})

@@ -120,3 +120,21 @@ def test_shape_vector_and_parameters():
     ]:
         with pytest.raises(ParameterError, match=name):
             bad()
+
+
+def test_brain_builds_the_stage3_areas_and_wiring():
+    from neurocausal.circuits.brain import Brain, BrainConfig
+
+    b = Brain([[-1.0, 2.5], [0.0, 2.6]], BrainConfig(backend="rate"))
+    assert b.recognition is None and "AIP" not in b.areas
+    rec = b.add_recognition()
+    aip, dlpfc, mpfc = b.add_selection()
+    assert {"STS/PF/F5m", "AIP", "dlPFC", "mPFC"} <= set(b.areas) and rec.backend == "rate"
+    assert mpfc.rpe.mode == b.config.vta.mode and dlpfc.plans == aip.plans == PLANS
+    edges = {(e.source, e.target): e for e in Brain.projections()}
+    for src, dst in [("STS", "PF"), ("PF", "F5m"), ("attention", "PF"), ("AIP", "dlPFC"), ("dlPFC", "F5"),
+                     ("mPFC", "VTA"), ("PF", "VTA"), ("cIPS", "AIP")]:
+        assert (src, dst) in edges, (src, dst)
+    assert edges[("cIPS", "AIP")].plastic and edges[("attention", "PF")].kind == "modulatory"
+    b.set_backend("spiking", codegen="numpy")
+    assert rec.backend == "spiking"
