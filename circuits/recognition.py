@@ -83,6 +83,8 @@ class RecognitionParams:
     merge_window : float, s
         Events of one kind on one object closer than this are one report (the world emits a
         touch per hand part).
+    touch_floor : float in [0, 1]
+        STS amplitude of a hand touch of score 0 (see `amplitude`).
     dt : float, s
         Integration step of both realisations.
     bin : float, s
@@ -108,6 +110,7 @@ class RecognitionParams:
     unattended_gain: float = 0.0
     threshold: float = 0.3
     merge_window: float = 0.5
+    touch_floor: float = 0.5
     dt: float = 0.001
     bin: float = 0.01
     smooth: float = 0.03
@@ -125,6 +128,7 @@ class RecognitionParams:
             raise ParameterError("RecognitionParams.tau_decay", self.tau_decay, f"> tau_rise ({self.tau_rise})")
         check_range("RecognitionParams.sts_baseline", self.sts_baseline, 0.0, self.sts_max_rate)
         check_range("RecognitionParams.unattended_gain", self.unattended_gain, 0.0, 1.0)
+        check_range("RecognitionParams.touch_floor", self.touch_floor, 0.0, 1.0)
         check_range("RecognitionParams.p_connect", self.p_connect, 1e-3, 1.0)
         check_range("RecognitionParams.threshold", self.threshold, 1e-6, 1.0 - 1e-6)
         if self.dt > 0.002:
@@ -168,12 +172,19 @@ def _event_dict(e) -> dict:
     return d
 
 
-def amplitude(event: dict) -> float:
-    """How strongly an event drives its STS pool, in [0, 1]: the touch score for touch and
-    grasp (an arm link's touch has score 0 and is not seen as a touch by the hand), 1 for
-    squash and bend (their value is a gap or a direction, not a strength)."""
-    if event["kind"] in ("touch", "grasp"):
-        return float(np.clip(event["value"], 0.0, 1.0))
+def amplitude(event: dict, touch_floor: float = 0.5) -> float:
+    """How strongly an event drives its STS pool, in [0, 1].
+
+    A touch by the hand: ``touch_floor + (1 - touch_floor) * touch score`` (any visible hand
+    contact is a touch, a fuller one is a stronger one); a touch by an arm link (part "arm")
+    is not a touch by the hand: 0. Grasp (both fingers on the object), squash and bend: 1
+    (their value is a touch score at the closing, a gap or a direction, not a strength: a
+    grasp's touch score is often 0 when only the finger tips hold it).
+    """
+    if event["kind"] == "touch":
+        if event.get("part") == "arm":
+            return 0.0
+        return float(touch_floor + (1.0 - touch_floor) * np.clip(event["value"], 0.0, 1.0))
     return 1.0
 
 
@@ -368,7 +379,7 @@ class ActionRecognition:
                 continue
             used.append(e)
             k, o = RECOGNISED_KINDS.index(e["kind"]), self.object_names.index(e["object"])
-            drive[:, k, o] += amplitude(e) * p.kernel(t - e["time"] - p.latency)
+            drive[:, k, o] += amplitude(e, p.touch_floor) * p.kernel(t - e["time"] - p.latency)
         sts = p.sts_baseline + (p.sts_max_rate - p.sts_baseline) * np.minimum(drive, 1.0)
         return sts, used
 
@@ -472,11 +483,13 @@ class ActionRecognition:
                 onset = (i0 + above[0] + 0.5) * p.dt
                 end = (i0 + above[-1] + 0.5) * p.dt
                 ya = np.nonzero(y[i0:i1] >= p.threshold * f5_ref)[0]
+                # the event that made PF cross (a merged chain of touches can start weakly)
+                cause = [e for e in grp if e["time"] + p.latency <= onset] or grp[:1]
                 reports.append({
                     "kind": kind, "object": obj, "onset": float(onset), "end": float(end),
                     "attended": obj == attended,
                     "strength": float(np.clip(seg.max() / self.reference, 0.0, 1.0)),
-                    "event_time": float(grp[0]["time"]), "value": float(grp[0]["value"]),
+                    "event_time": float(cause[-1]["time"]), "value": float(cause[-1]["value"]),
                     "f5m_onset": float((i0 + ya[0] + 0.5) * p.dt) if ya.size else None,
                 })
         return sorted(reports, key=lambda r: r["onset"])

@@ -136,7 +136,7 @@ def test_spiking_gate_silences_pf_and_is_reproducible(spiking_pair):
     ({"n_sts": 0}, "n_sts"), ({"latency": -0.1}, "latency"), ({"tau_decay": 0.01}, "tau_decay"),
     ({"unattended_gain": 1.5}, "unattended_gain"), ({"threshold": 0.0}, "threshold"),
     ({"dt": 0.01}, "dt"), ({"sts_baseline": 500.0}, "sts_baseline"), ({"j_sts_pf": 0.001}, "j_sts_pf"),
-    ({"p_connect": 0.0}, "p_connect"),
+    ({"p_connect": 0.0}, "p_connect"), ({"touch_floor": 1.5}, "touch_floor"),
 ])
 def test_bad_parameters_raise(kw, name):
     with pytest.raises(ParameterError, match=name):
@@ -157,3 +157,22 @@ def test_bad_arguments_raise():
     ]:
         with pytest.raises(ParameterError, match=name):
             call()
+
+
+def test_events_of_a_scripted_squash_in_the_world_are_recognised_on_the_attended_object():
+    from neurocausal.worlds import World
+    from neurocausal.worlds.plans import run_plan
+
+    w = World(objects=("squashable", "tube"))
+    w.reset(seed=1, options={"region": "restricted"})
+    run_plan(w, "squash", "squashable")
+    assert any(e.kind == "squash" for e in w.events)
+    rec = ActionRecognition(("squashable", "tube"), backend="rate")
+    r = rec.observe(w.events, attended="squashable", t_end=w.time + 0.3)
+    (rep,) = r.recognised(kind="squash")
+    squash_t = min(e.time for e in w.events if e.kind == "squash")
+    assert rep["object"] == "squashable" and rep["event_time"] == pytest.approx(squash_t)
+    assert rep["onset"] > squash_t and AttentionGate().reward(r, effect="squash") > 0.9
+    # attending to the tube instead: the squash rewards nothing
+    other = rec.observe(w.events, attended="tube", t_end=w.time + 0.3)
+    assert AttentionGate().reward(other, effect="squash") == 0.0 and other.recognised(object="squashable") == []
