@@ -528,7 +528,9 @@ _NETS: dict = {}
 
 
 def _pathway(n_sts: int, nk: int, no: int, p: RecognitionParams, codegen: str) -> "_SpikingPathway":
-    key = (n_sts, nk, no, p.n_sts, p.n_pf, p.n_f5m, p.p_connect, p.dt, codegen)
+    # Everything the kept code objects depend on is in the key (namespace constants included).
+    key = (n_sts, nk, no, p.n_sts, p.n_pf, p.n_f5m, p.p_connect, p.dt, p.tau_m, p.refractory, p.j_sts_pf,
+           p.j_pf_f5m, codegen)
     net = _NETS.get(key)
     if net is None:
         net = _NETS[key] = _SpikingPathway(nk, no, p, codegen, uid="recog" if not _NETS else f"recog{len(_NETS)}")

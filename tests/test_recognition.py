@@ -176,3 +176,19 @@ def test_events_of_a_scripted_squash_in_the_world_are_recognised_on_the_attended
     # attending to the tube instead: the squash rewards nothing
     other = rec.observe(w.events, attended="tube", t_end=w.time + 0.3)
     assert AttentionGate().reward(other, effect="squash") == 0.0 and other.recognised(object="squashable") == []
+
+
+def test_spiking_networks_are_shared_per_structure_and_constants():
+    import neurocausal.circuits.recognition as R
+
+    evs = [SQUASH]
+    a = ActionRecognition(OBJECTS, backend="spiking", seeds=SeedTree(5), codegen="numpy")
+    ra = a.observe(evs, attended="squashable", t_end=1.0)
+    # a stronger STS -> PF synapse (same structure) must not reuse the first network's constants
+    b = ActionRecognition(OBJECTS, params=RecognitionParams(j_sts_pf=0.25), backend="spiking", seeds=SeedTree(5),
+                          codegen="numpy")
+    rb = b.observe(evs, attended="squashable", t_end=1.0)
+    np.testing.assert_array_equal(ra.spikes["STS"][0], rb.spikes["STS"][0])          # same input spikes
+    assert rb.spikes["PF"][0].size > 1.3 * ra.spikes["PF"][0].size                   # stronger drive
+    keys = [k for k in R._NETS if k[-1] == "numpy"]
+    assert len(keys) >= 2
