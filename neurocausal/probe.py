@@ -12,7 +12,16 @@
   expectation, steps at the touch);
 - the episode's phases, and the LF nodes of `neurocausal.syntax.logical_form` when the
   attempt succeeded, all in episode time: the planning window lies before movement onset
-  ``t = 0`` (``-window .. 0``), the movement after it.
+  ``t = 0`` (``-window .. 0``), the movement after it;
+- with a ``recognition`` pathway (`neurocausal.circuits.recognition.ActionRecognition`), the
+  recognition areas ``"STS"``, ``"PF"`` and ``"F5m"`` observing the episode's events with
+  attention on the target: their spikes (spiking pathway), population rates, per-pool rates
+  (signals ``"PF.squash@squashable"``, ``"F5m.squash"``, ...), their reports and phases
+  (``"recognise"``, ``"attention_gate"``), aligned with the rest (thesis §5.1.2, §7.4).
+
+`probe_episode` does the same for an episode that has already run (a replay: a scripted
+execution, an observed event): the recognition pathway observes its events, and the F2/F4
+planning run can be passed in if it was recorded.
 
 Export with `Probe.save_npz` / `Probe.load_npz`; draw with `plot_raster`, `plot_rates`,
 `plot_snapshot` (fig 4.9 style) and `plot_wiring` (the wiring of `Brain.projections()`).
@@ -31,11 +40,12 @@ from .errors import ParameterError, check_positive
 from .io import atomic_savefig, atomic_write_bytes, json_default
 from .versions import versions
 
-__all__ = ["Probe", "probe_attempt", "SPIKING_AREAS", "RATE_AREAS", "plot_raster", "plot_rates",
-           "plot_snapshot", "plot_wiring"]
+__all__ = ["Probe", "probe_attempt", "probe_episode", "SPIKING_AREAS", "RATE_AREAS", "RECOGNITION_AREAS",
+           "plot_raster", "plot_rates", "plot_recognition", "plot_snapshot", "plot_wiring"]
 
 SPIKING_AREAS = ("V1", "F2/F4", "F2/F4-inh")   # area -> SpikingMap group: inp, out, inh
 RATE_AREAS = {"F1": ("setpoint_shoulder", "setpoint_elbow"), "VTA": ("dopamine", "expectation")}
+RECOGNITION_AREAS = ("STS", "PF", "F5m")      # the action-recognition pathway (circuits/recognition.py)
 _GROUP = {"V1": "inp", "F2/F4": "out", "F2/F4-inh": "inh"}
 FORMAT = "neurocausal.probe/1"
 
@@ -47,21 +57,26 @@ class Probe:
     Attributes
     ----------
     spikes : dict
-        Area -> ``(i, t)``: neuron indices (int64) and spike times (s, episode time).
+        Area -> ``(i, t)``: neuron indices (int64) and spike times (s, episode time). The
+        recognition areas appear here only when their pathway ran spiking.
     n_neurons : dict
-        Area -> population size.
+        Area -> population size (every area with rates).
     bins : (n_bins + 1,) array
         Bin edges, s, episode time (from the start of the planning window to the end of
         the movement).
     rates : dict
-        Spiking area -> (n_bins,) population rate, Hz per neuron.
+        Area -> (n_bins,) population rate, Hz per neuron: the spiking areas, and the
+        recognition areas (binned spikes, or the rate pathway's mean-field rates).
     signals : dict
         ``"F1.setpoint_shoulder"``, ``"VTA.dopamine"``, ...: (n_bins,) rate-level signals
-        sampled at the bin centres (NaN where the area holds no value yet).
+        sampled at the bin centres (NaN where the area holds no value yet); with a
+        recognition pathway also its pool rates, ``"STS.grasp@tube"``, ``"PF.squash@squashable"``,
+        ``"F5m.squash"`` (Hz per neuron of the pool).
     phases : list of dict
         The episode's phases: ``name, area, t_start, t_end, detail``.
     lf_nodes : list of dict
-        LF phrases of a successful attempt: ``category, head, role, circuits, window``.
+        LF phrases of the episode (a success; with recognition, any episode the LF reads):
+        ``category, head, role, circuits, window``.
     counts : (n_post,) int array
         F2/F4 spike counts of the planning window (what the WTA-local readout decodes).
     grid_shape, grid_low, grid_high : the F2/F4 joint-space grid (shoulder, elbow), rad
@@ -69,7 +84,8 @@ class Probe:
     executed_goal : (2,) the setpoint F1 sent (goal + exploration), rad
     meta : dict
         ``versions, seed, backend, codegen, dt_s, window_s, bin_s, target, outcome,
-        success, sentence`` ...
+        success, sentence`` ...; with recognition ``recognition`` (its realisation, reports,
+        the attended object and the pool labels).
     episode : Episode or None
         The probed episode (not saved in the npz; its phases are).
     """
@@ -93,8 +109,14 @@ class Probe:
     # -- access ------------------------------------------------------------------------------
     @property
     def areas(self) -> tuple:
-        """Every probed area: the spiking ones, then the rate-level ones."""
-        return tuple(self.spikes) + tuple(a for a in RATE_AREAS if any(k.startswith(a + ".") for k in self.signals))
+        """Every probed area: the spiking ones, the recognition areas of a rate pathway, then
+        the rate-level ones."""
+        return (tuple(self.spikes) + tuple(a for a in self.rates if a not in self.spikes)
+                + tuple(a for a in RATE_AREAS if any(k.startswith(a + ".") for k in self.signals)))
+
+    @property
+    def recognition_areas(self) -> tuple:
+        return tuple(a for a in RECOGNITION_AREAS if a in self.rates)
 
     @property
     def centres(self) -> np.ndarray:
@@ -121,8 +143,14 @@ class Probe:
             d = p["t_end"] - p["t_start"]
             if d <= 0:
                 continue
-            out[p["name"]] = {a: len(self.spikes_in(a, p["t_start"], p["t_end"])[0]) / (self.n_neurons[a] * d)
-                              for a in self.spikes}
+            row = {a: len(self.spikes_in(a, p["t_start"], p["t_end"])[0]) / (self.n_neurons[a] * d)
+                   for a in self.spikes}
+            c = self.centres
+            sel = (c >= p["t_start"]) & (c <= p["t_end"])
+            for a in self.rates:
+                if a not in row and sel.any():
+                    row[a] = float(self.rates[a][sel].mean())
+            out[p["name"]] = row
         return out
 
     # -- files -------------------------------------------------------------------------------
@@ -170,7 +198,7 @@ class Probe:
         for name, arr in list(p.rates.items()) + list(p.signals.items()):
             if arr.shape != (nb,):
                 raise ParameterError(f"Probe.load_npz[{name}]", arr.shape, f"shape ({nb},)")
-        if p.counts.shape != (int(np.prod(p.grid_shape)),):
+        if p.counts.shape != (int(np.prod(p.grid_shape)) if p.grid_shape else 0,):
             raise ParameterError("Probe.load_npz.counts", p.counts.shape, "one count per grid neuron")
         return p
 
@@ -186,7 +214,7 @@ def _json_default(o):
 
 def probe_attempt(agent, world, target: str, *, learn: bool = False, explore: bool = False,
                   switch_backend: bool = True, codegen: str | None = None, bin_s: float = 0.01,
-                  **attempt_kw) -> Probe:
+                  recognition=None, tail: float = 0.3, **attempt_kw) -> Probe:
     """Run one reach-to-touch attempt through the spiking realisation and record it.
 
     Parameters
@@ -204,6 +232,11 @@ def probe_attempt(agent, world, target: str, *, learn: bool = False, explore: bo
         target is switched for the probe and back.
     bin_s : float, s
         Width of the rate bins.
+    recognition : ActionRecognition, optional
+        The STS -> PF -> F5m pathway: it observes the attempt's events (attention on
+        ``target``) from ``t = 0`` to ``tail`` s after the movement, and its areas, pools,
+        reports and phases are added to the probe (see `probe_episode`). Its realisation is
+        the pathway's own (build it with ``backend="spiking"`` for spike trains).
 
     Notes
     -----
@@ -227,7 +260,10 @@ def probe_attempt(agent, world, target: str, *, learn: bool = False, explore: bo
         spk = brain.realisation["F2/F4"]
         with spk.recording() as recs:
             ep = agent.attempt_touch(world, target, learn=learn, explore=explore, **attempt_kw)
-        return _build_probe(agent, ep, spk, recs, bin_s)
+        r = None
+        if recognition is not None and ep.outcome != "PHYSICS_ERROR":
+            r = observe_episode(recognition, ep, tail=tail)
+        return _build_probe(agent, ep, spk, recs, bin_s, recognition=r)
     finally:
         if switched:
             if orig_backend == "spiking":
@@ -236,7 +272,69 @@ def probe_attempt(agent, world, target: str, *, learn: bool = False, explore: bo
                 brain.set_backend(orig_backend)
 
 
-def _build_probe(agent, ep, spk, recs, bin_s: float) -> Probe:
+def observe_episode(recognition, episode, *, attended: str | None = None, tail: float = 0.3, gate: bool = True):
+    """Run the recognition pathway on an episode's events (attention on its object, from
+    ``t = 0`` to ``tail`` s after its last phase) and add the pathway's phases to it.
+    Returns the `Recognition`."""
+    check_positive("observe_episode.tail", tail)
+    t_end = max([p.t_end for p in episode.timeline] + [float(e["time"]) for e in episode.events] + [0.0]) + tail
+    r = recognition.observe(episode.events, attended=attended or episode.object_name, t_end=t_end, gate=gate)
+    for name, area, t0, t1, detail in r.phases():
+        episode.add_phase(name, area, t0, t1, **(detail or {}))
+    return r
+
+
+def _lf_nodes(ep, any_outcome: bool) -> tuple:
+    if not (ep.success or any_outcome):
+        return [], None
+    from .syntax import logical_form
+
+    try:
+        lf = logical_form(ep)
+    except ParameterError:
+        return [], None
+    return ([{"category": x.category, "head": x.head.feature, "role": x.role, "circuits": list(x.circuits),
+              "window": None if x.window is None else [float(x.window[0]), float(x.window[1])]}
+             for x in lf.root.walk()], lf.sentence)
+
+
+def _recognition_into(r, bins, spikes, n_neurons, rates, signals) -> dict:
+    """Add the recognition areas of one observation on the probe's bins; returns its meta."""
+    centres = 0.5 * (bins[1:] + bins[:-1])
+    width = np.diff(bins)
+    rt = np.asarray(r.t, dtype=float)
+    half = 0.5 * (rt[1] - rt[0]) if len(rt) > 1 else 0.005
+    idx = np.clip(np.round((centres - rt[0]) / (2 * half)).astype(int), 0, max(len(rt) - 1, 0))
+    inside = (centres >= rt[0] - half) & (centres < rt[-1] + half) if len(rt) else np.zeros(len(centres), bool)
+    for area in RECOGNITION_AREAS:
+        if area not in r.rates:
+            continue
+        x = np.asarray(r.rates[area], dtype=float)            # (T, n) Hz per neuron
+        n = x.shape[1]
+        n_neurons[area] = int(n)
+        if area in (r.spikes or {}):
+            i, t = r.spikes[area]
+            i, t = np.asarray(i, np.int64), np.asarray(t, float)
+            spikes[area] = (i, t)
+            rates[area] = np.histogram(t, bins=bins)[0] / (n * width)
+        else:
+            pop = np.zeros(len(centres))
+            pop[inside] = x.mean(axis=1)[idx[inside]]
+            rates[area] = pop
+        labels = r.labels[area]
+        pools = list(dict.fromkeys(labels))
+        for pool in pools:
+            cols = np.array([j for j, lab in enumerate(labels) if lab == pool])
+            sig = np.zeros(len(centres))
+            sig[inside] = x[:, cols].mean(axis=1)[idx[inside]]
+            kind, obj = pool
+            signals[f"{area}.{kind}" + (f"@{obj}" if obj is not None else "")] = sig
+    return {"backend": r.backend, "attended": r.attended, "gate": bool(r.gate), "t_end": float(r.t_end),
+            "reports": [{k: v for k, v in rep.items()} for rep in r.reports],
+            "labels": {a: [list(lab) for lab in r.labels[a]] for a in RECOGNITION_AREAS if a in r.labels}}
+
+
+def _build_probe(agent, ep, spk, recs, bin_s: float, recognition=None) -> Probe:
     brain = agent.brain
     window = float(spk.window)
     plan = ep.phases(name="plan_reach")
@@ -245,6 +343,8 @@ def _build_probe(agent, ep, spk, recs, bin_s: float) -> Probe:
     t_end = max([p.t_end for p in ep.timeline] + [0.0])
     if move:
         t_end = max(t_end, move[0].t_end)
+    if recognition is not None:
+        t_end = max(t_end, float(recognition.t_end))
     n_bins = max(1, int(np.ceil((t_end - t_plan) / bin_s - 1e-9)))
     bins = t_plan + bin_s * np.arange(n_bins + 1)
     centres = 0.5 * (bins[1:] + bins[:-1])
@@ -273,15 +373,10 @@ def _build_probe(agent, ep, spk, recs, bin_s: float) -> Probe:
     signals["VTA.dopamine"], signals["VTA.expectation"] = da, ex
     phases = [{"name": p.name, "area": p.area, "t_start": p.t_start, "t_end": p.t_end,
                "detail": json.loads(json.dumps(p.detail, default=_json_default))} for p in ep.timeline]
-    lf_nodes, sentence = [], None
-    if ep.success:
-        from .syntax import logical_form
-
-        lf = logical_form(ep)
-        sentence = lf.sentence
-        lf_nodes = [{"category": x.category, "head": x.head.feature, "role": x.role, "circuits": list(x.circuits),
-                     "window": None if x.window is None else [float(x.window[0]), float(x.window[1])]}
-                    for x in lf.root.walk()]
+    lf_nodes, sentence = _lf_nodes(ep, any_outcome=recognition is not None)
+    rec_meta = None
+    if recognition is not None:
+        rec_meta = _recognition_into(recognition, bins, spikes, n_neurons, rates, signals)
     code = brain.f2f4.code
     counts = np.zeros(code.n, np.int64) if rec is None else np.bincount(rec["out"]["i"], minlength=code.n)
     meta = {"versions": versions(), "seed": int(agent.seeds.seed),
@@ -291,6 +386,8 @@ def _build_probe(agent, ep, spk, recs, bin_s: float) -> Probe:
             "success": bool(ep.success), "sentence": sentence, "silent": rec is None,
             "radius": int(brain.f2f4.params.radius), "n_runs_recorded": len(recs),
             "input_rates_hz_max": float(rec["rates_hz"].max()) if rec is not None else 0.0}
+    if rec_meta is not None:
+        meta["recognition"] = rec_meta
     goal = np.asarray(ep.goal if ep.goal is not None else [np.nan, np.nan], dtype=float)
     exe = np.asarray(ep.executed_goal if ep.executed_goal is not None else [np.nan, np.nan], dtype=float)
     return Probe(spikes=spikes, n_neurons=n_neurons, bins=bins, rates=rates, signals=signals, phases=phases,
@@ -298,12 +395,103 @@ def _build_probe(agent, ep, spk, recs, bin_s: float) -> Probe:
                  grid_high=np.asarray(code.high, float), goal=goal, executed_goal=exe, meta=meta, episode=ep)
 
 
+def probe_episode(episode, recognition=None, *, result=None, agent=None, f2f4_record=None, setpoint=None,
+                  bin_s: float = 0.01, tail: float = 0.3) -> Probe:
+    """Probe an episode that has already run (a replay): a scripted execution, an observed
+    event, a saved attempt.
+
+    Parameters
+    ----------
+    episode : Episode
+        Its phases and events (episode time; movement onset at ``t = 0``).
+    recognition : ActionRecognition, optional
+        Observes the episode's events with attention on ``episode.object_name`` (see
+        `observe_episode`); its phases are added to the episode. Give either this or
+        ``result``.
+    result : Recognition, optional
+        An observation already made (its phases are assumed to be in the episode).
+    agent : Agent, optional
+        With ``f2f4_record`` (a `SpikingMap` record of the F2/F4 planning window, as
+        ``SpikingMap.last_record``): the V1, F2/F4 and F2/F4-inh spikes of that window and
+        the F2/F4 counts on the agent's joint grid.
+    setpoint : dict, optional
+        ``{"t": (T,), "setpoint": (T, 2)}``: F1's setpoint per control step (rad) -> the
+        ``F1.setpoint_*`` signals (else they come from the ``move`` phase, if any).
+    bin_s : float, s
+    tail : float, s
+        How long after the last phase the pathway keeps observing.
+
+    Returns
+    -------
+    Probe
+        Areas: the recognition areas (and V1, F2/F4, F2/F4-inh with a recorded window),
+        F1 and VTA signals, phases and LF nodes (any episode the LF reads: failures and
+        observed events too).
+    """
+    check_positive("probe_episode.bin_s", bin_s)
+    if (recognition is None) == (result is None):
+        raise ParameterError("probe_episode.recognition", "both or neither", "a pathway or a result, not both")
+    r = result if result is not None else observe_episode(recognition, episode, tail=tail)
+    ts = [p.t_start for p in episode.timeline] + [0.0]
+    t0 = min(ts)
+    t_end = max([p.t_end for p in episode.timeline] + [float(r.t_end), 0.0])
+    n_bins = max(1, int(np.ceil((t_end - t0) / bin_s - 1e-9)))
+    bins = t0 + bin_s * np.arange(n_bins + 1)
+    centres = 0.5 * (bins[1:] + bins[:-1])
+    spikes, n_neurons, rates, signals = {}, {}, {}, {}
+    counts = np.zeros(0, np.int64)
+    grid_shape, lo, hi = (), np.zeros(0), np.zeros(0)
+    if agent is not None and f2f4_record is not None:
+        code = agent.brain.f2f4.code
+        for area in SPIKING_AREAS:
+            g = f2f4_record[_GROUP[area]]
+            i, t = np.asarray(g["i"], np.int64), np.asarray(g["t"], float) - f2f4_record["duration"]
+            spikes[area], n_neurons[area] = (i, t), int(g["n"])
+            rates[area] = np.histogram(t, bins=bins)[0] / (int(g["n"]) * bin_s)
+        counts = np.bincount(np.asarray(f2f4_record["out"]["i"], np.int64), minlength=code.n)
+        grid_shape, lo, hi = tuple(code.shape), np.asarray(code.low, float), np.asarray(code.high, float)
+    sp = np.full((n_bins, 2), np.nan)
+    if setpoint is not None and len(setpoint["t"]):
+        st, sq = np.asarray(setpoint["t"], float), np.asarray(setpoint["setpoint"], float)
+        k = np.searchsorted(st, centres)
+        on = (centres >= 0.0) & (k < len(st))
+        sp[on] = sq[k[on]]
+    else:
+        move = episode.phases(name="move")
+        if move and "setpoint" in move[0].detail:
+            sp[centres >= move[0].t_start] = np.asarray(move[0].detail["setpoint"], dtype=float)
+    signals["F1.setpoint_shoulder"], signals["F1.setpoint_elbow"] = sp[:, 0], sp[:, 1]
+    da, ex = np.zeros(n_bins), np.zeros(n_bins)
+    for p in episode.phases(area="VTA", name="dopamine"):
+        on = centres >= p.t_start
+        da[on] = p.detail.get("dopamine", 0.0)
+        ex[on] = p.detail.get("expectation", 0.0)
+    signals["VTA.dopamine"], signals["VTA.expectation"] = da, ex
+    rec_meta = _recognition_into(r, bins, spikes, n_neurons, rates, signals)
+    phases = [{"name": p.name, "area": p.area, "t_start": p.t_start, "t_end": p.t_end,
+               "detail": json.loads(json.dumps(p.detail, default=_json_default))} for p in episode.timeline]
+    lf_nodes, sentence = _lf_nodes(episode, any_outcome=True)
+    goal = np.asarray(episode.goal if episode.goal is not None else [np.nan, np.nan], dtype=float)
+    exe = np.asarray(episode.executed_goal if episode.executed_goal is not None else [np.nan, np.nan], dtype=float)
+    meta = {"versions": versions(), "backend": r.backend, "agent_backend": episode.backend, "bin_s": float(bin_s),
+            "target": episode.object_name, "attempt": int(episode.attempt), "outcome": episode.outcome,
+            "success": bool(episode.success), "sentence": sentence, "plan": episode.plan, "stage": episode.stage,
+            "silent": f2f4_record is None, "recognition": rec_meta, "replay": True}
+    if agent is not None:
+        meta["seed"] = int(agent.seeds.seed)
+        meta["radius"] = int(agent.brain.f2f4.params.radius)
+    return Probe(spikes=spikes, n_neurons=n_neurons, bins=bins, rates=rates, signals=signals, phases=phases,
+                 lf_nodes=lf_nodes, counts=counts, grid_shape=grid_shape, grid_low=lo, grid_high=hi, goal=goal,
+                 executed_goal=exe, meta=meta, episode=episode)
+
+
 # ---------------------------------------------------------------------------------------------
 # plots (read probe data only)
 # ---------------------------------------------------------------------------------------------
 
 _PHASE_COLOURS = {"plan_reach": "tab:blue", "move": "tab:green", "touch": "tab:red", "dopamine": "tab:purple",
-                  "perceive": "tab:gray", "learn": "tab:olive"}
+                  "perceive": "tab:gray", "learn": "tab:olive", "recognise": "tab:orange",
+                  "attention_gate": "tab:brown", "grasp": "tab:pink", "lift": "tab:cyan"}
 
 
 def _figure(**kw):
@@ -334,11 +522,16 @@ def _phase_markers(ax, probe: Probe, labels: bool = False):
 def plot_raster(probe: Probe, path=None, areas=None, t_range=None):
     """Spike raster per spiking area, with the episode's phases (shaded intervals, dashed
     instants) and movement onset (``t = 0``). ``t_range`` defaults to the planning window
-    (the only time the spiking maps run in stage 1)."""
+    (the only time the spiking maps run in stage 1), or to the whole episode when a
+    recognition area is drawn."""
     areas = list(areas or probe.spikes)
+    if not areas:
+        raise ParameterError("plot_raster.areas", areas, "a probe with spike trains (a spiking realisation)")
     fig = _figure(figsize=(7, 1.6 + 1.5 * len(areas)))
     axs = fig.subplots(len(areas), 1, sharex=True, squeeze=False)[:, 0]
     lo = probe.bins[0]
+    if t_range is None and any(a in RECOGNITION_AREAS for a in areas):
+        t_range = (lo, probe.bins[-1])
     t_range = t_range or (lo - 0.01, 0.02)
     for k, (ax, a) in enumerate(zip(axs, areas)):
         i, t = probe.spikes[a]
@@ -383,9 +576,54 @@ def plot_rates(probe: Probe, path=None):
     return _finish(fig, path)
 
 
+def plot_recognition(probe: Probe, path=None, min_rate: float = 0.5):
+    """The recognition pathway over the episode (thesis §5.1.2, §7.4): per area (STS, PF,
+    F5m) the rates of the pools that were active (peak over ``min_rate`` Hz), its reports
+    (onset markers, attended in colour), the episode's phases and the LF nodes' windows."""
+    areas = probe.recognition_areas
+    if not areas:
+        raise ParameterError("plot_recognition.probe", "no recognition areas", "a probe made with a recognition pathway")
+    fig = _figure(figsize=(8, 2.0 * len(areas) + 2.2))
+    axs = fig.subplots(len(areas) + 1, 1, sharex=True, squeeze=False,
+                       gridspec_kw={"height_ratios": [3] * len(areas) + [2]})[:, 0]
+    x = probe.centres
+    reports = (probe.meta.get("recognition") or {}).get("reports", [])
+    for k, (ax, a) in enumerate(zip(axs, areas)):
+        shown = 0
+        for name, sig in probe.signals.items():
+            if name.startswith(a + ".") and np.nanmax(sig) > min_rate:
+                ax.plot(x, sig, lw=1, label=name.split(".", 1)[1])
+                shown += 1
+        if not shown:
+            ax.text(0.5, 0.5, "silent", transform=ax.transAxes, ha="center", color="0.5")
+        for rep in reports:
+            t = rep["onset"] if a != "F5m" else rep.get("f5m_onset")
+            if t is not None and a != "STS":
+                ax.axvline(t, color="tab:red" if rep["attended"] else "0.6", lw=0.8, ls=":")
+        ax.set_ylabel(f"{a}\n(Hz/neuron)")
+        if shown:
+            ax.legend(fontsize=6, loc="upper left")
+        _phase_markers(ax, probe, labels=(k == 0))
+    ax_lf = axs[-1]
+    nodes = [n for n in probe.lf_nodes if n["window"] is not None]
+    for k, n in enumerate(nodes):
+        w0, w1 = n["window"]
+        ax_lf.plot([w0, max(w1, w0 + 1e-3)], [k, k], lw=4)
+        ax_lf.text(w0, k + 0.2, f"{n['category']} {n['head']}", fontsize=6)
+    ax_lf.set_yticks([])
+    ax_lf.set_ylabel("LF nodes")
+    _phase_markers(ax_lf, probe)
+    ax_lf.set_xlabel("episode time (s); movement onset at 0")
+    fig.suptitle(f"{probe.meta.get('target')}: \u201c{probe.meta.get('sentence')}\u201d "
+                 f"(recognition: {(probe.meta.get('recognition') or {}).get('backend')})", fontsize=9)
+    return _finish(fig, path)
+
+
 def plot_snapshot(probe: Probe, path=None):
     """F2/F4 spike counts of the planning window over the joint grid, with the WTA winner,
     its readout neighbourhood and the decoded goal (thesis fig 4.9 style)."""
+    if not probe.grid_shape:
+        raise ParameterError("plot_snapshot.probe", "no F2/F4 window", "a probe with a recorded F2/F4 planning window")
     counts = probe.counts.reshape(probe.grid_shape)
     lo, hi = probe.grid_low, probe.grid_high
     fig = _figure(figsize=(5.5, 4.5))

@@ -479,6 +479,16 @@ def logical_form(episode: Episode) -> LogicalForm:
     confirmed = recognised == plan
     subj, obj_i = "i", "j"
 
+    # Recognition phases that name what they recognised (the pathway's "recognise" phases
+    # carry detail kind): those of the effect are the object's reafferent feedback (Spec of
+    # the inner VP); those of the contact (touch, grasp) belong with the agent's (Spec of the
+    # outer VP). Phases that do not say what they recognised go with the effect, as before.
+    recog = [p for p in get("recognition") if p.detail.get("object", obj) == obj]
+    if effect is not None:
+        recog_effect = [p for p in recog if p.detail.get("kind", effect["kind"]) == effect["kind"]]
+        recog_contact = [p for p in recog if p not in recog_effect]
+    else:
+        recog_effect, recog_contact = [], recog
     # The inner VP (the effect the object undergoes), only when it happened.
     inner = None
     if effect is not None:
@@ -492,7 +502,7 @@ def logical_form(episode: Episode) -> LogicalForm:
                        reafferent_feedback="-",
                        new_context="the episode complete; its reward (VTA) signalled"))
         inner = XP("VP", Head("V", eff.upper(), phases=get("causative"), events=[effect], read_from=select),
-                   specifier=_trace(obj_i, "object", phases=get("recognition"), events=[effect]),
+                   specifier=_trace(obj_i, "object", phases=recog_effect, events=[effect]),
                    complement=state, role="effect",
                    reading=SensorimotorReading(
                        context=f"the agent touching {noun} (the outer VP's new context)",
@@ -519,7 +529,7 @@ def logical_form(episode: Episode) -> LogicalForm:
                 if a in areas]
     outer = XP("VP", Head("V", outer_feature, phases=get("action"), read_from=select,
                           events=[] if inner is not None else contact),
-               specifier=_trace(subj, "agent", phases=get("feedback") + (get("recognition") if inner is None else []),
+               specifier=_trace(subj, "agent", phases=get("feedback") + recog_contact,
                                 events=feedback_ev),
                complement=new_context, role="cause" if inner is not None else "action",
                reading=SensorimotorReading(

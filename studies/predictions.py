@@ -441,6 +441,14 @@ def save_features(per_seed: list, path) -> pathlib.Path:
 
 
 def plot(result: dict, per_seed: list, out_dir) -> list:
+    import warnings
+
+    with warnings.catch_warnings():   # empty slices: time bins no trial of an action reached
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return _plot(result, per_seed, out_dir)
+
+
+def _plot(result: dict, per_seed: list, out_dir) -> list:
     import matplotlib
 
     matplotlib.use("Agg")

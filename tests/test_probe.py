@@ -148,3 +148,111 @@ def test_recording_leaves_counts_unchanged():
     assert np.array_equal(np.bincount(rec["out"]["i"], minlength=m.n_post), c2)
     assert len(s2.net.objects) == n_objects     # monitors removed after the run
     assert np.all((rec["inp"]["t"] >= 0) & (rec["inp"]["t"] <= rec["duration"]))
+
+
+# -- the recognition areas (issue 7, "Probes": STS, PF, F5m in probes of episodes with events) --
+def _squash_episode():
+    """A hand-built squash episode with the phases the scripted executor records."""
+    from neurocausal.episode import Episode
+
+    ep = Episode("scripted", 0, "squashable", "squashable", (0.3, 0.1), plan="squash")
+    ep.add_phase("perceive", "V1", -0.2, -0.2)
+    ep.add_phase("plan_reach", "F2/F4", -0.2, 0.0)
+    ep.add_phase("move", "F1", 0.0, 1.0, setpoint=[0.5, 1.0])
+    ep.add_phase("touch", "hand", 0.4, 0.4)
+    ep.events = [dict(time=0.4, object="squashable", kind="touch", part="palm", value=1.0),
+                 dict(time=0.6, object="squashable", kind="squash", part="plates", value=0.01),
+                 dict(time=0.7, object="lever", kind="bend", part="rod", value=-1.0)]
+    return ep
+
+
+@pytest.fixture(scope="module")
+def pathway_rate():
+    rec = pytest.importorskip("neurocausal.circuits.recognition")
+    from neurocausal.seeding import SeedTree
+
+    return rec.ActionRecognition(("tube", "squashable", "lever"), backend="rate", seeds=SeedTree(0))
+
+
+def test_probe_episode_has_the_recognition_areas_aligned(pathway_rate, tmp_path):
+    ep = _squash_episode()
+    pr = P.probe_episode(ep, pathway_rate, bin_s=0.01)
+    assert set(P.RECOGNITION_AREAS) <= set(pr.areas) and set(pr.recognition_areas) == set(P.RECOGNITION_AREAS)
+    nb = len(pr.bins) - 1
+    assert pr.bins[0] == pytest.approx(-0.2) and pr.bins[-1] >= pr.meta["recognition"]["t_end"] - 1e-9
+    for a in P.RECOGNITION_AREAS:
+        assert pr.rates[a].shape == (nb,) and pr.n_neurons[a] == len(pr.meta["recognition"]["labels"][a])
+    assert pr.spikes == {}                                   # rate pathway: no spike trains
+    # pools: the squash pool of the attended squashable fires after the event; the lever's
+    # bend (unattended: the gate is on) drives STS but not PF
+    c = pr.centres
+    sq = pr.signals["PF.squash@squashable"]
+    assert sq.shape == (nb,) and sq[c < 0.6].max() == 0 and sq.max() > 10
+    assert pr.signals["STS.bend@lever"].max() > 10 and pr.signals["PF.bend@lever"].max() == 0
+    assert pr.signals["F5m.squash"].max() > 0
+    # phases of the pathway in the episode and the probe, after the events they report
+    rec_ph = [p for p in pr.phases if p["name"] == "recognise"]
+    assert {p["area"] for p in rec_ph} == {"STS", "PF", "F5m"}
+    pf = [p for p in rec_ph if p["area"] == "PF" and p["detail"]["kind"] == "squash"][0]
+    assert 0.6 < pf["t_start"] < pf["t_end"] <= pr.bins[-1]
+    assert sq[(c >= pf["t_start"]) & (c <= pf["t_end"])].min() > 0
+    # LF nodes: the inner VP (SQUASH) and its specifier realised by the pathway, in its window
+    assert pr.meta["sentence"] == "the agent squashed the squashable"
+    spec = [n for n in pr.lf_nodes if n["category"] == "DP" and n["role"] == "object" and "PF" in n["circuits"]]
+    assert spec and spec[-1]["window"][0] >= 0.6 - 1e-9
+    assert [n["head"] for n in pr.lf_nodes if n["category"] == "VP"] == ["CAUSE", "SQUASH"]
+    rates = pr.phase_rates()
+    assert rates["recognise"]["PF"] > 0 and rates["plan_reach"]["PF"] == 0
+    # export
+    back = P.Probe.load_npz(pr.save_npz(tmp_path / "rec.npz"))
+    assert back.areas == pr.areas and back.meta["recognition"]["reports"] == pr.meta["recognition"]["reports"]
+    for a in P.RECOGNITION_AREAS:
+        assert np.array_equal(back.rates[a], pr.rates[a])
+    assert np.array_equal(back.signals["PF.squash@squashable"], sq)
+    for name, fn in (("rec", P.plot_recognition), ("rates", P.plot_rates)):
+        f = tmp_path / f"{name}.png"
+        fn(pr, f)
+        assert f.stat().st_size > 5000
+    with pytest.raises(ParameterError):
+        P.plot_snapshot(pr)                                  # no F2/F4 window was recorded
+
+
+def test_probe_episode_spiking_pathway_spike_trains(tmp_path):
+    rec = pytest.importorskip("neurocausal.circuits.recognition")
+    from neurocausal.seeding import SeedTree
+
+    path = rec.ActionRecognition(("tube", "squashable", "lever"), backend="spiking", seeds=SeedTree(1),
+                                 codegen="numpy")
+    ep = _squash_episode()
+    pr = P.probe_episode(ep, path)
+    nb = len(pr.bins) - 1
+    assert set(pr.spikes) == set(P.RECOGNITION_AREAS)
+    for a in P.RECOGNITION_AREAS:
+        i, t = pr.spikes[a]
+        assert i.dtype == np.int64 and i.shape == t.shape and len(i) > 0
+        assert i.min() >= 0 and i.max() < pr.n_neurons[a] and t.min() >= 0 and t.max() <= pr.bins[-1]
+        assert pr.rates[a].shape == (nb,)
+        assert pr.rates[a].sum() * 0.01 * pr.n_neurons[a] == pytest.approx(len(t))
+    # PF spikes of the attended squash come after the event
+    lab = pr.meta["recognition"]["labels"]["PF"]
+    i, t = pr.spikes["PF"]
+    sq = np.array([tuple(lab[k]) == ("squash", "squashable") for k in i], bool)
+    assert sq.any() and t[sq].min() > 0.6
+    back = P.Probe.load_npz(pr.save_npz(tmp_path / "spk.npz"))
+    assert all(np.array_equal(back.spikes[a][0], pr.spikes[a][0]) for a in P.RECOGNITION_AREAS)
+    P.plot_raster(pr, tmp_path / "raster.png")
+    assert (tmp_path / "raster.png").stat().st_size > 5000
+
+
+def test_probe_attempt_with_recognition(trained, pathway_rate):
+    world, agent = trained
+    for s in range(5, 25):
+        world.reset(seed=s)
+        pr = P.probe_attempt(agent, world, "tube", codegen="numpy", recognition=pathway_rate)
+        if pr.meta["success"]:
+            break
+    assert {"V1", "F2/F4", "STS", "PF", "F5m", "F1", "VTA"} <= set(pr.areas)
+    assert pr.meta["recognition"]["attended"] == "tube"
+    assert pr.bins[-1] >= pr.meta["recognition"]["t_end"] - 1e-9
+    assert all(pr.rates[a].shape == (len(pr.bins) - 1,) for a in pr.rates)
+    assert agent.brain.backend == "rate"
