@@ -59,7 +59,24 @@ class ExplorationParams:
         check_range("ExplorationParams.silent_confidence", self.silent_confidence, 0.0, 1.0)
 
     def sigma(self, confidence: float, n_touches: int, expected_reward: float = np.inf) -> float:
-        """Noise std (rad) for a map confidence in [0, 1] and the critic's expected reward."""
+        """Noise std (rad) for a map confidence and the critic's expected reward.
+
+        Parameters
+        ----------
+        confidence : float
+            F2/F4's peak drive per unit V1 input, in [0, 1] (`Agent.confidence`).
+        n_touches : int
+            Touch events so far (the "global" schedule).
+        expected_reward : float
+            The VTA critic's expectation here (the "confidence" schedule).
+
+        Returns
+        -------
+        float
+            :math:`\\sigma_{min} + (\\sigma_{max} - \\sigma_{min}) u`, with
+            :math:`u = e^{-n/n_0}` (global) or :math:`u = (1 - c \\min(1, V / r_{ref}))^p`
+            (confidence).
+        """
         if self.annealing == "global":
             u = float(np.exp(-n_touches / self.anneal_touches))
         else:
@@ -95,18 +112,69 @@ class TouchTraining:
 
 
 class Agent:
-    """A brain plus how it explores and learns.
+    """A brain plus how it explores and learns: the learner of stage 1, reach-to-touch
+    (thesis §4.1.1, §4.2.3).
+
+    Each attempt (`attempt_touch`) perceives the target (V1), plans a reach (F2/F4 proposes
+    a goal motor state), adds exploratory noise (annealed, `ExplorationParams`), moves the
+    arm through F1 and the spinal PID, and, on a touch, learns: the VTA's dopamine for the
+    touch score gates the three-factor outstar update of V1 -> F2/F4 toward the posture
+    *at the touch*,
+
+    .. math:: \\Delta W_{ji} = \\min(1, \\eta D a_i)\\,(p_j - W_{ji})
+
+    (`neurocausal.plasticity.OutstarRule`), with :math:`D > 0` the dopamine, :math:`a_i`
+    the V1 activity and :math:`p` the proprioceptive teaching pattern of the posture.
 
     Parameters
     ----------
-    joint_limits : (2, 2) rad
+    joint_limits : array_like, shape (2, 2)
+        (shoulder, elbow) x (low, high), rad: the range the reach map spans.
     seed : int
-        Root of the seed tree (brain realisation, exploration).
-    backend : "spiking" | "rate"
-    codegen : "cython" | "numpy"
-    brain_config : BrainConfig, optional
-    exploration : ExplorationParams
-    training : TouchTraining
+        Root of the seed tree (`neurocausal.seeding.SeedTree`): the brain's realisation
+        (``child("brain")``) and exploration (``rng("exploration")``).
+    backend : {"spiking", "rate"}
+        The realisation of the circuits: brian2 networks (the model) or the numpy rate twin
+        sharing the same weights (the fast path).
+    codegen : {"cython", "numpy"}
+        brian2's code-generation target of the spiking realisation.
+    brain_config : neurocausal.circuits.brain.BrainConfig, optional
+        The areas' parameters; ``backend`` and ``codegen`` override its own.
+    exploration : ExplorationParams, optional
+    training : TouchTraining, optional
+
+    Attributes
+    ----------
+    brain : neurocausal.circuits.brain.Brain
+        V1, F2/F4, F1, VTA (and F5 once stage 2 adds it) with their realisations.
+    seeds : SeedTree
+    rng : numpy.random.Generator
+        Exploration noise; its state is saved with the agent (`neurocausal.agentfile`).
+    memory : ReplayBuffer
+        The sliding window of the last touch experiences (thesis §4.1.1).
+    touch_events, attempts, physics_errors : int
+        Counters over the agent's life (a loaded agent continues them).
+    reaches : list of (ndarray, ndarray)
+        (retinal centroid, posture) of every learned touch: the motor repertoire that
+        babbling starts from where F2/F4 is silent.
+    history : dict or None
+        Per-attempt training history (`neurocausal.training.train_touch`), saved with it.
+    stages : list of str
+        Stages trained so far ("touch", "grasp", ...).
+
+    See Also
+    --------
+    neurocausal.training.train_touch : the training loop, with checkpoints.
+    neurocausal.agentfile.save_agent, neurocausal.agentfile.load_agent : one-file agents.
+
+    Examples
+    --------
+    >>> from neurocausal.worlds import World                    # doctest: +SKIP
+    >>> world = World(objects=("tube",))                        # doctest: +SKIP
+    >>> agent = Agent(world.geometry.limits, seed=0, backend="rate")  # doctest: +SKIP
+    >>> world.reset(seed=0); ep = agent.attempt_touch(world, "tube")   # doctest: +SKIP
+    >>> ep.outcome                                              # doctest: +SKIP
+    'NONE'
     """
 
     def __init__(self, joint_limits, seed: int = 0, backend: str = "spiking", codegen: str = "cython",
@@ -134,6 +202,25 @@ class Agent:
 
     # -- perception and planning -------------------------------------------------------------
     def perceive(self, world, target: str) -> tuple[np.ndarray, np.ndarray, dict]:
+        """Look at ``target``: the visual routine's percept and its V1 code (thesis §4.2.2).
+
+        Parameters
+        ----------
+        world : World
+            Anything with ``percept(target)`` (centroid in retinal coordinates in [-1, 1],
+            area, elongation, orientation).
+        target : str
+            The object's name in the world.
+
+        Returns
+        -------
+        centroid : ndarray, shape (2,)
+            Retinal centroid (NaN when out of view).
+        v1 : ndarray
+            V1's population activity for it (Gaussian receptive fields on a grid).
+        features : dict
+            ``centroid``, ``area``, ``elongation``, ``orientation`` (JSON-able; cIPS's input).
+        """
         p = world.percept(target)
         feats = {"centroid": np.asarray(p.centroid).tolist(), "area": p.area,
                  "elongation": p.elongation, "orientation": p.orientation}
@@ -147,13 +234,55 @@ class Agent:
         return float(np.clip(drive / s, 0.0, 1.0)) if s > 0 else 0.0
 
     def plan_reach(self, v1, realisation=None):
+        """F2/F4's proposal for a V1 activity: the goal motor state (WTA-local readout).
+
+        Parameters
+        ----------
+        v1 : ndarray
+            V1 activity (`perceive`).
+        realisation : optional
+            A realisation of F2/F4 to run (default the brain's own: spiking or rate).
+
+        Returns
+        -------
+        neurocausal.circuits.premotor.ReachProposal
+            ``goal`` (rad, (2,), NaN when the map is silent), the F2/F4 activity and its
+            peak drive.
+        """
         real = realisation or self.brain.realisation["F2/F4"]
         return self.brain.f2f4.propose(v1, real, rng=self.rng)
 
     # -- one attempt ------------------------------------------------------------------------
     def attempt_touch(self, world, target: str, *, learn: bool = True, explore: bool = True,
                       stage: str = "touch") -> Episode:
-        """One reach-to-touch attempt on a freshly reset world (thesis §4.2.3)."""
+        """One reach-to-touch attempt on a freshly reset world (thesis §4.2.3).
+
+        Parameters
+        ----------
+        world : World
+            Reset by the caller (its seed fixes the placement).
+        target : str
+            The object to touch.
+        learn : bool
+            Learn from a touch (dopamine-gated outstar update, critic, replay window).
+        explore : bool
+            Add exploratory noise to the goal (test trials: False).
+        stage : str
+            Label of the episode ("touch", "test", ...).
+
+        Returns
+        -------
+        neurocausal.episode.Episode
+            Phases (perceive, plan_reach, move, touch, dopamine, learn), the goal, the
+            executed setpoint, trajectory, events, ``outcome`` ("TOUCH", "NONE",
+            "PHYSICS_ERROR"), ``success``, ``reward`` (the touch score) and
+            ``miss_distance`` (m, the hand's closest approach in a miss).
+
+        Notes
+        -----
+        A physics blow-up ends the attempt as ``PHYSICS_ERROR`` (counted in
+        ``physics_errors``); nothing is learned from it.
+        """
         t_plan = -self.brain.realisation["F2/F4"].window if self.brain.backend == "spiking" else 0.0
         obj = world.objects[target]
         ep = Episode(stage, self.attempts, target, obj.kind, tuple(world.placements[target]), plan="touch",
@@ -271,8 +400,19 @@ class Agent:
 
 
 def hand_distance(world, target: str) -> float:
-    """Distance from the hand to the target's surface, m (the world's own measure if it has
-    one, else palm centre to the object's reference point)."""
+    """Distance from the hand to the target's surface, m.
+
+    Parameters
+    ----------
+    world : World
+    target : str
+
+    Returns
+    -------
+    float
+        The world's own ``hand_distance`` if it has one, else the distance from the palm
+        centre to the object's reference point.
+    """
     if hasattr(world, "hand_distance"):
         return float(world.hand_distance(target))
     h = np.asarray(world.hand_pose())[:2]

@@ -68,12 +68,40 @@ class Episode:
     backend: str = ""
 
     def add_phase(self, name: str, area: str, t_start: float, t_end: float, **detail) -> Phase:
+        """Record a phase of the episode on its timeline.
+
+        Parameters
+        ----------
+        name : str
+            What happened ("perceive", "plan_reach", "move", "touch", "dopamine", "learn").
+        area : str
+            The area (or "world", "hand") that did it: what `neurocausal.syntax` and the
+            probes align to.
+        t_start, t_end : float
+            s, relative to movement onset (planning is negative).
+        **detail
+            JSON-able details (a goal, the dopamine, ...).
+
+        Returns
+        -------
+        Phase
+        """
         p = Phase(name, area, float(t_start), float(t_end), dict(detail))
         self.timeline.append(p)
         return p
 
     def phases(self, area: str | None = None, name: str | None = None) -> list:
-        """Phases filtered by area and/or name, in time order."""
+        """Phases filtered by area and/or name, in time order.
+
+        Parameters
+        ----------
+        area, name : str, optional
+            Keep only the phases of this area / with this name.
+
+        Returns
+        -------
+        list of Phase
+        """
         return [p for p in self.timeline if (area is None or p.area == area) and (name is None or p.name == name)]
 
     def to_dict(self, trajectory: bool = True) -> dict:

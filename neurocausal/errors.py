@@ -42,7 +42,26 @@ class PhysicsError(RuntimeError):
 
 
 def check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
-    """Return ``float(value)`` if it is finite and > 0 (or >= 0), else raise ParameterError."""
+    """Check a positive parameter.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, as the user would write it (``"ReachMap.n_neurons"``).
+    value : float
+    allow_zero : bool
+        Accept 0 too.
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+
+    Raises
+    ------
+    ParameterError
+        ``value`` is not a finite number > 0 (>= 0 with ``allow_zero``).
+    """
     import math
 
     try:
@@ -55,7 +74,23 @@ def check_positive(name: str, value: float, *, allow_zero: bool = False) -> floa
 
 
 def check_finite(name: str, value) -> float:
-    """Return ``float(value)`` if it is a finite number, else raise ParameterError."""
+    """Check a finite number (a learning signal, a reward).
+
+    Parameters
+    ----------
+    name : str
+    value : float
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+
+    Raises
+    ------
+    ParameterError
+        Not a number, NaN or infinite.
+    """
     import math
 
     try:
@@ -68,7 +103,25 @@ def check_finite(name: str, value) -> float:
 
 
 def check_range(name: str, value: float, low: float, high: float) -> float:
-    """Return ``float(value)`` if it is finite and in [low, high], else raise ParameterError."""
+    """Check a number in a closed interval.
+
+    Parameters
+    ----------
+    name : str
+    value : float
+    low, high : float
+        The bounds, both allowed.
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+
+    Raises
+    ------
+    ParameterError
+        Not finite or outside ``[low, high]``.
+    """
     import math
 
     try:
@@ -81,7 +134,28 @@ def check_range(name: str, value: float, low: float, high: float) -> float:
 
 
 def check_int(name: str, value: int, low: int = 1, high: int | None = None) -> int:
-    """Return ``int(value)`` if it is an integer in [low, high], else raise ParameterError."""
+    """Check an integer (a count, a size).
+
+    Parameters
+    ----------
+    name : str
+    value : int
+        Any integral type except ``bool``; floats are refused even when whole.
+    low : int
+        Smallest allowed value (default 1).
+    high : int, optional
+        Largest allowed value.
+
+    Returns
+    -------
+    int
+        ``int(value)``.
+
+    Raises
+    ------
+    ParameterError
+        Not an integer, or outside ``[low, high]``.
+    """
     import numbers
 
     allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"

@@ -20,13 +20,20 @@ class World(Protocol):
     time: float
     events: list
 
-    def set_goal(self, q) -> None: ...
-    def step(self): ...
-    def joint_angles(self) -> np.ndarray: ...
-    def joint_velocities(self) -> np.ndarray: ...
-    def hand_pose(self) -> np.ndarray: ...
-    def touch_score(self, name=None) -> float: ...
-    def percept(self, name): ...
+    def set_goal(self, q) -> None:
+        """Give the spinal PID a goal motor state, (shoulder, elbow) rad."""
+    def step(self):
+        """Advance one control step (physics sub-steps inside)."""
+    def joint_angles(self) -> np.ndarray:
+        """The arm's (shoulder, elbow) angles, rad."""
+    def joint_velocities(self) -> np.ndarray:
+        """The arm's joint velocities, rad/s."""
+    def hand_pose(self) -> np.ndarray:
+        """The palm's (x, y, angle), m and rad, from the shoulder."""
+    def touch_score(self, name=None) -> float:
+        """How much of the hand's inner surface touches ``name`` (the best object when None), in [0, 1]."""
+    def percept(self, name):
+        """The visual routine's percept of ``name``: retinal centroid, area, elongation, orientation."""
 
 
 @dataclass(frozen=True)
@@ -139,7 +146,18 @@ def _hand_on(world, target: str) -> bool:
 
 
 def uniform_goal(limits, rng: np.random.Generator) -> np.ndarray:
-    """Motor babbling: a goal drawn uniformly within the joint limits (thesis §4.2.3)."""
+    """Motor babbling: a goal drawn uniformly within the joint limits (thesis §4.2.3).
+
+    Parameters
+    ----------
+    limits : array_like, shape (2, 2)
+        (shoulder, elbow) x (low, high), rad.
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    ndarray, shape (2,)
+    """
     lim = np.asarray(limits, dtype=float)
     if lim.shape != (2, 2):
         raise ParameterError("limits", limits, "a (2, 2) array of (low, high) rows")

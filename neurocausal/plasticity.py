@@ -92,7 +92,18 @@ class ThreeFactorRule:
             check_positive("ThreeFactorRule.row_max", self.row_max)
 
     def eligibility(self, pre, post) -> np.ndarray:
-        """Eligibility ``e = outer(post, pre)``, shape (n_post, n_pre)."""
+        """The Hebbian eligibility of every synapse.
+
+        Parameters
+        ----------
+        pre : array_like, shape (n_pre,)
+        post : array_like, shape (n_post,)
+
+        Returns
+        -------
+        ndarray, shape (n_post, n_pre)
+            :math:`e_{ji} = a^{post}_j a^{pre}_i`.
+        """
         return np.outer(_vector("ThreeFactorRule.post", post), _vector("ThreeFactorRule.pre", pre))
 
     def update(self, W: np.ndarray, pre, post, dopamine: float, *, in_place: bool = True) -> np.ndarray:
@@ -167,10 +178,24 @@ class OutstarRule:
         check_range("OutstarRule.pre_threshold", self.pre_threshold, 0.0, 1.0)
 
     def update(self, W: np.ndarray, pre, post, dopamine: float) -> float:
-        """Apply one update to ``W`` in place; return the size of the change, sum |dW|.
+        """Apply one update to ``W`` in place.
 
-        ``post`` is the teaching pattern (e.g. the code of the actual joint angles).
-        (`delta` returns the change itself without applying it.)
+        Parameters
+        ----------
+        W : ndarray, shape (n_post, n_pre), float
+            Modified in place: every realisation sharing it sees the change.
+        pre : array_like, shape (n_pre,)
+            Presynaptic activity in [0, 1]; only inputs above ``pre_threshold`` learn.
+        post : array_like, shape (n_post,)
+            The teaching pattern (e.g. the code of the actual joint angles at a touch).
+        dopamine : float
+            The third factor, signed; 0 gives no change.
+
+        Returns
+        -------
+        float
+            The size of the change, :math:`\\sum |\\Delta W|` (`delta` returns the change
+            itself without applying it).
         """
         cols, new, sub = self._columns(W, pre, post, dopamine)
         if cols.size == 0:
@@ -179,7 +204,17 @@ class OutstarRule:
         return float(np.abs(new - sub).sum())
 
     def delta(self, W: np.ndarray, pre, post, dopamine: float) -> np.ndarray:
-        """The change one update would make, shape (n_post, n_pre); ``W`` is not modified."""
+        """The change one update would make; ``W`` is not modified.
+
+        Parameters
+        ----------
+        W, pre, post, dopamine
+            As in `update`.
+
+        Returns
+        -------
+        ndarray, shape (n_post, n_pre)
+        """
         cols, new, sub = self._columns(W, pre, post, dopamine)
         dW = np.zeros_like(W)
         if cols.size:
@@ -313,9 +348,23 @@ class RewardModulatedSTDP:
 
     # -- numpy twin of the event code (used between runs and as the test reference) --------
     def catch_up(self, state: dict, t: float) -> dict:
-        """Integrate a state dict (arrays w, c, d, apre, apost, tlast in s) exactly to ``t``.
+        """Integrate the synapses' state exactly to time ``t`` with no spikes in between.
 
-        Modifies the arrays in place and returns ``state``.
+        With :math:`\\tau_{cd} = \\tau_c \\tau_d / (\\tau_c + \\tau_d)`, over :math:`s = t - t_{last}`:
+        :math:`w \\mathrel{+}= \\eta c d \\tau_{cd} (1 - e^{-s/\\tau_{cd}})` (clipped to
+        ``[0, w_max]``), and ``c``, ``d``, ``apre``, ``apost`` decay exponentially.
+
+        Parameters
+        ----------
+        state : dict of ndarray
+            ``w, c, d, apre, apost, tlast`` (times in s); modified in place.
+        t : float
+            s, not before any synapse's ``tlast``.
+
+        Returns
+        -------
+        dict
+            ``state``.
         """
         s = t - state["tlast"]
         if np.any(s < -1e-12):
@@ -331,7 +380,20 @@ class RewardModulatedSTDP:
         return state
 
     def analytic(self, c0: float, d0: float, s: float) -> tuple[float, float, float]:
-        """(c, d, weight change) a time ``s`` after (c0, d0) with no events and no clipping."""
+        """The closed form of one synapse with no events and no clipping (the test reference).
+
+        Parameters
+        ----------
+        c0, d0 : float
+            Eligibility and dopamine at time 0.
+        s : float
+            Elapsed time, s.
+
+        Returns
+        -------
+        (float, float, float)
+            ``c(s)``, ``d(s)`` and the weight change over ``[0, s]``.
+        """
         check_positive("RewardModulatedSTDP.analytic.s", s, allow_zero=True)
         tcd = self.tau_cd
         return (

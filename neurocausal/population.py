@@ -220,12 +220,23 @@ class GridCode:
     def decode(self, activity, method: str = "wta_local", radius: int = 2):
         """Read a 2-vector out of an activity pattern (see `PopulationCode.decode`).
 
-        ``"wta_local"`` averages the preferred values over the ``(2R+1) x (2R+1)`` grid
-        neighbourhood of the winner, weighted by activity.
+        Parameters
+        ----------
+        activity : array_like, shape (n,) or (m, n)
+            Non-negative rates or spike counts, one row per pattern.
+        method : {"wta_local", "mean"}
+            ``"wta_local"`` (thesis §4.3.3, fig 4.9): the winner, then the activity-weighted
+            mean of the preferred values over the ``(2R+1) x (2R+1)`` grid neighbourhood of
+            the winner, so two bumps (the two arm solutions) are never averaged.
+            ``"mean"``: the population average over every neuron (fig 4.7, what the thesis
+            abandoned).
+        radius : int
+            R, grid steps.
 
         Returns
         -------
-        ndarray (2,) or (m, 2); NaN where the activity is all zero.
+        ndarray, shape (2,) or (m, 2)
+            NaN where the activity is all zero.
         """
         a = _check_activity("GridCode.decode.activity", activity, self.n)
         single = a.ndim == 1

@@ -96,7 +96,27 @@ class SpikingParams:
 
 
 def check_weights(name: str, weights, shape: tuple[int, int]) -> np.ndarray:
-    """Return the weights as a C-contiguous float64 array (no copy if already one)."""
+    """Check a weight matrix and return it as a C-contiguous float64 array.
+
+    Parameters
+    ----------
+    name : str
+        For the error message.
+    weights : array_like
+    shape : (int, int)
+        ``(n_post, n_pre)``.
+
+    Returns
+    -------
+    ndarray
+        The same array when it is already float64 and C-contiguous (so realisations share
+        it), else a converted copy.
+
+    Raises
+    ------
+    neurocausal.errors.ParameterError
+        Another shape, non-finite or negative entries (the synapses are excitatory).
+    """
     try:
         W = np.ascontiguousarray(weights, dtype=float)
     except (TypeError, ValueError):
@@ -151,10 +171,12 @@ class PopulationMap:
 
     @property
     def n_pre(self) -> int:
+        """Size of the presynaptic population."""
         return self.weights.shape[1]
 
     @property
     def n_post(self) -> int:
+        """Size of the postsynaptic population."""
         return self.weights.shape[0]
 
     def check_pre_activity(self, pre_activity) -> np.ndarray:

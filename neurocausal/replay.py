@@ -49,6 +49,7 @@ class ReplayBuffer:
         self.n_added = 0
 
     def add(self, item) -> None:
+        """Append an experience; the oldest drops out once the window is full."""
         self._items.append(item)
         self.n_added += 1
 
@@ -61,10 +62,22 @@ class ReplayBuffer:
 
     @property
     def full(self) -> bool:
+        """Whether the window holds ``capacity`` experiences."""
         return len(self._items) == self.capacity
 
     def sample(self, k: int, rng: np.random.Generator) -> list:
-        """``k`` experiences drawn without replacement (``k`` <= len)."""
+        """Experiences drawn without replacement.
+
+        Parameters
+        ----------
+        k : int
+            How many, ``0 <= k <= len(self)``.
+        rng : numpy.random.Generator
+
+        Returns
+        -------
+        list
+        """
         k = check_int("ReplayBuffer.sample.k", k, low=0, high=len(self._items))
         if not isinstance(rng, np.random.Generator):
             raise ParameterError("ReplayBuffer.sample.rng", rng, "a numpy.random.Generator")
@@ -73,6 +86,7 @@ class ReplayBuffer:
         return [items[i] for i in idx]
 
     def clear(self) -> None:
+        """Forget every experience (``n_added`` is kept)."""
         self._items.clear()
 
 

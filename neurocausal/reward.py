@@ -75,7 +75,19 @@ class Critic:
         return float(self._values[k])
 
     def update(self, context: Hashable, reward: float) -> float:
-        """Learn from one reward; return the signed prediction error before the update."""
+        """Learn from one reward (delta rule, :math:`V \\leftarrow V + \\alpha (r - V)`).
+
+        Parameters
+        ----------
+        context : hashable or int
+            The context's key (an int index with ``n_contexts``).
+        reward : float
+
+        Returns
+        -------
+        float
+            The signed prediction error :math:`r - V` before the update.
+        """
         r = _finite("Critic.reward", reward)
         k = self._key(context)
         delta = r - self.value(k)
@@ -112,14 +124,36 @@ class RewardPredictionError:
         check_positive("RewardPredictionError.gain", self.gain)
 
     def __call__(self, reward: float, expected: float) -> float:
-        """Dopamine for a reward against an expectation."""
+        """Dopamine for a reward against an expectation.
+
+        Parameters
+        ----------
+        reward, expected : float
+
+        Returns
+        -------
+        float
+            :math:`g [r - V]_+` (positive) or :math:`g (r - V)` (signed).
+        """
         delta = _finite("RewardPredictionError.reward", reward) - _finite("RewardPredictionError.expected", expected)
         if self.mode == "positive":
             delta = max(delta, 0.0)
         return self.gain * delta
 
     def step(self, critic: Critic, context: Hashable, reward: float) -> float:
-        """Dopamine for ``reward`` in ``context`` against ``critic``, then teach the critic."""
+        """Dopamine for ``reward`` in ``context`` against ``critic``, then teach the critic.
+
+        Parameters
+        ----------
+        critic : Critic
+        context : hashable
+        reward : float
+
+        Returns
+        -------
+        float
+            The dopamine (computed before the critic learns).
+        """
         d = self(reward, critic.value(context))
         critic.update(context, reward)
         return d
@@ -155,6 +189,19 @@ class RewardWeighting:
         check_positive("RewardWeighting.margin", self.margin, allow_zero=True)
 
     def __call__(self, score: float, expected: float = 0.0) -> float:
+        """The learning-rate factor of an experience.
+
+        Parameters
+        ----------
+        score : float >= 0
+            The experience's score (a touch score, a grasp reward).
+        expected : float
+            V, the critic's expectation.
+
+        Returns
+        -------
+        float
+        """
         s = _finite("RewardWeighting.score", score)
         v = _finite("RewardWeighting.expected", expected)
         if s < 0:

@@ -59,7 +59,25 @@ class SeedTree:
 
 
 def as_generator(rng: "np.random.Generator | int | None", name: str = "rng") -> np.random.Generator:
-    """Accept a Generator or an int seed and return a Generator; refuse the global state."""
+    """A `numpy.random.Generator` from what a function was given (never the global state).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator, int or None
+        A Generator (returned as is), a non-negative integer seed, or None (fresh OS
+        entropy: not reproducible).
+    name : str
+        The argument's name, for the error message.
+
+    Returns
+    -------
+    numpy.random.Generator
+
+    Raises
+    ------
+    neurocausal.errors.ParameterError
+        Anything else (e.g. the ``numpy.random`` module, a negative seed, a bool).
+    """
     if isinstance(rng, np.random.Generator):
         return rng
     if rng is None:

@@ -43,8 +43,24 @@ def wilson_ci(successes: int, trials: int, confidence: float = 0.95) -> tuple[fl
 def mean_ci(values, confidence: float = 0.95) -> dict:
     """Mean, standard deviation and Student-t confidence interval of a sample.
 
-    Returns ``{"mean", "std", "ci_low", "ci_high", "n"}``; with one value the interval is the
-    value itself (and says so through ``n == 1``). Non-finite values are refused.
+    Parameters
+    ----------
+    values : iterable of float
+        The sample (e.g. one rate per seed); non-finite values are refused.
+    confidence : float
+        Two-sided confidence level (default 0.95).
+
+    Returns
+    -------
+    dict
+        ``{"mean", "std", "ci_low", "ci_high", "n"}``: the mean, the sample standard
+        deviation (ddof 1), :math:`\\bar x \\pm t_{n-1} s / \\sqrt n`, and the size. With one
+        value the interval is the value itself (and says so through ``n == 1``).
+
+    Raises
+    ------
+    neurocausal.errors.ParameterError
+        An empty sample or non-finite values.
     """
     from scipy.stats import t
 
@@ -62,8 +78,23 @@ def mean_ci(values, confidence: float = 0.95) -> dict:
 
 
 def pooled_rate(successes, trials, confidence: float = 0.95) -> dict:
-    """A rate pooled over seeds: per-seed rates, their mean with a t-interval, and the Wilson
-    interval of the pooled counts."""
+    """A success rate over seeds: per-seed rates, their mean with a t-interval, and the Wilson
+    interval of the pooled counts (what every study prints beside the thesis's figure).
+
+    Parameters
+    ----------
+    successes, trials : sequence of int
+        Per seed.
+    confidence : float
+        Two-sided confidence level (default 0.95).
+
+    Returns
+    -------
+    dict
+        `mean_ci` of the per-seed rates (``mean``, ``std``, ``ci_low``, ``ci_high``, ``n``)
+        plus ``per_seed``, ``successes``, ``trials`` (pooled) and ``wilson_low``,
+        ``wilson_high`` (`wilson_ci` of the pooled counts).
+    """
     s = np.asarray(successes, dtype=int)
     n = np.asarray(trials, dtype=int)
     rates = s / n

@@ -98,9 +98,20 @@ def _state(syn) -> dict:
 
 
 def catch_up_synapses(syn, rule: RewardModulatedSTDP, t: float) -> dict:
-    """Integrate every synapse of ``syn`` exactly to time ``t`` (s) and write it back.
+    """Integrate every synapse of ``syn`` exactly to time ``t`` and write it back.
 
-    Returns the state dict (arrays ``w, c, d, apre, apost, tlast``).
+    Parameters
+    ----------
+    syn : brian2.Synapses
+        Built by `plastic_synapses` (holds ``w, c, d, apre, apost, tlast``).
+    rule : neurocausal.plasticity.RewardModulatedSTDP
+    t : float
+        s.
+
+    Returns
+    -------
+    dict
+        The state (arrays ``w, c, d, apre, apost, tlast``), see `RewardModulatedSTDP.catch_up`.
     """
     st = rule.catch_up(_state(syn), float(t))
     for k, v in st.items():
@@ -109,7 +120,17 @@ def catch_up_synapses(syn, rule: RewardModulatedSTDP, t: float) -> dict:
 
 
 def deliver_dopamine(syn, rule: RewardModulatedSTDP, t: float, amount: float) -> None:
-    """A dopamine pulse at time ``t``: catch up, then ``d += amount`` on every synapse."""
+    """A dopamine pulse at time ``t``: catch up, then ``d += amount`` on every synapse.
+
+    Parameters
+    ----------
+    syn : brian2.Synapses
+    rule : neurocausal.plasticity.RewardModulatedSTDP
+    t : float
+        s.
+    amount : float
+        The pulse (signed), e.g. the VTA's error.
+    """
     amount = float(amount)
     if not np.isfinite(amount):
         raise ParameterError("deliver_dopamine.amount", amount, "a finite number")
