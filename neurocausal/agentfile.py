@@ -496,13 +496,23 @@ def _build_agent(meta, arrays, path, backend, codegen):
 def restore_agent(agent, path) -> dict:
     """Load the saved state of ``path`` into ``agent`` in place (resuming from a checkpoint).
 
-    The file must have been saved from an agent with the same configuration
-    (`agent_config`); otherwise `FileFormatError` and ``agent`` is left untouched.
+    Parameters
+    ----------
+    agent : neurocausal.agent.Agent
+        Built with the configuration the file was saved from (`agent_config`: seed, joint
+        limits, parameter dataclasses).
+    path : str or path-like
 
     Returns
     -------
     dict
         The file's metadata.
+
+    Raises
+    ------
+    FileNotFoundError, FileFormatError
+        A bad file, or one saved from another configuration; ``agent`` is then left
+        untouched.
     """
     meta, arrays = read_agent_file(path)
     mine = json.loads(json.dumps(agent_config(agent)))
@@ -636,13 +646,21 @@ def load(path, *, backend: str | None = None, codegen: str | None = None):
 def restore_learner(learner, path) -> dict:
     """Load a stage-2 checkpoint into ``learner`` in place (its agent too).
 
-    The file must come from a learner with the same agent configuration and the same
-    ``GraspParams``; otherwise `FileFormatError` and nothing is changed.
+    Parameters
+    ----------
+    learner : neurocausal.grasp.GraspLearner
+        With the agent configuration and the ``GraspParams`` the file was saved with.
+    path : str or path-like
 
     Returns
     -------
     dict
         The file's metadata.
+
+    Raises
+    ------
+    FileNotFoundError, FileFormatError
+        A bad file, a stage-1 file, or another configuration; nothing is changed then.
     """
     meta, arrays = read_agent_file(path)
     if meta["kind"] != "grasp_learner":

@@ -1,8 +1,10 @@
 """The ``neurocausal`` command line.
 
     neurocausal demo [--out DIR] [--seed S]
-    neurocausal train --stage touch --seed S --backend rate --touch-events N --out agent.npz
+    neurocausal train --stage touch --seed S --backend rate --touch-events N --out agent.npz [--resume]
+    neurocausal train --stage grasp --from agent.npz --attempts N --out grasp.npz [--resume]
     neurocausal evaluate agent.npz --task touch [--placements FILE.json] [--json out.json]
+    neurocausal evaluate grasp.npz --task grasp [--placements FILE.json] [--json out.json]
     neurocausal workspace --json
     neurocausal probe agent.npz --out DIR [--x X --y Y]
     neurocausal study NAME [ARGS...]
@@ -431,6 +433,8 @@ def _study(args) -> int:
 
 # -- parser -------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
+    """The ``neurocausal`` argument parser: one sub-command per job (demo, train, evaluate,
+    workspace, probe, study), each with its own ``--help`` and examples."""
     from neurocausal import __version__
 
 
@@ -561,7 +565,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Run the command line; returns the exit code (the console script exits with it)."""
+    """Run the command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments without the program name (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code (the console script exits with it): 0 success, 2 bad arguments,
+        parameters or files (one line on stderr, no traceback), 3 a stage or task not
+        available yet, 130 interrupted.
+    """
     from neurocausal.errors import FileFormatError, ParameterError
 
     args = build_parser().parse_args(argv)

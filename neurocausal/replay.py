@@ -118,7 +118,23 @@ class ReplayLearner:
         self.buffer = buffer
 
     def observe(self, W: np.ndarray, exp: Experience) -> int:
-        """Take one experience and learn; return how many experiences were learned (> 0 rate)."""
+        """Take one experience and learn.
+
+        The critic learns the score first; then the experience is learned alone (no
+        buffer), or added to the window and the whole window replayed once (thesis §4.1.1),
+        each at the rate `RewardWeighting` gives its score against the critic.
+
+        Parameters
+        ----------
+        W : ndarray, shape (n_post, n_pre)
+            Modified in place.
+        exp : Experience
+
+        Returns
+        -------
+        int
+            How many experiences were learned (a rate > 0).
+        """
         self.critic.update(exp.context, exp.score)
         if self.buffer is None:
             return self._learn(W, [exp])

@@ -1,10 +1,15 @@
-"""Training and testing loops of reach-to-touch (thesis §4.2), with checkpoints.
+"""Training and testing loops of reach-to-touch (thesis §4.2) and reach-to-grasp (§4.3),
+with checkpoints that resume after an interruption.
 
 `train_touch` is the loop of ``studies/reach_to_touch.py`` (``run``): attempt ``k`` of an
 agent (``k = agent.attempts``) runs on a world reset with the seed
 ``SeedTree(seed).child("train_world").int_seed(str(k))``, until the agent has counted
 ``touch_events`` touches. The world seed depends only on the attempt index, so a run that
 continues from a saved agent or a checkpoint sees the same worlds as one that never stopped.
+`train_grasp` does the same for stage 2 (the random regime of table 4.2), attempt ``k`` of a
+`neurocausal.grasp.GraspLearner` on ``SeedTree(seed).child("train_random").int_seed(str(k))``.
+A checkpoint is a saved agent or learner (`neurocausal.agentfile`), generators and counters
+included, so a resumed run ends with the weights of an uninterrupted one, bit for bit.
 
 The core knows no pymunk: a world is passed in, or the stage-1 world (a tube) is built
 lazily from `neurocausal.worlds` when none is given.
@@ -29,7 +34,22 @@ GRASP_HISTORY_KEYS = ("attempt", "outcome", "reward", "stable_grasps")
 
 
 def progress_bar(total, desc: str, enabled: bool = True):
-    """A tqdm bar on stderr, shown only when stderr is a terminal (logs and CI stay clean)."""
+    """A tqdm bar on stderr, shown only when stderr is a terminal (logs and CI stay clean).
+
+    Parameters
+    ----------
+    total : int
+        Steps to completion (touch events, attempts, trials).
+    desc : str
+        Label, e.g. ``"touch events (seed 0)"``.
+    enabled : bool
+        False: never shown.
+
+    Returns
+    -------
+    tqdm.tqdm
+        Disabled (a no-op) unless enabled and stderr is a TTY.
+    """
     from tqdm import tqdm
 
     return tqdm(total=total, desc=desc, disable=not (enabled and sys.stderr.isatty()), leave=False,
@@ -289,8 +309,24 @@ def evaluate_grasp(learner, placements, *, seed_base: int = 10_000, progress: bo
 
 
 def sample_placements(n: int, seed: int, region: str = "full", kind: str = "tube") -> list:
-    """``n`` random placements of ``kind`` in ``region``: the study's test set for ``seed``
-    (``SeedTree(seed).rng("test_placements")``)."""
+    """Random placements of an object: the study's test set for a seed.
+
+    Parameters
+    ----------
+    n : int
+        How many.
+    seed : int
+        Draws from ``SeedTree(seed).rng("test_placements")``: the test placements of
+        ``studies/reach_to_touch.py`` for that seed.
+    region : {"full", "restricted"}
+        The workspace, or the restricted area of thesis §5.1.6.
+    kind : {"tube", "squashable", "lever"}
+
+    Returns
+    -------
+    list of dict
+        ``{"object", "x", "y"}``, metres from the shoulder (the placements-file format).
+    """
     n = check_int("trials", n, low=1)
     world = touch_world(kind)
     rng = SeedTree(seed).rng("test_placements")
