@@ -110,7 +110,7 @@ class Brain:
 
     def add_selection(self, affordances=None, selection=None, rpe=None):
         """Build cIPS/AIP affordances, dlPFC plan selection and the mPFC expected effect
-        (stage 3, thesis §5.1.4). ``affordances``: `AffordanceParams`; ``selection``:
+        (stage 3, thesis §5.1.3-5.1.4). ``affordances``: `AffordanceParams`; ``selection``:
         `SelectionParams`; ``rpe``: the `RewardPredictionError` of the recognition dopamine
         (default: the VTA's mode)."""
         from neurocausal.reward import RewardPredictionError

@@ -1,5 +1,6 @@
-"""Parietal cortex: cIPS shape features -> AIP affordances (thesis §5.1.4, §2.2.1: the
-dorsal "grasp" pathway, Sakata et al. 1995, Murata et al. 2000; Fagg & Arbib 1998).
+"""Parietal cortex: cIPS shape features -> AIP affordances (thesis §5.1.3: "a way to allow the
+model to select different causative actions"; §5.1.4; §2.2.1: the dorsal "grasp" pathway,
+Sakata et al. 1995, Murata et al. 2000; Fagg & Arbib 1998).
 
 cIPS receives the camera's visual routine (`neurocausal.worlds.camera.VisualPercept`: area,
 elongation, orientation of the attended object's mask; `neurocausal.agent.Agent.perceive`
@@ -72,7 +73,7 @@ def shape_vector(features) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CIPSParams:
-    """cIPS shape population (thesis §5.1.4). Ranges cover the objects of the world (measured
+    """cIPS shape population (thesis §5.1.3, §2.2.1). Ranges cover the objects of the world (measured
     over 40 placements: tube area 1.2-1.35 cm^2, elongation 0-0.15, any orientation;
     squashable 1.3-2.8 cm^2, 0.12-0.20, θ = 0; lever 2.3-3.8 cm^2, 0.81-0.84, |θ| < 0.04).
 
@@ -128,7 +129,7 @@ class CIPS:
 
 @dataclass(frozen=True)
 class AffordanceParams:
-    """AIP affordances (thesis §5.1.4).
+    """AIP affordances (thesis §5.1.3-5.1.4).
 
     learning_rate : float in (0, 1]
         eta of the three-factor rule per unit dopamine. Measured (rate, 60 placements per

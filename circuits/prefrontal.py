@@ -1,4 +1,4 @@
-"""Prefrontal cortex: dlPFC action selection and the mPFC expected effect (thesis §5.1.4,
+"""Prefrontal cortex: dlPFC action selection and the mPFC expected effect (thesis §5.1.3-5.1.4,
 §5.1.6, ch. 6; §2.2.1: dlPFC holds the plan, Tanji & Hoshi 2001; Fagg & Arbib 1998).
 
 **dlPFC** — candidate plans (touch, grasp, squash, bend) are pools of a rate population that
@@ -38,7 +38,7 @@ EXPECTED_EFFECT = {"touch": "touch", "grasp": "grasp", "squash": "squash", "bend
 
 @dataclass(frozen=True)
 class SelectionParams:
-    """dlPFC winner-take-all (thesis §5.1.4).
+    """dlPFC winner-take-all (thesis §5.1.3).
 
     n_per_plan : int
         Neurons per plan pool (all of a pool share its rate in this rate realisation).
