@@ -19,8 +19,10 @@ models into brian2's Cython cache. Each worker process then gets *its own* cache
 runs on this host, so that workers read compiled modules without compiling them again, and a
 module a worker does compile is written to its own folder only: no two workers ever write
 one cache. The per-worker folders live under one folder per sweep, removed when the sweep
-ends. On a remote worker (another host) the folder starts empty and the worker compiles once
-(the compiled modules are tied to the CPU anyway: ``-march=native``).
+ends. On a remote worker (another host) the folder starts empty and the worker process
+compiles what it runs once per sweep (the compiled modules are tied to the CPU anyway:
+``-march=native``); a cluster with a shared home folder seeds it like a local worker only
+when the host names match, so a CPU mismatch never loads another machine's build.
 
 Dask workers should run one thread each (``dask worker ADDRESS --nthreads 1``): brian2 keeps
 global state (preferences, the magic network) and a spiking run is not thread-safe.
@@ -207,7 +209,8 @@ def run_tasks(fn, tasks, *, jobs: int = 1, scheduler: str | None = None, warmup=
 
             n = min(jobs, len(tasks))
             rec["workers"] = n
-            # a fresh pool (not loky's reusable one): workers do not outlive the sweep's caches
+            # loky keeps its workers for the next sweep (idle ones exit after 300 s); a reused
+            # worker takes the new sweep's cache folder on its first task of that sweep
             with Parallel(n_jobs=n, backend="loky", prefer="processes") as par:
                 out = par(delayed(_run_one)(blob, t, *args) for t in tasks)
         else:
