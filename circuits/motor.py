@@ -15,14 +15,33 @@ import numpy as np
 from neurocausal.errors import ParameterError, check_positive
 
 
+REMOVAL_RULES = ("object", "via")
+
+
 @dataclass(frozen=True)
 class MotorParams:
-    """removal_distance : m, hand-object distance at which a perturbation is removed (§4.3.2)."""
+    """F1 parameters (thesis §4.3.2).
+
+    removal_distance : m, the distance at which a perturbation is removed (§4.3.2).
+    removal : "object" | "via", what that distance is measured to.
+        ``"object"`` (thesis §4.3.2): the hand's distance to the object's surface.
+        ``"via"``: the hand's distance to the perturbed goal's hand position, the via point
+        the perturbation sends the hand to (the movement's sub-goal is reached, so it is
+        dropped). Measured (`neurocausal.grasp`, stage 2): with ``"object"`` the fingers,
+        5.5 cm ahead of the palm, come within the distance while the hand still sweeps
+        sideways past the object, so below the shoulder almost no perturbation grasps (0-3
+        stable of 81 sampled per placement); a via point 6-12 cm back along the grasp
+        posture's forearm axis, dropped at 1-3 cm, grasps stably at all 12 placements
+        tested. The caller measures the distance (`update`); F1 knows no world.
+    """
 
     removal_distance: float = 0.05
+    removal: str = "object"
 
     def __post_init__(self):
         check_positive("MotorParams.removal_distance", self.removal_distance)
+        if self.removal not in REMOVAL_RULES:
+            raise ParameterError("MotorParams.removal", self.removal, f"one of {REMOVAL_RULES}")
 
 
 class MotorCortex:
@@ -62,7 +81,8 @@ class MotorCortex:
 
     def update(self, distance_to_target: float) -> bool:
         """Remove the active perturbation once the hand is within the removal distance of its
-        target; returns True when the setpoint changed."""
+        target (the object or the via point, ``params.removal``, measured by the caller);
+        returns True when the setpoint changed."""
         if self.active < len(self.perturbations) and distance_to_target <= self.params.removal_distance:
             self.active += 1
             return True

@@ -147,7 +147,7 @@ class ReachMap:
 # F5: the perturbation map (thesis §3.4, §4.3)
 # ---------------------------------------------------------------------------------------------
 
-FRAMES = ("cartesian", "joint")
+FRAMES = ("cartesian", "joint", "hand")
 READOUTS = ("serial", "averaging")
 
 
@@ -190,13 +190,21 @@ class PerturbationMapParams:
     n_condition : int
         Neurons of the coarse code of an earlier component in the conjunctive input of a
         later stage.
-    frame : "cartesian" | "joint"
-        ``"cartesian"`` (default): a component pair is an object-centred displacement
+    frame : "hand" | "cartesian" | "joint"
+        ``"cartesian"``: a component pair is an object-centred displacement
         (dx, dy) of the perceived target, ``scale`` m per unit (thesis §4.3.1: "a small
         change to the location that the model perceives the object to be in"; §7.3.1: object
         centred), turned into a change of the goal through the body schema's inverse
         kinematics on the goal's arm branch. ``"joint"``: (dq1, dq2), ``scale`` rad per unit
-        (the thesis's joint-space delta of §4.3.2).
+        (the thesis's joint-space delta of §4.3.2). ``"hand"``: object-centred too, but in
+        the axes of the hand at the goal (§7.3.1): component 0 along the goal posture's
+        forearm (negative: back from the object, the approach axis), component 1 across it;
+        the same displacement then means the same approach everywhere in the workspace.
+        Default ``"hand"``: measured (rate, exhaustive 9 x 9 components at 12 placements,
+        via-point removal, goal = the grasp posture), the stable grasps lie in one patch,
+        about (-0.9, +0.25): 9-12 cm back along the forearm and slightly across, at every
+        placement; one constant perturbation grasped 30 of 30 test placements from the
+        grasp posture. In the cartesian frame the same patch turns with the forearm.
     scale : float
         m (cartesian) or rad (joint) per unit of a component.
     learning_rate : float
@@ -214,7 +222,7 @@ class PerturbationMapParams:
     input_shape: tuple = (32, 32)
     n: int = 40
     n_condition: int = 8
-    frame: str = "cartesian"
+    frame: str = "hand"
     scale: float = 0.12
     learning_rate: float = 0.3
     learn_threshold: float = 0.4
@@ -340,6 +348,9 @@ class PerturbationMap:
             dq = self.params.scale * c
         else:
             h = self.forward(g)
+            if self.params.frame == "hand":
+                th = g[0] + g[1]
+                c = np.array([c[0] * np.cos(th) - c[1] * np.sin(th), c[0] * np.sin(th) + c[1] * np.cos(th)])
             dq = np.zeros(2)
             for s in (1.0, 0.8, 0.6, 0.4, 0.2):
                 q = self.inverse(h + s * self.params.scale * c, g[1])

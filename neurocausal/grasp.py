@@ -4,21 +4,30 @@ A `GraspLearner` composes a trained stage-1 `Agent` (V1 -> F2/F4 -> F1) with the
 perturbation map (`neurocausal.circuits.premotor.PerturbationMap`). One attempt:
 
 1. V1 sees the tube, F2/F4 proposes the goal motor state (the learned reach);
-2. F5 proposes a perturbation of that goal (or, exploring, a random one around it);
+2. F5 proposes a perturbation of that goal (or, exploring, a random one around it), in the
+   hand's object-centred frame (`PerturbationMapParams.frame`);
 3. F1 applies it at movement onset and removes it once the hand is within
-   ``removal_distance`` of the object (§4.3.2), so the hand comes in on a curved path;
+   ``removal_distance`` of its target (§4.3.2): by default the via point the perturbation
+   sends the hand to (``removal="via"``), or the object (``"object"``, the thesis's rule),
+   so the hand comes in on a curved path;
 4. an inner-surface touch closes the fingers by reflex; the grasp is graded by the lift test
    (§4.3.4): stable 1, unstable 0.5, a touch 0.25, nothing 0;
-5. a grasp logs (goal, perturbation) with its dopamine, ``max(0, r - V(goal))`` from a
-   critic of grasp outcomes per goal context: as the critic's expectation rises above 0.5,
-   unstable grasps stop teaching (the learning rate of non-stable grasps goes to zero over
-   training, §4.3.4 likening it to the reward prediction of §4.1.1), stable ones still do;
-6. a stable grasp also refines the reach map: V1 is associated with the posture *at the
-   grasp*, gated by the stage-1 VTA's error (thesis §3.3: grasping feeds back into
-   reaching). With two joints the posture that puts the palm on the tube is unique per arm
-   branch, and it is rarely the posture of a touch, so without this refinement no
-   perturbation removed near the object can end in a palm grasp at most placements
-   (measured: see the study's ``refine_reach`` ablation).
+5. every attempt teaches a critic of the grasp reward per goal (mPFC); a grasp logs
+   (goal, perturbation) with its dopamine ``max(0, r - V(goal))`` and F5 learns it: as the
+   expectation rises above 0.5, unstable grasps stop teaching (the learning rate of
+   non-stable grasps goes to zero over training, §4.3.4 likening it to the reward
+   prediction of §4.1.1), stable ones teach until they are reliable;
+6. a stable grasp also refines the reach map (thesis §3.3: grasping feeds back into
+   reaching): V1 is associated with the executed goal that grasped, at the same dopamine.
+
+What limited stage 2 (measured, rate, seeds 0-1, 1500 random-regime attempts, 60 test
+placements): with the thesis's removal near the object and a cartesian perturbation, 30 %
+stable grasps; below the shoulder the fingers (5.5 cm ahead of the palm) come within the
+removal distance while the hand still sweeps sideways and knock or brush the tube, so
+0-3 of 81 sampled perturbations grasp there. The physics allows a stable grasp at every
+placement tested (a via point 6-12 cm back along the forearm, then the grasp posture). The
+fixes, each measured on that set: via-point removal and the hand frame (48-57 %), a critic
+taught by every attempt and the reach refined with the executed goal (77 %).
 
 Two training regimes (table 4.2): `train_random` (trial 1: objects at random placements)
 and `train_grid` (trial 2: a grid of placements presented at random, up to 30 attempts
@@ -46,8 +55,10 @@ REWARD = {0: 0.0, 1: 0.25, 2: 0.5, 3: 1.0}
 class GraspParams:
     """How stage 2 acts and learns (thesis §4.3.2-4.3.4).
 
-    removal_distance : m, F1 removes the perturbation when the hand is this close to the
-        object's surface (§4.3.2; §7.3.1 calls it arbitrary: the study sweeps it).
+    removal_distance : m, F1 removes the perturbation when the hand is this close to its
+        target (§4.3.2; §7.3.1 calls it arbitrary: the study sweeps it).
+    removal : "object" | "via", that target (`MotorParams.removal`): the object's surface
+        (thesis §4.3.2) or the via point the perturbation sends the hand to.
     p_random_max, p_random_min : probability of a uniformly random perturbation (rather
         than F5's proposal plus noise) where the grasp critic expects nothing / everything.
     sigma_component : std of the noise added to F5's proposal, component units.
@@ -55,12 +66,17 @@ class GraspParams:
         the grasp critic's expectation (the goal of a touch is not that of a grasp).
     critic_rate : learning rate of the grasp critic (expected grasp reward per goal).
     refine_reach : a stable grasp teaches F2/F4 the posture at the grasp (§3.3).
+    refine_floor : the least dopamine of that teaching (the grasp critic's error otherwise).
+    refine_target : "goal" (the executed goal, exploration included, that led to the stable
+        grasp: commanding it again reproduces the grasp) or "posture" (the joint angles at
+        the grasp, as stage 1 learns the posture at a touch).
     hold : s after the touch to let the reflex close and the grasp settle.
     lift_height, lift_duration : the lift test (m, s).
     move : MoveParams of the reach.
     """
 
-    removal_distance: float = 0.05
+    removal_distance: float = 0.02
+    removal: str = "via"
     p_random_max: float = 1.0
     p_random_min: float = 0.2
     sigma_component: float = 0.1
@@ -68,6 +84,8 @@ class GraspParams:
     sigma_goal_min: float = 0.02
     critic_rate: float = 0.2
     refine_reach: bool = True
+    refine_floor: float = 0.0
+    refine_target: str = "goal"
     hold: float = 0.6
     lift_height: float = 0.06
     lift_duration: float = 0.6
@@ -75,12 +93,17 @@ class GraspParams:
 
     def __post_init__(self):
         check_positive("GraspParams.removal_distance", self.removal_distance)
+        if self.removal not in ("object", "via"):
+            raise ParameterError("GraspParams.removal", self.removal, "'object' or 'via'")
         check_range("GraspParams.p_random_max", self.p_random_max, 0.0, 1.0)
         check_range("GraspParams.p_random_min", self.p_random_min, 0.0, self.p_random_max)
         check_positive("GraspParams.sigma_component", self.sigma_component, allow_zero=True)
         check_positive("GraspParams.sigma_goal_max", self.sigma_goal_max, allow_zero=True)
         check_range("GraspParams.sigma_goal_min", self.sigma_goal_min, 0.0, self.sigma_goal_max)
         check_range("GraspParams.critic_rate", self.critic_rate, 0.0, 1.0)
+        check_range("GraspParams.refine_floor", self.refine_floor, 0.0, 1.0)
+        if self.refine_target not in ("goal", "posture"):
+            raise ParameterError("GraspParams.refine_target", self.refine_target, "'goal' or 'posture'")
         check_positive("GraspParams.hold", self.hold)
         check_positive("GraspParams.lift_height", self.lift_height)
         check_positive("GraspParams.lift_duration", self.lift_duration)
@@ -116,7 +139,7 @@ class GraspLearner:
         self.params = p = params or GraspParams()
         brain = agent.brain
         self.f5 = brain.add_f5(f5_params)
-        brain.f1 = MotorCortex(MotorParams(removal_distance=p.removal_distance))
+        brain.f1 = MotorCortex(MotorParams(removal_distance=p.removal_distance, removal=p.removal))
         self.critic = VTA(self.f5.goal_code.n, VTAParams(mode="positive", critic_rate=p.critic_rate))
         self.rng = agent.seeds.rng("grasp_exploration")
         self.log: list = []
@@ -129,18 +152,19 @@ class GraspLearner:
     def brain(self):
         return self.agent.brain
 
-    def set_removal_distance(self, d: float) -> None:
-        """F1's removal distance (the study's sweep)."""
+    def set_removal_distance(self, d: float, removal: str | None = None) -> None:
+        """F1's removal distance, and optionally its rule (the study's sweep)."""
         from neurocausal.circuits.motor import MotorCortex, MotorParams
 
-        self.brain.f1 = MotorCortex(MotorParams(removal_distance=d))
+        self.brain.f1 = MotorCortex(MotorParams(removal_distance=d, removal=removal or self.brain.f1.params.removal))
 
     # -- one attempt ------------------------------------------------------------------------
     def expectation(self, goal) -> float:
         return self.critic.expectation(self.f5.goal_input(goal))
 
     def attempt_grasp(self, world, target: str, *, learn: bool = True, explore: bool = True,
-                      perturb: str = "map", readout: str = "serial", stage: str = "grasp") -> Episode:
+                      perturb: str = "map", readout: str = "serial", stage: str = "grasp",
+                      components=None) -> Episode:
         """One reach-to-grasp attempt on a freshly reset world.
 
         Parameters
@@ -148,6 +172,9 @@ class GraspLearner:
         perturb : "map" (F5's proposal; plus exploration when ``explore``), "none" (the
             touch-only reach), "random" (uniform random components)
         readout : "serial" | "averaging" (F5's readout, fig 4.8 vs 4.7)
+        components : (2,) in [-1, 1], optional
+            Apply exactly this perturbation (overrides ``perturb``): the exhaustive sampling
+            of the diagnosis, and scripted probes.
         """
         if perturb not in PERTURB_MODES:
             raise ParameterError("attempt_grasp.perturb", perturb, f"one of {PERTURB_MODES}")
@@ -193,13 +220,19 @@ class GraspLearner:
                          readout=readout, drive=f5p.drive)
         elif perturb == "random":
             comps = self.rng.uniform(-1.0, 1.0, 2)
+        if components is not None:
+            comps = np.clip(np.asarray(components, dtype=float).reshape(2), -1.0, 1.0)
         delta = self.f5.delta(goal, comps)
         ep.perturbations = [{"components": comps.tolist(), "delta": delta.tolist(),
                              "displacement": self.f5.displacement(goal, comps).tolist()}]
         f1 = brain.f1
         setpoint = f1.start(goal, [delta] if np.any(delta != 0) else [])
         ep.executed_goal = goal
-        dist = (lambda w: float(w.hand_distance(target)))
+        if f1.params.removal == "via":
+            via = self.f5.forward(goal + delta)   # the hand position the perturbation aims at
+            dist = (lambda w: float(np.hypot(*(w.hand_pose()[:2] - via))))
+        else:
+            dist = (lambda w: float(w.hand_distance(target)))
         try:
             mv = move_until_touch(world, setpoint, target, p.move, motor=f1, distance=dist)
             t_touch = world.time
@@ -240,14 +273,23 @@ class GraspLearner:
 
     def _learn(self, world, ep, v1, goal, comps, level: int) -> None:
         """Thesis §4.3.4: a grasp is logged with its perturbation and learned at a rate set by
-        its stability against the critic's expectation."""
-        if level < UNSTABLE:
-            return
+        its stability against the critic's expectation.
+
+        The grasp critic learns from *every* attempt (reward 0 for a miss, 0.25 for a
+        touch), so its expectation is the expected grasp reward at this goal: exploration
+        stays wide where grasps still fail, and the dopamine of a stable grasp, ``1 - V``,
+        stays positive until stable grasps there are reliable. (A critic taught by grasps
+        only expects 1 wherever one stable grasp happened: measured, rate, seed 0, its
+        expectation exceeded 0.9 at test goals that grasped in 48 % of trials, so exploration
+        and learning had stopped.) Unstable grasps (0.5) teach F5 only while ``V < 0.5``.
+        """
         r = REWARD[level]
         ctx = self.f5.goal_input(goal)
         da, expected = self.critic.respond(r, ctx)
         ep.dopamine, ep.expectation = da, expected
         ep.add_phase("dopamine", "VTA", world.time, world.time, dopamine=da, expectation=expected)
+        if level < UNSTABLE:
+            return
         self.log.append({"goal": goal.tolist(), "components": comps.tolist(),
                          "displacement": self.f5.displacement(goal, comps).tolist(),
                          "placement": list(ep.placement), "outcome": ep.outcome, "dopamine": da})
@@ -255,14 +297,14 @@ class GraspLearner:
             self.f5.learn(goal, comps, da)
             ep.learned = True
             ep.add_phase("learn", "F5", world.time, world.time, dopamine=da)
-        if level == STABLE and self.params.refine_reach:
-            q = _grasp_posture(world, ep.object_name)
+        d_reach = max(da, self.params.refine_floor)
+        if level == STABLE and self.params.refine_reach and d_reach > 0:
+            q = goal if self.params.refine_target == "goal" else _grasp_posture(world, ep.object_name)
             if q is not None:
-                # V1 as seen at planning: the lift has moved the tube since
-                d1, _ = self.brain.vta.respond(r, v1)
-                if d1 > 0:
-                    self.brain.f2f4.learn(v1, q, d1)
-                    ep.add_phase("learn", "F2/F4", world.time, world.time, dopamine=d1)
+                # V1 as seen at planning (the lift has moved the tube since), taught the
+                # posture at the grasp with the grasp's dopamine (§3.3)
+                self.brain.f2f4.learn(v1, q, d_reach)
+                ep.add_phase("learn", "F2/F4", world.time, world.time, dopamine=d_reach)
 
 
 def _grasp_posture(world, name):
@@ -325,3 +367,74 @@ def evaluate(learner: GraspLearner, world, placements, seed_base: int, perturb: 
         out.append({"x": float(pl[0]), "y": float(pl[1]), "success": bool(ep.success), "outcome": ep.outcome,
                     "components": ep.perturbations[0]["components"] if ep.perturbations else None})
     return out
+
+
+# -- one compiled spiking network per map structure, shared by learners -----------------------
+class SharedSpikingMap:
+    """A learner's view of a spiking network shared with other learners in this process.
+
+    Each `SpikingMap` is a compiled brian2 network with its synapses; F5.1 alone has 8192 x
+    40 of them. Learners of one study (regimes, baselines, seeds run in one worker) have
+    maps of the same structure, so they run one network, each writing its own weights in
+    place before its run (`SpikingMap` rewrites the synapses only when the weights differ
+    from those last written). Spikes stay deterministic: the shared network's k-th run has
+    its own seed, whichever learner makes it.
+
+    Parameters
+    ----------
+    shared : SpikingMap
+    m : PopulationMap
+        This learner's map (same shapes as ``shared.map``).
+    """
+
+    realisation = "spiking"
+
+    def __init__(self, shared, m):
+        if (m.n_pre, m.n_post) != (shared.map.n_pre, shared.map.n_post):
+            raise ParameterError("SharedSpikingMap.m", (m.n_pre, m.n_post),
+                                 f"the shape of the shared map {(shared.map.n_pre, shared.map.n_post)}")
+        self.shared, self.map = shared, m
+
+    @property
+    def codegen(self):
+        return self.shared.codegen
+
+    @property
+    def window(self):
+        return self.shared.window
+
+    def run(self, pre_activity, duration=None, record=False):
+        self.shared.map = self.map
+        return self.shared.run(pre_activity, duration=duration, record=record)
+
+    def info(self) -> dict:
+        return {**self.shared.info(), "shared": True}
+
+
+_SHARED: dict = {}
+
+
+def share_spiking(brain, codegen: str = "cython") -> None:
+    """Run ``brain``'s F2/F4 and F5 maps on spiking networks shared in this process.
+
+    The first brain of each structure builds the networks (seeded from its own seed tree);
+    later brains reuse them (`SharedSpikingMap`). Switching a brain to the rate realisation
+    and back keeps the views (`Brain.set_backend` keeps a spiking realisation whose map and
+    codegen match).
+    """
+    from neurocausal.backends.spiking import SpikingMap
+
+    maps = {"F2/F4": brain.f2f4.map}
+    if brain.f5 is not None:
+        maps.update({"F5.0": brain.f5.maps[0], "F5.1": brain.f5.maps[1]})
+    brain.set_backend("rate")   # the rate twins, rebuilt for the current maps
+    real = {}
+    for k, m in maps.items():
+        key = (k, m.n_pre, m.n_post, codegen)
+        net = _SHARED.get(key)
+        if net is None:
+            net = _SHARED[key] = SpikingMap(m, seed=brain.seeds.int_seed("shared_" + k.replace("/", "").replace(".", "_")),
+                                           codegen=codegen)
+        real[k] = SharedSpikingMap(net, m)
+    brain.backend = "spiking"
+    brain.realisation = real
