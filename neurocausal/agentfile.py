@@ -250,7 +250,8 @@ def save_agent(agent, path, *, history=None, stages=None, compress: bool = True)
     path : str or path-like
     history : dict, optional
         Training history to keep with the agent (JSON-able); default ``agent.history`` if the
-        agent has one (a learner: the learner's ``history`` if it has one, else its agent's).
+        agent has one (a learner's agent keeps its touch history; the learner's own
+        ``history`` of grasp attempts is saved with the learner's state).
     stages : sequence of str, optional
         Stages trained; default ``agent.stages`` if present, else ``["touch"]`` once it has
         made an attempt (a learner adds ``"grasp"``).
@@ -268,9 +269,7 @@ def save_agent(agent, path, *, history=None, stages=None, compress: bool = True)
     """
     learner = agent if is_learner(agent) else None
     if learner is not None:
-        agent = learner.agent
-        if history is None:
-            history = getattr(learner, "history", None)
+        agent = learner.agent       # its own (touch) history; the learner's is in its state
         if stages is None:
             stages = list(getattr(agent, "stages", None) or (["touch"] if agent.touch_events else []))
             if "grasp" not in stages:

@@ -207,6 +207,8 @@ def test_learner_round_trip_state(learner_file):
     # a stage-2 file still gives its agent (with F5) to load_agent
     a = load_agent(path)
     assert a.brain.f5 is not None and a.stages == ["touch", "grasp"]
+    assert a.history == learner.agent.history and set(a.history) >= {"touched", "touch_events"}
+    assert set(b.history) == {"attempt", "outcome", "reward", "stable_grasps"} and len(b.history["attempt"]) == 40
 
 
 def test_loaded_learner_makes_the_same_grasp_attempts(learner_file, world):
