@@ -595,6 +595,41 @@ def _plot(result: dict, per_seed: list, out_dir) -> list:
     return paths
 
 
+def example_probes(out_dir, seed: int, backend: str, codegen: str, touches: int) -> dict:
+    """One probed episode per action (`neurocausal.probe.probe_episode`): every recorded
+    area (V1, F2/F4, F2/F4-inh, STS, PF, F5m; F1 and VTA signals) aligned to the episode's
+    phases and LF nodes, saved as ``probe_<action>.npz`` with a raster and the recognition
+    pathway's pools (``probe_<action>_raster.png``, ``probe_<action>_recognition.png``)."""
+    from neurocausal import probe as P
+    from neurocausal.worlds import World
+
+    out = pathlib.Path(out_dir)
+    agent = X.train_observer(seed, touches, codegen)
+    spiking = backend == "spiking"
+    if spiking:
+        agent.brain.set_backend("spiking", codegen=codegen)
+    rec, gate = X.make_recognition(SeedTree(seed).child("probes"), backend, codegen)
+    wseeds = SeedTree(seed).child("prediction_worlds")
+    written = {}
+    for action in ACTIONS:
+        plan = PLANS_OF[action][0]
+        target = X.ACTIONS[plan][1]
+        world = World(objects=(target,))
+        for j in range(10):
+            tr = X.execute(plan, world, agent, rec, gate, seed=int(wseeds.int_seed(f"probe/{action}/{j}")), spiking=spiking)
+            if tr.effect:
+                break
+        pr = P.probe_episode(tr.episode, result=tr.recognition, agent=agent if tr.f2f4 is not None else None,
+                             f2f4_record=tr.f2f4, setpoint=tr.setpoint)
+        pr.save_npz(out / f"probe_{action}.npz")
+        P.plot_recognition(pr, out / f"probe_{action}_recognition.png")
+        if pr.spikes:
+            P.plot_raster(pr, out / f"probe_{action}_raster.png", t_range=(float(pr.bins[0]), float(pr.bins[-1])))
+        written[action] = {"sentence": pr.meta["sentence"], "areas": list(pr.areas), "effect": bool(tr.effect),
+                           "files": sorted(p.name for p in out.glob(f"probe_{action}*"))}
+    return written
+
+
 def warmup(backend: str, codegen: str):
     """Compile the spiking F2/F4 map and the recognition network once before workers fork."""
     if backend != "spiking":
@@ -640,6 +675,9 @@ def main(argv=None) -> dict:
     save_features(per_seed, out / "predictions_trials.npz")
     result = {"measured": measured, "config": config}
     plot(result, per_seed, out)
+    probes = example_probes(out, seeds[0], args.backend, args.codegen, cfg["touch_events"])
+    path = _common.write_result(out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
+                                per_seed=slim, elapsed_s=elapsed, extra={"probes": probes})
     m = measured["actions"]
     rows = []
     if m.get("rates"):

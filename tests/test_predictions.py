@@ -44,8 +44,12 @@ def test_predictions_quick(tmp_path):
         assert set(m["decoding"]) >= {"STS", "PF", "F5m", "F2/F4", "F1"}
     assert set(rec["measured"]["perturbation"]) == {"control", "no_update", "online_update"}
     for f in ("fig_rates_bars.png", "fig_decoding.png", "fig_timecourses.png", "fig_perturbation.png",
-              "predictions_trials.npz"):
+              "predictions_trials.npz", "probe_squash.npz", "probe_bend_recognition.png"):
         assert (tmp_path / f).exists(), f
+    from neurocausal.probe import RECOGNITION_AREAS, Probe
+
+    pr = Probe.load_npz(tmp_path / "probe_squash.npz")
+    assert set(RECOGNITION_AREAS) <= set(pr.areas) and rec["probes"]["squash"]["areas"] == list(pr.areas)
 
 
 def test_syntax_mapping_quick(tmp_path):
