@@ -34,7 +34,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import _common  # noqa: E402
 import reach_to_touch as rt  # noqa: E402
 
-from neurocausal.grasp import GraspLearner, GraspParams, evaluate, train_grid, train_random  # noqa: E402
+from neurocausal.grasp import GraspLearner, GraspParams, evaluate, share_spiking, train_grid, train_random  # noqa: E402
 from neurocausal.seeding import SeedTree  # noqa: E402
 from neurocausal.stats import pooled_rate  # noqa: E402
 
@@ -50,9 +50,11 @@ THESIS = {
 def _config(quick: bool) -> dict:
     if quick:
         return {"touch_events": 60, "random_attempts": 300, "grid_spacing_m": 0.08, "grid_max_attempts": 10,
-                "test_trials": 10, "fig412_spacing_m": 0.08, "removal_distances": [0.03, 0.05, 0.08]}
+                "test_trials": 10, "fig412_spacing_m": 0.08, "removal_distances": [0.01, 0.02, 0.04],
+                "object_removal_distances": [0.05]}
     return {"touch_events": 200, "random_attempts": 1500, "grid_spacing_m": 0.04, "grid_max_attempts": 30,
-            "test_trials": 30, "fig412_spacing_m": 0.05, "removal_distances": [0.02, 0.035, 0.05, 0.065, 0.08, 0.1]}
+            "test_trials": 30, "fig412_spacing_m": 0.05, "removal_distances": [0.01, 0.02, 0.03, 0.05, 0.08],
+            "object_removal_distances": [0.03, 0.05, 0.08]}
 
 
 def train_stage1(world, seed: int, touches: int):
@@ -79,6 +81,58 @@ def _rate(tests) -> float:
     return float(np.mean([t["success"] for t in tests])) if tests else float("nan")
 
 
+def _share(learners, backend: str, codegen: str) -> None:
+    """Switch learners to ``backend``; spiking learners of this process share one compiled
+    network per map structure (`neurocausal.grasp.share_spiking`)."""
+    for L in learners:
+        if backend == "spiking":
+            share_spiking(L.brain, codegen)
+        else:
+            L.brain.set_backend(backend, codegen)
+
+
+def warmup(backend: str, codegen: str) -> None:
+    """Compile the shared spiking networks (F2/F4, F5.0, F5.1) once in this process, in the
+    order a worker builds them, before the workers start."""
+    if backend != "spiking":
+        return
+    world = rt.make_world()
+    L = GraspLearner(rt.make_agent(world, 0, "rate", codegen))
+    share_spiking(L.brain, codegen)
+    for m in L.brain.realisation.values():
+        m.map.weights[...] = 0.01
+        m.run(np.full(m.map.n_pre, 0.5))
+        m.map.weights[...] = 0.0
+
+
+def multimodality(log, f5, cell: float = 0.04, min_samples: int = 6, gap: float = 0.2) -> dict:
+    """Are the successful perturbations at one place multimodal (thesis §4.3.3, fig 4.7)?
+
+    The stable grasps of a training log are binned by the hand position of their goal
+    (``cell`` m squares). In a bin with at least ``min_samples`` grasps, the averaging
+    readout would return about their mean; the bin is *multimodal* when that mean lies
+    farther than ``gap`` (component units) from every successful sample, i.e. in a hole
+    between modes. Returns the number of bins, the multimodal ones and their fraction.
+    """
+    bins: dict = {}
+    for e in log:
+        if e["outcome"] != "STABLE_GRASP":
+            continue
+        h = f5.forward(np.asarray(e["goal"]))
+        bins.setdefault((int(np.floor(h[0] / cell)), int(np.floor(h[1] / cell))), []).append(e["components"])
+    n, multi, spread = 0, 0, []
+    for comps in bins.values():
+        if len(comps) < min_samples:
+            continue
+        c = np.asarray(comps, dtype=float)
+        n += 1
+        d = np.linalg.norm(c - c.mean(axis=0), axis=1)
+        spread.append(float(np.median(d)))
+        multi += bool(d.min() > gap)
+    return {"bins": n, "multimodal_bins": multi, "fraction": multi / n if n else float("nan"),
+            "median_spread": float(np.median(spread)) if spread else float("nan")}
+
+
 def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True) -> dict:
     cfg = _config(quick)
     t0 = time.perf_counter()
@@ -86,7 +140,8 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     world = rt.make_world()
     stage1 = train_stage1(world, seed, cfg["touch_events"])
     t1 = time.perf_counter() - t0
-    # trial 1: random placements; trial 2: the grid regime; untrained F5 for the baseline
+    # trial 1: random placements; trial 2: the grid regime; untrained F5 for the baseline.
+    # One stage-1 agent per seed, cloned for each regime.
     rand = GraspLearner(_clone(world, stage1, seed))
     grid = GraspLearner(_clone(world, stage1, seed))
     untrained = GraspLearner(_clone(world, stage1, seed))
@@ -96,18 +151,26 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     t_train = time.perf_counter() - t0
     rng = seeds.rng("test_placements")
     test_p = [world.sample_placement(rng, "full", "tube") for _ in range(cfg["test_trials"])]
-    # the averaging readout and the removal sweep on the rate twin; the rest on `backend`
+    # fig 4.7 vs 4.8 on one realisation (the rate twin), same training data, same tests;
+    # the removal sweep on the rate twin too; the rest on `backend`
     res = {
+        "serial_rate": evaluate(rand, world, test_p, 10_000),
         "averaging": evaluate(rand, world, test_p, 10_000, readout="averaging"),
+        "grid_serial_rate": evaluate(grid, world, test_p, 10_000),
         "grid_averaging": evaluate(grid, world, test_p, 10_000, readout="averaging"),
     }
     sweep = {}
+    rule = rand.params.removal
     for d in cfg["removal_distances"]:
-        rand.set_removal_distance(d)
+        rand.set_removal_distance(d, rule)
         sweep[str(d)] = _rate(evaluate(rand, world, test_p, 10_000))
-    rand.set_removal_distance(rand.params.removal_distance)
-    for L in (rand, grid, untrained):
-        L.brain.set_backend(backend, codegen)
+    thesis_rule = {}
+    for d in cfg["object_removal_distances"]:
+        rand.set_removal_distance(d, "object")
+        thesis_rule[str(d)] = _rate(evaluate(rand, world, test_p, 10_000))
+    rand.set_removal_distance(rand.params.removal_distance, rule)
+    t_rate = time.perf_counter() - t0
+    _share((rand, grid, untrained), backend, codegen)
     res["random"] = evaluate(rand, world, test_p, 10_000)
     res["grid"] = evaluate(grid, world, test_p, 10_000)
     res["touch_only"] = evaluate(rand, world, test_p, 10_000, perturb="none")
@@ -130,14 +193,17 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     return {
         "seed": seed, "backend": backend, "realisation": rand.brain.info(),
         "tests": res, "trials": len(test_p), **out,
-        "removal_sweep": sweep,
+        "removal_sweep": sweep, "removal_rule": rule, "removal_sweep_object_rule": thesis_rule,
+        "multimodality_random": multimodality(rand.log, rand.f5),
+        "multimodality_grid": multimodality(grid.log, grid.f5),
         "fig412": fig412, "fig412_successes": sum(t["success"] for t in fig412),
         "fig49": fig49,
         "train_log_random": rand.log, "train_log_grid": grid.log,
         "random_training": {"attempts": rand.attempts, "grasps": rand.grasps, "stable": rand.stable_grasps},
         "grid_training": {**ginfo, "placements": len(gp)},
         "physics_errors": rand.physics_errors + grid.physics_errors,
-        "stage1_s": round(t1, 2), "train_s": round(t_train, 2), "elapsed_s": round(time.perf_counter() - t0, 2),
+        "stage1_s": round(t1, 2), "train_s": round(t_train, 2), "rate_tests_s": round(t_rate - t_train, 2),
+        "elapsed_s": round(time.perf_counter() - t0, 2),
     }
 
 
@@ -236,7 +302,7 @@ def main(argv=None) -> dict:
     _common.check_args(args)
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
     t0 = time.perf_counter()
-    per_seed = _common.run_seeds(run, seeds, args.jobs, warmup=lambda: rt.warmup(args.backend, args.codegen),
+    per_seed = _common.run_seeds(run, seeds, args.jobs, warmup=lambda: warmup(args.backend, args.codegen),
                                  quick=args.quick, backend=args.backend, codegen=args.codegen)
     measured = summarise(per_seed)
     config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
