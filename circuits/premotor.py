@@ -467,7 +467,9 @@ class CausativeMapParams:
         ``FK(goal) + scale * c``: object-centred, the displacement from where the reach
         goal puts the hand, i.e. from the perceived object (§7.3.1: "all calculated in an
         object centered reference frame"); it becomes a change of the goal motor state
-        through the body schema's inverse kinematics on the goal's arm branch.
+        through the body schema's inverse kinematics on the goal's arm branch. Measured
+        (rate, restricted area, 2000 stage-3 attempts, 30 forced tests each): 0.12 m squash
+        77-80 % / bend 63 %, 0.16 m 63 % / 80-83 %, 0.2 m 43-67 % / 70-97 % (seeds 0-1).
     learning_rate, learn_threshold, wta_threshold, radius : as `PerturbationMapParams`.
     reach_distance : m, F1 removes a waypoint when the hand (body schema: FK of the actual
         joint angles) is this close to it (§7.3.1: removed "when the arm reached the
@@ -479,7 +481,7 @@ class CausativeMapParams:
     input_shape: tuple = (24, 24)
     n: int = 40
     n_condition: int = 8
-    scale: float = 0.12
+    scale: float = 0.16
     learning_rate: float = 0.3
     learn_threshold: float = 0.4
     wta_threshold: float = 0.5

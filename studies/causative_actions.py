@@ -1,0 +1,439 @@
+"""Stage 3: causative actions learned from their observed effects (thesis ch. 5, table 5.1,
+§5.1.6-5.1.8, §7.3.2).
+
+A stage-1 agent (reach-to-touch, 200 touches) and its stage-2 F5 perturbation map
+(reach-to-grasp on the tube) are given the F5 causative map, the recognition pathway with
+its attention gate, AIP affordances and dlPFC plan selection (`neurocausal.causative`).
+Stage 3 presents a tube, a squashable or a lever at random; the agent chooses a plan from
+the object's shape, tries it (random two-waypoint plans at first), and the recognised
+effect on the attended object is the reward that labels and teaches the plan. Reproduced:
+
+- table 5.1: 30 test trials on each object in the restricted area (about 20 % of the
+  workspace; thesis grasp 86.7 %, squash 93.3 %, bend 73.3 %), the agent choosing the
+  action itself; choice accuracy and execution success (success given the right choice)
+  are reported apart;
+- the same over the full workspace (the thesis only claimed that it generalises, §5.1.8);
+- the attention ablation: a distractor object that the environment squashes or bends on
+  its own (`World.poke`) during training, the gate on vs off; what the ungated agent
+  wrongly learns (plans stored under effects on the distractor, the wrong affordances);
+- positive-only vs signed dopamine error: learning curves and final success;
+- the transition grasp -> causative (§7.3.2): grasp success on the tube over stage 2 and
+  stage 3 training (what the agent did when it saw a tube, and a fixed forced-grasp test).
+
+All training runs on the rate realisation (as in ``reach_to_grasp``); table 5.1 in both
+regions is tested on ``--backend`` (default spiking: V1 -> F2/F4, both F5 perturbation
+stages, the eight causative-map stages and the STS -> PF -> F5m pathway as brian2
+networks reading the same weights). The ablation and dopamine comparisons are tested on
+the rate twin.
+
+    python studies/causative_actions.py                       # 5 seeds, spiking tests
+    python studies/causative_actions.py --quick --backend rate --seeds 1 --out /tmp/q
+"""
+from __future__ import annotations
+
+import copy
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import _common  # noqa: E402
+
+from neurocausal.causative import (AFFORDED, CausativeLearner, CausativeParams, _reset,  # noqa: E402
+                                   evaluate_causative, train_causative)
+from neurocausal.grasp import GraspLearner  # noqa: E402
+from neurocausal.seeding import SeedTree  # noqa: E402
+from neurocausal.stats import pooled_rate  # noqa: E402
+from neurocausal.training import make_touch_agent, train_touch  # noqa: E402
+
+NAME = "causative_actions"
+KINDS = ("tube", "squashable", "lever")
+ACTION = {"tube": "grasp", "squashable": "squash", "lever": "bend"}
+DISTRACTOR = {"tube": "squashable", "squashable": "lever", "lever": "squashable"}
+THESIS = {
+    "restricted": {"grasp": 0.867, "squash": 0.933, "bend": 0.733},
+    "test_trials": 30,
+    "source": "thesis table 5.1 (section 5.1.7); full workspace and ablations: not measured in the thesis",
+}
+
+
+def _config(quick: bool) -> dict:
+    if quick:
+        return {"touch_events": 40, "grasp_attempts": 60, "causative_attempts": 90, "ablation_attempts": 60,
+                "test_trials": 3, "grasp_probe_every": 30, "grasp_probe_trials": 3, "p_poke": 0.5, "window": 30}
+    return {"touch_events": 200, "grasp_attempts": 600, "causative_attempts": 1500, "ablation_attempts": 1000,
+            "test_trials": 30, "grasp_probe_every": 150, "grasp_probe_trials": 10, "p_poke": 0.5, "window": 150}
+
+
+def _worlds(distractor: bool = False) -> dict:
+    from neurocausal.worlds import World
+
+    if distractor:
+        return {k: World(objects=(k, DISTRACTOR[k])) for k in KINDS}
+    return {k: World(objects=(k,)) for k in KINDS}
+
+
+def _stage2(stage1, seed: int, region: str, attempts: int, probe=None):
+    """Stage 2 in ``region`` on a copy of the stage-1 agent; ``probe(learner, k)`` after each attempt."""
+    from neurocausal.worlds import World
+
+    gl = GraspLearner(copy.deepcopy(stage1))
+    world = World(objects=("tube",))
+    seeds = SeedTree(seed).child(f"grasp_{region}")
+    for k in range(attempts):
+        _reset(world, "tube", int(seeds.int_seed(str(k))), region)
+        gl.attempt_grasp(world, "tube")
+        if probe is not None:
+            probe(gl, k)
+    return gl
+
+
+def _grasp_probe(world, placements):
+    """Forced grasps (no exploration, no learning) at fixed placements, rate twin."""
+    def run(grasp_learner) -> float:
+        ok = 0
+        for i, pl in enumerate(placements):
+            _reset(world, "tube", 50_000 + i, "full", placement=pl)
+            ok += grasp_learner.attempt_grasp(world, "tube", learn=False, explore=False, stage="test").success
+        return ok / len(placements)
+    return run
+
+
+def _poker(p_poke: float, rng):
+    """The environment's own cause: with probability ``p_poke`` per attempt, the distractor
+    is poked at a random control step of the movement (squashed, or bent up or down)."""
+    def external(kind):
+        if rng.random() >= p_poke:
+            return None
+        step, direction, name = int(rng.integers(5, 100)), float(rng.choice([-1.0, 1.0])), DISTRACTOR[kind]
+
+        def poke(world, k):
+            if k == step:
+                world.poke(name, direction=direction)
+        return poke
+    return external
+
+
+def _summary(results: dict) -> dict:
+    """{kind: rows} -> grasp/squash/bend success, choice accuracy, execution given the choice."""
+    out, ok_choice, n = {}, 0, 0
+    execution = {}
+    for kind, rows in results.items():
+        a = ACTION[kind]
+        out[a] = float(np.mean([r["success"] for r in rows]))
+        right = [r for r in rows if r["chosen_ok"]]
+        execution[a] = float(np.mean([r["success"] for r in right])) if right else float("nan")
+        ok_choice += len(right)
+        n += len(rows)
+    out["choice_accuracy"] = ok_choice / n if n else float("nan")
+    out["execution"] = execution
+    out["trials"] = {ACTION[k]: len(v) for k, v in results.items()}
+    return out
+
+
+def _curve(hist, window: int) -> dict:
+    """Rolling success of the afforded action per kind over stage-3 attempts."""
+    out = {}
+    for kind in KINDS:
+        idx = [i for i, h in enumerate(hist) if h["kind"] == kind]
+        s = np.array([hist[i]["afforded"] for i in idx], dtype=float)
+        w = max(1, min(window // 3, len(s)))
+        roll = np.convolve(s, np.ones(w) / w, mode="valid") if len(s) else np.zeros(0)
+        out[kind] = {"attempt": [int(idx[i + w - 1]) for i in range(len(roll))], "success": roll.round(4).tolist()}
+    return out
+
+
+def _final(hist, window: int) -> float:
+    tail = hist[-window:]
+    return float(np.mean([h["afforded"] for h in tail])) if tail else float("nan")
+
+
+def _wrong(learner) -> dict:
+    """What a learner stored under effects on objects it was not attending to."""
+    log = learner.log
+    n = len(log)
+    unatt = [e for e in log if not e["attended"]]
+    pairs = {}
+    for e in unatt:
+        k = f"{e['target_kind']}->{e['effect']}"
+        pairs[k] = pairs.get(k, 0) + 1
+    return {"learned_plans": n, "from_unattended": len(unatt), "fraction_unattended": len(unatt) / n if n else 0.0,
+            "by_target_and_effect": pairs}
+
+
+def _aip_wrong(learner, worlds, placements) -> dict:
+    """AIP's mean value of each plan on each object's shapes (the affordances it learned)."""
+    out = {}
+    for kind in KINDS:
+        vals = []
+        for i, pl in enumerate(placements[kind]):
+            w = worlds[kind]
+            _reset(w, kind, 60_000 + i, "full", placement=pl)
+            _, _, feats = learner.agent.perceive(w, kind)
+            vals.append(learner.aip.values(learner.aip.cips(feats)))
+        out[kind] = dict(zip(learner.aip.plans, np.mean(vals, axis=0).round(3).tolist()))
+    return out
+
+
+def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True) -> dict:
+    cfg = _config(quick)
+    t0 = time.perf_counter()
+    seeds = SeedTree(seed)
+    timing = {}
+    # stage 1 (rate): the reach
+    stage1 = make_touch_agent(seed, "rate", codegen)
+    train_touch(stage1, touch_events=cfg["touch_events"])
+    timing["stage1_s"] = round(time.perf_counter() - t0, 1)
+    worlds = _worlds()
+    rng = seeds.rng("test_placements")
+    tests = {r: {k: [worlds[k].sample_placement(rng, r, k) for _ in range(cfg["test_trials"])] for k in KINDS}
+             for r in ("restricted", "full")}
+    from neurocausal.worlds import World
+
+    probe_world = World(objects=("tube",))
+    probe_pl = [probe_world.sample_placement(seeds.rng("grasp_probe"), "restricted", "tube")
+                for _ in range(cfg["grasp_probe_trials"])]
+    probe = _grasp_probe(probe_world, probe_pl)
+    # stage 2 (rate) in each region; the restricted one records the transition curve
+    transition = {"stage2_probe": [], "stage3_probe": []}
+
+    def probe2(gl, k):
+        if (k + 1) % cfg["grasp_probe_every"] == 0:
+            transition["stage2_probe"].append([k + 1, probe(gl)])
+    gl_r = _stage2(stage1, seed, "restricted", cfg["grasp_attempts"], probe2)
+    gl_f = _stage2(stage1, seed, "full", cfg["grasp_attempts"])
+    timing["stage2_s"] = round(time.perf_counter() - t0 - timing["stage1_s"], 1)
+    base_r = copy.deepcopy(gl_r)   # the stage-2 learner every restricted condition starts from
+    n3 = cfg["causative_attempts"]
+    # stage 3, restricted, thesis settings (positive-only dopamine, gate on)
+    main = CausativeLearner(gl_r, KINDS, CausativeParams())
+    hist_main = []
+    step = cfg["grasp_probe_every"]
+    for k0 in range(0, n3, step):
+        h = train_causative(main, worlds, seeds.child("stage3_restricted").child(str(k0)), min(step, n3 - k0),
+                            "restricted")
+        hist_main.extend(h)
+        transition["stage3_probe"].append([cfg["grasp_attempts"] + k0 + len(h), probe(main.grasp)])
+    # stage 3, full workspace
+    full = CausativeLearner(gl_f, KINDS, CausativeParams())
+    hist_full = train_causative(full, worlds, seeds.child("stage3_full"), n3, "full")
+    # signed dopamine
+    signed = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(rpe="signed"))
+    hist_signed = train_causative(signed, worlds, seeds.child("stage3_restricted_signed"), n3, "restricted")
+    # attention ablation: a distractor the environment pokes, gate on vs off
+    dworlds = _worlds(distractor=True)
+    abl = {}
+    for gate in (True, False):
+        L = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(gate=gate))
+        h = train_causative(L, dworlds, seeds.child("stage3_distractor"), cfg["ablation_attempts"], "restricted",
+                            external=_poker(cfg["p_poke"], seeds.rng(f"poke_{gate}")))
+        abl[gate] = (L, h)
+    timing["stage3_s"] = round(time.perf_counter() - t0 - timing["stage1_s"] - timing["stage2_s"], 1)
+    # tests: the ablations and dopamine comparison on the rate twin
+    rate_tests = {
+        "positive": evaluate_causative(main, worlds, tests["restricted"], 10_000),
+        "signed": evaluate_causative(signed, worlds, tests["restricted"], 10_000),
+        "gate_on": evaluate_causative(abl[True][0], worlds, tests["restricted"], 10_000),
+        "gate_off": evaluate_causative(abl[False][0], worlds, tests["restricted"], 10_000),
+    }
+    t_rate = time.perf_counter()
+    # table 5.1 on the test backend
+    for L in (main, full):
+        L.set_backend(backend, codegen)
+    res = {"restricted": evaluate_causative(main, worlds, tests["restricted"], 10_000),
+           "full": evaluate_causative(full, worlds, tests["full"], 20_000)}
+    timing["tests_s"] = round(time.perf_counter() - t_rate, 1)
+    # transition: what the agent got on tube presentations, stage 2 then stage 3
+    tube3 = [h["afforded"] for h in hist_main if h["kind"] == "tube"]
+    win = cfg["window"]
+    return {
+        "seed": seed,
+        "table": {r: _summary(v) for r, v in res.items()},
+        "rate_twin": {k: _summary(v) for k, v in rate_tests.items()},
+        "curves": {"positive": _curve(hist_main, win), "signed": _curve(hist_signed, win),
+                   "full": _curve(hist_full, win)},
+        "final_training_success": {"positive": _final(hist_main, win), "signed": _final(hist_signed, win)},
+        "ablation": {
+            "gate_on": {"test": _summary(rate_tests["gate_on"]), "learned": _wrong(abl[True][0]),
+                        "aip": _aip_wrong(abl[True][0], worlds, tests["restricted"])},
+            "gate_off": {"test": _summary(rate_tests["gate_off"]), "learned": _wrong(abl[False][0]),
+                         "aip": _aip_wrong(abl[False][0], worlds, tests["restricted"])},
+            "pokes_per_attempt": cfg["p_poke"],
+        },
+        "transition": {**transition, "tube_trials_stage3_first": float(np.mean(tube3[: max(1, len(tube3) // 5)])) if tube3 else None,
+                       "tube_trials_stage3_last": float(np.mean(tube3[-max(1, len(tube3) // 5):])) if tube3 else None,
+                       "stage2_attempts": cfg["grasp_attempts"]},
+        "plans_tried": {p: sum(h["plan"] == p for h in hist_main) for p in ("touch", "grasp", "squash", "bend")},
+        "physics_errors": main.physics_errors + full.physics_errors,
+        "timing": timing,
+        "elapsed_s": round(time.perf_counter() - t0, 1),
+    }
+
+
+def _rate_stat(per_seed, region_path, key) -> dict:
+    succ, tri = [], []
+    for r in per_seed:
+        d = r
+        for k in region_path:
+            d = d[k]
+        n = d["trials"][key] if key in d["trials"] else sum(d["trials"].values())
+        succ.append(int(round(d[key] * n)))
+        tri.append(n)
+    return pooled_rate(succ, tri)
+
+
+def plot(result: dict, out) -> list:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from neurocausal.io import atomic_savefig
+
+    out = pathlib.Path(out)
+    paths = []
+    m = result["measured"]
+    # table 5.1 bars
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    acts = ["grasp", "squash", "bend"]
+    x = np.arange(3)
+    ax.bar(x - 0.27, [THESIS["restricted"][a] for a in acts], 0.25, label="thesis (restricted)", color="0.7")
+    for j, (reg, col) in enumerate((("restricted", "C0"), ("full", "C1"))):
+        mean = [m[reg][a] for a in acts]
+        lo = [m[reg]["stats"][a]["ci_low"] for a in acts]
+        hi = [m[reg]["stats"][a]["ci_high"] for a in acts]
+        err = [np.clip(np.array(mean) - np.array(lo), 0, None), np.clip(np.array(hi) - np.array(mean), 0, None)]
+        ax.bar(x + (j * 0.27), mean, 0.25, yerr=err, capsize=3, label=f"measured ({reg})", color=col)
+    ax.set_xticks(x, acts)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success (30 tests / object / seed)")
+    ax.set_title(f"Table 5.1: causative actions ({result['config']['backend']}, {len(result['seeds'])} seeds)")
+    ax.legend(fontsize=7, loc="lower right")
+    paths.append(atomic_savefig(fig, out / "table5_1.png"))
+    plt.close(fig)
+    # learning curves, positive vs signed
+    fig, axs = plt.subplots(1, 3, figsize=(10, 3.2), sharey=True)
+    for ax, kind in zip(axs, KINDS):
+        for mode, col in (("positive", "C0"), ("signed", "C3")):
+            for i, r in enumerate(result["per_seed"]):
+                c = r["curves"][mode][kind]
+                ax.plot(c["attempt"], c["success"], color=col, alpha=0.5, lw=1, label=mode if i == 0 else None)
+        ax.set_title(f"{kind}: {ACTION[kind]}")
+        ax.set_xlabel("stage-3 attempt")
+    axs[0].set_ylabel("rolling success of the afforded action")
+    axs[0].legend(fontsize=7)
+    paths.append(atomic_savefig(fig, out / "learning_curves_rpe.png"))
+    plt.close(fig)
+    # transition
+    fig, ax = plt.subplots(figsize=(6, 3.4))
+    for i, r in enumerate(result["per_seed"]):
+        t = r["transition"]
+        pts = t["stage2_probe"] + t["stage3_probe"]
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, color="C0", alpha=0.6,
+                label="forced grasp test (10 tubes)" if i == 0 else None)
+        c = r["curves"]["positive"]["tube"]
+        ax.plot(np.array(c["attempt"]) + t["stage2_attempts"], c["success"], color="C2", alpha=0.6, lw=1,
+                label="tube presentations: grasped (own choice)" if i == 0 else None)
+    ax.axvline(result["per_seed"][0]["transition"]["stage2_attempts"], color="k", ls="--", lw=0.8)
+    ax.set_xlabel("attempt (stage 2, then stage 3)")
+    ax.set_ylabel("stable-grasp success")
+    ax.set_title("Grasp -> causative transition (§7.3.2)")
+    ax.legend(fontsize=7)
+    paths.append(atomic_savefig(fig, out / "transition.png"))
+    plt.close(fig)
+    # ablation
+    fig, ax = plt.subplots(figsize=(6, 3.4))
+    keys = ["grasp", "squash", "bend", "choice_accuracy"]
+    for j, (g, col) in enumerate((("gate_on", "C0"), ("gate_off", "C3"))):
+        ax.bar(np.arange(4) + 0.38 * j, [m["ablation"][g][k] for k in keys], 0.36, color=col, label=g.replace("_", " "))
+    ax.set_xticks(np.arange(4) + 0.19, keys)
+    ax.set_ylim(0, 1.05)
+    ax.set_title("Attention ablation: distractor poked during training (rate twin tests)")
+    ax.legend(fontsize=7)
+    paths.append(atomic_savefig(fig, out / "attention_ablation.png"))
+    plt.close(fig)
+    return paths
+
+
+def _mean(per_seed, *path):
+    v = []
+    for r in per_seed:
+        d = r
+        for k in path:
+            d = d[k]
+        v.append(d)
+    return float(np.nanmean(v))
+
+
+def main(argv=None) -> int:
+    ap = _common.parser(__doc__.split("\n")[0])
+    args = ap.parse_args(argv)
+    _common.check_args(args)
+    seeds = list(range(args.seed0, args.seed0 + args.seeds))
+    t0 = time.perf_counter()
+    per_seed = _common.run_seeds(run, seeds, args.jobs, quick=args.quick, backend=args.backend, codegen=args.codegen,
+                                 progress=False)
+    elapsed = time.perf_counter() - t0
+    measured = {}
+    for reg in ("restricted", "full"):
+        d = {a: _mean(per_seed, "table", reg, a) for a in ("grasp", "squash", "bend")}
+        d["choice_accuracy"] = _mean(per_seed, "table", reg, "choice_accuracy")
+        d["execution"] = {a: _mean(per_seed, "table", reg, "execution", a) for a in ("grasp", "squash", "bend")}
+        d["stats"] = {a: _rate_stat(per_seed, ("table", reg), a) for a in ("grasp", "squash", "bend")}
+        measured[reg] = d
+    measured["dopamine"] = {mode: {**{a: _mean(per_seed, "rate_twin", mode, a) for a in ("grasp", "squash", "bend")},
+                                   "choice_accuracy": _mean(per_seed, "rate_twin", mode, "choice_accuracy"),
+                                   "final_training_success": _mean(per_seed, "final_training_success", mode)}
+                            for mode in ("positive", "signed")}
+    measured["ablation"] = {g: {**{a: _mean(per_seed, "ablation", g, "test", a) for a in ("grasp", "squash", "bend")},
+                                "choice_accuracy": _mean(per_seed, "ablation", g, "test", "choice_accuracy"),
+                                "fraction_learned_from_unattended": _mean(per_seed, "ablation", g, "learned",
+                                                                          "fraction_unattended")}
+                            for g in ("gate_on", "gate_off")}
+    tr = [r["transition"] for r in per_seed]
+    measured["transition"] = {
+        "forced_grasp_end_of_stage2": float(np.mean([t["stage2_probe"][-1][1] for t in tr if t["stage2_probe"]])),
+        "forced_grasp_end_of_stage3": float(np.mean([t["stage3_probe"][-1][1] for t in tr if t["stage3_probe"]])),
+        "tube_presentations_grasped_first_fifth_of_stage3": float(np.mean([t["tube_trials_stage3_first"] for t in tr])),
+        "tube_presentations_grasped_last_fifth_of_stage3": float(np.mean([t["tube_trials_stage3_last"] for t in tr])),
+    }
+    config = {"backend": args.backend, "codegen": args.codegen, "quick": args.quick, "jobs": args.jobs,
+              **_config(args.quick), "training_backend": "rate",
+              "params": {k: v for k, v in CausativeParams().__dict__.items()}}
+    result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
+    out = pathlib.Path(args.out) / NAME
+    _common.write_result(out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
+                         per_seed=per_seed, elapsed_s=elapsed)
+    plot(result, out)
+    n = len(seeds) * _config(args.quick)["test_trials"]
+    rows = []
+    for reg in ("restricted", "full"):
+        for a in ("grasp", "squash", "bend"):
+            t = f"{100 * THESIS['restricted'][a]:.1f}%" if reg == "restricted" else "-"
+            rows.append((f"{reg}: {a} ({n} tests)", t, _common.fmt_rate(measured[reg]["stats"][a])
+                         + f"; execution given the right choice {100 * measured[reg]['execution'][a]:.1f}%"))
+        rows.append((f"{reg}: choice accuracy", "-", f"{100 * measured[reg]['choice_accuracy']:.1f}%"))
+    for mode in ("positive", "signed"):
+        d = measured["dopamine"][mode]
+        rows.append((f"dopamine {mode} (rate twin)", "-", f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% "
+                     f"bend {100 * d['bend']:.1f}% choice {100 * d['choice_accuracy']:.1f}%"))
+    for g in ("gate_on", "gate_off"):
+        d = measured["ablation"][g]
+        rows.append((f"distractor, {g} (rate twin)", "-", f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% "
+                     f"bend {100 * d['bend']:.1f}% choice {100 * d['choice_accuracy']:.1f}%; plans learned from "
+                     f"unattended effects {100 * d['fraction_learned_from_unattended']:.1f}%"))
+    t = measured["transition"]
+    rows.append(("forced grasp, end of stage 2 -> 3", "drop (qualitative)",
+                 f"{100 * t['forced_grasp_end_of_stage2']:.1f}% -> {100 * t['forced_grasp_end_of_stage3']:.1f}%"))
+    rows.append(("tube presentations grasped, stage 3 first -> last fifth", "drop (qualitative)",
+                 f"{100 * t['tube_presentations_grasped_first_fifth_of_stage3']:.1f}% -> "
+                 f"{100 * t['tube_presentations_grasped_last_fifth_of_stage3']:.1f}%"))
+    _common.print_table(rows, f"Causative actions (thesis table 5.1), {args.backend}, seeds {seeds[0]}-{seeds[-1]}, "
+                              f"{elapsed:.0f} s wall")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

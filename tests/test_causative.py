@@ -1,0 +1,176 @@
+"""Stage 3: the causative map, causative learning from recognised effects, the attention gate,
+the LF of causative episodes, World.poke and a quick run of the study (thesis ch. 5, §7.3)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from neurocausal.causative import CausativeLearner, CausativeParams, _reset, evaluate_causative, train_causative
+from neurocausal.circuits.motor import MotorCortex, MotorParams
+from neurocausal.circuits.premotor import CausativeMap, CausativeMapParams
+from neurocausal.errors import ParameterError
+from neurocausal.grasp import GraspLearner
+from neurocausal.seeding import SeedTree
+from neurocausal.syntax import logical_form
+from neurocausal.training import make_touch_agent, train_touch
+
+LIMITS = np.array([[-2.2, 2.0], [-2.6, 2.6]])
+
+
+def test_causative_map_learns_waypoints_and_frame():
+    m = CausativeMap(LIMITS)
+    ctx = np.array([0.3, 1.2])
+    assert m.propose(ctx, "squash").silent          # nothing learned yet
+    w = np.array([[0.2, 0.8], [0.1, -0.6]])
+    for _ in range(3):
+        m.learn(ctx, "squash", w, 1.0)
+    got = m.propose(ctx, "squash").waypoints
+    # WTA-local readout of a 40-neuron code over [-1, 1]: within a tenth of the spacing
+    np.testing.assert_allclose(got, w, atol=0.02)
+    assert m.propose(ctx, "bend").silent             # one block of stages per action
+    # object-centred frame: the waypoint is FK(goal) + scale * c, reached through the body
+    # schema (a goal with the hand 0.38 m from the shoulder: both points within reach)
+    g = np.array([-0.3, 1.6])
+    w2 = np.array([[0.2, 0.5], [0.1, -0.5]])
+    for d, p in zip(m.deltas(g, w2), m.points(g, w2)):
+        np.testing.assert_allclose(m.forward(g + d), p, atol=1e-9)
+    with pytest.raises(ParameterError):
+        m.propose(ctx, "throw")
+    with pytest.raises(ParameterError):
+        CausativeMapParams(scale=-1.0)
+
+
+def test_waypoints_removed_in_order_when_reached():
+    """§7.3.1: F1 applies waypoint 1, removes it when the hand reaches it, then waypoint 2."""
+    m = CausativeMap(LIMITS)
+    goal = np.array([0.3, 1.2])
+    deltas = m.deltas(goal, np.array([[0.0, 0.9], [0.0, -0.9]]))
+    f1 = MotorCortex(MotorParams(removal_distance=m.params.reach_distance))
+    sp = f1.start(goal, deltas)
+    np.testing.assert_allclose(sp, goal + deltas[0])
+    q_far = goal + deltas[1]                       # the hand elsewhere: nothing removed
+    assert not f1.update(m.distance(q_far, f1.setpoint()))
+    assert f1.update(m.distance(goal + deltas[0], f1.setpoint()))   # reached waypoint 1
+    np.testing.assert_allclose(f1.setpoint(), goal + deltas[1])
+    assert f1.update(m.distance(goal + deltas[1], f1.setpoint()))   # reached waypoint 2
+    np.testing.assert_allclose(f1.setpoint(), goal)                 # back to the reach goal
+
+
+def test_world_poke_is_an_external_cause():
+    from neurocausal.worlds import World
+
+    w = World(objects=("squashable", "lever"))
+    w.reset(seed=1)
+    w.poke("squashable")
+    w.poke("lever", direction=1.0)
+    w.run(0.6)
+    kinds = {(e.object, e.kind) for e in w.events}
+    assert ("squashable", "squash") in kinds and ("lever", "bend") in kinds
+    w.reset(seed=1)
+    w.poke("lever", impulse=0.05)                  # too weak to bend it
+    w.run(0.6)
+    assert not w.events_of("bend")
+    tw = World(objects=("tube",))
+    with pytest.raises(ParameterError):
+        tw.poke("tube")
+
+
+@pytest.fixture(scope="module")
+def trained():
+    """A quick stage 1-3 run on the rate twin (about 25 s on a free core)."""
+    from neurocausal.worlds import World
+
+    agent = make_touch_agent(3, "rate")
+    train_touch(agent, touch_events=120)
+    gl = GraspLearner(agent)
+    worlds = {k: World(objects=(k,)) for k in ("squashable", "lever")}
+    seeds = SeedTree(3)
+    rng = seeds.rng("test")
+    tests = {k: [worlds[k].sample_placement(rng, "restricted", k) for _ in range(20)] for k in worlds}
+    chance = CausativeLearner(gl, ("squashable", "lever"))
+    # chance: the untrained agent's random two-waypoint plans from the same goals
+    hits = {k: 0 for k in worlds}
+    for k, pls in tests.items():
+        for i, pl in enumerate(pls):
+            _reset(worlds[k], k, 10_000 + i, "full", placement=pl)
+            ep = chance.attempt(worlds[k], k, learn=False, explore=True, plan={"squashable": "squash", "lever": "bend"}[k])
+            hits[k] += ep.success
+    learner = CausativeLearner(gl, ("squashable", "lever"))
+    train_causative(learner, worlds, seeds.child("train"), 500, "restricted")
+    res = evaluate_causative(learner, worlds, tests, 10_000, forced=True)
+    return {"learner": learner, "worlds": worlds, "tests": tests, "res": res,
+            "chance": {k: v / len(tests[k]) for k, v in hits.items()}}
+
+
+def test_squash_and_bend_learned_above_chance(trained):
+    """Chance = random two-waypoint plans from the same goals (measured here, 20 placements
+    each; about 0.2 for squash and 0.5 for bend). The learned plans must beat it by 0.2
+    (measured on this seed: see the assertion message)."""
+    res, chance = trained["res"], trained["chance"]
+    rate = {k: float(np.mean([r["success"] for r in v])) for k, v in res.items()}
+    msg = f"learned {rate} vs chance {chance}"
+    assert rate["squashable"] >= chance["squashable"] + 0.2, msg
+    assert rate["lever"] >= chance["lever"] + 0.2, msg
+    # every plan stored came from an effect on the attended object
+    assert trained["learner"].log and all(e["attended"] for e in trained["learner"].log)
+
+
+def test_causative_episode_reads_as_lf(trained):
+    learner, worlds, tests = trained["learner"], trained["worlds"], trained["tests"]
+    want = {"squashable": "the agent squashed the squashable", "lever": "the agent bent the lever"}
+    for kind in ("squashable", "lever"):
+        seen = False
+        for i, pl in enumerate(tests[kind]):
+            _reset(worlds[kind], kind, 10_000 + i, "full", placement=pl)
+            ep = learner.attempt(worlds[kind], kind, learn=False, explore=False,
+                                 plan={"squashable": "squash", "lever": "bend"}[kind])
+            names = [p.name for p in ep.timeline]
+            assert names[:3] == ["attend_self", "attend_object", "select_plan"]
+            if ep.success:
+                assert logical_form(ep).sentence == want[kind]
+                assert any(p.name == "recognise" and p.area == "PF" for p in ep.timeline)
+                seen = True
+                break
+        assert seen, f"no successful {kind} test episode to read"
+
+
+def test_unattended_event_gives_no_dopamine():
+    """The attention gate (§5.1.2): an effect the environment causes on another object is
+    recognised by STS but passes PF only when the gate is off."""
+    from neurocausal.worlds import World
+
+    agent = make_touch_agent(0, "rate")
+    gl = GraspLearner(agent)
+    world = World(objects=("squashable", "lever"))
+    poke = lambda w, k: w.poke("lever") if k == 1 else None  # noqa: E731
+    out = {}
+    for gate in (True, False):
+        # an untrained reach map is silent, so build one goal for it: the learner acts anyway
+        L = CausativeLearner(gl, ("squashable", "lever"), CausativeParams(gate=gate, timeout=0.6))
+        agent.brain.f2f4.map.weights[...] = 0.5
+        world.reset(seed=2)
+        ep = L.attempt(world, "squashable", plan="squash", external=poke)
+        assert any(e["object"] == "lever" and e["kind"] == "bend" for e in ep.events)
+        out[gate] = (ep.dopamine, list(L.log))
+    assert out[True][0] == 0.0 and not out[True][1]
+    assert out[False][0] > 0.0 and out[False][1] and not out[False][1][0]["attended"]
+
+
+def test_study_quick(tmp_path):
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[1] / "studies" / "causative_actions.py"
+    spec = importlib.util.spec_from_file_location("causative_actions", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert mod.main(["--quick", "--backend", "rate", "--seeds", "1", "--jobs", "1", "--out", str(tmp_path)]) == 0
+    rec = json.loads((tmp_path / "causative_actions" / "causative_actions.json").read_text())
+    for reg in ("restricted", "full"):
+        for k in ("grasp", "squash", "bend", "choice_accuracy"):
+            assert 0.0 <= rec["measured"][reg][k] <= 1.0
+    for k in ("thesis", "measured", "config", "seeds", "versions", "elapsed_s"):
+        assert k in rec
+    assert (tmp_path / "causative_actions" / "table5_1.png").exists()
