@@ -11,9 +11,14 @@ what happened, and the study
 - prints and draws the LF of a successful and a failed episode of each kind (bracketing,
   sentence, tree figure with each head's circuits and time window: fig 6.12);
 - tabulates over many episodes that the tree's heads match what the recognition pathway
-  reported on the attended object (the LF's lowest V head -- SQUASH / BEND, GRASP, or the
-  contact verb TOUCH / PRESS / PUSH -- against the pathway's strongest report, effect >
-  grasp > touch; MISS against no report): the consistency, which should be 100 %;
+  reported on the attended object, three ways: (a) the change-of-state head (the inner VP's
+  SQUASH / BEND, or its absence) against the pathway's change-of-state reports; (b) the LF's
+  lowest V head -- SQUASH / BEND, GRASP, or the contact verb TOUCH / PRESS / PUSH -- is
+  confirmed by a report of its kind (MISS: no report), and every reported change of state
+  has its head; (c) strict: that head is the pathway's strongest report (effect > grasp >
+  touch). The consistency should be 100 %. (c) falls short where a touch plan ends in the
+  palmar reflex's grasp: the LF keeps the planned, confirmed TOUCH (heads are read from
+  the plan, §6.2) while the pathway's strongest report is the grasp;
 - counts how often the plan held (the verb the executor was asked for) was confirmed.
 
 The executor is recorded in the JSON (``executor``): ``scripted`` (worlds/plans.py) now,
@@ -80,6 +85,21 @@ def pathway_report(recognition, target: str, onset: float | None = None) -> str 
     return first["kind"]
 
 
+def pathway_kinds(recognition, target: str, onset: float | None = None) -> set:
+    """Every kind the pathway reported on the attended object (change-of-state reports before
+    ``onset`` left out, as in `pathway_report`)."""
+    reps = recognition.recognised(object=target, attended_only=True)
+    return {r["kind"] for r in reps if onset is None or r["kind"] not in EFFECTS or float(r["onset"]) >= onset}
+
+
+def heads_confirmed(heard: str | None, kinds: set) -> bool:
+    """The LF's lowest V head is confirmed by a report of its kind (MISS: no report at all),
+    and every change of state the pathway reported has its head in the tree."""
+    if heard is None:
+        return not kinds
+    return heard in kinds and {k for k in kinds if k in EFFECTS} <= {heard}
+
+
 def _run_one(cat, runner, plan, world, agent, rec, gate, seed_i, k, spiking):
     if runner == "agent":
         return X.agent_touch(world, agent, rec, gate, seed=seed_i, attempt=k, spiking=spiking)
@@ -116,6 +136,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
             moves = [p.t_start for p in ep.phases(area="F1")]
             said = pathway_report(tr.recognition, tr.target, onset=min(moves) if moves else None)
             heard = lf_report(lf)
+            kinds = pathway_kinds(tr.recognition, tr.target, onset=min(moves) if moves else None)
             eff_said = said if said in EFFECTS else None
             eff_heard = heard if heard in EFFECTS else None
             row = {"category": cat, "executor": tr.executor, "plan": tr.plan, "target": tr.target,
@@ -123,6 +144,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
                    "heads": list(lf.heads), "lf": lf.bracketed(), "planned": lf.planned, "recognised": lf.recognised,
                    "confirmed": bool(lf.confirmed), "lf_report": heard, "pathway_report": said,
                    "consistent": heard == said, "consistent_effect": eff_heard == eff_said,
+                   "heads_confirmed": heads_confirmed(heard, kinds),
                    "pathway_reports": [{"kind": r["kind"], "object": r["object"], "onset": round(float(r["onset"]), 3),
                                         "attended": bool(r["attended"])} for r in tr.recognition.reports],
                    "recognition_circuits": sorted({a for p in lf.root.walk() for a in p.circuits
@@ -157,6 +179,7 @@ def summarise(per_seed: list) -> dict:
     rows = [e for r in per_seed for e in r["episodes"] if e.get("consistent") is not None]
     eff = _rate(rows, "consistent_effect")
     allh = _rate(rows, "consistent")
+    conf = _rate(rows, "heads_confirmed")
     by_cat = {}
     for cat, _, _ in CATEGORIES:
         cr = [e for e in rows if e["category"] == cat]
@@ -167,16 +190,17 @@ def summarise(per_seed: list) -> dict:
             sentences[e["sentence"]] = sentences.get(e["sentence"], 0) + 1
         by_cat[cat] = {"episodes": len(cr), "consistent": sum(e["consistent"] for e in cr),
                        "consistent_effect": sum(e["consistent_effect"] for e in cr),
+                       "heads_confirmed": sum(e["heads_confirmed"] for e in cr),
                        "effect": sum(e["effect"] for e in cr), "confirmed": sum(e["confirmed"] for e in cr),
                        "sentences": sentences}
     per_seed_rows = [[e for e in r["episodes"] if e.get("consistent") is not None] for r in per_seed]
     n = [len(x) for x in per_seed_rows]
     pooled = {}
     if all(n):
-        for key in ("consistent_effect", "consistent"):
+        for key in ("consistent_effect", "heads_confirmed", "consistent"):
             pooled[key] = pooled_rate([sum(e[key] for e in x) for x in per_seed_rows], n)
     mismatches = [e for e in rows if not e["consistent"]]
-    return {"effect_head_consistency": eff, "all_head_consistency": allh,
+    return {"effect_head_consistency": eff, "all_head_consistency": allh, "heads_confirmed": conf,
             "consistency": eff["rate"], "episodes": len(rows), "pooled": pooled,
             "physics_errors": sum(1 for r in per_seed for e in r["episodes"] if e.get("consistent") is None),
             "by_category": by_cat,
@@ -199,21 +223,23 @@ def plot(result: dict, out_dir) -> list:
     fig, ax = plt.subplots(figsize=(7.5, 3.6))
     x = np.arange(len(cats))
     n = np.array([m[c]["episodes"] for c in cats])
-    for off, key, col, lab in ((-0.3, "consistent_effect", "tab:green", "effect head = pathway effect report"),
-                               (-0.1, "consistent", "tab:olive", "every V head = pathway report"),
-                               (0.1, "effect", "tab:blue", "intended event happened"),
-                               (0.3, "confirmed", "tab:orange", "plan confirmed (LF)")):
+    for off, key, col, lab in ((-0.32, "consistent_effect", "tab:green", "effect head = pathway's effect report"),
+                               (-0.16, "heads_confirmed", "tab:cyan", "V head confirmed by a report"),
+                               (0.0, "consistent", "tab:olive", "V head = pathway's strongest report"),
+                               (0.16, "effect", "tab:blue", "intended event happened"),
+                               (0.32, "confirmed", "tab:orange", "plan confirmed (LF)")):
         v = np.array([m[c][key] for c in cats])
-        ax.bar(x + off, 100 * v / n, 0.2, color=col, label=lab)
+        ax.bar(x + off, 100 * v / n, 0.15, color=col, label=lab)
     ax.set_xticks(x)
     ax.set_xticklabels([f"{c}\n(n={k})" for c, k in zip(cats, n)], fontsize=7)
     ax.set_ylabel("% of episodes")
     ax.set_ylim(0, 110)
     meas = result["measured"]
-    e, a = meas["effect_head_consistency"], meas["all_head_consistency"]
+    e, a, h = meas["effect_head_consistency"], meas["all_head_consistency"], meas["heads_confirmed"]
     ax.set_title(f"LF heads vs the recognition pathway ({meas['episodes']} episodes, {result['config']['backend']}, "
                  f"executor {result['config']['executor']}):\neffect heads {100 * e['rate']:.1f}% "
-                 f"[{100 * e['wilson_low']:.1f}, {100 * e['wilson_high']:.1f}], every head {100 * a['rate']:.1f}% "
+                 f"[{100 * e['wilson_low']:.1f}, {100 * e['wilson_high']:.1f}], head confirmed {100 * h['rate']:.1f}% "
+                 f"[{100 * h['wilson_low']:.1f}, {100 * h['wilson_high']:.1f}], = strongest {100 * a['rate']:.1f}% "
                  f"[{100 * a['wilson_low']:.1f}, {100 * a['wilson_high']:.1f}] (Wilson 95%)", fontsize=8)
     ax.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
@@ -262,12 +288,13 @@ def main(argv=None) -> dict:
     print(f"\nLogical forms (seed {seeds[0]}, {args.backend}, executor {executor}):")
     for key, ex in examples.items():
         print(f"  {key:<28} \u201c{ex['sentence']}\u201d\n      {ex['lf']}")
-    rows = [(f"{c} ({v['episodes']} ep.): effect head / every head = pathway", "100%",
-             f"{v['consistent_effect']}/{v['episodes']} / {v['consistent']}/{v['episodes']}; "
+    rows = [(f"{c} ({v['episodes']} ep.): effect head / head confirmed / = strongest", "100%",
+             f"{v['consistent_effect']} / {v['heads_confirmed']} / {v['consistent']} of {v['episodes']}; "
              f"event happened {v['effect']}/{v['episodes']}; {v['sentences']}")
             for c, v in measured["by_category"].items()]
     for label, key in (("all episodes: effect (SQUASH/BEND) heads", "effect_head_consistency"),
-                       ("all episodes: every lowest V head", "all_head_consistency")):
+                       ("all episodes: V head confirmed by a report", "heads_confirmed"),
+                       ("all episodes: V head = strongest report", "all_head_consistency")):
         c = measured[key]
         rows.append((label, "100% (by construction)",
                      f"{100 * c['rate']:.1f}% ({c['successes']}/{c['trials']}, "
