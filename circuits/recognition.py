@@ -228,6 +228,17 @@ class Recognition:
         return [r for r in self.reports if (kind is None or r["kind"] == kind)
                 and (object is None or r["object"] == object) and (r["attended"] or not attended_only)]
 
+    def to_dict(self, rates: bool = False) -> dict:
+        """A JSON-able summary: conditions, reports and phases (``rates=True`` adds the
+        binned pool rates, Hz, per area as lists)."""
+        d = {"attended": self.attended, "gate": self.gate, "backend": self.backend, "t_end": self.t_end,
+             "reports": [dict(r) for r in self.reports],
+             "phases": [[n, a, t0, t1, det] for n, a, t0, t1, det in self.phases()]}
+        if rates:
+            d["t"] = self.t.tolist()
+            d["pool_rates"] = {k: v.tolist() for k, v in self.pool_rates.items()}
+        return d
+
     def phases(self) -> list:
         """``[(name, area, t_start, t_end, detail)]`` to add to an `Episode`
         (``episode.add_phase(name, area, t0, t1, **detail)``): "recognise" in STS, PF and F5m

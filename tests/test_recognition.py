@@ -192,3 +192,29 @@ def test_spiking_networks_are_shared_per_structure_and_constants():
     assert rb.spikes["PF"][0].size > 1.3 * ra.spikes["PF"][0].size                   # stronger drive
     keys = [k for k in R._NETS if k[-1] == "numpy"]
     assert len(keys) >= 2
+
+
+def test_summary_is_json():
+    import json
+
+    r = rate_rec().observe([SQUASH], attended="squashable", t_end=1.0)
+    d = json.loads(json.dumps(r.to_dict(rates=True)))
+    assert d["reports"][0]["kind"] == "squash" and len(d["pool_rates"]["PF"]) == len(d["t"])
+
+
+@pytest.mark.slow
+def test_rate_and_spiking_agree_over_seeds_for_every_kind():
+    """Measured (cython, 20 seeds per kind, 1.2 s observations): same reports 20/20 for each
+    kind; spiking onsets 12-15 ms earlier than the rate twin's on average (sd 4-6 ms, max 23 ms):
+    Poisson fluctuations cross the LIF threshold before the mean drive does, and the 30 ms
+    centred smoothing looks 15 ms ahead."""
+    rate = ActionRecognition(OBJECTS, backend="rate")
+    for kind, obj in (("touch", "tube"), ("grasp", "tube"), ("squash", "squashable"), ("bend", "lever")):
+        ev = [{"time": 0.4, "object": obj, "kind": kind, "part": "palm", "value": 0.6}]
+        ref = rate.observe(ev, attended=obj, t_end=1.2).reports
+        diffs = []
+        for seed in range(20):
+            s = ActionRecognition(OBJECTS, backend="spiking", seeds=SeedTree(seed)).observe(ev, attended=obj, t_end=1.2)
+            assert [(x["kind"], x["object"]) for x in s.reports] == [(kind, obj)]
+            diffs.append(s.reports[0]["onset"] - ref[0]["onset"])
+        assert abs(np.mean(diffs)) < 0.025 and np.max(np.abs(diffs)) < 0.035
