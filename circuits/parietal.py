@@ -168,7 +168,7 @@ class Affordances:
     --------
     >>> aip = Affordances()
     >>> f = {"area": 1.25e-3, "elongation": 0.08, "orientation": 0.3}
-    >>> aip.learn(f, "grasp", aip.error(f, "grasp", reward=1.0))
+    >>> dw = aip.learn(f, "grasp", aip.error(f, "grasp", reward=1.0))
     >>> int(np.argmax(aip.bias(f))) == PLANS.index("grasp")
     True
     """
