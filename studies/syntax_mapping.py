@@ -220,7 +220,7 @@ def plot(result: dict, out_dir) -> list:
 
     m = result["measured"]["by_category"]
     cats = list(m)
-    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    fig, ax = plt.subplots(figsize=(10, 3.6))
     x = np.arange(len(cats))
     n = np.array([m[c]["episodes"] for c in cats])
     for off, key, col, lab in ((-0.32, "consistent_effect", "tab:green", "effect head = pathway's effect report"),
@@ -241,7 +241,7 @@ def plot(result: dict, out_dir) -> list:
                  f"[{100 * e['wilson_low']:.1f}, {100 * e['wilson_high']:.1f}], head confirmed {100 * h['rate']:.1f}% "
                  f"[{100 * h['wilson_low']:.1f}, {100 * h['wilson_high']:.1f}], = strongest {100 * a['rate']:.1f}% "
                  f"[{100 * a['wilson_low']:.1f}, {100 * a['wilson_high']:.1f}] (Wilson 95%)", fontsize=8)
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     path = atomic_savefig(fig, pathlib.Path(out_dir) / "consistency.png", dpi=120)
     plt.close(fig)
