@@ -108,18 +108,20 @@ class Brain:
                                              codegen=codegen or self.config.codegen)
         return self.recognition
 
-    def add_selection(self, affordances=None, selection=None, rpe=None):
+    def add_selection(self, affordances=None, selection=None, rpe=None, backend=None):
         """Build cIPS/AIP affordances, dlPFC plan selection and the mPFC expected effect
         (stage 3, thesis §5.1.3-5.1.4). ``affordances``: `AffordanceParams`; ``selection``:
         `SelectionParams`; ``rpe``: the `RewardPredictionError` of the recognition dopamine
-        (default: the VTA's mode)."""
+        (default: the VTA's mode); ``backend``: of dlPFC (default: the brain's; ``set_backend``
+        switches it too)."""
         from neurocausal.reward import RewardPredictionError
 
         from .parietal import Affordances
         from .prefrontal import ActionSelection, ExpectedEffect
 
         self.aip = Affordances(affordances)
-        self.dlpfc = ActionSelection(self.aip.plans, selection, rng=self.seeds.rng("dlPFC"))
+        self.dlpfc = ActionSelection(self.aip.plans, selection, rng=self.seeds.rng("dlPFC"),
+                                     backend=backend or self.backend, codegen=self.config.codegen)
         rpe = rpe or RewardPredictionError(self.config.vta.mode, self.config.vta.gain)
         self.mpfc = ExpectedEffect(self.aip.cips.n, self.aip.plans, rpe=rpe)
         return self.aip, self.dlpfc, self.mpfc
@@ -177,6 +179,8 @@ class Brain:
         codegen = codegen or self.config.codegen
         if self.recognition is not None:
             self.recognition.backend = backend
+        if self.dlpfc is not None:
+            self.dlpfc.backend, self.dlpfc.held = backend, None
         maps = {"F2/F4": self.f2f4.map}
         if self.f5 is not None:
             maps.update({"F5.0": self.f5.maps[0], "F5.1": self.f5.maps[1]})

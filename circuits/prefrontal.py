@@ -11,7 +11,10 @@ where :math:`b_i` is the AIP affordance bias (`circuits.parietal.Affordances.bia
 :math:`\\xi_i` the exploration noise (fixed over one selection, drawn from the circuit's
 ``rng``). With :math:`\\alpha > 1` the winner's pool is bistable: once the input is removed it
 stays active, so the selected plan is held through execution (`ActionSelection.hold`; ch. 6
-reads the verb from it), and the losers stay silent.
+reads the verb from it), and the losers stay silent. That is the rate realisation; the
+spiking one (``backend="spiking"``, `SpikingSelectionParams`) has LIF pools with slow
+recurrent excitation and a shared inhibitory pool in brian2, and reads the winner from spike
+counts after a short commit period without input.
 
 **mPFC** — the expected effect of a plan in a shape context: the effect kind the plan is meant
 to cause, and the expected recognition reward, a linear read of the context population (AIP /
@@ -30,7 +33,8 @@ from neurocausal.seeding import as_generator
 
 from .parietal import PLANS
 
-__all__ = ["PLANS", "EXPECTED_EFFECT", "SelectionParams", "Selection", "ActionSelection", "ExpectedEffect"]
+__all__ = ["PLANS", "EXPECTED_EFFECT", "SelectionParams", "SpikingSelectionParams", "Selection", "ActionSelection",
+           "ExpectedEffect"]
 
 # The effect a plan is meant to cause (the event the recognition pathway should report).
 EXPECTED_EFFECT = {"touch": "touch", "grasp": "grasp", "squash": "squash", "bend": "bend"}
@@ -90,6 +94,55 @@ class SelectionParams:
         check_range("SelectionParams.win_rate", self.win_rate, 0.5 + 1e-6, 1.0 - 1e-6)
 
 
+@dataclass(frozen=True)
+class SpikingSelectionParams:
+    """The spiking realisation of dlPFC (brian2): per plan a pool of ``n_per_plan`` LIF
+    neurons, each driven by its own Poisson input at ``in_rate * [I_i]_+``, recurrently
+    excited within the pool through a slow (NMDA-like, ``tau_e``) current with probability
+    ``p_connect``, and all inhibited by one shared inhibitory pool (Wang 2002 style):
+
+    .. math:: \\tau_m \\dot v = -v + g_e - g_i, \\quad \\tau_e \\dot g_e = -g_e, \\quad
+              \\tau_{inh} \\dot g_i = -g_i
+
+    After the input phase (``SelectionParams.duration``) the input is removed for
+    ``commit`` s: the attractor settles on one pool (ties resolve there), which then holds
+    itself. The winner is the pool with most spikes in the commit window; activity is the
+    pool rate over ``rate_ref`` (clipped to [0, 1]) in ``bin`` s bins.
+
+    Measured (cython, inputs (0.3, 0.9, 0.4, 0.3), (0.3 x 4), (0.3, 0.35, 0.3, 0.3),
+    (1.3, 0.3, 1.2, 0.3), 2 seeds each): the winner fires 110-180 Hz, every other pool 0 Hz
+    0.3 s after the input is removed; in the two ties a single (random) pool won.
+    """
+
+    n_inh: int = 10
+    in_rate: float = 400.0
+    j_in: float = 0.5
+    j_ee: float = 0.2
+    j_ei: float = 0.05
+    j_ie: float = 1.5
+    tau_m: float = 0.02
+    tau_e: float = 0.1
+    tau_inh: float = 0.01
+    refractory: float = 0.005
+    p_connect: float = 0.5
+    commit: float = 0.15
+    rate_ref: float = 200.0
+    dt: float = 0.001
+    bin: float = 0.01
+
+    def __post_init__(self):
+        check_int("SpikingSelectionParams.n_inh", self.n_inh, low=1, high=10000)
+        for name in ("in_rate", "j_in", "j_ee", "j_ei", "j_ie", "tau_m", "tau_e", "tau_inh", "commit", "rate_ref",
+                     "dt", "bin"):
+            check_positive(f"SpikingSelectionParams.{name}", getattr(self, name))
+        check_positive("SpikingSelectionParams.refractory", self.refractory, allow_zero=True)
+        check_range("SpikingSelectionParams.p_connect", self.p_connect, 1e-3, 1.0)
+        if abs(self.tau_inh - self.tau_m) < 1e-6:
+            raise ParameterError("SpikingSelectionParams.tau_inh", self.tau_inh, "!= tau_m (exact integration)")
+        if self.bin < self.dt or self.dt > 0.002:
+            raise ParameterError("SpikingSelectionParams.dt/bin", (self.dt, self.bin), "dt <= 2 ms and bin >= dt")
+
+
 @dataclass
 class Selection:
     """One dlPFC decision.
@@ -114,6 +167,7 @@ class Selection:
     decided_at: float
     inputs: np.ndarray
     plans: tuple = PLANS
+    spikes: tuple | None = None   # spiking realisation: (neuron index, time s) over the selection
 
     @property
     def index(self) -> int:
@@ -128,7 +182,13 @@ class ActionSelection:
     plans : tuple of str
     params : SelectionParams
     rng : numpy Generator or int seed
-        Source of the exploration noise.
+        Source of the exploration noise (and, spiking, of brian2's seed for each selection).
+    backend : {"rate", "spiking"}
+        Rate: the equations above, integrated in numpy. Spiking: LIF pools in brian2
+        (`SpikingSelectionParams`); one network per structure and constants, built once per
+        process and reused.
+    spiking : SpikingSelectionParams
+    codegen : {"cython", "numpy"}
 
     Examples
     --------
@@ -140,8 +200,17 @@ class ActionSelection:
     area = "dlPFC"
     probeable = ("activity",)
 
-    def __init__(self, plans: tuple = PLANS, params: SelectionParams | None = None, rng=None):
+    def __init__(self, plans: tuple = PLANS, params: SelectionParams | None = None, rng=None,
+                 backend: str = "rate", spiking: SpikingSelectionParams | None = None, codegen: str = "cython"):
         plans = tuple(plans)
+        if backend not in ("rate", "spiking"):
+            raise ParameterError("ActionSelection.backend", backend, "'rate' or 'spiking'")
+        if codegen not in ("cython", "numpy"):
+            raise ParameterError("ActionSelection.codegen", codegen, "'cython' or 'numpy'")
+        if spiking is not None and not isinstance(spiking, SpikingSelectionParams):
+            raise ParameterError("ActionSelection.spiking", spiking, "a SpikingSelectionParams")
+        self.backend, self.codegen = backend, codegen
+        self.spiking = spiking or SpikingSelectionParams()
         if len(plans) < 2 or len(set(plans)) != len(plans):
             raise ParameterError("ActionSelection.plans", plans, "at least two distinct plan names")
         if params is not None and not isinstance(params, SelectionParams):
@@ -192,6 +261,9 @@ class ActionSelection:
             if m.shape != (n,) or not m.any():
                 raise ParameterError("ActionSelection.mask", mask, f"({n},) booleans with at least one True")
             inputs = np.where(m, inputs, -1.0)
+        if self.backend == "spiking":
+            self.held = self._select_spiking(inputs)
+            return self.held
         steps = max(1, int(round(p.duration / p.dt)))
         u, act = self._integrate(np.zeros(n), inputs, steps)
         t = (np.arange(steps) + 1) * p.dt
@@ -209,6 +281,10 @@ class ActionSelection:
         if self.held is None:
             raise ParameterError("ActionSelection.hold", None, "called after select()")
         d = check_positive("ActionSelection.hold.duration", duration)
+        if self.backend == "spiking":
+            net = self._network()
+            act, _, _ = net.run(np.zeros(len(self.plans)), d, self, reset=False)
+            return act
         steps = max(1, int(round(d / self.params.dt)))
         self._u, act = self._integrate(self._u, np.zeros(len(self.plans)), steps)
         return act
@@ -220,6 +296,146 @@ class ActionSelection:
     def neurons(self, activity) -> np.ndarray:
         """Per-neuron rates of pool activity ((..., n_plans) -> (..., n_plans * n_per_plan))."""
         return np.repeat(np.asarray(activity, dtype=float), self.params.n_per_plan, axis=-1)
+
+    # -- spiking realisation ---------------------------------------------------------------
+    def _network(self) -> "_SpikingDLPFC":
+        sp, n = self.spiking, self.params.n_per_plan
+        key = (len(self.plans), n, sp, self.codegen)
+        net = _NETS.get(key)
+        if net is None:
+            net = _NETS[key] = _SpikingDLPFC(len(self.plans), n, sp, self.codegen, uid=f"dlpfc{len(_NETS) or ''}")
+        return net
+
+    def _select_spiking(self, inputs: np.ndarray) -> Selection:
+        p, sp = self.params, self.spiking
+        net = self._network()
+        self._b2_seed = int(self.rng.integers(2 ** 31 - 1))
+        act_in, spk_in, counts_in = net.run(inputs, p.duration, self, reset=True, seed=self._b2_seed)
+        act_c, spk_c, counts_c = net.run(np.zeros(len(self.plans)), sp.commit, self, reset=False)
+        act = np.concatenate([act_in, act_c])
+        nb = act.shape[0]
+        t = (np.arange(nb) + 0.5) * sp.bin
+        win = int(np.argmax(counts_c + 1e-6 * counts_in + 1e-9 * inputs))
+        order = np.sort(act, axis=1)
+        # decided: the top pool above half of rate_ref, every other one below a tenth
+        decided = (order[:, -1] >= 0.5) & (order[:, -2] <= 0.1) & (np.argmax(act, axis=1) == win)
+        decided_at = float(t[np.argmax(decided)]) if decided.any() else float("nan")
+        spikes = (np.concatenate([spk_in[0], spk_c[0]]), np.concatenate([spk_in[1], spk_c[1] + p.duration]))
+        return Selection(self.plans[win], act, float(act[-1, win]), t, decided_at, inputs, self.plans, spikes)
+
+
+_NETS: dict = {}
+
+_EXC = """
+dv/dt = (-v + ge - gi) / tau_m : 1 (unless refractory)
+dge/dt = -ge / tau_e : 1
+dgi/dt = -gi / tau_inh : 1
+"""
+
+
+class _SpikingDLPFC:
+    """brian2 objects of the spiking dlPFC (see `SpikingSelectionParams`). Stable names so
+    the Cython cache hits; the state of the last owner is saved so that interleaved
+    selections of two `ActionSelection` sharing this network do not disturb each other's
+    held plan."""
+
+    def __init__(self, n_plans: int, n: int, sp: SpikingSelectionParams, codegen: str, uid: str):
+        import brian2 as b2
+
+        self.b2, self.codegen, self.sp, self.n, self.n_plans = b2, codegen, sp, n, n_plans
+        dt = sp.dt * b2.second
+        N = n_plans * n
+        prev = b2.prefs.codegen.target
+        b2.prefs.codegen.target = codegen
+        try:
+            self.inp = b2.PoissonGroup(N, np.zeros(N) * b2.Hz, dt=dt, name=f"inp_{uid}")
+            self.exc = b2.NeuronGroup(N, _EXC, threshold="v > 1", reset="v = 0", refractory="t_ref",
+                                      method="exact", dt=dt, name=f"exc_{uid}")
+            self.inh = b2.NeuronGroup(sp.n_inh, "dv/dt = -v / tau_m : 1 (unless refractory)", threshold="v > 1",
+                                      reset="v = 0", refractory="t_ref", method="exact", dt=dt, name=f"inh_{uid}")
+            s_in = b2.Synapses(self.inp, self.exc, on_pre="v_post += j_in", dt=dt, name=f"in_{uid}")
+            s_in.connect(j="i")
+            pool = np.arange(N) // n
+            struct = np.random.default_rng(np.random.SeedSequence([n_plans, n, int(sp.p_connect * 1e6)]))
+            i, j = np.nonzero((pool[:, None] == pool[None, :]) & (struct.random((N, N)) < sp.p_connect)
+                              & ~np.eye(N, dtype=bool))
+            s_ee = b2.Synapses(self.exc, self.exc, on_pre="ge_post += j_ee", dt=dt, name=f"ee_{uid}")
+            s_ee.connect(i=i, j=j)
+            s_ei = b2.Synapses(self.exc, self.inh, on_pre="v_post += j_ei", dt=dt, name=f"ei_{uid}")
+            s_ei.connect()
+            s_ie = b2.Synapses(self.inh, self.exc, on_pre="gi_post += j_ie", dt=dt, name=f"ie_{uid}")
+            s_ie.connect()
+            self.mon = b2.SpikeMonitor(self.exc, name=f"mon_{uid}")
+            self.net = b2.Network(self.inp, self.exc, self.inh, s_in, s_ee, s_ei, s_ie, self.mon, name=f"net_{uid}")
+        finally:
+            b2.prefs.codegen.target = prev
+        self.ns = {"tau_m": sp.tau_m * b2.second, "tau_e": sp.tau_e * b2.second, "tau_inh": sp.tau_inh * b2.second,
+                   "t_ref": sp.refractory * b2.second, "j_in": sp.j_in, "j_ee": sp.j_ee, "j_ei": sp.j_ei,
+                   "j_ie": sp.j_ie}
+        self.owner, self.saved = None, None
+
+    def _state(self) -> dict:
+        return {"v": self.exc.v_[:].copy(), "ge": self.exc.ge_[:].copy(), "gi": self.exc.gi_[:].copy(),
+                "vi": self.inh.v_[:].copy(), "t": float(self.net.t_)}
+
+    def run(self, inputs, duration: float, owner, reset: bool, seed: int | None = None):
+        """Run with pool inputs I for ``duration`` s; returns (activity (T, n_plans),
+        spikes (i, t from the start of this run), spike counts per pool)."""
+        import gc
+
+        import brian2.core.network as netmod
+
+        b2, sp = self.b2, self.sp
+        if reset:
+            self.exc.v_[:] = 0.0
+            self.exc.ge_[:] = 0.0
+            self.exc.gi_[:] = 0.0
+            self.inh.v_[:] = 0.0
+            for g in (self.exc, self.inh):   # no refractoriness carried over from an earlier run
+                g.lastspike_[:] = -1e9
+                g.not_refractory_[:] = True
+        elif self.owner is not owner and getattr(owner, "_dlpfc_state", None) is not None:
+            st = owner._dlpfc_state
+            self.exc.v_[:], self.exc.ge_[:], self.exc.gi_[:], self.inh.v_[:] = st["v"], st["ge"], st["gi"], st["vi"]
+        if seed is None:
+            seed = int(owner.rng.integers(2 ** 31 - 1))
+        self.inp.rates_[:] = np.repeat(np.clip(np.asarray(inputs, dtype=float), 0.0, None), self.n) * sp.in_rate
+        self.mon.resize(0)
+        self.mon.variables["N"].set_value(0)
+        t0 = float(self.net.t_)
+        prev = b2.prefs.codegen.target
+        b2.prefs.codegen.target = self.codegen
+        try:
+            b2.seed(seed)
+            netmod.gc = _QuickGC()
+            self.net.run(duration * b2.second, namespace=self.ns)
+        finally:
+            netmod.gc = gc
+            b2.prefs.codegen.target = prev
+        owner._dlpfc_state, self.owner = self._state(), owner
+        i = np.asarray(self.mon.i[:], dtype=np.int64)
+        t = np.asarray(self.mon.t_[:], dtype=float) - t0
+        nb = max(1, int(round(duration / sp.bin)))
+        counts = np.zeros((nb, self.n_plans))
+        np.add.at(counts, (np.minimum((t / sp.bin).astype(int), nb - 1), i // self.n), 1.0)
+        act = np.clip(counts / (self.n * sp.bin * sp.rate_ref), 0.0, 1.0)
+        return act, (i, t), counts.sum(axis=0)
+
+
+class _QuickGC:
+    """Collect only the youngest generation inside brian2's ``Network.run`` (as
+    `neurocausal.backends.spiking` does)."""
+
+    @staticmethod
+    def collect(generation: int = 2) -> int:
+        import gc
+
+        return gc.collect(0)
+
+    def __getattr__(self, name):
+        import gc
+
+        return getattr(gc, name)
 
 
 class ExpectedEffect:

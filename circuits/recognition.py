@@ -614,6 +614,9 @@ class _SpikingPathway:
         self.pf.v_[:] = 0.0
         self.pf.gain_[:] = gain
         self.f5.v_[:] = 0.0
+        for g in (self.pf, self.f5):   # no refractoriness carried over from an earlier run
+            g.lastspike_[:] = -1e9
+            g.not_refractory_[:] = True
         for m in (self.m_pf, self.m_f5):
             self._empty(m)
         ns = {"tau_m": p.tau_m * b2.second, "t_ref": p.refractory * b2.second,

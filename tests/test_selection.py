@@ -136,6 +136,29 @@ def test_brain_builds_the_stage3_areas_and_wiring():
                      ("mPFC", "VTA"), ("PF", "VTA"), ("cIPS", "AIP")]:
         assert (src, dst) in edges, (src, dst)
     assert edges[("cIPS", "AIP")].plastic and edges[("attention", "PF")].kind == "modulatory"
-    rec.backend = "spiking"          # (switching the brain to spiking would build its F2/F4 network)
+    rec.backend = dlpfc.backend = "spiking"   # (switching the brain to spiking would build its F2/F4 network)
     b.set_backend("rate")
-    assert rec.backend == "rate"
+    assert rec.backend == dlpfc.backend == "rate"
+
+
+def test_spiking_dlpfc_picks_the_rate_winner_holds_it_and_is_reproducible():
+    """Spiking realisation (numpy codegen, about 0.5 s of network per selection and hold)."""
+    from neurocausal.circuits.prefrontal import SpikingSelectionParams
+
+    bias = np.array([0.1, 0.6, 0.0, 0.2])
+    rate = ActionSelection(rng=0).select(bias)
+    for seed in (0, 1):
+        sel = ActionSelection(rng=seed, backend="spiking", codegen="numpy")
+        s = sel.select(bias)
+        assert s.plan == rate.plan == "grasp" and s.spikes is not None and np.isfinite(s.decided_at)
+        held = sel.hold(0.4)
+        assert held[-10:, s.index].mean() > 0.3                       # the winner holds itself (> 60 Hz)
+        assert np.all(np.delete(held[-10:], s.index, axis=1) == 0.0)  # the others are silent
+    a = ActionSelection(rng=5, backend="spiking", codegen="numpy").select(np.zeros(4))
+    b = ActionSelection(rng=5, backend="spiking", codegen="numpy").select(np.zeros(4))
+    np.testing.assert_array_equal(a.spikes[0], b.spikes[0])
+    assert a.plan == b.plan and (a.activity[-1] > 0.1).sum() == 1      # a tie resolves to one plan
+    with pytest.raises(ParameterError, match="tau_inh"):
+        SpikingSelectionParams(tau_inh=0.02)
+    with pytest.raises(ParameterError, match="backend"):
+        ActionSelection(backend="gpu")
