@@ -162,3 +162,16 @@ def test_spiking_dlpfc_picks_the_rate_winner_holds_it_and_is_reproducible():
         SpikingSelectionParams(tau_inh=0.02)
     with pytest.raises(ParameterError, match="backend"):
         ActionSelection(backend="gpu")
+
+
+@pytest.mark.slow
+def test_spiking_and_rate_dlpfc_agree_when_the_bias_is_clear():
+    """Measured (cython, 60 random biases in [0, 1]^4): same winner 80 % overall; 36/36 when the
+    top bias leads by >= 0.1, 6/16 below 0.05 (there spike noise decides, like exploration)."""
+    rng = np.random.default_rng(0)
+    spk, rate = ActionSelection(rng=1, backend="spiking"), ActionSelection(rng=1)
+    for _ in range(30):
+        b = rng.random(4)
+        top = np.sort(b)
+        if top[-1] - top[-2] >= 0.1:
+            assert spk.select(b).plan == rate.select(b, explore=0.0).plan
