@@ -480,6 +480,7 @@ def probe_episode(episode, recognition=None, *, result=None, agent=None, f2f4_re
     if agent is not None:
         meta["seed"] = int(agent.seeds.seed)
         meta["radius"] = int(agent.brain.f2f4.params.radius)
+        meta["codegen"] = getattr(agent.brain.realisation.get("F2/F4"), "codegen", None)
     return Probe(spikes=spikes, n_neurons=n_neurons, bins=bins, rates=rates, signals=signals, phases=phases,
                  lf_nodes=lf_nodes, counts=counts, grid_shape=grid_shape, grid_low=lo, grid_high=hi, goal=goal,
                  executed_goal=exe, meta=meta, episode=episode)
@@ -541,7 +542,8 @@ def plot_raster(probe: Probe, path=None, areas=None, t_range=None):
         _phase_markers(ax, probe, labels=(k == 0))
     axs[-1].set_xlim(*t_range)
     axs[-1].set_xlabel("episode time (s); movement onset at 0")
-    fig.suptitle(f"{probe.meta.get('target')}: {probe.meta.get('outcome')} ({probe.meta.get('codegen')})")
+    fig.suptitle(f"{probe.meta.get('target')}: {probe.meta.get('outcome')} "
+                 f"({probe.meta.get('codegen') or probe.meta.get('backend')})")
     return _finish(fig, path)
 
 
