@@ -211,6 +211,10 @@ class PerturbationMapParams:
         eta of the outstar three-factor rule, per unit dopamine.
     learn_threshold : float
         Inputs less active than this do not learn (bounds the reach of one experience).
+        Measured (rate, seed 0, 1500 random-regime attempts, 60 test placements, hand
+        frame): 0.4 77 %, 0.1 82 % stable grasps (87 % with ``sigma_component`` 0.2): in
+        the hand frame the successful perturbation varies slowly over the workspace, so
+        one experience may teach a wider neighbourhood of goals.
     wta_threshold : float
         Lateral inhibition in each component population.
     radius : int
@@ -225,7 +229,7 @@ class PerturbationMapParams:
     frame: str = "hand"
     scale: float = 0.12
     learning_rate: float = 0.3
-    learn_threshold: float = 0.4
+    learn_threshold: float = 0.1
     wta_threshold: float = 0.5
     radius: int = 2
     upper_length: float = 0.30

@@ -79,7 +79,7 @@ class GraspParams:
     removal: str = "via"
     p_random_max: float = 1.0
     p_random_min: float = 0.2
-    sigma_component: float = 0.1
+    sigma_component: float = 0.2
     sigma_goal_max: float = 0.06
     sigma_goal_min: float = 0.02
     critic_rate: float = 0.2

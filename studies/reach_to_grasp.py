@@ -211,21 +211,38 @@ def summarise(per_seed: list) -> dict:
     def pooled(key):
         return pooled_rate([r[key + "_successes"] for r in per_seed], [r["trials"] for r in per_seed])
 
-    m = {k: pooled(k) for k in ("random", "grid", "averaging", "grid_averaging", "touch_only", "untrained")}
+    keys = ("random", "grid", "serial_rate", "averaging", "grid_serial_rate", "grid_averaging", "touch_only",
+            "untrained")
+    m = {k: pooled(k) for k in keys}
     sweep = {d: float(np.mean([r["removal_sweep"][d] for r in per_seed])) for d in per_seed[0]["removal_sweep"]}
+    obj = {d: float(np.mean([r["removal_sweep_object_rule"][d] for r in per_seed]))
+           for d in per_seed[0]["removal_sweep_object_rule"]}
     best = max(sweep, key=sweep.get)
     f412 = pooled_rate([r["fig412_successes"] for r in per_seed], [len(r["fig412"]) for r in per_seed])
+
+    def modal(key):
+        bins = sum(r[key]["bins"] for r in per_seed)
+        multi = sum(r[key]["multimodal_bins"] for r in per_seed)
+        return {"bins": bins, "multimodal_bins": multi, "fraction": multi / bins if bins else float("nan"),
+                "median_spread": float(np.nanmedian([r[key]["median_spread"] for r in per_seed]))}
+
     return {
         "random_success_rate": m["random"]["mean"],
         "grid_success_rate": m["grid"]["mean"],
+        # fig 4.7 vs 4.8: both readouts of the same trained maps, both on the rate twin
         "averaging_readout_success_rate": m["averaging"]["mean"],
-        "population_readout_success_rate": m["random"]["mean"],
-        "readout_gap": m["random"]["mean"] - m["averaging"]["mean"],
+        "population_readout_success_rate": m["serial_rate"]["mean"],
+        "readout_gap": m["serial_rate"]["mean"] - m["averaging"]["mean"],
+        "readout_gap_grid": m["grid_serial_rate"]["mean"] - m["grid_averaging"]["mean"],
+        "population_readout_success_rate_spiking": m["random"]["mean"],
         "touch_only_success_rate": m["touch_only"]["mean"],
         "untrained_success_rate": m["untrained"]["mean"],
         "fig412_success_rate": f412["mean"],
+        "removal_rule": per_seed[0]["removal_rule"],
         "removal_sweep_rate_twin": sweep, "best_removal_distance": float(best),
         "removal_sensitivity": float(max(sweep.values()) - min(sweep.values())),
+        "removal_sweep_object_rule_rate_twin": obj,
+        "multimodality": {"random": modal("multimodality_random"), "grid": modal("multimodality_grid")},
         "detail": {**m, "fig412": f412},
     }
 
@@ -286,12 +303,29 @@ def plot(result: dict, out_dir) -> list:
     plt.close(fig)
     sw = result["measured"]["removal_sweep_rate_twin"]
     fig, ax = plt.subplots(figsize=(4.5, 3.2))
-    ax.plot([100 * float(k) for k in sw], [100 * v for v in sw.values()], "o-")
+    ax.plot([100 * float(k) for k in sw], [100 * v for v in sw.values()], "o-",
+            label=f"to the {result['measured']['removal_rule']} point (trained)")
+    so = result["measured"]["removal_sweep_object_rule_rate_twin"]
+    ax.plot([100 * float(k) for k in so], [100 * v for v in so.values()], "s--", label="to the object (thesis)")
+    ax.legend(fontsize=7)
     ax.set_xlabel("removal distance (cm)")
     ax.set_ylabel("stable grasps (%)")
     ax.set_title("Removal distance sweep (§4.3.2, §7.3.1)")
     fig.tight_layout()
     paths.append(atomic_savefig(fig, out / "removal_sweep.png", dpi=120))
+    plt.close(fig)
+    # fig 4.7 vs 4.8: both readouts of the same maps (rate twin), per seed
+    fig, ax = plt.subplots(figsize=(4.8, 3.2))
+    x = np.arange(len(per_seed))
+    for j, (k, lab) in enumerate((("serial_rate", "serial population (fig 4.8)"), ("averaging", "averaging (fig 4.7)"))):
+        ax.bar(x + 0.38 * j, [100 * r[k + "_successes"] / r["trials"] for r in per_seed], width=0.38, label=lab)
+    ax.set_xticks(x + 0.19, [str(r["seed"]) for r in per_seed])
+    ax.set_xlabel("seed")
+    ax.set_ylabel("stable grasps (%)")
+    ax.set_title("Readouts of the same F5, random regime")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    paths.append(atomic_savefig(fig, out / "fig4_7_vs_4_8_readouts.png", dpi=120))
     plt.close(fig)
     return paths
 
@@ -315,16 +349,25 @@ def main(argv=None) -> dict:
     plot(result, args.out)
     d = measured["detail"]
     n = config["test_trials"]
+    mm = measured["multimodality"]
     _common.print_table([
         (f"trial 1: random placements ({n} trials/seed)", "25%", _common.fmt_rate(d["random"])),
         (f"trial 2: grid training ({n} trials/seed)", "50%", _common.fmt_rate(d["grid"])),
-        ("averaging readout (fig 4.7), same data", "fails (no number)", _common.fmt_rate(d["averaging"])),
-        ("serial population readout (fig 4.8)", "better", _common.fmt_rate(d["random"])),
+        ("serial population readout (fig 4.8), rate twin", "better", _common.fmt_rate(d["serial_rate"])),
+        ("averaging readout (fig 4.7), same maps, rate", "fails (no number)", _common.fmt_rate(d["averaging"])),
+        ("  grid regime: serial / averaging (rate)", "-",
+         f"{100 * d['grid_serial_rate']['mean']:.1f}% / {100 * d['grid_averaging']['mean']:.1f}%"),
+        ("multimodal places (mean in a gap > 0.2)", "'very variable'",
+         f"random {mm['random']['multimodal_bins']}/{mm['random']['bins']}, "
+         f"grid {mm['grid']['multimodal_bins']}/{mm['grid']['bins']} bins of 4 cm"),
         ("touch-only reach (no perturbation)", "-", _common.fmt_rate(d["touch_only"])),
         ("untrained F5", "-", _common.fmt_rate(d["untrained"])),
         ("fig 4.12 grid (grid-regime agent)", "right and middle", _common.fmt_rate(d["fig412"])),
-        ("removal sweep (rate twin)", "fixed, arbitrary",
-         " ".join(f"{100 * float(k):.1f}cm:{100 * v:.0f}%" for k, v in measured["removal_sweep_rate_twin"].items())),
+        (f"removal sweep, {measured['removal_rule']} rule (rate)", "fixed, arbitrary",
+         " ".join(f"{100 * float(k):.0f}cm:{100 * v:.0f}%" for k, v in measured["removal_sweep_rate_twin"].items())),
+        ("removal near the object (thesis rule, rate)", "-",
+         " ".join(f"{100 * float(k):.0f}cm:{100 * v:.0f}%"
+                  for k, v in measured["removal_sweep_object_rule_rate_twin"].items())),
     ], f"Reach-to-grasp ({args.backend}, {len(seeds)} seeds, {elapsed:.0f} s) -> {path}")
     return result
 

@@ -1,6 +1,6 @@
 """End to end, stage 2 (thesis §4.3): F5 perturbations learn to grasp (rate realisation).
 
-A stage-1 agent (60 touch events) then 400 random-regime grasp attempts, tested on 20 random
+A stage-1 agent (60 touch events) then 800 random-regime grasp attempts, tested on 20 random
 placements against the untrained F5 and the touch-only reach (no perturbation) of the same
 stage-1 agent, on the same placements and world seeds.
 """
@@ -27,7 +27,7 @@ def trained():
     learner = GraspLearner(rg._clone(world, stage1, 0))
     untrained = GraspLearner(rg._clone(world, stage1, 0))
     w0 = learner.f5.maps[0].weights.copy()
-    train_random(learner, world, SeedTree(0).child("train"), 400)
+    train_random(learner, world, SeedTree(0).child("train"), 800)
     rng = np.random.default_rng(11)
     P = [world.sample_placement(rng, "full", "tube") for _ in range(20)]
     rates = {k: np.mean([t["success"] for t in evaluate(L, world, P, 500, perturb=m)])
@@ -38,18 +38,19 @@ def trained():
 
 def test_grasp_learning_beats_touch_only(trained):
     learner, rates, w0 = trained
-    # Measured (seed 0): trained 30 %, touch-only reach of the same agent 5 %. 20 trials
-    # have a binomial sd of ~10 %: require 15 points above.
-    assert rates["trained"] >= rates["touch_only"] + 0.15, rates
+    # Measured (seed 0, 800 attempts): trained 60 %, touch-only reach of the same agent 25 %
+    # (400 attempts, seeds 0-2: 35-45 % vs 20-35 %; the full study's 1500 attempts reach
+    # 80-87 %). 20 trials have a binomial sd of ~11 % per rate: require 20 points above.
+    assert rates["trained"] >= rates["touch_only"] + 0.20, rates
     assert not np.array_equal(learner.f5.maps[0].weights, w0)   # learning changed F5
     assert learner.stable_grasps > 0 and len(learner.log) > 0  # (evaluate counts grasps too)
 
 
-@pytest.mark.xfail(reason="not yet: measured trained 30 % vs untrained F5 20 % (seed 0, 20 trials); "
-                          "23 % vs 20 % with 200 touches and 1500 attempts on 30 trials", strict=False)
 def test_grasp_learning_beats_the_untrained_map(trained):
     _, rates, _ = trained
-    assert rates["trained"] >= rates["untrained"] + 0.15, rates
+    # Measured (seed 0, 800 attempts): trained 60 %, untrained F5 20 %. The untrained F5 is
+    # silent, so it reaches like the touch-only agent. Require 20 points above.
+    assert rates["trained"] >= rates["untrained"] + 0.20, rates
 
 
 def test_unstable_grasps_stop_teaching_as_the_critic_learns(trained):

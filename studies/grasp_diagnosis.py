@@ -1,0 +1,142 @@
+"""What limits reach-to-grasp (thesis §4.3.2, §4.3.4, fig 4.12): exhaustive perturbations.
+
+At placements over the full workspace, every perturbation of a 9 x 9 grid of components
+(F5's hand frame, `PerturbationMapParams.frame`) is tried once on the rate realisation, with
+no learning, and its outcome recorded (nothing, touch, unstable grasp, stable grasp). Two
+removal rules of F1 (`MotorParams.removal`): near the object (the thesis, 5 cm) and at the
+via point (2 cm); two goals: the stage-1 reach (the learned touch goal) and the grasp
+posture (the palm 2.5 cm short of the tube's centre along the forearm, body-schema inverse
+kinematics). It answers: where do grasps fail, with which outcome, and does *any*
+perturbation give a stable grasp there (is the limit the physics or the model)?
+
+    python studies/grasp_diagnosis.py --out docs/results/reach_to_grasp/diagnosis
+"""
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import reach_to_grasp as rg  # noqa: E402
+import reach_to_touch as rt  # noqa: E402
+
+from neurocausal.circuits.premotor import ReachProposal  # noqa: E402
+from neurocausal.grasp import GraspLearner, GraspParams  # noqa: E402
+from neurocausal.io import atomic_savefig, atomic_write_json  # noqa: E402
+from neurocausal.versions import versions  # noqa: E402
+from neurocausal.worlds.kinematics import inverse  # noqa: E402
+
+LEVEL = {"NONE": 0, "TOUCH": 1, "UNSTABLE_GRASP": 2, "STABLE_GRASP": 3}
+RULES = {"object": 0.05, "via": 0.02}
+
+
+def scan(seed: int = 0, placements: int = 12, touches: int = 60, n: int = 9) -> dict:
+    world = rt.make_world()
+    stage1 = rg.train_stage1(world, seed, touches)
+    rng = np.random.default_rng(seed + 5)
+    P = [np.asarray(world.sample_placement(rng, "full", "tube")) for _ in range(placements)]
+    vals = np.linspace(-1.0, 1.0, n)
+    out = {"placements": [p.tolist() for p in P], "components": vals.tolist(), "maps": {}}
+    for rule, dist in RULES.items():
+        L = GraspLearner(rg._clone(world, stage1, seed), GraspParams(removal=rule, removal_distance=dist))
+        plan = L.agent.plan_reach
+        for goal_kind in ("reach", "grasp_posture"):
+            maps = []
+            for i, pl in enumerate(P):
+                if goal_kind == "grasp_posture":
+                    q = np.asarray(inverse(pl, "down", extension=0.025), dtype=float)
+                    L.agent.plan_reach = (lambda v1, q=q: ReachProposal(q.copy(), np.zeros(1), 1.0))
+                else:
+                    L.agent.plan_reach = plan
+                res = np.zeros((n, n), dtype=int)
+                for a, c0 in enumerate(vals):
+                    for b, c1 in enumerate(vals):
+                        world.reset(seed=100 + i, options={"placements": {"tube": tuple(pl)}})
+                        ep = L.attempt_grasp(world, "tube", learn=False, explore=False, perturb="none",
+                                             components=(c0, c1))
+                        res[a, b] = LEVEL.get(ep.outcome, -1)
+                maps.append(res.tolist())
+            out["maps"][f"{rule}/{goal_kind}"] = maps
+    return out
+
+
+def summarise(out: dict) -> dict:
+    s = {}
+    for key, maps in out["maps"].items():
+        m = np.asarray(maps)
+        stable = (m == 3).sum(axis=(1, 2))
+        s[key] = {"stable_per_placement": stable.tolist(), "placements_with_a_stable_grasp": int((stable > 0).sum()),
+                  "fraction_stable": float((m == 3).mean()), "fraction_touch_only": float((m == 1).mean()),
+                  "fraction_nothing": float((m == 0).mean()), "fraction_unstable": float((m == 2).mean())}
+    return s
+
+
+def plot(out: dict, out_dir) -> list:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+
+    cmap = ListedColormap(["0.85", "tab:orange", "tab:blue", "tab:green"])
+    paths = []
+    for key, maps in out["maps"].items():
+        k = len(maps)
+        cols = 6
+        rows = int(np.ceil(k / cols))
+        fig, axes = plt.subplots(rows, cols, figsize=(2.0 * cols, 2.1 * rows), squeeze=False)
+        for j, ax in enumerate(axes.ravel()):
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if j >= k:
+                ax.axis("off")
+                continue
+            ax.imshow(np.asarray(maps[j]), cmap=cmap, vmin=0, vmax=3, origin="lower", extent=(-1, 1, -1, 1))
+            x, y = out["placements"][j]
+            ax.set_title(f"({x:.2f}, {y:.2f})", fontsize=8)
+        fig.suptitle(f"{key}: vertical c0 (along the forearm, bottom -1: back), horizontal c1 (across)\n"
+                     "grey nothing, orange touch, blue unstable, green stable", fontsize=9)
+        fig.tight_layout()
+        paths.append(atomic_savefig(fig, pathlib.Path(out_dir) / f"scan_{key.replace('/', '_')}.png", dpi=110))
+        plt.close(fig)
+    return paths
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--placements", type=int, default=12)
+    ap.add_argument("--touches", type=int, default=60)
+    ap.add_argument("--quick", action="store_true", help="3 placements, 5 x 5 components")
+    ap.add_argument("--out", default="docs/results/reach_to_grasp/diagnosis")
+    ap.add_argument("--replot", action="store_true", help="redraw the figures from the JSON in --out")
+    args = ap.parse_args(argv)
+    if args.replot:
+        import json
+
+        rec = json.loads((pathlib.Path(args.out) / "grasp_diagnosis.json").read_text())
+        plot(rec["scan"], args.out)
+        return rec
+    t0 = time.perf_counter()
+    n, k = (5, 3) if args.quick else (9, args.placements)
+    out = scan(args.seed, k, args.touches, n)
+    summary = summarise(out)
+    elapsed = time.perf_counter() - t0
+    rec = {"study": "grasp_diagnosis", "measured": summary, "config": {"seed": args.seed, "placements": k,
+           "touches": args.touches, "grid": n, "rules": RULES, "backend": "rate"},
+           "scan": out, "versions": versions(), "elapsed_s": round(elapsed, 2)}
+    path = atomic_write_json(pathlib.Path(args.out) / "grasp_diagnosis.json", rec)
+    plot(out, args.out)
+    print(f"grasp diagnosis (rate, seed {args.seed}, {k} placements x {n * n} perturbations, {elapsed:.0f} s) -> {path}")
+    for key, v in summary.items():
+        print(f"  {key:22s} placements with a stable grasp {v['placements_with_a_stable_grasp']}/{k}; "
+              f"stable per placement {v['stable_per_placement']}")
+    return rec
+
+
+if __name__ == "__main__":
+    main()
