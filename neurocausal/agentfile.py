@@ -26,11 +26,16 @@ The file is a numpy ``.npz`` archive (a zip of ``.npy`` arrays, read with
 ``checksum``
     SHA-256 (hex, as ``uint8``) over the name, dtype, shape and bytes of every other array.
 
-Format 2 adds ``kind`` to ``meta`` (``"agent"`` or ``"grasp_learner"``) and, for a stage-2
-learner (`neurocausal.grasp.GraspLearner`), a ``grasp`` section: its ``params``
-(``GraspParams``), the critic's ``VTAParams``, F1's removal distance, the exploration
-generator's state and its other attributes (counters, the training ``log``). Format-1 files
-(stage 1 only) are still read; they hold an agent.
+Format 2 adds ``kind`` to ``meta`` (`KINDS`: ``"agent"``, ``"grasp_learner"``,
+``"causative_learner"``) and, for a stage-2 learner (`neurocausal.grasp.GraspLearner`), a
+``grasp`` section: its ``params`` (``GraspParams``), the critic's ``VTAParams``, F1's removal
+distance, the exploration generator's state and its other attributes (counters, the training
+``log``). A stage-3 learner (`neurocausal.causative.CausativeLearner`) adds a ``causative``
+section (its ``CausativeParams``, causative-map and recognition parameters, object names,
+generators, counters, log and history) and ``causative.<attribute path>`` arrays (the
+causative map's weights, the mPFC critics, AIP, ...), found by walking its attributes and
+written back into a freshly built learner; a saved path the new learner has no place for is
+refused. Format-1 files (stage 1 only) are still read; they hold an agent.
 
 A file that cannot be read, fails its checksum, has another format version, or holds arrays
 whose shapes disagree with its configuration raises `FileFormatError`; the agent is built
@@ -51,12 +56,14 @@ from .errors import FileFormatError, ParameterError
 from .io import atomic_write_bytes
 from .versions import versions
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "READABLE_VERSIONS", "save_agent", "load_agent", "load_learner", "load",
+__all__ = ["FORMAT", "FORMAT_VERSION", "READABLE_VERSIONS", "KINDS", "save_agent", "load_agent", "load_learner",
+           "load_causative", "load", "is_causative", "restore_causative",
            "read_agent_file", "restore_agent", "restore_learner", "agent_config", "file_kind", "is_learner"]
 
 FORMAT = "neurocausal.agent"
 FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)
+KINDS = ("agent", "grasp_learner", "causative_learner")
 # attributes of a GraspLearner saved through their own entries, not as plain state
 _LEARNER_OBJECTS = ("agent", "params", "f5", "critic", "rng")
 
@@ -267,7 +274,8 @@ def save_agent(agent, path, *, history=None, stages=None, compress: bool = True)
     >>> save_agent(agent, "touch.npz")                      # doctest: +SKIP
     >>> agent = load_agent("touch.npz")                     # doctest: +SKIP
     """
-    learner = agent if is_learner(agent) else None
+    causative = agent if is_causative(agent) else None
+    learner = causative.grasp if causative is not None else (agent if is_learner(agent) else None)
     if learner is not None:
         agent = learner.agent       # its own (touch) history; the learner's is in its state
         if stages is None:
@@ -281,6 +289,12 @@ def save_agent(agent, path, *, history=None, stages=None, compress: bool = True)
                                  "a learner built with GraspLearner(agent, params)")
         meta["kind"] = "grasp_learner"
         meta["grasp"], extra = _learner_payload(learner)
+        arrays.update(extra)
+    if causative is not None:
+        if "causative" not in meta["stages"]:
+            meta["stages"] = list(meta["stages"]) + ["causative"]
+        meta["kind"] = "causative_learner"
+        meta["causative"], extra = _causative_payload(causative)
         arrays.update(extra)
     meta["versions"] = versions()
     meta["saved_at"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
@@ -335,7 +349,7 @@ def read_agent_file(path) -> tuple[dict, dict]:
         raise FileFormatError(f"{path}: agent file format version {meta.get('format_version')!r} (written by neurocausal "
                               f"{made_by}); this neurocausal reads versions {', '.join(map(str, READABLE_VERSIONS))}")
     kind = meta.setdefault("kind", "agent")          # format 1: always an agent
-    if kind not in ("agent", "grasp_learner") or (kind == "grasp_learner" and not isinstance(meta.get("grasp"), dict)):
+    if kind not in KINDS or (kind != "agent" and not isinstance(meta.get("grasp"), dict)):
         raise FileFormatError(f"{path}: unknown kind of saved object {kind!r} (or its 'grasp' section is missing)")
     if _checksum(arrays) != stored:
         raise FileFormatError(f"{path}: checksum mismatch: the file is corrupted (or was edited)")
@@ -620,12 +634,16 @@ def load_learner(path, *, backend: str | None = None, codegen: str | None = None
     FileNotFoundError, FileFormatError
         Also when the file holds a stage-1 agent only.
     """
-    from neurocausal.grasp import GraspLearner
-
     meta, arrays = read_agent_file(path)
-    if meta["kind"] != "grasp_learner":
+    if meta["kind"] == "agent":
         raise FileFormatError(f"{path}: holds a stage-1 agent, not a stage-2 grasp learner "
                               "(train one with `neurocausal train --stage grasp --from FILE`)")
+    return _build_learner(meta, arrays, path, backend, codegen)
+
+
+def _build_learner(meta, arrays, path, backend, codegen):
+    from neurocausal.grasp import GraspLearner
+
     cfg = _learner_configs(meta, path)
     agent = _build_agent(meta, arrays, path, backend, codegen)
     learner = GraspLearner(agent, cfg["params"])
@@ -636,8 +654,12 @@ def load_learner(path, *, backend: str | None = None, codegen: str | None = None
 
 
 def load(path, *, backend: str | None = None, codegen: str | None = None):
-    """Whatever the file holds: an `Agent` (stage 1) or a `GraspLearner` (stage 2)."""
-    if file_kind(path) == "grasp_learner":
+    """Whatever the file holds: an `Agent` (stage 1), a `GraspLearner` (stage 2) or a
+    `CausativeLearner` (stage 3)."""
+    kind = file_kind(path)
+    if kind == "causative_learner":
+        return load_causative(path, backend=backend, codegen=codegen)
+    if kind == "grasp_learner":
         return load_learner(path, backend=backend, codegen=codegen)
     return load_agent(path, backend=backend, codegen=codegen)
 
@@ -676,4 +698,277 @@ def restore_learner(learner, path) -> dict:
     _check_arrays(learner.agent, meta, arrays, path)
     _apply(learner.agent, meta, arrays, path)
     _apply_learner(learner, meta, arrays, cfg, path)
+    return meta
+
+
+# -- stage 3: CausativeLearner ----------------------------------------------------------------
+# A stage-3 learner composes many areas (F5's causative map, mPFC critics, AIP, dlPFC, the
+# recognition pathway) whose classes are still growing: its learned state is saved
+# generically, by walking its attributes (arrays, generators and counters, addressed by
+# their attribute path), and written back into a freshly built learner of the same
+# parameters. What is saved is listed in the file; a path the new learner lacks is refused.
+_CAUSATIVE_SKIP = ("grasp", "agent")          # saved through the stage-2 section
+_WALK_DEPTH = 5
+
+
+def is_causative(obj) -> bool:
+    """Whether ``obj`` is a stage-3 learner (`neurocausal.causative.CausativeLearner`)."""
+    return all(hasattr(obj, k) for k in ("grasp", "cmap", "params", "agent"))
+
+
+def _walk_state(obj, prefix: str, depth: int, out: dict, seen: set) -> None:
+    """Collect ``path -> value`` for the learned state under ``obj``: float/int arrays,
+    generators, and int/float counters (on objects that are not frozen dataclasses)."""
+    if depth > _WALK_DEPTH or id(obj) in seen:
+        return
+    seen.add(id(obj))
+    if isinstance(obj, dict):
+        items = [(str(k), v) for k, v in obj.items() if isinstance(k, (str, int))]
+        frozen = True
+    elif isinstance(obj, (list, tuple)):
+        items = [(str(i), v) for i, v in enumerate(obj)]
+        frozen = True
+    elif dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        items = [(f.name, getattr(obj, f.name)) for f in dataclasses.fields(obj)]
+        frozen = True        # parameters: rebuilt from the saved configuration
+    elif hasattr(obj, "__dict__"):
+        items = list(vars(obj).items())
+        frozen = False
+    else:
+        return
+    for name, value in items:
+        if name.startswith("_"):
+            continue
+        path = f"{prefix}{name}"
+        mod = type(value).__module__ or ""
+        if mod.startswith(("brian2", "matplotlib")):
+            continue
+        if isinstance(value, np.ndarray):
+            if value.dtype.kind in "fiu" and id(value) not in seen:
+                seen.add(id(value))
+                out[path] = value
+        elif isinstance(value, np.random.Generator):
+            out[path] = value
+        elif isinstance(value, (bool, np.bool_, str, bytes)) or value is None:
+            continue
+        elif isinstance(value, (int, float, np.integer, np.floating)):
+            if not frozen:
+                out[path] = value
+        elif isinstance(value, (dict, list, tuple)) or hasattr(value, "__dict__"):
+            if isinstance(value, (list, tuple)) and value and all(
+                    isinstance(v, (dict, str, int, float, bool)) or v is None for v in value):
+                continue     # records (a log): kept at the top level only
+            _walk_state(value, path + ".", depth + 1, out, seen)
+
+
+def _causative_payload(cl) -> tuple[dict, dict]:
+    state, arrays, generators, counters = {}, {}, {}, {}
+    found: dict = {}
+    seen = {id(getattr(cl, k, None)) for k in _CAUSATIVE_SKIP}
+    for name, value in vars(cl).items():
+        if name in _CAUSATIVE_SKIP or name.startswith("_") or name == "params":
+            continue
+        j = _jsonable_or_none(value) if isinstance(value, (list, dict)) and name in ("log", "history") else None
+        if j is not None:
+            state[name] = j
+            continue
+        _walk_state(value, f"{name}.", 1, found, seen) if not isinstance(value, (np.ndarray, np.random.Generator,
+                                                                                int, float)) else None
+        if isinstance(value, (np.ndarray, np.random.Generator, int, float)) and not isinstance(value, bool):
+            found[name] = value
+    for path, value in found.items():
+        if isinstance(value, np.ndarray):
+            arrays[f"causative.{path}"] = np.asarray(value)
+        elif isinstance(value, np.random.Generator):
+            generators[path] = value.bit_generator.state
+        else:
+            counters[path] = value.item() if hasattr(value, "item") else value
+    cmap = getattr(cl, "cmap", None)
+    recog = getattr(cl, "recognition", None)
+    section = {
+        "params": _to_jsonable(cl.params),
+        "map_params": _to_jsonable(getattr(cmap, "params", None)),
+        "recognition_params": _to_jsonable(getattr(recog, "params", None)),
+        "object_names": list(getattr(cl, "object_names", ())),
+        "generators": generators,
+        "counters": counters,
+        "state": state,
+    }
+    return section, arrays
+
+
+_TRANSIENT = object()
+
+
+def _resolve_parent(root, path: str):
+    """The object holding the last attribute of ``path`` in ``root``; `_TRANSIENT` when a
+    holder on the way is None (state that exists only during or after an attempt); None
+    when the path does not exist at all, or the attribute is not None."""
+    *head, last = path.split(".")
+    obj = root
+    for part in head:
+        try:
+            obj = obj[part if isinstance(obj, dict) else int(part)] if isinstance(obj, (dict, list, tuple)) \
+                else getattr(obj, part)
+        except (KeyError, IndexError, ValueError, AttributeError):
+            return None
+        if obj is None:
+            return _TRANSIENT
+    if isinstance(obj, dict):
+        return obj if obj.get(last, 0) is None else None
+    return obj if hasattr(obj, last) and getattr(obj, last) is None else None
+
+
+def _set_path(root, path: str, value) -> None:
+    *head, last = path.split(".")
+    obj = root
+    for part in head:
+        obj = obj[part if isinstance(obj, dict) else int(part)] if isinstance(obj, (dict, list, tuple)) else getattr(obj, part)
+    if isinstance(obj, dict):
+        obj[last] = value
+    else:
+        setattr(obj, last, value)
+
+
+def load_causative(path, *, backend: str | None = None, codegen: str | None = None):
+    """Rebuild a saved stage-3 learner (`neurocausal.causative.CausativeLearner`).
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file written by `save_agent` from a causative learner (``kind =
+        "causative_learner"``).
+    backend, codegen : str, optional
+        As in `load_agent`.
+
+    Returns
+    -------
+    neurocausal.causative.CausativeLearner
+        Built on the loaded stage-2 learner with the saved parameters, then given every
+        saved array (the causative map, the critics, AIP, ...), generator and counter, and
+        its log: on the rate twin it makes the same attempts as the learner that was saved.
+
+    Raises
+    ------
+    FileNotFoundError, FileFormatError
+        A bad file, another kind, or saved state this version's learner has no place for.
+    """
+    from neurocausal.causative import CausativeLearner, CausativeParams
+    from neurocausal.circuits.premotor import CausativeMapParams
+    from neurocausal.circuits.recognition import RecognitionParams
+
+    meta, arrays = read_agent_file(path)
+    if meta["kind"] != "causative_learner":
+        raise FileFormatError(f"{path}: holds a {meta['kind'].replace('_', ' ')}, not a stage-3 causative learner "
+                              "(train one with `neurocausal train --stage causative --from GRASP.npz`)")
+    c = meta.get("causative")
+    if not isinstance(c, dict):
+        raise FileFormatError(f"{path}: the 'causative' section is missing")
+    try:
+        params = _from_dict(CausativeParams, c["params"], f"{path}: causative.params")
+        mp = None if c.get("map_params") is None else _from_dict(CausativeMapParams, c["map_params"],
+                                                                 f"{path}: causative.map_params")
+        rp = None if c.get("recognition_params") is None else _from_dict(RecognitionParams, c["recognition_params"],
+                                                                         f"{path}: causative.recognition_params")
+        names = tuple(c["object_names"])
+    except KeyError as err:
+        raise FileFormatError(f"{path}: the causative section lacks {err}") from None
+    grasp = _build_learner(meta, arrays, path, backend, codegen)
+    cl = CausativeLearner(grasp, names, params, map_params=mp, recognition_params=rp)
+    _apply_causative(cl, c, arrays, path)
+    return cl
+
+
+def _apply_causative(cl, c: dict, arrays: dict, path) -> None:
+    """Check every saved path against the fresh learner, then write (nothing on a mismatch)."""
+    fresh: dict = {}
+    seen = {id(getattr(cl, k, None)) for k in _CAUSATIVE_SKIP}
+    for name, value in vars(cl).items():
+        if name in _CAUSATIVE_SKIP or name.startswith("_") or name == "params":
+            continue
+        if isinstance(value, (np.ndarray, np.random.Generator, int, float)) and not isinstance(value, bool):
+            fresh[name] = value
+        elif not isinstance(value, (list, dict)) or name not in ("log", "history"):
+            _walk_state(value, f"{name}.", 1, fresh, seen)
+    writes, places = [], []
+    for key, saved in arrays.items():
+        if not key.startswith("causative."):
+            continue
+        p = key[len("causative."):]
+        target = fresh.get(p)
+        if target is None:
+            where = _resolve_parent(cl, p)
+            if where is _TRANSIENT:
+                continue        # working state of the last attempt (its holder is None afresh)
+            if where is not None:
+                places.append((p, saved))         # an attribute that is None until first use
+                continue
+        if not isinstance(target, np.ndarray) or target.shape != saved.shape:
+            raise FileFormatError(f"{path}: saved array {key!r} {saved.shape} has no matching place in this "
+                                  f"CausativeLearner ({None if target is None else getattr(target, 'shape', type(target))})")
+        if saved.dtype.kind == "f" and not np.all(np.isfinite(saved)):
+            raise FileFormatError(f"{path}: array {key!r} holds non-finite values")
+        writes.append((target, saved))
+    for p, st in (c.get("generators") or {}).items():
+        g = fresh.get(p)
+        if not isinstance(g, np.random.Generator):
+            raise FileFormatError(f"{path}: saved generator {p!r} has no place in this CausativeLearner")
+        try:
+            np.random.default_rng(0).bit_generator.state = st
+        except (TypeError, ValueError) as err:
+            raise FileFormatError(f"{path}: bad generator state {p!r} ({err})") from None
+    for p, v in (c.get("counters") or {}).items():
+        if p not in fresh or isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise FileFormatError(f"{path}: saved counter {p!r} = {v!r} has no place in this CausativeLearner")
+    # all checked: write
+    for target, saved in writes:
+        target[...] = saved
+    for p, saved in places:
+        _set_path(cl, p, saved.copy())
+    for p, st in (c.get("generators") or {}).items():
+        fresh[p].bit_generator.state = st
+    for p, v in (c.get("counters") or {}).items():
+        _set_path(cl, p, type(fresh[p])(v) if isinstance(fresh[p], (int, float)) else v)
+    for name, v in (c.get("state") or {}).items():
+        setattr(cl, name, v)
+
+
+def restore_causative(cl, path) -> dict:
+    """Load a stage-3 checkpoint into ``cl`` in place (its stage-2 learner and agent too).
+
+    Parameters
+    ----------
+    cl : neurocausal.causative.CausativeLearner
+        Built with the parameters and agent configuration the file was saved with.
+    path : str or path-like
+
+    Returns
+    -------
+    dict
+        The file's metadata.
+
+    Raises
+    ------
+    FileNotFoundError, FileFormatError
+        A bad file, another kind, or another configuration; nothing is changed then.
+    """
+    meta, arrays = read_agent_file(path)
+    if meta["kind"] != "causative_learner":
+        raise FileFormatError(f"{path}: a {meta['kind'].replace('_', ' ')}, not a stage-3 checkpoint")
+    c = meta.get("causative") or {}
+    if c.get("params") != json.loads(json.dumps(_to_jsonable(cl.params))):
+        raise FileFormatError(f"{path}: saved from a learner with other CausativeParams; remove the file or use the "
+                              "matching parameters")
+    cfg = _learner_configs(meta, path)
+    if cfg["params"] != cl.grasp.params:
+        raise FileFormatError(f"{path}: saved from a stage-2 learner with other GraspParams")
+    mine = json.loads(json.dumps(agent_config(cl.agent)))
+    theirs = {k: meta.get(k) for k in mine}
+    if mine != theirs:
+        diff = sorted(k for k in mine if mine[k] != theirs[k])
+        raise FileFormatError(f"{path}: saved from an agent with another configuration (differs in {diff})")
+    _check_arrays(cl.agent, meta, arrays, path)
+    _apply(cl.agent, meta, arrays, path)
+    _apply_learner(cl.grasp, meta, arrays, cfg, path)
+    _apply_causative(cl, c, arrays, path)
     return meta

@@ -4,7 +4,9 @@
     neurocausal train --stage touch --seed S --backend rate --touch-events N --out agent.npz [--resume]
     neurocausal train --stage grasp --from agent.npz --attempts N --out grasp.npz [--resume]
     neurocausal evaluate agent.npz --task touch [--placements FILE.json] [--json out.json]
+    neurocausal train --stage causative --from grasp.npz --attempts N --out causative.npz [--resume]
     neurocausal evaluate grasp.npz --task grasp [--placements FILE.json] [--json out.json]
+    neurocausal evaluate causative.npz --task squash|bend [--placements FILE.json] [--json out.json]
     neurocausal workspace --json
     neurocausal probe agent.npz --out DIR [--x X --y Y]
     neurocausal study NAME [ARGS...]
@@ -117,6 +119,8 @@ def _train_touch(args) -> int:
         raise CLIError("--stage touch needs --touch-events N")
     if args.attempts is not None:
         raise CLIError("--attempts counts grasp attempts (--stage grasp); the touch stage counts --touch-events")
+    if args.region is not None:
+        raise CLIError("--region places the objects of --stage causative; the touch stage samples the full workspace")
     for flag, value, low in (("--touch-events", args.touch_events, 1), ("--max-attempts", args.max_attempts, 1),
                              ("--checkpoint-every", args.checkpoint_every, 0), ("--window", args.window, 1),
                              ("--seed", args.seed, 0)):
@@ -164,6 +168,8 @@ def _train_grasp(args) -> int:
                             "--annealing": args.annealing}.items() if v is not None]
     if given:
         raise CLIError(f"{', '.join(given)} belong to the touch stage; --stage grasp takes --attempts N")
+    if args.region is not None:
+        raise CLIError("--region places the objects of --stage causative; the grasp stage samples the full workspace")
     for flag, value, low in (("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
                              ("--seed", args.seed, 0)):
         if value is not None and value < low:
@@ -188,7 +194,50 @@ def _train_grasp(args) -> int:
     return 0
 
 
-TRAIN_STAGES = {"touch": _train_touch, "grasp": _train_grasp, "causative": None}
+def _train_causative(args) -> int:
+    """Stage 3 (thesis ch. 5): causative actions learned from their recognised effects."""
+    from neurocausal.agentfile import file_kind, load_causative, load_learner, save_agent
+    from neurocausal.causative import CausativeLearner
+    from neurocausal.errors import ParameterError
+    from neurocausal.training import OBJECT_KINDS, train_causative_stage
+
+    if not args.from_path:
+        raise CLIError("--stage causative needs --from FILE.npz: a grasp learner (neurocausal train --stage grasp) "
+                       "or a causative learner to continue")
+    given = [k for k, v in {"--touch-events": args.touch_events, "--max-attempts": args.max_attempts,
+                            "--training": args.training, "--window": args.window, "--rpe": args.rpe,
+                            "--annealing": args.annealing}.items() if v is not None]
+    if given:
+        raise CLIError(f"{', '.join(given)} belong to the touch stage; --stage causative takes --attempts N "
+                       "and --region")
+    for flag, value, low in (("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
+                             ("--seed", args.seed, 0)):
+        if value is not None and value < low:
+            raise ParameterError(flag, value, f">= {low}")
+    attempts = 1500 if args.attempts is None else args.attempts
+    region = args.region or "restricted"
+    out = pathlib.Path(args.out)
+    ckpt = _checkpoint_for(args, out)
+    kind = file_kind(args.from_path)
+    if kind == "agent":
+        raise CLIError(f"{args.from_path}: a stage-1 agent; stage 3 builds on a grasp learner "
+                       "(neurocausal train --stage grasp --from it first)")
+    if kind == "causative_learner":
+        learner = load_causative(args.from_path, backend=args.backend, codegen=args.codegen)
+    else:
+        learner = CausativeLearner(load_learner(args.from_path, backend=args.backend, codegen=args.codegen),
+                                   OBJECT_KINDS)
+    res = train_causative_stage(learner, attempts=attempts, seed=args.seed, region=region, checkpoint=ckpt,
+                                every=max(1, args.checkpoint_every), progress=not args.quiet)
+    save_agent(learner, out)
+    _finish_checkpoint(ckpt, out)
+    resumed = "" if res["resumed_at"] is None else f", resumed at attempt {res['resumed_at']}"
+    print(f"causative: {res['afforded']} afforded actions achieved in {learner.attempts} attempts ({region} area; "
+          f"seed {learner.agent.seeds.seed}, {learner.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
+    return 0
+
+
+TRAIN_STAGES = {"touch": _train_touch, "grasp": _train_grasp, "causative": _train_causative}
 
 
 def _train(args) -> int:
@@ -325,7 +374,50 @@ def _evaluate_grasp(args) -> int:
     return 0
 
 
-EVAL_TASKS = {"touch": _evaluate_touch, "grasp": _evaluate_grasp, "squash": None, "bend": None}
+def _evaluate_effect(args) -> int:
+    """Squash / bend test trials of a saved stage-3 learner (thesis table 5.1): the agent
+    sees the object, dlPFC selects a plan from its shape, the plan runs; success = the
+    afforded effect happened to it."""
+    from neurocausal.agentfile import load_causative
+    from neurocausal.errors import ParameterError
+    from neurocausal.io import atomic_write_json
+    from neurocausal.stats import wilson_ci
+    from neurocausal.training import EFFECT_OBJECTS, evaluate_effects, sample_placements
+    from neurocausal.versions import versions
+
+    task, obj = args.task, EFFECT_OBJECTS[args.task]
+    if args.placements and args.trials is not None:
+        raise CLIError("--trials samples placements; it cannot be combined with --placements")
+    if args.trials is not None and args.trials < 1:
+        raise CLIError(f"--trials must be >= 1 (got {args.trials})")
+    placements = read_placements(args.placements) if args.placements else None
+    if placements is not None:
+        for i, p in enumerate(placements):
+            if p["object"] != obj:
+                raise ParameterError(f"{pathlib.Path(args.placements).name}[{i}].object", p["object"],
+                                     f"{obj!r} (the object of --task {task})")
+    learner = load_causative(args.agent, backend=args.backend, codegen=args.codegen)
+    seed = learner.agent.seeds.seed if args.seed is None else args.seed
+    if placements is None:
+        placements = sample_placements(args.trials or 30, seed, region=args.region, kind=obj)
+    per = evaluate_effects(learner, placements, progress=not args.quiet)
+    n, k = len(per), sum(p["success"] for p in per)
+    lo, hi = wilson_ci(k, n)
+    chosen = sum(p["chosen_ok"] for p in per)
+    record = {"task": task, "trials": n, "success_rate": k / n, "successes": k, "success_wilson95": [lo, hi],
+              "success": f"the {task} effect on the {obj}, with the plan dlPFC selected (thesis table 5.1)",
+              "plan_chosen_rate": chosen / n, "per_placement": per,
+              "agent": str(args.agent), "backend": learner.brain.backend,
+              "placements": str(args.placements) if args.placements else {"sampled": args.region, "seed": seed},
+              "causative_attempts_trained": learner.attempts, "versions": versions()}
+    if args.json:
+        atomic_write_json(args.json, record)
+    print(f"{task}: {k}/{n} successes ({100 * k / n:.1f}%, Wilson 95% [{100 * lo:.1f}, {100 * hi:.1f}]); "
+          f"the {task} plan chosen in {chosen}/{n}" + (f" -> {args.json}" if args.json else ""))
+    return 0
+
+
+EVAL_TASKS = {"touch": _evaluate_touch, "grasp": _evaluate_grasp, "squash": _evaluate_effect, "bend": _evaluate_effect}
 
 
 def _evaluate(args) -> int:
@@ -462,7 +554,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "total.\n"
                     "grasp (thesis §4.3): F5 perturbations of the reach of a saved agent (--from), at\n"
                     "random placements, until --attempts grasp attempts in total (random regime of\n"
-                    "table 4.2). Saves a stage-2 learner (agent file format 2).\n\n"
+                    "table 4.2). Saves a stage-2 learner (agent file format 2).\n"
+                    "causative (thesis ch. 5): on a saved grasp learner (--from), attempts on a tube, a\n"
+                    "squashable and a lever in --region; plans are labelled with the effect they caused.\n\n"
                     "A checkpoint (<out>.ckpt.npz: the agent with its generators and counters) is written\n"
                     "every --checkpoint-every attempts. After an interruption, run the same command with\n"
                     "--resume: it continues from the last checkpoint (losing at most one interval) and\n"
@@ -486,7 +580,9 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--max-attempts", type=int, default=None, metavar="N",
                     help="touch stage: stop after N attempts in total (default max(20 x touch events, 1000))")
     tr.add_argument("--attempts", type=int, default=None, metavar="N",
-                    help="grasp stage: train until N grasp attempts in total (default 1500, as the study)")
+                    help="grasp / causative stage: train until N attempts of that stage in total (default 1500)")
+    tr.add_argument("--region", choices=("restricted", "full"), default=None,
+                    help="causative stage: where objects are placed (default restricted, thesis §5.1.6)")
     tr.add_argument("--out", required=True, metavar="FILE.npz", help="where to save the trained agent")
     tr.add_argument("--from", dest="from_path", default=None, metavar="FILE.npz",
                     help="continue training a saved agent (grasp: the stage-1 agent to build on)")

@@ -26,11 +26,15 @@ from .errors import ParameterError, check_int
 from .seeding import SeedTree
 
 __all__ = ["make_touch_agent", "touch_world", "train_touch", "evaluate_touch", "sample_placements",
-           "train_grasp", "evaluate_grasp", "progress_bar", "OBJECT_KINDS"]
+           "train_grasp", "evaluate_grasp", "train_causative_stage", "evaluate_effects", "progress_bar",
+           "OBJECT_KINDS", "EFFECT_OBJECTS"]
 
 OBJECT_KINDS = ("tube", "squashable", "lever")
 HISTORY_KEYS = ("attempt", "touched", "score", "touch_events", "outcome")
 GRASP_HISTORY_KEYS = ("attempt", "outcome", "reward", "stable_grasps")
+CAUSATIVE_HISTORY_KEYS = ("attempt", "kind", "plan", "outcome", "success", "afforded", "reward")
+# the object of each effect task (thesis table 5.1)
+EFFECT_OBJECTS = {"squash": "squashable", "bend": "lever", "grasp": "tube"}
 
 
 def progress_bar(total, desc: str, enabled: bool = True):
@@ -303,6 +307,148 @@ def evaluate_grasp(learner, placements, *, seed_base: int = 10_000, progress: bo
             worlds[kind] = touch_world(kind)
         [r] = evaluate(learner, worlds[kind], [(float(p["x"]), float(p["y"]))], seed_base + i, target=kind)
         out.append({"object": kind, **r})
+        bar.update(1)
+    bar.close()
+    return out
+
+
+def _causative_worlds(kinds):
+    return {k: touch_world(k) for k in kinds}
+
+
+def _reset_in_region(world, kind, seed: int, region: str, placement=None) -> None:
+    """`neurocausal.causative`'s reset: the target sampled in ``region`` from
+    ``default_rng(seed)`` (or at ``placement``), the world reset with ``seed``."""
+    if placement is None:
+        placement = world.sample_placement(np.random.default_rng(seed), region, world.objects[kind].kind)
+    world.reset(seed=seed, options={"placements": {kind: tuple(placement)}})
+
+
+def train_causative_stage(learner, *, attempts: int, seed: int | None = None, region: str = "restricted",
+                          worlds=None, checkpoint=None, every: int = 100, progress: bool = False) -> dict:
+    """Stage 3 (thesis ch. 5, §5.1.6): attempts on objects of every kind until the learner
+    has made ``attempts`` in total, with checkpoints.
+
+    The loop of `neurocausal.causative.train_causative` with ``seeds =
+    SeedTree(seed).child("train_causative")``: attempt ``k`` is on the kind drawn ``k``-th
+    from ``seeds.rng("kinds")`` (uniform over the sorted kinds), in a world reset with
+    ``seeds.int_seed(str(k))``, the target sampled in ``region``. A resumed run draws the
+    kinds again up to its attempt, so it continues the stream an uninterrupted run sees.
+
+    Parameters
+    ----------
+    learner : neurocausal.causative.CausativeLearner
+        Trained in place; its ``history`` (per-attempt lists of `CAUSATIVE_HISTORY_KEYS`) is
+        extended.
+    attempts : int
+        The total number of stage-3 attempts to reach.
+    seed : int, optional
+        Root of the world seeds; default the agent's own seed.
+    region : {"restricted", "full"}
+        Where targets are placed (the thesis trained in the restricted area, §5.1.6).
+    worlds : dict, optional
+        kind -> World holding that object (named after its kind); default one per kind of
+        ``learner.object_names``.
+    checkpoint : path, optional
+        A checkpoint file (a saved causative learner), restored when it exists and
+        rewritten atomically every ``every`` attempts and at the end.
+    every : int
+        Checkpoint interval, attempts.
+    progress : bool
+
+    Returns
+    -------
+    dict
+        ``attempts``, ``afforded`` (successes of the object's afforded action in this
+        run's history), ``physics_errors``, ``resumed_at``, ``elapsed_s``.
+    """
+    from .agentfile import restore_causative, save_agent
+
+    attempts = check_int("attempts", attempts, low=1)
+    every = check_int("every", every, low=1)
+    if region not in ("restricted", "full"):
+        raise ParameterError("region", region, "'restricted' or 'full'")
+    from .causative import AFFORDED
+
+    t0 = time.perf_counter()
+    resumed_at = None
+    if checkpoint is not None and pathlib.Path(checkpoint).exists():
+        restore_causative(learner, checkpoint)
+        resumed_at = learner.attempts
+    history = getattr(learner, "history", None)
+    if not isinstance(history, dict) or set(history) != set(CAUSATIVE_HISTORY_KEYS):
+        history = {k: [] for k in CAUSATIVE_HISTORY_KEYS}
+    learner.history = history
+    agent = learner.agent
+    stages = list(getattr(agent, "stages", None) or ["touch", "grasp"])
+    if "causative" not in stages:
+        stages.append("causative")
+    agent.stages = stages
+    if worlds is None:
+        worlds = _causative_worlds(getattr(learner, "object_names", OBJECT_KINDS))
+    kinds = sorted(worlds)
+    seeds = SeedTree(agent.seeds.seed if seed is None else seed).child("train_causative")
+    kind_rng = seeds.rng("kinds")
+    for _ in range(learner.attempts):          # fast-forward the kind stream to this attempt
+        kind_rng.integers(len(kinds))
+    bar = progress_bar(attempts, f"causative attempts (seed {agent.seeds.seed})", progress)
+    bar.update(min(learner.attempts, attempts))
+    last_saved = learner.attempts if resumed_at is not None else None
+    while learner.attempts < attempts:
+        k = learner.attempts
+        kind = kinds[int(kind_rng.integers(len(kinds)))]
+        world = worlds[kind]
+        _reset_in_region(world, kind, int(seeds.int_seed(str(k))), region)
+        ep = learner.attempt(world, kind)
+        afforded = AFFORDED.get(world.objects[kind].kind)
+        for key, value in (("attempt", k), ("kind", kind), ("plan", ep.plan), ("outcome", ep.outcome),
+                           ("success", bool(ep.success)), ("afforded", bool(ep.success and ep.plan == afforded)),
+                           ("reward", float(ep.reward or 0.0))):
+            history[key].append(value)
+        bar.update(1)
+        if checkpoint is not None and learner.attempts % every == 0:
+            save_agent(learner, checkpoint)
+            last_saved = learner.attempts
+    bar.close()
+    if checkpoint is not None and last_saved != learner.attempts:
+        save_agent(learner, checkpoint)
+    return {"attempts": learner.attempts, "afforded": int(sum(history["afforded"])),
+            "physics_errors": learner.physics_errors, "resumed_at": resumed_at,
+            "elapsed_s": round(time.perf_counter() - t0, 3)}
+
+
+def evaluate_effects(learner, placements, *, seed_base: int = 10_000, forced: bool = False,
+                     progress: bool = False) -> list:
+    """Stage-3 test trials (no exploration, no learning; thesis table 5.1).
+
+    Parameters
+    ----------
+    learner : neurocausal.causative.CausativeLearner
+    placements : sequence of dict
+        ``{"object", "x", "y"}`` (metres from the shoulder).
+    seed_base : int
+        Trial ``i`` resets its world with seed ``seed_base + i``.
+    forced : bool
+        Impose the object's afforded plan (the execution test) instead of letting dlPFC
+        choose it from the shape.
+
+    Returns
+    -------
+    list of dict
+        Per placement: ``object``, ``x``, ``y``, ``plan`` (the plan run), ``chosen_ok``
+        (the afforded one), ``success`` (the afforded effect happened: squashed, bent, a
+        stable grasp), ``outcome``.
+    """
+    from .causative import evaluate_causative
+
+    worlds = _causative_worlds(sorted({p["object"] for p in placements}))
+    out = []
+    bar = progress_bar(len(placements), "test trials", progress)
+    for i, p in enumerate(placements):
+        kind = p["object"]
+        res = evaluate_causative(learner, {kind: worlds[kind]}, {kind: [(float(p["x"]), float(p["y"]))]},
+                                 seed_base + i, forced=forced)
+        out.append({"object": kind, **res[kind][0]})
         bar.update(1)
     bar.close()
     return out

@@ -242,7 +242,7 @@ def test_bad_learner_files(learner_file, tmp_path):
     p = _rewrite(path, tmp_path / "params.npz", lambda m, a: m["grasp"]["params"].update(removal_distance=-1))
     with pytest.raises(FileFormatError, match="removal_distance"):
         load_learner(p)
-    p = _rewrite(path, tmp_path / "kind.npz", lambda m, a: m.update(kind="causative_learner"))
+    p = _rewrite(path, tmp_path / "kind.npz", lambda m, a: m.update(kind="reflex_learner"))
     with pytest.raises(FileFormatError, match="unknown kind"):
         load(p)
 
@@ -288,3 +288,65 @@ def test_save_is_atomic_and_leaves_no_temporary_files(trained, tmp_path):
     save_agent(agent, p)       # overwrite in place
     assert sorted(x.name for x in p.parent.iterdir()) == ["a.npz"]
     load_agent(p)
+
+
+# -- stage 3: a CausativeLearner (format 2, saved generically) ------------------------------------
+@pytest.fixture(scope="module")
+def causative_file(learner_file, tmp_path_factory):
+    """A causative learner on the grasp learner after 24 stage-3 attempts (rate), saved."""
+    from neurocausal.causative import CausativeLearner
+    from neurocausal.training import OBJECT_KINDS, train_causative_stage
+
+    _, path = learner_file
+    cl = CausativeLearner(load_learner(path), OBJECT_KINDS)
+    train_causative_stage(cl, attempts=24)
+    return cl, save_agent(cl, tmp_path_factory.mktemp("causative") / "causative.npz")
+
+
+def test_causative_learner_round_trip(causative_file, learner_file):
+    from neurocausal.agentfile import load_causative
+
+    cl, path = causative_file
+    meta, arrays = read_agent_file(path)
+    assert meta["kind"] == "causative_learner" and meta["stages"] == ["touch", "grasp", "causative"]
+    assert any(k.startswith("causative.cmap.maps.") for k in arrays)
+    b = load_causative(path)
+    assert b.params == cl.params and b.attempts == cl.attempts == 24 and b.log == cl.log
+    assert b.history == cl.history
+    for e in cl.critic:
+        assert np.array_equal(b.critic[e].v, cl.critic[e].v)
+    for a in cl.cmap.maps:
+        assert all(np.array_equal(x.weights, y.weights) for x, y in zip(cl.cmap.maps[a], b.cmap.maps[a]))
+    assert b.rng.bit_generator.state == cl.rng.bit_generator.state
+    assert type(load(path)) is type(cl) and type(load_learner(path)) is type(cl.grasp)
+    with pytest.raises(FileFormatError, match="not a stage-3"):
+        load_causative(learner_file[1])
+
+
+def test_loaded_causative_learner_makes_the_same_attempts(causative_file):
+    from neurocausal.agentfile import load_causative
+    from neurocausal.training import _reset_in_region
+
+    _, path = causative_file
+    a, b = load_causative(path), load_causative(path)
+    worlds = {k: touch_world(k) for k in ("tube", "squashable", "lever")}
+    for k in range(12):
+        kind = ("squashable", "lever", "tube")[k % 3]
+        eps = []
+        for x in (a, b):
+            _reset_in_region(worlds[kind], kind, 700 + k, "restricted")
+            eps.append(x.attempt(worlds[kind], kind))
+        assert (eps[0].plan, eps[0].outcome) == (eps[1].plan, eps[1].outcome)
+    assert a.log == b.log and all(np.array_equal(a.critic[e].v, b.critic[e].v) for e in a.critic)
+
+
+def test_causative_file_with_foreign_state_is_refused(causative_file, tmp_path):
+    from neurocausal.agentfile import load_causative
+
+    _, path = causative_file
+    p = _rewrite(path, tmp_path / "extra.npz", lambda m, a: a.update({"causative.cmap.maps.poke.0.weights": np.zeros(3)}))
+    with pytest.raises(FileFormatError, match="no matching place"):
+        load_causative(p)
+    p = _rewrite(path, tmp_path / "nocaus.npz", lambda m, a: m.pop("causative"))
+    with pytest.raises(FileFormatError, match="causative"):
+        load_causative(p)

@@ -248,3 +248,34 @@ def test_probe_command_writes_the_recording_and_figures(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "neurocausal", "probe", str(path), "--x", "0.9", "--y", "0.0",
                           "--out", str(tmp_path / "q")], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "placements" in bad.stderr
+
+
+@pytest.fixture(scope="module")
+def causative_file(grasp_file):
+    out = grasp_file.with_name("causative.npz")
+    res = nc("train", "--stage", "causative", "--from", grasp_file, "--attempts", "30", "--out", out)
+    assert res.returncode == 0, res.stderr
+    assert "causative:" in res.stdout and "in 30 attempts" in res.stdout and "restricted" in res.stdout
+    return out
+
+
+def test_train_and_evaluate_causative(causative_file, agent_file, tmp_path):
+    meta, _ = read_agent_file(causative_file)
+    assert meta["kind"] == "causative_learner" and meta["stages"] == ["touch", "grasp", "causative"]
+    js = tmp_path / "squash.json"
+    out = nc("evaluate", causative_file, "--task", "squash", "--trials", "2", "--region", "restricted", "--json", js)
+    assert out.returncode == 0, out.stderr
+    rec = json.loads(js.read_text())
+    assert rec["task"] == "squash" and rec["trials"] == 2 and len(rec["per_placement"]) == 2
+    assert rec["success_rate"] == sum(p["success"] for p in rec["per_placement"]) / 2
+    assert all(p["object"] == "squashable" and {"plan", "chosen_ok", "outcome"} <= set(p) for p in rec["per_placement"])
+    assert nc("evaluate", causative_file, "--task", "bend", "--trials", "1").returncode == 0
+    f = tmp_path / "p.json"
+    f.write_text(json.dumps([{"object": "tube", "x": 0.35, "y": 0.1}]))
+    assert_clean_error(nc("evaluate", causative_file, "--task", "bend", "--placements", f), 2, "lever")
+    assert_clean_error(nc("evaluate", agent_file, "--task", "squash"), 2, "not a stage-3")
+    assert_clean_error(nc("train", "--stage", "causative", "--from", agent_file, "--out", tmp_path / "c.npz"),
+                       2, "stage-1 agent")
+    assert_clean_error(nc("train", "--stage", "causative", "--out", tmp_path / "c.npz"), 2, "--from")
+    assert_clean_error(nc("train", "--stage", "touch", "--touch-events", "3", "--region", "full",
+                          "--out", tmp_path / "c.npz"), 2, "--region")

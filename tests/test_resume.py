@@ -128,3 +128,29 @@ def test_train_grasp_resumes_in_process_and_refuses_a_foreign_checkpoint(touch_f
     with pytest.raises(FileFormatError, match="GraspParams"):
         train_grasp(other, attempts=100, world=touch_world(), checkpoint=ckpt)
     assert other.attempts == 0
+
+
+def test_train_causative_resumes_in_process(touch_file, tmp_path):
+    """Stage 3: 20 attempts with a checkpoint every 10, then a fresh learner continues from
+    the checkpoint to 30 == 30 in one go (kinds, worlds, plans and learning identical)."""
+    from neurocausal.agentfile import load_causative
+    from neurocausal.causative import CausativeLearner
+    from neurocausal.grasp import GraspLearner
+    from neurocausal.training import OBJECT_KINDS, train_causative_stage
+
+    def fresh():
+        g = GraspLearner(load_agent(touch_file))
+        train_grasp(g, attempts=20, world=touch_world())
+        return CausativeLearner(g, OBJECT_KINDS)
+
+    ckpt = tmp_path / "c.npz"
+    train_causative_stage(fresh(), attempts=20, checkpoint=ckpt, every=10)
+    second = fresh()
+    info = train_causative_stage(second, attempts=30, checkpoint=ckpt, every=10)
+    assert info["resumed_at"] == 20
+    ref = fresh()
+    train_causative_stage(ref, attempts=30)
+    assert second.history == ref.history and second.log == ref.log and second.attempts == ref.attempts == 30
+    assert all(np.array_equal(second.critic[e].v, ref.critic[e].v) for e in ref.critic)
+    got = load_causative(ckpt)
+    assert got.history == ref.history
