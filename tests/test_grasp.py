@@ -68,3 +68,30 @@ def test_grasp_params_validated():
         GraspParams(removal_distance=-1)
     with pytest.raises(ParameterError, match="p_random_min"):
         GraspParams(p_random_min=2.0)
+
+
+@pytest.mark.slow
+def test_learners_share_one_spiking_network_per_map():
+    # Two learners, one compiled network per map structure; each run uses its own weights.
+    import reach_to_touch as rt
+
+    from neurocausal.grasp import SharedSpikingMap, share_spiking
+
+    world = rt.make_world()
+    a = GraspLearner(rt.make_agent(world, 0, "rate", "numpy"))
+    b = GraspLearner(rt.make_agent(world, 1, "rate", "numpy"))
+    g = np.array([-0.6, 1.6])
+    a.f5.learn(g, [-0.8, 0.3], 1.0)
+    b.f5.learn(g, [0.5, -0.5], 1.0)
+    share_spiking(a.brain, "numpy")
+    share_spiking(b.brain, "numpy")
+    ra, rb = a.brain.realisation, b.brain.realisation
+    assert all(isinstance(r, SharedSpikingMap) for r in (*ra.values(), *rb.values()))
+    assert all(ra[k].shared is rb[k].shared for k in ra)
+    pa = a.f5.propose(g, a.f5_realisations())
+    pb = b.f5.propose(g, b.f5_realisations())
+    # spiking WTA-local readout within two code spacings (2/39) of what each learned
+    assert np.allclose(pa.components, [-0.8, 0.3], atol=0.11), pa.components
+    assert np.allclose(pb.components, [0.5, -0.5], atol=0.11), pb.components
+    b.brain.set_backend("spiking", "numpy")     # keeps the shared views
+    assert b.brain.realisation["F5.1"].shared is ra["F5.1"].shared
