@@ -65,11 +65,19 @@ def scan(seed: int = 0, placements: int = 12, touches: int = 60, n: int = 9) -> 
 
 
 def summarise(out: dict) -> dict:
+    """Per scan: stable grasps per placement, outcome fractions, and the number of separate
+    patches (4-connected) of stable perturbations per placement: more than one patch is a
+    multimodal set of solutions, whose average the fig 4.7 readout would fall between."""
+    from scipy.ndimage import label
+
     s = {}
     for key, maps in out["maps"].items():
         m = np.asarray(maps)
         stable = (m == 3).sum(axis=(1, 2))
+        patches = [int(label(x == 3)[1]) for x in m]
+        big = [int(sum(np.bincount(label(x == 3)[0].ravel())[1:] >= 2)) for x in m]
         s[key] = {"stable_per_placement": stable.tolist(), "placements_with_a_stable_grasp": int((stable > 0).sum()),
+                  "stable_patches_per_placement": patches, "patches_of_2_or_more_cells": big,
                   "fraction_stable": float((m == 3).mean()), "fraction_touch_only": float((m == 1).mean()),
                   "fraction_nothing": float((m == 0).mean()), "fraction_unstable": float((m == 2).mean())}
     return s
@@ -118,7 +126,10 @@ def main(argv=None) -> dict:
     if args.replot:
         import json
 
-        rec = json.loads((pathlib.Path(args.out) / "grasp_diagnosis.json").read_text())
+        path = pathlib.Path(args.out) / "grasp_diagnosis.json"
+        rec = json.loads(path.read_text())
+        rec["measured"] = summarise(rec["scan"])
+        atomic_write_json(path, rec)
         plot(rec["scan"], args.out)
         return rec
     t0 = time.perf_counter()
@@ -134,7 +145,7 @@ def main(argv=None) -> dict:
     print(f"grasp diagnosis (rate, seed {args.seed}, {k} placements x {n * n} perturbations, {elapsed:.0f} s) -> {path}")
     for key, v in summary.items():
         print(f"  {key:22s} placements with a stable grasp {v['placements_with_a_stable_grasp']}/{k}; "
-              f"stable per placement {v['stable_per_placement']}")
+              f"stable per placement {v['stable_per_placement']}; patches {v['stable_patches_per_placement']}")
     return rec
 
 
