@@ -174,7 +174,7 @@ def _perceive_and_plan(agent, world, target: str, ep: Episode, spiking: bool) ->
     return rec, goal, activity
 
 
-def _observe(trial: Trial, rec, gate, rpe: RewardPredictionError, t_end: float) -> None:
+def _observe(trial: Trial, rec, gate, rpe: RewardPredictionError, t_end: float, dopamine_phase: bool = True) -> None:
     """Run the recognition pathway on the episode's events, attention on the target; add its
     phases, and the gated reward's dopamine at the first attended report."""
     ep = trial.episode
@@ -187,7 +187,7 @@ def _observe(trial: Trial, rec, gate, rpe: RewardPredictionError, t_end: float) 
     trial.reward = reward
     trial.dopamine = float(rpe(reward, 0.0))
     att = r.recognised(object=trial.target, attended_only=True)
-    if reward > 0 and att:
+    if reward > 0 and att and dopamine_phase:
         t = min(float(x["onset"]) for x in att if effect is None or x["kind"] == effect) if effect else \
             min(float(x["onset"]) for x in att)
         ep.add_phase("dopamine", "VTA", t, t, dopamine=trial.dopamine, expectation=0.0, reward=reward)
@@ -319,7 +319,96 @@ def observe_only(world, agent, rec, gate, *, seed: int, target: str = "lever", i
 
 
 def trained_supported() -> bool:
-    """Whether the trained causative agent can drive these studies. `neurocausal.causative`
-    (helper 6b) had not landed when this was written: its API is unknown here, so the
-    studies run the scripted executor and say so (``executor`` in the JSON)."""
-    return False
+    """Whether the trained causative agent (`neurocausal.causative`, stage 3) can drive the
+    studies: its `CausativeLearner` and `train_causative` are importable."""
+    if not causative_available():
+        return False
+    import neurocausal.causative as C
+
+    return all(hasattr(C, n) for n in ("CausativeLearner", "train_causative", "CausativeParams"))
+
+
+AFFORDED = {"tube": "grasp", "squashable": "squash", "lever": "bend"}
+
+
+def train_causative_agent(seed: int, quick: bool = False, region: str = "restricted") -> tuple:
+    """The trained agent of stage 3 (thesis ch. 5), built as ``studies/causative_actions.py``
+    builds its main learner, on the rate realisation: reach-to-touch (200 touch events),
+    reach-to-grasp on the tube (600 attempts in ``region``), then causative learning over
+    tube, squashable and lever (1500 attempts in ``region``, positive-only dopamine, attention
+    gate on). ``quick``: 40 / 60 / 90. Returns (learner, a record of its training)."""
+    import time
+
+    from neurocausal.causative import CausativeLearner, CausativeParams, train_causative
+    from neurocausal.grasp import GraspLearner
+    from neurocausal.training import make_touch_agent, train_touch
+
+    n1, n2, n3 = (40, 60, 90) if quick else (200, 600, 1500)
+    t0 = time.perf_counter()
+    seeds = SeedTree(seed)
+    agent = make_touch_agent(seed, "rate", "cython")
+    train_touch(agent, touch_events=n1)
+    gl = GraspLearner(agent)
+    tube = World(objects=("tube",))
+    s2 = seeds.child(f"grasp_{region}")
+    for k in range(n2):
+        _reset_in(tube, "tube", int(s2.int_seed(str(k))), region)
+        gl.attempt_grasp(tube, "tube")
+    learner = CausativeLearner(gl, OBJECTS, CausativeParams())
+    worlds = {k: World(objects=(k,)) for k in OBJECTS}
+    hist = train_causative(learner, worlds, seeds.child(f"stage3_{region}"), n3, region)
+    tail = hist[-max(1, n3 // 5):]
+    return learner, {"touch_events": agent.touch_events, "grasp_attempts": n2, "causative_attempts": n3,
+                     "region": region, "final_afforded_success": float(np.mean([h["afforded"] for h in tail])),
+                     "train_s": round(time.perf_counter() - t0, 1)}
+
+
+def _reset_in(world, name: str, seed: int, region: str) -> None:
+    """Reset with ``name`` sampled in ``region`` (the others anywhere, apart from it)."""
+    rng = np.random.default_rng(seed)
+    p = world.sample_placement(rng, region, world.objects[name].kind)
+    world.reset(seed=seed, options={"placements": {name: tuple(p)}})
+
+
+def execute_trained(learner, world, target: str, *, seed: int, attempt: int = 0, spiking: bool = False,
+                    region: str = "restricted", plan: str | None = None, tail: float = 0.3) -> Trial:
+    """One test attempt of the trained causative agent on ``target`` (no exploration, no
+    learning): dlPFC selects the plan from the object's shape (``plan`` forces one), F2/F4,
+    F5 and the causative map drive F1, and the learner's own recognition pathway observes the
+    world's events with attention on the target. The pathway's phases are recorded once
+    (its observation is redone here so that its rates and spikes are kept), F1's setpoint
+    per control step, the F2/F4 planning window (spikes when ``spiking``)."""
+    _reset_in(world, target, int(seed), region)
+    brain = learner.brain
+    rec_f2 = None
+    with _Recorder(world) as w:
+        if spiking and brain.backend == "spiking":
+            with brain.realisation["F2/F4"].recording() as recs:
+                ep = learner.attempt(world, target, learn=False, explore=False, plan=plan, stage="test")
+            rec_f2 = recs[0] if recs else None
+        else:
+            ep = learner.attempt(world, target, learn=False, explore=False, plan=plan, stage="test")
+    log = w.arrays()
+    verb = ep.plan
+    trial = Trial(f"trained:{verb}", verb, target, ep, f2f4=rec_f2, f2f4_goal=ep.goal, setpoint=log,
+                  executor="trained")
+    if rec_f2 is not None:
+        trial.f2f4_activity = np.bincount(np.asarray(rec_f2["out"]["i"], np.int64), minlength=brain.f2f4.code.n)
+    elif ep.percept.get("centroid") is not None:
+        v1 = brain.v1.encode(ep.percept["centroid"])
+        trial.f2f4_activity = np.asarray(brain.rate_twin("F2/F4").run(v1), dtype=float)
+    if ep.outcome == "PHYSICS_ERROR":
+        return trial
+    ep.events = [dict(e, q=None if e.get("q") is None else [float(v) for v in e["q"]]) for e in ep.events]
+    # the learner's own recognition phases (causative plans) are replaced by this observation's
+    ep.timeline = [p for p in ep.timeline if p.name not in ("recognise", "attention_gate")]
+    on = [e for e in ep.events if e["object"] == target]
+    kinds = {e["kind"] for e in on}
+    hand = [e for e in on if e["kind"] == "touch" and e["part"] != "arm"]
+    if hand and not ep.phases(name="touch"):
+        ep.add_phase("touch", "hand", hand[0]["time"], hand[0]["time"], part=hand[0]["part"], score=hand[0]["value"])
+    trial.effect = (verb in kinds) if verb in ("squash", "bend", "grasp") else bool(hand)
+    t_end = max([p.t_end for p in ep.timeline] + [float(log["t"][-1]) if len(log["t"]) else 0.0])
+    _observe(trial, learner.recognition, learner.gate, RewardPredictionError(), t_end + tail,
+             dopamine_phase=not ep.phases(area="VTA"))
+    return trial

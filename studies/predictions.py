@@ -34,8 +34,13 @@ planning window of latency -- and F1 takes the new goal: the aIPS-like online lo
 lacks). Reported: touch success per condition (Wilson), time to touch, closest approach, and
 the time courses of V1's centroid, F2/F4's goal (as a hand position) and the hand.
 
-The executor (``scripted`` now; the trained causative agent when `neurocausal.causative`
-provides one, ``--agent``) is recorded in the JSON.
+The executor is recorded in the JSON (``--agent``): ``scripted`` (worlds/plans.py: grasp,
+squash, bend down / up alternately) or ``trained`` -- the stage-3 causative agent
+(`neurocausal.causative`, trained on the rate twin as in ``studies/causative_actions.py``),
+shown the tube, the squashable or the lever in the restricted area; a trial is correct when
+it chose the afforded action and caused its event. ``auto`` takes the trained agent when
+it is available. The first seed also writes one probed episode per action
+(``probe_<action>.npz`` and figures: `neurocausal.probe.probe_episode`).
 
     python studies/predictions.py --seeds 4 --out docs/results/predictions      # spiking
     python studies/predictions.py --quick --backend rate --seeds 1 --out /tmp/q
@@ -136,18 +141,40 @@ def trial_features(tr) -> dict:
     ts, q = np.asarray(sp["t"]), np.asarray(sp["setpoint"])
     k = np.clip(np.searchsorted(ts, F1_TIMES), 0, len(ts) - 1)
     f["pattern"]["F1"] = q[k].ravel()
-    f["mean"]["F1"] = float(np.linalg.norm(np.diff(q, axis=0), axis=1).sum())   # path length of the setpoint, rad
+    # path length of the setpoint, rad, from the posture at movement onset (the first goal
+    # jump counts: the trained agent's F1 steps to its goals, the scripted plans ramp)
+    q_all = np.vstack([np.asarray(sp["q"])[:1], q]) if len(q) else q
+    f["mean"]["F1"] = float(np.linalg.norm(np.diff(q_all, axis=0), axis=1).sum())
     f["f1_tc"] = _on_grid(ts, q, ONSET_GRID)
     return f
 
 
-def run_actions(seed: int, cfg: dict, agent, rec, gate, spiking: bool) -> tuple[list, list]:
-    """Execute each action until ``correct_per_action`` trials produced its event on the
-    target (or the attempt budget); returns (features of correct trials, every trial's summary)."""
-    # One object on the table, the acted-on one (an imaging experiment's design; in the
-    # three-object scene the scripted squash hits the other objects in ~70 % of placements).
+TARGET_OF = {"grasp": "tube", "squash": "squashable", "bend": "lever"}
+
+
+def _one_trial(action: str, j: int, k: int, worlds: dict, wseeds, agent, rec, gate, spiking: bool, learner=None):
     from neurocausal.worlds import World
 
+    if learner is not None:      # the trained agent chooses its plan on the object that affords the action
+        target = TARGET_OF[action]
+        world = worlds.setdefault(target, World(objects=(target,)))
+        return X.execute_trained(learner, world, target, seed=int(wseeds.int_seed(f"{action}/{j}")), attempt=k,
+                                 spiking=spiking)
+    plans = PLANS_OF[action]
+    plan = plans[j % len(plans)]
+    target = X.ACTIONS[plan][1]
+    world = worlds.setdefault(target, World(objects=(target,)))
+    return X.execute(plan, world, agent, rec, gate, seed=int(wseeds.int_seed(f"{action}/{j}")), attempt=k,
+                     spiking=spiking)
+
+
+def run_actions(seed: int, cfg: dict, agent, rec, gate, spiking: bool, learner=None) -> tuple[list, list]:
+    """Execute each action until ``correct_per_action`` trials produced its event on the
+    target (or the attempt budget); returns (features of correct trials, every trial's summary).
+    With the trained agent (``learner``) a trial is correct when it chose the action on the
+    object that affords it and caused its event."""
+    # One object on the table, the acted-on one (an imaging experiment's design; in the
+    # three-object scene the scripted squash hits the other objects in ~70 % of placements).
     worlds = {}
     wseeds = SeedTree(seed).child("prediction_worlds")
     feats, summaries = [], []
@@ -157,19 +184,17 @@ def run_actions(seed: int, cfg: dict, agent, rec, gate, spiking: bool) -> tuple[
         for j in range(cfg["max_attempts_per_action"]):
             if correct >= cfg["correct_per_action"]:
                 break
-            plans = PLANS_OF[action]
-            plan = plans[j % len(plans)]
-            target = X.ACTIONS[plan][1]
-            world = worlds.setdefault(target, World(objects=(target,)))
-            tr = X.execute(plan, world, agent, rec, gate, seed=int(wseeds.int_seed(f"{action}/{j}")), attempt=k,
-                           spiking=spiking)
+            tr = _one_trial(action, j, k, worlds, wseeds, agent, rec, gate, spiking, learner)
             k += 1
+            if tr.episode.outcome == "PHYSICS_ERROR":
+                continue
             s = tr.summary()
+            s["action"] = action
             s["reports"] = [{"kind": x["kind"], "object": x["object"], "onset": round(float(x["onset"]), 3),
                              "attended": bool(x["attended"]), "strength": round(float(x["strength"]), 3)}
                             for x in tr.recognition.reports]
             summaries.append(s)
-            if tr.effect:
+            if tr.effect and tr.verb == action:
                 correct += 1
                 feats.append(trial_features(tr))
     return feats, summaries
@@ -391,24 +416,36 @@ def summarise_perturbation(per_seed: list) -> dict:
 
 # ---------------------------------------------------------------------------------------------
 def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython",
-        executor: str = "scripted") -> dict:
+        executor: str = "scripted", probes_dir: str | None = None) -> dict:
     cfg = _config(quick)
     t0 = time.perf_counter()
     seeds = SeedTree(seed)
-    agent = X.train_observer(seed, cfg["touch_events"], codegen)
     spiking = backend == "spiking"
-    if spiking:
-        agent.brain.set_backend("spiking", codegen=codegen)
-    rec, gate = X.make_recognition(seeds, backend, codegen)
+    learner, training = None, None
+    if executor == "trained":
+        learner, training = X.train_causative_agent(seed, quick)
+        learner.set_backend(backend, codegen)
+        agent, rec, gate = learner.agent, learner.recognition, learner.gate
+    else:
+        agent = X.train_observer(seed, cfg["touch_events"], codegen)
+        if spiking:
+            agent.brain.set_backend("spiking", codegen=codegen)
+        rec, gate = X.make_recognition(seeds, backend, codegen)
     t1 = time.perf_counter()
-    feats, summaries = run_actions(seed, cfg, agent, rec, gate, spiking)
+    feats, summaries = run_actions(seed, cfg, agent, rec, gate, spiking, learner)
     t2 = time.perf_counter()
     pert = run_perturbation(seed, cfg, agent)
+    probes = example_probes(probes_dir, seed, agent, rec, gate, spiking, learner) if probes_dir else None
     return {"seed": seed, "backend": backend, "executor": executor, "touch_events": agent.touch_events,
+            "training": training, "probes": probes,
             "realisation": {"F2/F4": agent.brain.info().get("F2/F4"), "recognition": rec.info()},
             "features": feats, "trials": summaries, "perturbation": pert,
             "train_s": round(t1 - t0, 2), "actions_s": round(t2 - t1, 2),
             "perturbation_s": round(time.perf_counter() - t2, 2), "elapsed_s": round(time.perf_counter() - t0, 2)}
+
+
+def _run_with_probes(seed: int, probes_for: int, probes_dir: str, **kw) -> dict:
+    return run(seed, probes_dir=probes_dir if seed == probes_for else None, **kw)
 
 
 def _jsonable_features(f: dict) -> dict:
@@ -595,29 +632,21 @@ def _plot(result: dict, per_seed: list, out_dir) -> list:
     return paths
 
 
-def example_probes(out_dir, seed: int, backend: str, codegen: str, touches: int) -> dict:
+def example_probes(out_dir, seed: int, agent, rec, gate, spiking: bool, learner=None) -> dict:
     """One probed episode per action (`neurocausal.probe.probe_episode`): every recorded
     area (V1, F2/F4, F2/F4-inh, STS, PF, F5m; F1 and VTA signals) aligned to the episode's
     phases and LF nodes, saved as ``probe_<action>.npz`` with a raster and the recognition
     pathway's pools (``probe_<action>_raster.png``, ``probe_<action>_recognition.png``)."""
     from neurocausal import probe as P
-    from neurocausal.worlds import World
 
     out = pathlib.Path(out_dir)
-    agent = X.train_observer(seed, touches, codegen)
-    spiking = backend == "spiking"
-    if spiking:
-        agent.brain.set_backend("spiking", codegen=codegen)
-    rec, gate = X.make_recognition(SeedTree(seed).child("probes"), backend, codegen)
-    wseeds = SeedTree(seed).child("prediction_worlds")
+    wseeds = SeedTree(seed).child("prediction_probes")
     written = {}
+    worlds = {}
     for action in ACTIONS:
-        plan = PLANS_OF[action][0]
-        target = X.ACTIONS[plan][1]
-        world = World(objects=(target,))
         for j in range(10):
-            tr = X.execute(plan, world, agent, rec, gate, seed=int(wseeds.int_seed(f"probe/{action}/{j}")), spiking=spiking)
-            if tr.effect:
+            tr = _one_trial(action, j, j, worlds, wseeds, agent, rec, gate, spiking, learner)
+            if tr.effect and tr.verb == action:
                 break
         pr = P.probe_episode(tr.episode, result=tr.recognition, agent=agent if tr.f2f4 is not None else None,
                              f2f4_record=tr.f2f4, setpoint=tr.setpoint)
@@ -658,26 +687,32 @@ def main(argv=None) -> dict:
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
     cfg = _config(args.quick)
     t0 = time.perf_counter()
-    per_seed = _common.run_seeds(run, seeds, args.jobs, warmup=lambda: warmup(args.backend, args.codegen),
-                                 quick=args.quick, backend=args.backend, codegen=args.codegen, executor=executor)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    kw = dict(quick=args.quick, backend=args.backend, codegen=args.codegen, executor=executor,
+              probes_for=seeds[0], probes_dir=str(out.resolve()))   # the first seed also writes the example probes
+    if args.jobs <= 1 or len(seeds) == 1:
+        warmup(args.backend, args.codegen)
+        per_seed = [_run_with_probes(s, **kw) for s in seeds]
+    else:
+        per_seed = _common.run_seeds(_run_with_probes, seeds, args.jobs,
+                                     warmup=lambda: warmup(args.backend, args.codegen), quick=args.quick,
+                                     backend=args.backend, codegen=args.codegen, executor=executor,
+                                     probes_for=seeds[0], probes_dir=str(out.resolve()))
     feats = [f for r in per_seed for f in r["features"]]
     measured = {"actions": analyse(feats, cfg, seeds[0]), "perturbation": summarise_perturbation(per_seed)}
-    attempts = {a: sum(1 for r in per_seed for s in r["trials"] if s["verb"] == a) for a in ACTIONS}
+    attempts = {a: sum(1 for r in per_seed for s in r["trials"] if s["action"] == a) for a in ACTIONS}
     measured["actions"]["attempts_per_action"] = attempts
     config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
               "quick": args.quick, "executor": executor, "jobs": args.jobs, **cfg}
     elapsed = time.perf_counter() - t0
-    out = pathlib.Path(args.out)
     slim = [{k: v for k, v in r.items() if k != "features"} | {"features": [_jsonable_features(f) for f in r["features"]]}
             for r in per_seed]
-    path = _common.write_result(out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
-                                per_seed=slim, elapsed_s=elapsed)
     save_features(per_seed, out / "predictions_trials.npz")
     result = {"measured": measured, "config": config}
     plot(result, per_seed, out)
-    probes = example_probes(out, seeds[0], args.backend, args.codegen, cfg["touch_events"])
     path = _common.write_result(out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
-                                per_seed=slim, elapsed_s=elapsed, extra={"probes": probes})
+                                per_seed=slim, elapsed_s=elapsed, extra={"probes": per_seed[0]["probes"]})
     m = measured["actions"]
     rows = []
     if m.get("rates"):

@@ -21,8 +21,13 @@ what happened, and the study
   the plan, §6.2) while the pathway's strongest report is the grasp;
 - counts how often the plan held (the verb the executor was asked for) was confirmed.
 
-The executor is recorded in the JSON (``executor``): ``scripted`` (worlds/plans.py) now,
-``trained`` when `neurocausal.causative` provides the causative agent (``--agent``).
+The executor is recorded in the JSON (``executor``, ``--agent``): ``scripted``
+(worlds/plans.py: the categories above) or ``trained`` -- the stage-3 causative agent of
+`neurocausal.causative`, trained here on the rate twin as ``studies/causative_actions.py``
+trains its main learner (200 touches, 600 grasps, 1500 causative attempts in the restricted
+area), tested on ``--backend``: it chooses its plan on the tube, the squashable and the lever
+(dlPFC's select_plan is what the LF's verb is read from), beside its own stage-1 touch and
+the observed bend. ``auto`` (default) takes the trained agent when it is available.
 
     python studies/syntax_mapping.py --seeds 3 --out docs/results/syntax_mapping
     python studies/syntax_mapping.py --quick --backend rate --seeds 1 --out /tmp/q
@@ -56,6 +61,10 @@ CATEGORIES = (("touch (agent)", "agent", "touch"), ("touch", "scripted", "touch"
               ("squash", "scripted", "squash"), ("bend down", "scripted", "bend_down"),
               ("bend up", "scripted", "bend_up"), ("failed squash", "scripted", "failed_squash"),
               ("observed bend", "observed", "observed"))
+# with the trained causative agent (--agent trained): it chooses its plan on each object
+TRAINED_CATEGORIES = (("touch (agent)", "agent", "touch"), ("tube (agent's choice)", "trained", "tube"),
+                      ("squashable (agent's choice)", "trained", "squashable"),
+                      ("lever (agent's choice)", "trained", "lever"), ("observed bend", "observed", "observed"))
 RANK = {"touch": 1, "grasp": 2, "squash": 3, "bend": 3}
 LF_KIND_OF_HEAD = {"SQUASH": "squash", "BEND": "bend", "GRASP": "grasp", "TOUCH": "touch", "PRESS": "touch",
                    "PUSH": "touch", "MISS": None}
@@ -100,7 +109,12 @@ def heads_confirmed(heard: str | None, kinds: set) -> bool:
     return heard in kinds and {k for k in kinds if k in EFFECTS} <= {heard}
 
 
-def _run_one(cat, runner, plan, world, agent, rec, gate, seed_i, k, spiking):
+def _run_one(cat, runner, plan, world, agent, rec, gate, seed_i, k, spiking, learner=None, worlds=None):
+    if runner == "trained":
+        from neurocausal.worlds import World
+
+        w = worlds.setdefault(plan, World(objects=(plan,)))
+        return X.execute_trained(learner, w, plan, seed=seed_i, attempt=k, spiking=spiking)
     if runner == "agent":
         return X.agent_touch(world, agent, rec, gate, seed=seed_i, attempt=k, spiking=spiking)
     if runner == "observed":
@@ -115,18 +129,27 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     cfg = _config(quick)
     t0 = time.perf_counter()
     seeds = SeedTree(seed)
-    agent = X.train_observer(seed, cfg["touch_events"], codegen)
     spiking = backend == "spiking"
-    if spiking:
-        agent.brain.set_backend("spiking", codegen=codegen)
-    rec, gate = X.make_recognition(seeds, backend, codegen)
+    learner, training, categories = None, None, CATEGORIES
+    if executor == "trained":
+        learner, training = X.train_causative_agent(seed, quick)
+        learner.set_backend(backend, codegen)
+        agent, rec, gate = learner.agent, learner.recognition, learner.gate
+        categories = TRAINED_CATEGORIES
+    else:
+        agent = X.train_observer(seed, cfg["touch_events"], codegen)
+        if spiking:
+            agent.brain.set_backend("spiking", codegen=codegen)
+        rec, gate = X.make_recognition(seeds, backend, codegen)
     world = X.make_world()
+    worlds = {}
     wseeds = seeds.child("worlds")
     episodes, drawn, examples = [], set(), {}
     k = 0
-    for cat, runner, plan in CATEGORIES:
-        for j in range(cfg["episodes_per_category"]):
-            tr = _run_one(cat, runner, plan, world, agent, rec, gate, int(wseeds.int_seed(f"{cat}/{j}")), k, spiking)
+    for cat, runner, plan in categories:
+        for j in range(cfg["episodes_per_category"] * (2 if runner == "trained" else 1)):
+            tr = _run_one(cat, runner, plan, world, agent, rec, gate, int(wseeds.int_seed(f"{cat}/{j}")), k, spiking,
+                          learner, worlds)
             k += 1
             ep = tr.episode
             if ep.outcome == "PHYSICS_ERROR":
@@ -139,7 +162,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
             kinds = pathway_kinds(tr.recognition, tr.target, onset=min(moves) if moves else None)
             eff_said = said if said in EFFECTS else None
             eff_heard = heard if heard in EFFECTS else None
-            row = {"category": cat, "executor": tr.executor, "plan": tr.plan, "target": tr.target,
+            row = {"category": cat, "executor": tr.executor, "plan": tr.plan, "verb": tr.verb, "target": tr.target,
                    "outcome": ep.outcome, "effect": bool(tr.effect), "sentence": lf.sentence, "kind": lf.kind,
                    "heads": list(lf.heads), "lf": lf.bracketed(), "planned": lf.planned, "recognised": lf.recognised,
                    "confirmed": bool(lf.confirmed), "lf_report": heard, "pathway_report": said,
@@ -162,6 +185,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
                                                  "lf": lf.bracketed(), "lf_annotated": lf.bracketed(annotate=True),
                                                  "lf_dict": lf.to_dict()}
     return {"seed": seed, "backend": backend, "executor": executor, "touch_events": agent.touch_events,
+            "training": training, "categories": [c for c, _, _ in categories],
             "episodes": episodes, "examples": examples, "elapsed_s": round(time.perf_counter() - t0, 2)}
 
 
@@ -181,7 +205,8 @@ def summarise(per_seed: list) -> dict:
     allh = _rate(rows, "consistent")
     conf = _rate(rows, "heads_confirmed")
     by_cat = {}
-    for cat, _, _ in CATEGORIES:
+    cats = list(dict.fromkeys(c for r in per_seed for c in r.get("categories", [c for c, _, _ in CATEGORIES])))
+    for cat in cats:
         cr = [e for e in rows if e["category"] == cat]
         if not cr:
             continue
@@ -250,12 +275,12 @@ def plot(result: dict, out_dir) -> list:
 
 def resolve_executor(choice: str) -> str:
     if choice == "trained":
-        if not X.causative_available():
+        if not X.trained_supported():
             from neurocausal.errors import ParameterError
 
             raise ParameterError("--agent", choice, "'scripted' (neurocausal.causative is not installed yet)")
         return "trained"
-    if choice == "auto" and X.causative_available() and X.trained_supported():
+    if choice == "auto" and X.trained_supported():
         return "trained"
     return "scripted"
 
@@ -277,7 +302,7 @@ def main(argv=None) -> dict:
                             figures=str(out) if s == seeds[0] else None))
     measured = summarise(per_seed)
     config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
-              "quick": args.quick, "executor": executor, "categories": [c for c, _, _ in CATEGORIES],
+              "quick": args.quick, "executor": executor, "categories": per_seed[0]["categories"],
               **_config(args.quick)}
     elapsed = time.perf_counter() - t0
     examples = per_seed[0]["examples"]

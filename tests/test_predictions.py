@@ -35,7 +35,8 @@ def test_welch_difference():
 
 
 def test_predictions_quick(tmp_path):
-    predictions.main(["--quick", "--backend", "rate", "--seeds", "1", "--jobs", "1", "--out", str(tmp_path)])
+    predictions.main(["--quick", "--backend", "rate", "--seeds", "1", "--jobs", "1", "--agent", "scripted",
+                      "--out", str(tmp_path)])
     rec = json.loads((tmp_path / "predictions.json").read_text())
     assert rec["config"]["executor"] in ("scripted", "trained") and rec["seeds"] == [0]
     m = rec["measured"]["actions"]
@@ -53,7 +54,7 @@ def test_predictions_quick(tmp_path):
 
 
 def test_syntax_mapping_quick(tmp_path):
-    syntax_mapping.main(["--quick", "--backend", "rate", "--seeds", "1", "--out", str(tmp_path)])
+    syntax_mapping.main(["--quick", "--backend", "rate", "--seeds", "1", "--agent", "scripted", "--out", str(tmp_path)])
     rec = json.loads((tmp_path / "syntax_mapping.json").read_text())
     m = rec["measured"]
     assert rec["config"]["executor"] == "scripted" and m["episodes"] == len(syntax_mapping.CATEGORIES)
@@ -61,3 +62,18 @@ def test_syntax_mapping_quick(tmp_path):
     assert m["effect_head_consistency"]["rate"] == 1.0
     assert m["by_category"]["observed bend"]["sentences"] == {"the lever bent": 1}
     assert (tmp_path / "consistency.png").exists() and list(tmp_path.glob("lf_*.png"))
+
+
+def test_syntax_mapping_quick_with_the_trained_agent(tmp_path):
+    """--agent trained: stage 1-3 trained briefly (rate), the agent choosing its plan on each
+    object; the JSON says so."""
+    from _executors import trained_supported
+
+    if not trained_supported():
+        pytest.skip("neurocausal.causative (the trained causative agent) is not available")
+    syntax_mapping.main(["--quick", "--backend", "rate", "--seeds", "1", "--agent", "trained", "--out", str(tmp_path)])
+    rec = json.loads((tmp_path / "syntax_mapping.json").read_text())
+    assert rec["config"]["executor"] == "trained"
+    assert rec["per_seed"][0]["training"]["causative_attempts"] == 90
+    m = rec["measured"]
+    assert m["effect_head_consistency"]["rate"] == 1.0 and "lever (agent's choice)" in m["by_category"]
