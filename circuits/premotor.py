@@ -444,6 +444,7 @@ def _run(realisation, a, rng):
 # ---------------------------------------------------------------------------------------------
 
 CAUSATIVE_ACTIONS = ("squash", "bend")
+_SHARED_SPIKING: dict = {}   # (n_pre, n_post, codegen) -> SpikingMap shared by the causative stages
 # The unfolded simple recurrent network computes the four waypoint components in series, in
 # the order (w1y, w1x, w2y, w2x); each later stage sees the goal context and the decoded
 # output of its parent stage (the recurrent copy of the SRN, unfolded): w1x and w2y that of
@@ -473,7 +474,9 @@ class CausativeMapParams:
         object centered reference frame"); it becomes a change of the goal motor state
         through the body schema's inverse kinematics on the goal's arm branch. Measured
         (rate, restricted area, 2000 stage-3 attempts, 30 forced tests each): 0.12 m squash
-        77-80 % / bend 63 %, 0.16 m 63 % / 80-83 %, 0.2 m 43-67 % / 70-97 % (seeds 0-1).
+        77-80 % / bend 63 %, 0.16 m 23-63 % / 80-83 %, 0.2 m 43-67 % / 70-97 % (seeds 0-1);
+        with the parietal/prefrontal selection, 0.12 m: squash 43 % / 73 %, bend 67 % / 100 %
+        (seeds 0 / 1). Run-to-run spread is large at 30 tests.
     learning_rate, learn_threshold, wta_threshold, radius : as `PerturbationMapParams`.
     reach_distance : m, F1 removes a waypoint when the hand (body schema: FK of the actual
         joint angles) is this close to it (§7.3.1: removed "when the arm reached the
@@ -485,7 +488,7 @@ class CausativeMapParams:
     input_shape: tuple = (24, 24)
     n: int = 40
     n_condition: int = 8
-    scale: float = 0.16
+    scale: float = 0.12
     learning_rate: float = 0.3
     learn_threshold: float = 0.4
     wta_threshold: float = 0.5
@@ -607,17 +610,22 @@ class CausativeMap:
         if backend == "rate":
             self.realisation = {k: RateMap(m) for k, m in self._named_maps().items()}
         else:
+            # one spiking network per stage structure in this process (two: the first stage
+            # and the conjunctive ones), shared by every stage, action and learner through
+            # views that write their own weights before each run (`SharedSpikingMap`):
+            # brian2 compiles per network, about a minute each on a loaded core
             from neurocausal.backends.spiking import SpikingMap
+            from neurocausal.grasp import SharedSpikingMap
             from neurocausal.seeding import SeedTree
 
             seeds = seeds or SeedTree(0)
-            old = self.realisation
             self.realisation = {}
             for k, m in self._named_maps().items():
-                r = old.get(k)
-                if r is None or getattr(r, "realisation", "") != "spiking" or r.codegen != codegen:
-                    r = SpikingMap(m, seed=seeds.int_seed(k), codegen=codegen)
-                self.realisation[k] = r
+                key = (m.n_pre, m.n_post, codegen)
+                net = _SHARED_SPIKING.get(key)
+                if net is None:
+                    net = _SHARED_SPIKING[key] = SpikingMap(m, seed=seeds.int_seed(f"F5c_{m.n_pre}"), codegen=codegen)
+                self.realisation[k] = SharedSpikingMap(net, m)
         self.backend = backend
 
     def _named_maps(self) -> dict:

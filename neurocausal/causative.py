@@ -39,7 +39,7 @@ from .episode import Episode
 from .errors import ParameterError, PhysicsError, check_int, check_positive, check_range
 from .reward import RPE_MODES
 
-__all__ = ["PLANS", "AFFORDED", "CausativeParams", "CausativeLearner", "ShapeAffordances", "train_causative",
+__all__ = ["PLANS", "AFFORDED", "CausativeParams", "CausativeLearner", "train_causative",
            "evaluate_causative"]
 
 PLANS = ("touch", "grasp", "squash", "bend")
@@ -70,7 +70,7 @@ class CausativeParams:
         expects no reward / a sure reward from its best plan.
     sigma_goal : rad, exploratory noise on the reach goal of a causative attempt.
     critic_rate : learning rate of mPFC's expectation (per effect, over the goal context).
-    aip_rate : learning rate of the AIP affordances.
+    aip_rate : learning rate of the AIP affordances (`AffordanceParams.learning_rate`).
     waypoint_timeout : s, F1 gives a waypoint up if the hand has not reached it by then.
     timeout : s, the longest causative movement.
     after_effect : s the movement goes on after the attended effect (then it ends).
@@ -91,7 +91,7 @@ class CausativeParams:
     p_explore_min: float = 0.05
     sigma_goal: float = 0.02
     critic_rate: float = 0.2
-    aip_rate: float = 0.3
+    aip_rate: float = 0.1
     waypoint_timeout: float = 1.2
     timeout: float = 3.2
     after_effect: float = 0.2
@@ -117,74 +117,6 @@ class CausativeParams:
         check_range("CausativeParams.grasp_value", self.grasp_value, 0.0, 1.0)
 
 
-class ShapeAffordances:
-    """cIPS shape features -> AIP affordances -> dlPFC plan selection (thesis §5.1.3:
-    "a way to allow the model to select different causative actions"; §2.2.1).
-
-    cIPS codes the attended object's elongation and orientation (the camera's visual routine) in a
-    conjunctive population code; AIP holds, per plan, the expected reward of that plan on
-    that shape, :math:`V_p(a) = w_p \\cdot a / \\sum a`, learned by the delta rule from the
-    reward each plan brought (the rewarded (shape, plan) pairs); dlPFC's plan units receive
-    AIP's values and compete by winner-take-all (exploration adds a random choice).
-
-    Parameters
-    ----------
-    plans : tuple of str
-    n_elongation, n_orientation : int, neurons of the two feature codes
-    learning_rate : float
-
-    Notes
-    -----
-    The fallback for `neurocausal.circuits.parietal` / `prefrontal` (another helper's), used
-    when those modules are absent: the same inputs (shape features) and outputs (a plan).
-    """
-
-    area = "AIP"
-
-    def __init__(self, plans=PLANS, n_elongation: int = 40, n_orientation: int = 9, learning_rate: float = 0.3):
-        from neurocausal.circuits.premotor import ConjunctiveCode
-        from neurocausal.population import PopulationCode
-
-        self.plans = tuple(plans)
-        self.elongation = PopulationCode(check_int("ShapeAffordances.n_elongation", n_elongation, low=3), 0.0, 1.0)
-        # cos(2 theta) of the principal axis: 1 lying flat, -1 upright (axial: theta ~ theta + pi)
-        self.orientation = PopulationCode(check_int("ShapeAffordances.n_orientation", n_orientation, low=3), -1.0, 1.0)
-        self.code = ConjunctiveCode([self.elongation, self.orientation])
-        self.w = np.zeros((len(self.plans), self.code.n))
-        self.learning_rate = check_range("ShapeAffordances.learning_rate", learning_rate, 1e-6, 1.0)
-
-    def cips(self, features: dict) -> np.ndarray:
-        """cIPS activity for the features ``{"elongation", "orientation"}`` of a percept
-        (the camera's visual routine: second moments of the retina image). Measured on the
-        retina (300 restricted placements each): a squashable is 0.12-0.30 elongated and
-        flat; a tube, a disc on the pixel grid, 0-0.13 and oriented anywhere; a lever 0.8."""
-        e = float(np.clip(features.get("elongation", 0.0), 0.0, 1.0))
-        o = float(np.cos(2.0 * float(features.get("orientation", 0.0))))
-        return self.code.encode([e, o])
-
-    def values(self, cips) -> np.ndarray:
-        a = np.asarray(cips, dtype=float)
-        s = float(a.sum())
-        return self.w @ a / s if s > 0 else np.zeros(len(self.plans))
-
-    def select(self, cips, rng=None, explore: float = 0.0) -> tuple[str, np.ndarray]:
-        """dlPFC: the winner of the plan units driven by AIP (a random plan with probability
-        ``explore``); ties go to the first plan. Returns (plan, values)."""
-        v = self.values(cips)
-        if rng is not None and explore > 0 and rng.random() < explore:
-            return self.plans[int(rng.integers(len(self.plans)))], v
-        return self.plans[int(np.argmax(v))], v
-
-    def learn(self, cips, plan: str, reward: float) -> None:
-        """Delta rule: AIP's value of ``plan`` on this shape moves toward the reward."""
-        if plan not in self.plans:
-            raise ParameterError("ShapeAffordances.plan", plan, f"one of {self.plans}")
-        a = np.asarray(cips, dtype=float)
-        k = self.plans.index(plan)
-        err = float(reward) - float(self.values(a)[k])
-        self.w[k] += self.learning_rate * err * (a / a.max())
-
-
 class CausativeLearner:
     """Stage 3 on top of a stage-2 learner: actions defined by the effects they cause.
 
@@ -203,7 +135,8 @@ class CausativeLearner:
     cmap : CausativeMap (F5)
     critic : dict effect -> VTA over the causative map's goal-context code (mPFC's expected
         effect; VTA's error)
-    aip : ShapeAffordances
+    aip : neurocausal.circuits.parietal.Affordances (cIPS shape features -> AIP)
+    dlpfc : neurocausal.circuits.prefrontal.ActionSelection (WTA over the plans, held)
     recognition : ActionRecognition; gate : AttentionGate
     log : list of dict, one per learned plan (context, waypoints, effect, dopamine, the
         object the effect happened to, whether it was the attended one)
@@ -212,6 +145,8 @@ class CausativeLearner:
     def __init__(self, grasp, object_names=("tube", "squashable", "lever"), params: CausativeParams | None = None,
                  map_params=None, recognition_params=None):
         from neurocausal.circuits.dopamine import VTA, VTAParams
+        from neurocausal.circuits.parietal import AffordanceParams, Affordances
+        from neurocausal.circuits.prefrontal import ActionSelection
         from neurocausal.circuits.premotor import CausativeMap
         from neurocausal.circuits.recognition import ActionRecognition, AttentionGate
 
@@ -222,7 +157,8 @@ class CausativeLearner:
         self.cmap = CausativeMap(brain.joint_limits, map_params)
         self.critic = {e: VTA(self.cmap.goal_code.n, VTAParams(mode=p.rpe, critic_rate=p.critic_rate))
                        for e in self.cmap.actions}
-        self.aip = ShapeAffordances(PLANS, learning_rate=p.aip_rate)
+        self.aip = Affordances(AffordanceParams(learning_rate=p.aip_rate), PLANS)
+        self.dlpfc = ActionSelection(PLANS, rng=self.agent.seeds.rng("dlpfc"))
         self.object_names = tuple(object_names)
         self.recognition = ActionRecognition(self.object_names, recognition_params, backend="rate",
                                              seeds=self.agent.seeds.child("stage3"))
@@ -243,7 +179,11 @@ class CausativeLearner:
         from neurocausal.circuits.recognition import ActionRecognition
 
         codegen = codegen or self.brain.config.codegen
-        if self.brain.backend != backend:
+        if backend == "spiking":
+            from .grasp import share_spiking
+
+            share_spiking(self.brain, codegen)   # one compiled network per map structure
+        elif self.brain.backend != backend:
             self.brain.set_backend(backend, codegen)
         self.cmap.set_backend(backend, codegen, self.agent.seeds.child("causative_map"))
         if self.recognition.backend != backend:
@@ -268,12 +208,16 @@ class CausativeLearner:
         agent, p = self.agent, self.params
         obj = world.objects[target]
         centroid, v1, feats = agent.perceive(world, target)
-        cips = self.aip.cips(feats)
-        values = self.aip.values(cips)
+        values = self.aip.bias(feats)
         if plan is None:
+            # dlPFC: the plan units compete (WTA) under AIP's bias; exploring, only one
+            # random plan is let into the competition, less often as AIP's best rises
             u = (1.0 - float(np.clip(values.max(), 0.0, 1.0))) ** 2
             pe = (p.p_explore_min + (p.p_explore_max - p.p_explore_min) * u) if explore else 0.0
-            plan, values = self.aip.select(cips, self.rng, pe)
+            mask = None
+            if pe > 0 and self.rng.random() < pe:
+                mask = np.arange(len(PLANS)) == int(self.rng.integers(len(PLANS)))
+            plan = self.dlpfc.select(values, explore=0.0, mask=mask).plan
             chosen_by = "dlPFC"
         else:
             chosen_by = "forced"
@@ -297,9 +241,9 @@ class CausativeLearner:
             # labelled with the effect it caused (a squash plan that bent the lever teaches
             # "bend" on the lever's shape); with the gate off, any object's effect counts.
             label = getattr(ep, "_effect_label", None) or plan
-            self.aip.learn(cips, label, reward)
+            self.aip.learn(feats, label, self.aip.error(feats, label, reward))
             if label != plan:
-                self.aip.learn(cips, plan, 0.0)
+                self.aip.learn(feats, plan, self.aip.error(feats, plan, 0.0))
         return ep
 
     def _deictic(self, ep: Episode, plan: str, values, chosen_by: str) -> None:

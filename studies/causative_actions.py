@@ -172,7 +172,7 @@ def _aip_wrong(learner, worlds, placements) -> dict:
             w = worlds[kind]
             _reset(w, kind, 60_000 + i, "full", placement=pl)
             _, _, feats = learner.agent.perceive(w, kind)
-            vals.append(learner.aip.values(learner.aip.cips(feats)))
+            vals.append(learner.aip.bias(feats))
         out[kind] = dict(zip(learner.aip.plans, np.mean(vals, axis=0).round(3).tolist()))
     return out
 
