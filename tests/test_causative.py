@@ -156,6 +156,11 @@ def test_unattended_event_gives_no_dopamine():
         out[gate] = (ep.dopamine, list(L.log))
     assert out[True][0] == 0.0 and not out[True][1]
     assert out[False][0] > 0.0 and out[False][1] and not out[False][1][0]["attended"]
+    # the same effect on the attended object passes the gate
+    L = CausativeLearner(gl, ("squashable", "lever"), CausativeParams(gate=True, timeout=0.6))
+    world.reset(seed=2)
+    ep = L.attempt(world, "squashable", plan="squash", external=lambda w, k: w.poke("squashable") if k == 1 else None)
+    assert ep.dopamine > 0.0 and L.log and L.log[0]["attended"] and L.log[0]["effect"] == "squash"
 
 
 def test_study_quick(tmp_path):
