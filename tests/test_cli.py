@@ -61,13 +61,19 @@ def test_bad_arguments():
                        2, "--touch-events", "got 0")
 
 
-def test_stages_and_tasks_not_yet_available(tmp_path):
-    from neurocausal.cli import EVAL_TASKS, TRAIN_STAGES
+def test_stages_and_tasks_not_yet_available(tmp_path, monkeypatch, capsys):
+    """Every stage and task is wired now; one that is not (``None``) exits 3 with one line
+    (checked in process, with the registry patched)."""
+    from neurocausal import cli
 
-    for stage in (k for k, v in TRAIN_STAGES.items() if v is None):
-        assert_clean_error(nc("train", "--stage", stage, "--out", tmp_path / "x.npz"), 3, "not available yet", stage)
-    for task in (k for k, v in EVAL_TASKS.items() if v is None):
-        assert_clean_error(nc("evaluate", tmp_path / "x.npz", "--task", task), 3, "not available yet", task)
+    assert all(v is not None for v in (*cli.TRAIN_STAGES.values(), *cli.EVAL_TASKS.values()))
+    monkeypatch.setitem(cli.TRAIN_STAGES, "causative", None)
+    monkeypatch.setitem(cli.EVAL_TASKS, "bend", None)
+    assert cli.main(["train", "--stage", "causative", "--out", str(tmp_path / "x.npz")]) == cli.EXIT_NOT_AVAILABLE
+    assert cli.main(["evaluate", str(tmp_path / "x.npz"), "--task", "bend"]) == cli.EXIT_NOT_AVAILABLE
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all("not available yet" in line for line in err)
+    assert "'causative'" in err[0] and "'bend'" in err[1]
 
 
 @pytest.fixture(scope="module")
