@@ -258,6 +258,7 @@ def probe_attempt(agent, world, target: str, *, learn: bool = False, explore: bo
         brain.set_backend("spiking", codegen=want)
     try:
         spk = brain.realisation["F2/F4"]
+        spk = getattr(spk, "shared", spk)   # a learner's view of a shared network (neurocausal.grasp)
         with spk.recording() as recs:
             ep = agent.attempt_touch(world, target, learn=learn, explore=explore, **attempt_kw)
         r = None

@@ -162,7 +162,7 @@ def _perceive_and_plan(agent, world, target: str, ep: Episode, spiking: bool) ->
     if conf >= agent.exploration.silent_confidence:
         real = brain.realisation["F2/F4"]
         if spiking:
-            with real.recording() as recs:
+            with getattr(real, "shared", real).recording() as recs:
                 prop = agent.plan_reach(v1, realisation=real)
             rec = recs[-1] if recs else None
         else:
@@ -266,6 +266,7 @@ def agent_touch(world, agent, rec, gate, *, seed: int, attempt: int = 0, spiking
     world.reset(seed=int(seed))
     brain = agent.brain
     real = brain.realisation["F2/F4"]
+    real = getattr(real, "shared", real)            # a learner's view of a shared network (grasp.py)
     rec_f2 = None
     if spiking and brain.backend == "spiking":
         with real.recording() as recs:
@@ -383,7 +384,9 @@ def execute_trained(learner, world, target: str, *, seed: int, attempt: int = 0,
     rec_f2 = None
     with _Recorder(world) as w:
         if spiking and brain.backend == "spiking":
-            with brain.realisation["F2/F4"].recording() as recs:
+            real = brain.realisation["F2/F4"]
+            real = getattr(real, "shared", real)        # a learner's view of a shared network (grasp.py)
+            with real.recording() as recs:
                 ep = learner.attempt(world, target, learn=False, explore=False, plan=plan, stage="test")
             rec_f2 = recs[0] if recs else None
         else:
