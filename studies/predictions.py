@@ -84,7 +84,7 @@ def _config(quick: bool) -> dict:
     if quick:
         return {"touch_events": 20, "correct_per_action": 2, "max_attempts_per_action": 12, "folds": 2,
                 "repeats": 1, "perturbation_trials": 3, "displacement_m": 0.10, "sample_s": 0.04}
-    return {"touch_events": 100, "correct_per_action": 8, "max_attempts_per_action": 40, "folds": 5,
+    return {"touch_events": 100, "correct_per_action": 8, "max_attempts_per_action": 60, "folds": 5,
             "repeats": 10, "perturbation_trials": 12, "displacement_m": 0.10, "sample_s": 0.04}
 
 
