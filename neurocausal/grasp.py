@@ -27,7 +27,12 @@ removal distance while the hand still sweeps sideways and knock or brush the tub
 0-3 of 81 sampled perturbations grasp there. The physics allows a stable grasp at every
 placement tested (a via point 6-12 cm back along the forearm, then the grasp posture). The
 fixes, each measured on that set: via-point removal and the hand frame (48-57 %), a critic
-taught by every attempt and the reach refined with the executed goal (77 %).
+taught by every attempt and the reach refined with the executed goal (77 %), F5 learning
+over a wider goal neighbourhood and exploring more around its proposal (82-87 %). The
+spiking study (5 seeds, 30 test placements each): 76 % random regime, 83 % grid regime.
+What still fails lies below the shoulder: from the learned reach goal there, 0-2 of 81
+sampled perturbations grasp (4-10 from the grasp posture), and the one that does lies at
+the edge of F5's range, ~12 cm back along the forearm (`studies/grasp_diagnosis.py`).
 
 Two training regimes (table 4.2): `train_random` (trial 1: objects at random placements)
 and `train_grid` (trial 2: a grid of placements presented at random, up to 30 attempts
