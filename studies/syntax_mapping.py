@@ -178,7 +178,8 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
             key = (cat, status)
             if figures is not None and key not in drawn:
                 drawn.add(key)
-                slug = cat.replace(" ", "_").replace("(", "").replace(")", "")
+                slug = "_".join(w for w in "".join(c if c.isalnum() else " " for c in cat.lower()).split()
+                                if w not in ("s",))
                 path = pathlib.Path(figures) / f"lf_{slug}_{status}.png"
                 render_tree(lf, path)
                 examples[f"{cat} / {status}"] = {"png": path.name, "sentence": lf.sentence,
