@@ -2,9 +2,14 @@
 
 The syntax and predictions studies need episodes of every kind (touch, grasp, squash, bend,
 a failed squash, an effect seen without acting) with the activity of the areas that realise
-them. Until the trained causative agent (`neurocausal.causative`) exists, the *scripted*
-executor of `neurocausal.worlds.plans` (analytic IK plus waypoints) moves the arm, and the
-agent's own circuits run on what happens:
+them. Two executors:
+
+- the trained causative agent (`neurocausal.causative.CausativeLearner`, stage 3:
+  `train_causative_agent`, `execute_trained`): dlPFC selects the plan, F2/F4, F5 and the
+  causative map drive F1, its recognition pathway observes;
+- the *scripted* executor of `neurocausal.worlds.plans` (analytic IK plus waypoints,
+  `execute`), which gives every kind of episode on demand (a failed squash, bend up and
+  down); the agent's own circuits run on what happens:
 
 - V1 encodes the attended object's retinal centroid; F2/F4 (the stage-1 reach map the agent
   learned by babbling) runs its planning window on it, through the spiking realisation when

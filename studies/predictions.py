@@ -20,8 +20,8 @@ object, and F1's setpoint. The study reports, as an experimenter would compare w
   and time courses: ``fig_rates_bars.png``, ``fig_decoding.png``, ``fig_timecourses.png``).
 
 F2/F4 runs only in its planning window before movement onset (stage 1: the goal is planned
-once); F1's setpoint is a rate-level signal (rad), set by the executor. F5's perturbation map
-(stage 2) is not trained here and is left out.
+once); F1's setpoint is a rate-level signal (rad), set by the executor. F5's perturbation
+and causative maps (trained in the trained agent) are not recorded by this study.
 
 **B. Reach with a perturbation (Tunik et al. 2005, ch. 2).** The object is displaced by
 ``displacement_m`` at movement onset (Tunik et al. rotated it at onset; TMS over aIPS then
