@@ -206,7 +206,10 @@ class PerturbationMapParams:
         placement; one constant perturbation grasped 30 of 30 test placements from the
         grasp posture. In the cartesian frame the same patch turns with the forearm.
     scale : float
-        m (cartesian) or rad (joint) per unit of a component.
+        m (hand, cartesian) or rad (joint) per unit of a component. Measured (rate, seeds
+        0-4, 1500 random-regime attempts, 60 test placements): 0.12 m 82 % serial / 83 %
+        averaging readout, 0.16 m 84 % / 91 %: at 0.12 the stable via points below the
+        shoulder lie at the edge of the range (c0 near -1, 12 cm back).
     learning_rate : float
         eta of the outstar three-factor rule, per unit dopamine.
     learn_threshold : float
@@ -227,7 +230,7 @@ class PerturbationMapParams:
     n: int = 40
     n_condition: int = 8
     frame: str = "hand"
-    scale: float = 0.12
+    scale: float = 0.16
     learning_rate: float = 0.3
     learn_threshold: float = 0.1
     wta_threshold: float = 0.5

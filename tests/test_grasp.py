@@ -38,19 +38,20 @@ def trained():
 
 def test_grasp_learning_beats_touch_only(trained):
     learner, rates, w0 = trained
-    # Measured (seed 0, 800 attempts): trained 60 %, touch-only reach of the same agent 25 %
-    # (400 attempts, seeds 0-2: 35-45 % vs 20-35 %; the full study's 1500 attempts reach
-    # 80-87 %). 20 trials have a binomial sd of ~11 % per rate: require 20 points above.
-    assert rates["trained"] >= rates["touch_only"] + 0.20, rates
+    # Measured (seed 0, 800 attempts): trained 75 %, touch-only reach of the same agent 20 %
+    # (the study's 200 touches and 1500 attempts reach 84-91 % on the rate twin). 20 trials
+    # have a binomial sd of ~10 % per rate, ~14 % for the difference: require 25 points
+    # above (the measured 55-point gap is 2 sd clear of that).
+    assert rates["trained"] >= rates["touch_only"] + 0.25, rates
     assert not np.array_equal(learner.f5.maps[0].weights, w0)   # learning changed F5
     assert learner.stable_grasps > 0 and len(learner.log) > 0  # (evaluate counts grasps too)
 
 
 def test_grasp_learning_beats_the_untrained_map(trained):
     _, rates, _ = trained
-    # Measured (seed 0, 800 attempts): trained 60 %, untrained F5 20 %. The untrained F5 is
-    # silent, so it reaches like the touch-only agent. Require 20 points above.
-    assert rates["trained"] >= rates["untrained"] + 0.20, rates
+    # Measured (seed 0, 800 attempts): trained 75 %, untrained F5 20 %. The untrained F5 is
+    # silent, so it reaches like the touch-only agent. Same margin.
+    assert rates["trained"] >= rates["untrained"] + 0.25, rates
 
 
 def test_unstable_grasps_stop_teaching_as_the_critic_learns(trained):
