@@ -20,19 +20,21 @@ perturbation map (`neurocausal.circuits.premotor.PerturbationMap`). One attempt:
 6. a stable grasp also refines the reach map (thesis §3.3: grasping feeds back into
    reaching): V1 is associated with the executed goal that grasped, at the same dopamine.
 
-What limited stage 2 (measured, rate, seeds 0-1, 1500 random-regime attempts, 60 test
+What limited stage 2 (measured, rate, seed 0 unless stated, 1500 random-regime attempts, 60 test
 placements): with the thesis's removal near the object and a cartesian perturbation, 30 %
 stable grasps; below the shoulder the fingers (5.5 cm ahead of the palm) come within the
 removal distance while the hand still sweeps sideways and knock or brush the tube, so
 0-3 of 81 sampled perturbations grasp there. The physics allows a stable grasp at every
 placement tested (a via point 6-12 cm back along the forearm, then the grasp posture). The
 fixes, each measured on that set: via-point removal and the hand frame (48-57 %), a critic
-taught by every attempt and the reach refined with the executed goal (77 %), F5 learning
-over a wider goal neighbourhood and exploring more around its proposal (82-87 %). The
-spiking study (5 seeds, 30 test placements each): 76 % random regime, 83 % grid regime.
-What still fails lies below the shoulder: from the learned reach goal there, 0-2 of 81
-sampled perturbations grasp (4-10 from the grasp posture), and the one that does lies at
-the edge of F5's range, ~12 cm back along the forearm (`studies/grasp_diagnosis.py`).
+taught by every attempt and the reach refined with the executed goal (77 %, seeds 0-1), F5 learning
+over a wider goal neighbourhood and exploring more around its proposal (82-87 %), a
+perturbation range of 16 cm rather than 12 (seeds 0-4: 84 % serial, 91 % averaging). The
+spiking study (5 seeds, 30 test placements each): 83 % random regime, 74 % grid regime.
+What still fails lies below the shoulder: from the learned reach goal there, 0-7 of 81
+sampled perturbations grasp (5-10 from the grasp posture), in a small patch far back along
+the forearm (`studies/grasp_diagnosis.py`), so exploration rarely finds it and F5's
+estimate there rests on few grasps.
 
 Two training regimes (table 4.2): `train_random` (trial 1: objects at random placements)
 and `train_grid` (trial 2: a grid of placements presented at random, up to 30 attempts

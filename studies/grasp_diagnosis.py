@@ -24,7 +24,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import reach_to_grasp as rg  # noqa: E402
 import reach_to_touch as rt  # noqa: E402
 
-from neurocausal.circuits.premotor import ReachProposal  # noqa: E402
+from neurocausal.circuits.premotor import PerturbationMapParams, ReachProposal  # noqa: E402
 from neurocausal.grasp import GraspLearner, GraspParams  # noqa: E402
 from neurocausal.io import atomic_savefig, atomic_write_json  # noqa: E402
 from neurocausal.versions import versions  # noqa: E402
@@ -34,7 +34,7 @@ LEVEL = {"NONE": 0, "TOUCH": 1, "UNSTABLE_GRASP": 2, "STABLE_GRASP": 3}
 RULES = {"object": 0.05, "via": 0.02}
 
 
-def scan(seed: int = 0, placements: int = 12, touches: int = 60, n: int = 9) -> dict:
+def scan(seed: int = 0, placements: int = 12, touches: int = 60, n: int = 9, f5_params=None) -> dict:
     world = rt.make_world()
     stage1 = rg.train_stage1(world, seed, touches)
     rng = np.random.default_rng(seed + 5)
@@ -42,7 +42,7 @@ def scan(seed: int = 0, placements: int = 12, touches: int = 60, n: int = 9) -> 
     vals = np.linspace(-1.0, 1.0, n)
     out = {"placements": [p.tolist() for p in P], "components": vals.tolist(), "maps": {}}
     for rule, dist in RULES.items():
-        L = GraspLearner(rg._clone(world, stage1, seed), GraspParams(removal=rule, removal_distance=dist))
+        L = GraspLearner(rg._clone(world, stage1, seed), GraspParams(removal=rule, removal_distance=dist), f5_params)
         plan = L.agent.plan_reach
         for goal_kind in ("reach", "grasp_posture"):
             maps = []
@@ -120,6 +120,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--placements", type=int, default=12)
     ap.add_argument("--touches", type=int, default=60)
     ap.add_argument("--quick", action="store_true", help="3 placements, 5 x 5 components")
+    ap.add_argument("--scale", type=float, default=PerturbationMapParams().scale,
+                    help="m per unit of a component (default: F5's)")
     ap.add_argument("--out", default="docs/results/reach_to_grasp/diagnosis")
     ap.add_argument("--replot", action="store_true", help="redraw the figures from the JSON in --out")
     args = ap.parse_args(argv)
@@ -134,11 +136,13 @@ def main(argv=None) -> dict:
         return rec
     t0 = time.perf_counter()
     n, k = (5, 3) if args.quick else (9, args.placements)
-    out = scan(args.seed, k, args.touches, n)
+    f5 = PerturbationMapParams(scale=args.scale)
+    out = scan(args.seed, k, args.touches, n, f5)
     summary = summarise(out)
     elapsed = time.perf_counter() - t0
     rec = {"study": "grasp_diagnosis", "measured": summary, "config": {"seed": args.seed, "placements": k,
-           "touches": args.touches, "grid": n, "rules": RULES, "backend": "rate"},
+           "touches": args.touches, "grid": n, "rules": RULES, "backend": "rate",
+           "frame": f5.frame, "scale_m": f5.scale},
            "scan": out, "versions": versions(), "elapsed_s": round(elapsed, 2)}
     path = atomic_write_json(pathlib.Path(args.out) / "grasp_diagnosis.json", rec)
     plot(out, args.out)
