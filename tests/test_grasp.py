@@ -69,6 +69,36 @@ def test_grasp_params_validated():
         GraspParams(removal_distance=-1)
     with pytest.raises(ParameterError, match="p_random_min"):
         GraspParams(p_random_min=2.0)
+    with pytest.raises(ParameterError, match="removal"):
+        GraspParams(removal="elbow")
+    with pytest.raises(ParameterError, match="refine_target"):
+        GraspParams(refine_target="touch")
+    from neurocausal.circuits.motor import MotorParams
+
+    with pytest.raises(ParameterError, match="MotorParams.removal"):
+        MotorParams(removal="hand")
+
+
+def test_forced_components_and_the_via_point(trained):
+    # attempt_grasp(components=...) applies exactly that perturbation (the diagnosis samples
+    # them); F1 (via rule by default) has dropped it by the end of the approach.
+    import reach_to_touch as rt
+
+    learner, _, _ = trained
+    world = rt.make_world()
+    world.reset(seed=3, options={"placements": {"tube": (0.41, 0.03)}})
+    ep = learner.attempt_grasp(world, "tube", learn=False, explore=False, components=(-0.6, 0.2))
+    assert ep.perturbations[0]["components"] == [-0.6, 0.2]
+    assert learner.brain.f1.params.removal == "via" and learner.brain.f1.active == 1
+
+
+@pytest.mark.slow
+def test_grasp_diagnosis_quick(tmp_path):
+    import grasp_diagnosis as gd
+
+    rec = gd.main(["--quick", "--out", str(tmp_path)])
+    assert set(rec["measured"]) == {"object/reach", "object/grasp_posture", "via/reach", "via/grasp_posture"}
+    assert (tmp_path / "grasp_diagnosis.json").exists() and (tmp_path / "scan_via_reach.png").exists()
 
 
 @pytest.mark.slow
