@@ -420,3 +420,20 @@ def execute_trained(learner, world, target: str, *, seed: int, attempt: int = 0,
     _observe(trial, learner.recognition, learner.gate, RewardPredictionError(), t_end + tail,
              dopamine_phase=not ep.phases(area="VTA"))
     return trial
+
+
+def source_state() -> dict:
+    """The git commit of the source tree that made a result and the files modified in it
+    (the working tree is shared while studies run); empty when git is not available."""
+    import pathlib
+    import subprocess
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
+                                timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, timeout=10).stdout.splitlines()
+    except (OSError, subprocess.SubprocessError):
+        return {}
+    return {"commit": commit, "modified": [line[3:] for line in dirty if line.strip()]}

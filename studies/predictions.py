@@ -687,6 +687,7 @@ def main(argv=None) -> dict:
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
     cfg = _config(args.quick)
     t0 = time.perf_counter()
+    source = X.source_state()
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     kw = dict(quick=args.quick, backend=args.backend, codegen=args.codegen, executor=executor,
@@ -712,7 +713,7 @@ def main(argv=None) -> dict:
     result = {"measured": measured, "config": config}
     plot(result, per_seed, out)
     path = _common.write_result(out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
-                                per_seed=slim, elapsed_s=elapsed, extra={"probes": per_seed[0]["probes"]})
+                                per_seed=slim, elapsed_s=elapsed, extra={"probes": per_seed[0]["probes"], "source": source})
     m = measured["actions"]
     rows = []
     if m.get("rates"):

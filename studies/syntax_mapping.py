@@ -296,6 +296,7 @@ def main(argv=None) -> dict:
     executor = resolve_executor(args.agent)
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
     out = pathlib.Path(args.out)
+    source = X.source_state()
     t0 = time.perf_counter()
     per_seed = []
     for s in seeds:   # one process: figures of the first seed, brian2 networks built once per seed
@@ -309,7 +310,7 @@ def main(argv=None) -> dict:
     examples = per_seed[0]["examples"]
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds}
     path = _common.write_result(out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
-                                per_seed=per_seed, elapsed_s=elapsed, extra={"examples": examples})
+                                per_seed=per_seed, elapsed_s=elapsed, extra={"examples": examples, "source": source})
     plot(result, out)
     print(f"\nLogical forms (seed {seeds[0]}, {args.backend}, executor {executor}):")
     for key, ex in examples.items():
