@@ -209,7 +209,11 @@ class PerturbationMapParams:
         m (hand, cartesian) or rad (joint) per unit of a component. Measured (rate, seeds
         0-4, 1500 random-regime attempts, 60 test placements): 0.12 m 82 % serial / 83 %
         averaging readout, 0.16 m 84 % / 91 %: at 0.12 the stable via points below the
-        shoulder lie at the edge of the range (c0 near -1, 12 cm back).
+        shoulder lie at the edge of the range (c0 near -1, 12 cm back). The default stays
+        0.12, the scale the causative stage (`neurocausal.causative`, which trains grasps
+        and reads F5's plan as its context) was measured with: there 0.16 dropped
+        tests/test_causative.py's learned squash from 65 % to 25 %. The reach_to_grasp
+        study uses 0.16 (`studies/reach_to_grasp.py`, ``F5_PARAMS``).
     learning_rate : float
         eta of the outstar three-factor rule, per unit dopamine.
     learn_threshold : float
@@ -230,7 +234,7 @@ class PerturbationMapParams:
     n: int = 40
     n_condition: int = 8
     frame: str = "hand"
-    scale: float = 0.16
+    scale: float = 0.12
     learning_rate: float = 0.3
     learn_threshold: float = 0.1
     wta_threshold: float = 0.5

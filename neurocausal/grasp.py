@@ -29,7 +29,8 @@ placement tested (a via point 6-12 cm back along the forearm, then the grasp pos
 fixes, each measured on that set: via-point removal and the hand frame (48-57 %), a critic
 taught by every attempt and the reach refined with the executed goal (77 %, seeds 0-1), F5 learning
 over a wider goal neighbourhood and exploring more around its proposal (82-87 %), a
-perturbation range of 16 cm rather than 12 (seeds 0-4: 84 % serial, 91 % averaging). The
+perturbation range of 16 cm rather than 12 (seeds 0-4: 84 % serial, 91 % averaging; the
+study's ``F5_PARAMS``, the package default stays 0.12 for the causative stage). The
 spiking study (5 seeds, 30 test placements each): 83 % random regime, 74 % grid regime.
 What still fails lies below the shoulder: from the learned reach goal there, 0-7 of 81
 sampled perturbations grasp (5-10 from the grasp posture), in a small patch far back along

@@ -120,8 +120,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--placements", type=int, default=12)
     ap.add_argument("--touches", type=int, default=60)
     ap.add_argument("--quick", action="store_true", help="3 placements, 5 x 5 components")
-    ap.add_argument("--scale", type=float, default=PerturbationMapParams().scale,
-                    help="m per unit of a component (default: F5's)")
+    ap.add_argument("--scale", type=float, default=rg.F5_PARAMS.scale,
+                    help="m per unit of a component (default: the reach_to_grasp study's F5)")
     ap.add_argument("--out", default="docs/results/reach_to_grasp/diagnosis")
     ap.add_argument("--replot", action="store_true", help="redraw the figures from the JSON in --out")
     args = ap.parse_args(argv)

@@ -35,10 +35,14 @@ import _common  # noqa: E402
 import reach_to_touch as rt  # noqa: E402
 
 from neurocausal.grasp import GraspLearner, GraspParams, evaluate, share_spiking, train_grid, train_random  # noqa: E402
+from neurocausal.circuits.premotor import PerturbationMapParams  # noqa: E402
 from neurocausal.seeding import SeedTree  # noqa: E402
 from neurocausal.stats import pooled_rate  # noqa: E402
 
 NAME = "reach_to_grasp"
+# F5 of this study: a 16 cm perturbation range (PerturbationMapParams.scale; measured, rate,
+# seeds 0-4: 84 % serial / 91 % averaging against 82 / 83 % at the package default 0.12)
+F5_PARAMS = PerturbationMapParams(scale=0.16)
 THESIS = {
     "random_success_rate": 0.25,
     "grid_success_rate": 0.50,
@@ -97,7 +101,7 @@ def warmup(backend: str, codegen: str) -> None:
     if backend != "spiking":
         return
     world = rt.make_world()
-    L = GraspLearner(rt.make_agent(world, 0, "rate", codegen))
+    L = GraspLearner(rt.make_agent(world, 0, "rate", codegen), f5_params=F5_PARAMS)
     share_spiking(L.brain, codegen)
     for m in L.brain.realisation.values():
         m.map.weights[...] = 0.01
@@ -142,9 +146,9 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     t1 = time.perf_counter() - t0
     # trial 1: random placements; trial 2: the grid regime; untrained F5 for the baseline.
     # One stage-1 agent per seed, cloned for each regime.
-    rand = GraspLearner(_clone(world, stage1, seed))
-    grid = GraspLearner(_clone(world, stage1, seed))
-    untrained = GraspLearner(_clone(world, stage1, seed))
+    rand = GraspLearner(_clone(world, stage1, seed), f5_params=F5_PARAMS)
+    grid = GraspLearner(_clone(world, stage1, seed), f5_params=F5_PARAMS)
+    untrained = GraspLearner(_clone(world, stage1, seed), f5_params=F5_PARAMS)
     train_random(rand, world, seeds.child("train_random"), cfg["random_attempts"])
     gp = rt.grid_placements(world, cfg["grid_spacing_m"])
     ginfo = train_grid(grid, world, seeds.child("train_grid"), gp, max_attempts=cfg["grid_max_attempts"])
@@ -341,7 +345,8 @@ def main(argv=None) -> dict:
     measured = summarise(per_seed)
     config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
               "quick": args.quick, "jobs": args.jobs, "training_realisation": "rate",
-              "grasp": {k: v for k, v in GraspParams().__dict__.items() if k != "move"}, **_config(args.quick)}
+              "grasp": {k: v for k, v in GraspParams().__dict__.items() if k != "move"},
+              "f5": dict(F5_PARAMS.__dict__), **_config(args.quick)}
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,

@@ -24,8 +24,8 @@ def trained():
 
     world = rt.make_world()
     stage1 = rg.train_stage1(world, 0, 60)
-    learner = GraspLearner(rg._clone(world, stage1, 0))
-    untrained = GraspLearner(rg._clone(world, stage1, 0))
+    learner = GraspLearner(rg._clone(world, stage1, 0), f5_params=rg.F5_PARAMS)
+    untrained = GraspLearner(rg._clone(world, stage1, 0), f5_params=rg.F5_PARAMS)
     w0 = learner.f5.maps[0].weights.copy()
     train_random(learner, world, SeedTree(0).child("train"), 800)
     rng = np.random.default_rng(11)
