@@ -385,23 +385,28 @@ class SharedSpikingMap:
     40 of them. Learners of one study (regimes, baselines, seeds run in one worker) have
     maps of the same structure, so they run one network, each writing its own weights in
     place before its run (`SpikingMap` rewrites the synapses only when the weights differ
-    from those last written). Spikes stay deterministic: the shared network's k-th run has
-    its own seed, whichever learner makes it.
+    from those last written). Spikes depend on this view only: it keeps its own seed and run
+    count and lends them to the network for its runs, so the k-th run of a view draws the
+    spikes a private `SpikingMap` of that seed would, whichever learners ran in between (the
+    membrane state is reset at every run).
 
     Parameters
     ----------
     shared : SpikingMap
     m : PopulationMap
         This learner's map (same shapes as ``shared.map``).
+    seed : int
+        Seed of this view's runs.
     """
 
     realisation = "spiking"
 
-    def __init__(self, shared, m):
+    def __init__(self, shared, m, seed: int = 0):
         if (m.n_pre, m.n_post) != (shared.map.n_pre, shared.map.n_post):
             raise ParameterError("SharedSpikingMap.m", (m.n_pre, m.n_post),
                                  f"the shape of the shared map {(shared.map.n_pre, shared.map.n_post)}")
         self.shared, self.map = shared, m
+        self.seed, self.n_runs = int(seed), 0
 
     @property
     def codegen(self):
@@ -412,8 +417,11 @@ class SharedSpikingMap:
         return self.shared.window
 
     def run(self, pre_activity, duration=None, record=False):
-        self.shared.map = self.map
-        return self.shared.run(pre_activity, duration=duration, record=record)
+        net = self.shared
+        net.map, net.seed, net.n_runs = self.map, self.seed, self.n_runs
+        counts = net.run(pre_activity, duration=duration, record=record)
+        self.n_runs = net.n_runs
+        return counts
 
     def info(self) -> dict:
         return {**self.shared.info(), "shared": True}
@@ -443,6 +451,6 @@ def share_spiking(brain, codegen: str = "cython") -> None:
         if net is None:
             net = _SHARED[key] = SpikingMap(m, seed=brain.seeds.int_seed("shared_" + k.replace("/", "").replace(".", "_")),
                                            codegen=codegen)
-        real[k] = SharedSpikingMap(net, m)
+        real[k] = SharedSpikingMap(net, m, seed=brain.seeds.int_seed(k.replace("/", "").replace(".", "_")))
     brain.backend = "spiking"
     brain.realisation = real

@@ -126,3 +126,11 @@ def test_learners_share_one_spiking_network_per_map():
     assert np.allclose(pb.components, [0.5, -0.5], atol=0.11), pb.components
     b.brain.set_backend("spiking", "numpy")     # keeps the shared views
     assert b.brain.realisation["F5.1"].shared is ra["F5.1"].shared
+    # a view's spikes depend on its own seed and run count, not on who ran in between
+    from neurocausal.backends.spiking import SpikingMap
+
+    own = SpikingMap(a.f5.maps[0], seed=ra["F5.0"].seed, codegen="numpy")
+    x = a.f5.goal_input(g)
+    own.run(x)   # a's first F5.0 run was in propose() above
+    rb["F5.0"].run(b.f5.goal_input(g))
+    assert np.array_equal(ra["F5.0"].run(x), own.run(x))
