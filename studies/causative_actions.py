@@ -193,8 +193,8 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     from neurocausal.worlds import World
 
     probe_world = World(objects=("tube",))
-    probe_pl = [probe_world.sample_placement(seeds.rng("grasp_probe"), "restricted", "tube")
-                for _ in range(cfg["grasp_probe_trials"])]
+    probe_rng = seeds.rng("grasp_probe")
+    probe_pl = [probe_world.sample_placement(probe_rng, "restricted", "tube") for _ in range(cfg["grasp_probe_trials"])]
     probe = _grasp_probe(probe_world, probe_pl)
     # stage 2 (rate) in each region; the restricted one records the transition curve
     transition = {"stage2_probe": [], "stage3_probe": []}
