@@ -31,7 +31,7 @@ taught by every attempt and the reach refined with the executed goal (77 %, seed
 over a wider goal neighbourhood and exploring more around its proposal (82-87 %), a
 perturbation range of 16 cm rather than 12 (seeds 0-4: 84 % serial, 91 % averaging; the
 study's ``F5_PARAMS``, the package default stays 0.12 for the causative stage). The
-spiking study (5 seeds, 30 test placements each): 83 % random regime, 74 % grid regime.
+spiking study (5 seeds, 30 test placements each): 85 % random regime, 77 % grid regime.
 What still fails lies below the shoulder: from the learned reach goal there, 0-7 of 81
 sampled perturbations grasp (5-10 from the grasp posture), in a small patch far back along
 the forearm (`studies/grasp_diagnosis.py`), so exploration rarely finds it and F5's
