@@ -11,9 +11,10 @@
     neurocausal probe agent.npz --out DIR [--x X --y Y]
     neurocausal study NAME [ARGS...]
 
-``demo`` is the README's main job (`neurocausal.demo`): it learns reach-to-touch, tests it
-through the spiking realisation beside the thesis's table 4.1, and writes a GIF of a learned
-reach, its LF tree and GIFs of the world's scripted grasp, squash and bend.
+``demo`` is the README's main job (`neurocausal.demo`): it trains the whole curriculum
+(touch, grasp, causative actions) on the rate twin, tests each stage through the spiking
+realisation beside the thesis's tables 4.1, 4.2 and 5.1, and writes a GIF of each learned
+action and the LF tree of a causative episode.
 
 Stages and tasks slot in through `TRAIN_STAGES` and `EVAL_TASKS`: a name maps to the
 function that runs it from the parsed arguments, or to ``None`` while its module is being
@@ -70,7 +71,8 @@ def _demo(args) -> int:
     from neurocausal.demo import run
 
     run(out_dir=args.out, seed=args.seed, animate=not args.no_animation, test_backend=args.backend,
-        touch_events=args.touch_events)
+        touch_events=args.touch_events, grasp_attempts=args.grasp_attempts,
+        causative_attempts=args.causative_attempts, trials=args.trials, effect_trials=args.effect_trials)
     return 0
 
 
@@ -545,6 +547,12 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--backend", choices=("spiking", "rate"), default="spiking",
                       help="realisation of the test trials (default spiking; training uses the rate twin)")
     demo.add_argument("--touch-events", type=int, default=200, help="touch events of stage-1 training (default 200)")
+    demo.add_argument("--grasp-attempts", type=int, default=600, help="stage-2 grasp attempts (default 600)")
+    demo.add_argument("--causative-attempts", type=int, default=1500,
+                      help="stage-3 attempts on tube, squashable and lever (default 1500)")
+    demo.add_argument("--trials", type=int, default=30, help="test trials of stages 1 and 2 (default 30)")
+    demo.add_argument("--effect-trials", type=int, default=10,
+                      help="stage-3 test trials per object, restricted area (default 10)")
     demo.set_defaults(func=_demo)
 
     tr = sub.add_parser(

@@ -1,17 +1,21 @@
-"""The README's main job: learn to reach and touch, show what was learned, and what it means.
+"""The README's main job: the whole curriculum -- touch, grasp, causative actions -- and what it means.
 
-``neurocausal demo`` (on the embedded defaults, a few minutes):
+``neurocausal demo`` (on the embedded defaults, a few minutes on 2 cores):
 
-1. stage 1 (thesis §4.2): motor babbling until 200 touch events, learned by the rate twin
-   (seconds) — the weights are shared with the spiking realisation;
-2. 30 test trials at new random placements through the *spiking* realisation (brian2), with
-   the thesis's table 4.1 beside what was measured;
-3. a GIF of a learned reach, and the LF / VP-shell tree of that episode (thesis ch. 6);
-4. GIFs of the world's scripted plans (grasp and lift, squash, bend), the affordances that
-   the later stages learn;
-5. the trained agent saved to ``agent.npz`` and a ``demo.json`` summary.
+1. stage 1 (thesis §4.2): motor babbling until 200 touch events;
+2. stage 2 (§4.3): reach-to-grasp by perturbing the learned reach (F5), random placements;
+3. stage 3 (ch. 5, §5.1.6): causative actions on the tube, the squashable and the lever in
+   the restricted area, rewarded by the attended, recognised effect (STS -> PF -> F5m);
+4. test trials of every stage through the chosen realisation (spiking by default: brian2,
+   weights shared with the rate twin that trained them), the thesis's tables 4.1, 4.2 and
+   5.1 beside what was measured, with Wilson 95 % intervals;
+5. a GIF of each learned action (touch, grasp, squash, bend) and the LF / VP-shell tree of
+   one causative episode (thesis ch. 6, fig 6.12);
+6. the trained agents saved (``agent.npz`` stage 1, ``grasp.npz`` stage 2, ``causative.npz``
+   stage 3) and a ``demo.json`` summary with seeds, versions and realisations.
 
-Later stages (grasp, causative) join the demo as they reach their targets.
+Training runs on the rate twin (seconds per thousand attempts); the studies in
+``studies/`` are the full, multi-seed measurements.
 """
 from __future__ import annotations
 
@@ -21,95 +25,199 @@ import time
 
 import numpy as np
 
-THESIS_TOUCH = {"test_success_rate": 0.80, "miss_distance_cm": 3.55}
+THESIS = {"touch": {"test_success_rate": 0.80, "miss_distance_cm": 3.55},
+          "grasp": {"random_success_rate": 0.25, "grid_success_rate": 0.50},
+          "causative_restricted": {"grasp": 0.867, "squash": 0.933, "bend": 0.733}}
+KINDS = ("tube", "squashable", "lever")
+ACTION = {"tube": "grasp", "squashable": "squash", "lever": "bend"}
 
 
-def run(out_dir="out/demo", seed: int = 0, *, touch_events: int = 200, trials: int = 30,
-        test_backend: str = "spiking", codegen: str = "cython", animate: bool = True,
-        progress: bool | None = None) -> dict:
-    """Run the demo and return its JSON-able summary (also written to ``out_dir/demo.json``)."""
-    from neurocausal.agentfile import save_agent
-    from neurocausal.io import atomic_write_json
+def _rate(rows, key="success") -> dict:
     from neurocausal.stats import wilson_ci
+
+    k, n = int(sum(bool(r[key]) for r in rows)), len(rows)
+    lo, hi = wilson_ci(k, n)
+    return {"successes": k, "trials": n, "rate": k / n if n else float("nan"), "wilson95": [lo, hi]}
+
+
+def _fmt(d: dict) -> str:
+    lo, hi = d["wilson95"]
+    return f"{100 * d['rate']:.1f} % of {d['trials']} [{100 * lo:.0f}, {100 * hi:.0f}]"
+
+
+def _gif(world, out, name, title, files):
+    from neurocausal.worlds.render import write_gif
+
+    if world.snapshots:
+        files[f"{name}_gif"] = str(write_gif(world.snapshots, str(out / f"{name}.gif"), fps=16, title=title))
+
+
+def run(out_dir="out/demo", seed: int = 0, *, touch_events: int = 200, grasp_attempts: int = 600,
+        causative_attempts: int = 1500, trials: int = 30, effect_trials: int = 10, test_backend: str = "spiking",
+        codegen: str = "cython", animate: bool = True, progress: bool | None = None) -> dict:
+    """Run the demo and return its JSON-able summary (also written to ``out_dir/demo.json``).
+
+    Parameters
+    ----------
+    out_dir : path
+        Where the GIFs, LF trees, agent files and ``demo.json`` go.
+    seed : int
+        Root of every seed (world, exploration, spikes).
+    touch_events, grasp_attempts, causative_attempts : int
+        Training budgets of stages 1, 2 and 3 (rate twin).
+    trials : int
+        Test trials of stages 1 and 2 (random placements over the full workspace).
+    effect_trials : int
+        Stage-3 test trials per object, restricted area (the agent chooses the action).
+    test_backend : "spiking" | "rate"
+        The realisation of the test trials.
+    """
+    from neurocausal.agentfile import save_agent
+    from neurocausal.causative import CausativeLearner
+    from neurocausal.errors import ParameterError, check_int
+    from neurocausal.grasp import GraspLearner
+    from neurocausal.io import atomic_write_json
     from neurocausal.syntax import logical_form, render_tree
-    from neurocausal.training import evaluate_touch, make_touch_agent, sample_placements, train_touch, touch_world
+    from neurocausal.training import (_reset_in_region, evaluate_effects, evaluate_grasp, evaluate_touch,
+                                      make_touch_agent, sample_placements, touch_world, train_causative_stage,
+                                      train_grasp, train_touch)
     from neurocausal.versions import versions
 
+    for name, v, low in (("touch_events", touch_events, 1), ("grasp_attempts", grasp_attempts, 1),
+                         ("causative_attempts", causative_attempts, 1), ("trials", trials, 1),
+                         ("effect_trials", effect_trials, 1)):
+        check_int(name, v, low=low)
+    if test_backend not in ("spiking", "rate"):
+        raise ParameterError("test_backend", test_backend, "'spiking' or 'rate'")
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     progress = sys.stderr.isatty() if progress is None else progress
     say = (lambda *a: print(*a, file=sys.stderr, flush=True))
     t0 = time.perf_counter()
+    timing, files = {}, {}
 
-    say(f"[1/5] stage 1: babbling until {touch_events} touch events (rate twin) ...")
+    # -- training, rate twin -----------------------------------------------------------------
+    say(f"[1/6] stage 1: babbling until {touch_events} touch events (rate twin) ...")
     agent = make_touch_agent(seed, backend="rate")
     train_touch(agent, touch_events=touch_events, seed=seed, progress=progress)
-    t_train = time.perf_counter() - t0
-    say(f"      {agent.touch_events} touch events in {agent.attempts} attempts, {t_train:.0f} s")
+    timing["stage1_train_s"] = round(time.perf_counter() - t0, 1)
+    say(f"      {agent.touch_events} touch events in {agent.attempts} attempts, {timing['stage1_train_s']:.0f} s")
+    files["agent"] = str(save_agent(agent, out / "agent.npz"))   # stage 1 alone, before stage 2 refines it
+    touch_tests = sample_placements(trials, seed)
 
+    t = time.perf_counter()
+    say(f"[2/6] stage 2: {grasp_attempts} grasp attempts at random placements (rate twin) ...")
+    grasp = GraspLearner(agent)
+    g = train_grasp(grasp, attempts=grasp_attempts, seed=seed, progress=progress)
+    timing["stage2_train_s"] = round(time.perf_counter() - t, 1)
+    say(f"      {g['stable_grasps']} stable grasps in {g['attempts']} attempts, {timing['stage2_train_s']:.0f} s")
+    files["grasp_agent"] = str(save_agent(grasp, out / "grasp.npz"))
+
+    t = time.perf_counter()
+    say(f"[3/6] stage 3: {causative_attempts} causative attempts on tube, squashable, lever (restricted area) ...")
+    causative = CausativeLearner(grasp, KINDS)
+    train_causative_stage(causative, attempts=causative_attempts, seed=seed, region="restricted", progress=progress)
+    timing["stage3_train_s"] = round(time.perf_counter() - t, 1)
+    files["causative_agent"] = str(save_agent(causative, out / "causative.npz"))
+
+    # -- tests, chosen realisation -----------------------------------------------------------
+    t = time.perf_counter()
     if test_backend == "spiking":
-        say("[2/5] test trials through the spiking realisation (brian2 compiles on first use, ~1 min) ...")
+        say("[4/6] test trials through the spiking realisation (brian2 compiles on first use: minutes once) ...")
     else:
-        say("[2/5] test trials (rate twin) ...")
-    agent.brain.set_backend(test_backend, codegen=codegen)
-    results = evaluate_touch(agent, sample_placements(trials, seed), progress=progress)
-    wins = sum(r["success"] for r in results)
-    misses = [100 * r["miss_distance_m"] for r in results if not r["success"] and np.isfinite(r["miss_distance_m"])]
-    lo, hi = wilson_ci(wins, len(results))
+        say("[4/6] test trials (rate twin) ...")
+    causative.set_backend(test_backend, codegen)
+    # stage 1 is tested on its own saved reach (stage 2 refines the reach map for grasping)
+    from neurocausal.agentfile import load_agent
 
-    say("[3/5] a learned reach and its logical form ...")
-    world = touch_world("tube")
-    ep = None
-    for k in range(50):
-        world.record_every = 2 if animate else 0
-        world.reset(seed=90_000 + seed * 100 + k)
-        ep = agent.attempt_touch(world, "tube", learn=False, explore=False)
+    touch_agent = load_agent(out / "agent.npz", backend=test_backend, codegen=codegen)
+    touch_rows = evaluate_touch(touch_agent, touch_tests, progress=progress)
+    grasp_rows = evaluate_grasp(grasp, [{"object": "tube", "x": p["x"], "y": p["y"]}
+                                        for p in sample_placements(trials, seed + 1)], progress=progress)
+    effect_tests = [{"object": k, "x": p["x"], "y": p["y"]} for k in KINDS
+                    for p in sample_placements(effect_trials, seed + 2, region="restricted", kind=k)]
+    effect_rows = evaluate_effects(causative, effect_tests, progress=progress)
+    timing["tests_s"] = round(time.perf_counter() - t, 1)
+
+    touch = _rate(touch_rows)
+    misses = [100 * r["miss_distance_m"] for r in touch_rows if not r["success"] and np.isfinite(r["miss_distance_m"])]
+    grasp_res = _rate(grasp_rows)
+    effects = {ACTION[k]: _rate([r for r in effect_rows if r["object"] == k]) for k in KINDS}
+    choice = _rate(effect_rows, key="chosen_ok")
+
+    # -- one episode of each learned action: GIFs and the LF tree ----------------------------
+    say("[5/6] one learned episode of each action, its animation and logical form ...")
+    shown = {}
+    w = touch_world("tube")
+    w.record_every = 2 if animate else 0
+    for k in range(30):
+        w.reset(seed=90_000 + seed * 100 + k)
+        ep = touch_agent.attempt_touch(w, "tube", learn=False, explore=False)
         if ep.success:
+            shown["touch"] = ep
+            if animate:
+                _gif(w, out, "learned_touch", f"learned touch ({test_backend})", files)
             break
-    files = {}
-    if animate and world.snapshots:
-        from neurocausal.worlds.render import write_gif
+    for kind in KINDS:
+        w = touch_world(kind)
+        w.record_every = 2 if animate else 0
+        for k in range(30):
+            _reset_in_region(w, kind, 91_000 + seed * 100 + k, "restricted")
+            ep = causative.attempt(w, kind, learn=False, explore=False, stage="test")
+            if ep.success and ep.plan == ACTION[kind]:
+                shown[ACTION[kind]] = ep
+                if animate:
+                    _gif(w, out, f"learned_{ACTION[kind]}", f"learned {ACTION[kind]} ({test_backend})", files)
+                break
+    lfs = {}
+    for action, ep in shown.items():
+        try:
+            lf = logical_form(ep)
+        except ParameterError:
+            continue
+        lfs[action] = {"sentence": lf.sentence, "bracketed": lf.bracketed()}
+        if action in ("squash", "touch") or (action == "bend" and "squash" not in shown):
+            files[f"lf_{action}_png"] = str(render_tree(lf, out / f"lf_{action}.png", title=lf.sentence))
 
-        files["learned_reach_gif"] = str(write_gif(world.snapshots, str(out / "learned_reach.gif"), fps=16,
-                                                   title=f"learned reach ({test_backend})"))
-    lf = logical_form(ep) if ep is not None and ep.success else None
-    if lf is not None:
-        files["lf_tree_png"] = str(render_tree(lf, out / "lf_touch.png", title=lf.sentence))
-
-    say("[4/5] the world's scripted plans (grasp, squash, bend) ...")
-    from neurocausal.worlds.demo import run_demo as scripted
-
-    plans = scripted(out_dir=str(out / "scripted"), seed=seed, animate=animate, trials_per_plan=1)
-
-    say("[5/5] saving the agent ...")
-    files["agent"] = str(save_agent(agent, out / "agent.npz"))
+    say("[6/6] writing demo.json ...")
     summary = {
-        "stage1": {"touch_events": agent.touch_events, "attempts": agent.attempts,
-                   "training_realisation": "rate", "test_realisation": test_backend,
-                   "test_trials": len(results), "test_successes": wins,
-                   "test_success_rate": wins / len(results), "wilson95": [lo, hi],
-                   "miss_distance_cm": misses},
-        "thesis": THESIS_TOUCH,
-        "logical_form": {"sentence": lf.sentence, "bracketed": lf.bracketed()} if lf is not None else None,
-        "scripted_plans": {"success_rate": plans["success_rate"],
-                           "trials": [{"plan": t["plan"] if "plan" in t else None, "success": t["success"]}
-                                      for t in plans["trials"]]},
+        "stage1": {"touch_events": agent.touch_events, "training_realisation": "rate",
+                   "test_realisation": test_backend, "test_trials": touch["trials"],
+                   "test_successes": touch["successes"], "test_success_rate": touch["rate"],
+                   "wilson95": touch["wilson95"], "miss_distance_cm": misses},
+        "stage2": {"attempts": g["attempts"], "stable_grasps_in_training": g["stable_grasps"],
+                   "test": grasp_res, "regime": "random placements, full workspace"},
+        "stage3": {"attempts": causative.attempts, "region": "restricted", "test": effects,
+                   "choice_accuracy": choice},
+        "thesis": THESIS,
+        "logical_forms": lfs,
         "files": files,
         "seed": seed,
+        "test_realisation": test_backend,
+        "codegen": codegen if test_backend == "spiking" else None,
+        "timing": timing,
         "versions": versions(),
         "elapsed_s": round(time.perf_counter() - t0, 1),
     }
     atomic_write_json(out / "demo.json", summary)
 
     miss = f"{np.mean(misses):.2f} cm (n={len(misses)})" if misses else "no misses"
-    print("\nneurocausal demo: reach-to-touch (thesis table 4.1)")
-    print(f"  {'':32s} {'thesis':>10s}   measured")
-    print(f"  {'touch events of training':32s} {'200':>10s}   {agent.touch_events} ({agent.attempts} babbling attempts)")
-    print(f"  {'test success':32s} {'80 %':>10s}   {100 * wins / len(results):.1f} % of {len(results)} "
-          f"(Wilson 95 % [{100 * lo:.1f}, {100 * hi:.1f}], {test_backend})")
-    print(f"  {'distance in unsuccessful trials':32s} {'3.55 cm':>10s}   {miss}")
-    if lf is not None:
-        print(f"\n  LF of a learned reach: {lf.bracketed()}\n  surface form: \"{lf.sentence}\"")
-    print(f"\n  scripted plans (grasp, squash, bend, touch): {100 * plans['success_rate']:.0f} % achieved their event")
-    print(f"  wrote {out}/ (demo.json, agent.npz, GIFs, lf_touch.png) in {summary['elapsed_s']:.0f} s")
+    rows = [
+        ("stage 1: touch test success", "80 %", _fmt(touch)),
+        ("        miss distance", "3.55 cm", miss),
+        ("stage 2: stable grasps, random regime", "25 %", _fmt(grasp_res)),
+        ("stage 3: grasp (tube, restricted)", "86.7 %", _fmt(effects["grasp"])),
+        ("        squash (squashable)", "93.3 %", _fmt(effects["squash"])),
+        ("        bend (lever)", "73.3 %", _fmt(effects["bend"])),
+        ("        right action chosen from shape", "-", _fmt(choice)),
+    ]
+    print(f"\nneurocausal demo: the curriculum (seed {seed}; trained on the rate twin, tested {test_backend})")
+    print(f"  {'':40s} {'thesis':>8s}   measured (Wilson 95 %)")
+    for q, th, m in rows:
+        print(f"  {q:40s} {th:>8s}   {m}")
+    for action, lf in lfs.items():
+        print(f"\n  LF of a learned {action}: {lf['bracketed']}\n  surface form: \"{lf['sentence']}\"")
+    print(f"\n  one seed, {trials} / {trials} / {effect_trials} per object test trials; "
+          f"studies/ has the multi-seed measurements")
+    print(f"  wrote {out}/ (demo.json, agent files, GIFs, LF trees) in {summary['elapsed_s']:.0f} s")
     return summary

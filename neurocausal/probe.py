@@ -655,7 +655,11 @@ def plot_snapshot(probe: Probe, path=None):
 
 
 _LAYOUT = {"retina": (0, 2), "V1": (1, 2), "F2/F4": (2, 2), "F1": (3, 2), "spinal PID": (4, 2),
-           "proprioception": (2, 3.2), "touch": (1, 0.2), "VTA": (2, 0.8), "F5": (3, 3.2), "grasp": (3, 0.2)}
+           "proprioception": (2, 3.2), "touch": (1, 0.2), "VTA": (2, 0.8), "F5": (3, 3.2), "grasp": (3, 0.2),
+           # stage 3 (thesis fig 5.1): selection along the top, recognition on the right
+           "dlPFC": (4.4, 3.2), "AIP": (5.6, 3.2), "cIPS": (6.8, 3.2), "mPFC": (4.6, 1.1),
+           "attention": (5.8, 1.7), "PF": (5.8, 0.6), "STS": (7.0, 0.6), "events": (7.0, -0.15),
+           "F5m": (7.0, 1.7)}
 
 
 def plot_wiring(brain_or_projections=None, path=None):
@@ -703,7 +707,7 @@ def plot_wiring(brain_or_projections=None, path=None):
                                         shrinkA=22, shrinkB=22, connectionstyle="arc3,rad=0.12"))
             xm, ym = (x0 + x1) / 2, (y0 + y1) / 2
         if p.plastic:
-            ax.text(xm, ym, "plastic", color="tab:red", fontsize=7, ha="center", va="bottom")
+            ax.text(xm, ym + 0.07, "plastic", color="tab:red", fontsize=7, ha="center", va="bottom")
     for n, (x, y) in pos.items():
         area = not n.islower() or n == "spinal PID"
         ax.text(x, y, n, ha="center", va="center", fontsize=9,

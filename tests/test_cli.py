@@ -228,15 +228,23 @@ def test_continue_from_a_saved_agent_equals_one_long_run(agent_file, tmp_path):
 
 
 def test_demo_runs_the_main_job_small(tmp_path):
-    """The README's main job, made small (20 touch events, rate test trials, no GIFs)."""
+    """The README's main job, made small: the whole curriculum (touch, grasp, causative) with
+    tiny budgets, rate test trials, no GIFs; every stage reports and saves its agent."""
     out = subprocess.run([sys.executable, "-m", "neurocausal", "demo", "--out", str(tmp_path), "--touch-events", "20",
-                          "--backend", "rate", "--no-animation"], capture_output=True, text=True, timeout=300)
+                          "--grasp-attempts", "20", "--causative-attempts", "20", "--trials", "4",
+                          "--effect-trials", "2", "--backend", "rate", "--no-animation"],
+                         capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
-    assert "thesis" in out.stdout and "test success" in out.stdout
+    assert "thesis" in out.stdout and "touch test success" in out.stdout and "squash" in out.stdout
     rec = json.loads((tmp_path / "demo.json").read_text())
-    assert rec["stage1"]["touch_events"] == 20 and rec["stage1"]["test_trials"] == 30
+    assert rec["stage1"]["touch_events"] == 20 and rec["stage1"]["test_trials"] == 4
     assert 0.0 <= rec["stage1"]["test_success_rate"] <= 1.0
-    assert (tmp_path / "agent.npz").stat().st_size > 0
+    assert rec["stage2"]["attempts"] == 20 and rec["stage2"]["test"]["trials"] == 4
+    assert rec["stage3"]["attempts"] >= 20
+    assert {a: rec["stage3"]["test"][a]["trials"] for a in ("grasp", "squash", "bend")} == {"grasp": 2, "squash": 2, "bend": 2}
+    for name in ("agent.npz", "grasp.npz", "causative.npz"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert_clean_error(nc("demo", "--out", tmp_path / "bad", "--trials", "0"), 2, "trials")
 
 
 def test_probe_command_writes_the_recording_and_figures(tmp_path):
