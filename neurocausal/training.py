@@ -105,8 +105,48 @@ def make_touch_agent(seed: int = 0, backend: str = "spiking", codegen: str = "cy
                  training=TouchTraining(replay=(training == "replay"), window=check_int("window", window, low=1)))
 
 
-def _new_history() -> dict:
-    return {k: [] for k in HISTORY_KEYS}
+def _begin_stage(learner, *, checkpoint, restore, history_keys, stage: str, earlier: tuple) -> int | None:
+    """The preamble the training stages share: restore ``checkpoint`` into ``learner`` when it
+    exists, make sure ``learner.history`` holds a list per key of ``history_keys``, and add
+    ``stage`` to the agent's ``stages`` (``earlier`` when it had none). The agent is
+    ``learner.agent`` for a stage-2/3 learner, ``learner`` itself for a stage-1 agent.
+
+    Returns
+    -------
+    int or None
+        The attempt the checkpoint resumed from, or None.
+    """
+    resumed_at = None
+    if checkpoint is not None and pathlib.Path(checkpoint).exists():
+        restore(learner, checkpoint)
+        resumed_at = learner.attempts
+    history = getattr(learner, "history", None)
+    if not isinstance(history, dict) or set(history) != set(history_keys):
+        history = {k: [] for k in history_keys}
+    learner.history = history
+    agent = getattr(learner, "agent", learner)
+    stages = list(getattr(agent, "stages", None) or list(earlier))
+    if stage not in stages:
+        stages.append(stage)
+    agent.stages = stages
+    return resumed_at
+
+
+def _run_stage(learner, step, done, *, bar, checkpoint, every: int, resumed_at) -> None:
+    """The loop the training stages share: ``step(k)`` (``k = learner.attempts``) until
+    ``done()``, the checkpoint rewritten every ``every`` attempts and at the end (unless it
+    was just written or restored), the progress bar closed."""
+    from .agentfile import save_agent
+
+    last_saved = learner.attempts if resumed_at is not None else None
+    while not done():
+        step(learner.attempts)
+        if checkpoint is not None and learner.attempts % every == 0:
+            save_agent(learner, checkpoint)
+            last_saved = learner.attempts
+    bar.close()
+    if checkpoint is not None and last_saved != learner.attempts:
+        save_agent(learner, checkpoint)
 
 
 def train_touch(agent, *, touch_events: int, seed: int | None = None, world=None, target: str = "tube",
@@ -151,32 +191,22 @@ def train_touch(agent, *, touch_events: int, seed: int | None = None, world=None
         checkpoint resumed from, or None), ``stopped`` ("touch_events" or "max_attempts"),
         ``elapsed_s``.
     """
-    from .agentfile import restore_agent, save_agent
+    from .agentfile import restore_agent
 
     touch_events = check_int("touch_events", touch_events, low=1)
     every = check_int("every", every, low=1)
     max_attempts = max(20 * touch_events, 1000) if max_attempts is None else check_int("max_attempts", max_attempts, low=1)
     t0 = time.perf_counter()
-    resumed_at = None
-    if checkpoint is not None and pathlib.Path(checkpoint).exists():
-        restore_agent(agent, checkpoint)
-        resumed_at = agent.attempts
-    history = getattr(agent, "history", None)
-    if not isinstance(history, dict) or set(history) != set(HISTORY_KEYS):
-        history = _new_history()
-    agent.history = history
-    stages = list(getattr(agent, "stages", None) or [])
-    if "touch" not in stages:
-        stages.append("touch")
-    agent.stages = stages
+    resumed_at = _begin_stage(agent, checkpoint=checkpoint, restore=restore_agent, history_keys=HISTORY_KEYS,
+                              stage="touch", earlier=())
+    history = agent.history
     if world is None:
         world = touch_world()
     worlds = SeedTree(agent.seeds.seed if seed is None else seed).child("train_world")
     bar = progress_bar(touch_events, f"touch events (seed {agent.seeds.seed})", progress)
     bar.update(min(agent.touch_events, touch_events))
-    last_saved = agent.attempts if resumed_at is not None else None
-    while agent.touch_events < touch_events and agent.attempts < max_attempts:
-        k = agent.attempts
+
+    def step(k):
         world.reset(seed=int(worlds.int_seed(str(k))))
         before = agent.touch_events
         ep = agent.attempt_touch(world, target)
@@ -186,12 +216,9 @@ def train_touch(agent, *, touch_events: int, seed: int | None = None, world=None
         bar.update(agent.touch_events - before)
         if on_touch is not None and agent.touch_events > before:
             on_touch(agent)
-        if checkpoint is not None and agent.attempts % every == 0:
-            save_agent(agent, checkpoint)
-            last_saved = agent.attempts
-    bar.close()
-    if checkpoint is not None and last_saved != agent.attempts:
-        save_agent(agent, checkpoint)
+
+    _run_stage(agent, step, lambda: agent.touch_events >= touch_events or agent.attempts >= max_attempts,
+               bar=bar, checkpoint=checkpoint, every=every, resumed_at=resumed_at)
     return {"touch_events": agent.touch_events, "attempts": agent.attempts, "physics_errors": agent.physics_errors,
             "resumed_at": resumed_at,
             "stopped": "touch_events" if agent.touch_events >= touch_events else "max_attempts",
@@ -236,44 +263,31 @@ def train_grasp(learner, *, attempts: int, seed: int | None = None, world=None, 
         ``attempts``, ``grasps``, ``stable_grasps``, ``physics_errors``, ``resumed_at``,
         ``elapsed_s``.
     """
-    from .agentfile import restore_learner, save_agent
+    from .agentfile import restore_learner
 
     attempts = check_int("attempts", attempts, low=1)
     every = check_int("every", every, low=1)
     t0 = time.perf_counter()
-    resumed_at = None
-    if checkpoint is not None and pathlib.Path(checkpoint).exists():
-        restore_learner(learner, checkpoint)
-        resumed_at = learner.attempts
-    history = getattr(learner, "history", None)
-    if not isinstance(history, dict) or set(history) != set(GRASP_HISTORY_KEYS):
-        history = {k: [] for k in GRASP_HISTORY_KEYS}
-    learner.history = history
+    resumed_at = _begin_stage(learner, checkpoint=checkpoint, restore=restore_learner,
+                              history_keys=GRASP_HISTORY_KEYS, stage="grasp", earlier=("touch",))
+    history = learner.history
     agent = learner.agent
-    stages = list(getattr(agent, "stages", None) or ["touch"])
-    if "grasp" not in stages:
-        stages.append("grasp")
-    agent.stages = stages
     if world is None:
         world = touch_world(target if target in OBJECT_KINDS else "tube")
     worlds = SeedTree(agent.seeds.seed if seed is None else seed).child("train_random")
     bar = progress_bar(attempts, f"grasp attempts (seed {agent.seeds.seed})", progress)
     bar.update(min(learner.attempts, attempts))
-    last_saved = learner.attempts if resumed_at is not None else None
-    while learner.attempts < attempts:
-        k = learner.attempts
+
+    def step(k):
         world.reset(seed=int(worlds.int_seed(str(k))))
         ep = learner.attempt_grasp(world, target)
         for key, value in (("attempt", k), ("outcome", ep.outcome), ("reward", float(ep.reward or 0.0)),
                            ("stable_grasps", int(learner.stable_grasps))):
             history[key].append(value)
         bar.update(1)
-        if checkpoint is not None and learner.attempts % every == 0:
-            save_agent(learner, checkpoint)
-            last_saved = learner.attempts
-    bar.close()
-    if checkpoint is not None and last_saved != learner.attempts:
-        save_agent(learner, checkpoint)
+
+    _run_stage(learner, step, lambda: learner.attempts >= attempts,
+               bar=bar, checkpoint=checkpoint, every=every, resumed_at=resumed_at)
     return {"attempts": learner.attempts, "grasps": learner.grasps, "stable_grasps": learner.stable_grasps,
             "physics_errors": learner.physics_errors, "resumed_at": resumed_at,
             "elapsed_s": round(time.perf_counter() - t0, 3)}
@@ -362,7 +376,7 @@ def train_causative_stage(learner, *, attempts: int, seed: int | None = None, re
         ``attempts``, ``afforded`` (successes of the object's afforded action in this
         run's history), ``physics_errors``, ``resumed_at``, ``elapsed_s``.
     """
-    from .agentfile import restore_causative, save_agent
+    from .agentfile import restore_causative
 
     attempts = check_int("attempts", attempts, low=1)
     every = check_int("every", every, low=1)
@@ -371,19 +385,10 @@ def train_causative_stage(learner, *, attempts: int, seed: int | None = None, re
     from .causative import AFFORDED
 
     t0 = time.perf_counter()
-    resumed_at = None
-    if checkpoint is not None and pathlib.Path(checkpoint).exists():
-        restore_causative(learner, checkpoint)
-        resumed_at = learner.attempts
-    history = getattr(learner, "history", None)
-    if not isinstance(history, dict) or set(history) != set(CAUSATIVE_HISTORY_KEYS):
-        history = {k: [] for k in CAUSATIVE_HISTORY_KEYS}
-    learner.history = history
+    resumed_at = _begin_stage(learner, checkpoint=checkpoint, restore=restore_causative,
+                              history_keys=CAUSATIVE_HISTORY_KEYS, stage="causative", earlier=("touch", "grasp"))
+    history = learner.history
     agent = learner.agent
-    stages = list(getattr(agent, "stages", None) or ["touch", "grasp"])
-    if "causative" not in stages:
-        stages.append("causative")
-    agent.stages = stages
     if worlds is None:
         worlds = _causative_worlds(getattr(learner, "object_names", OBJECT_KINDS))
     kinds = sorted(worlds)
@@ -393,9 +398,8 @@ def train_causative_stage(learner, *, attempts: int, seed: int | None = None, re
         kind_rng.integers(len(kinds))
     bar = progress_bar(attempts, f"causative attempts (seed {agent.seeds.seed})", progress)
     bar.update(min(learner.attempts, attempts))
-    last_saved = learner.attempts if resumed_at is not None else None
-    while learner.attempts < attempts:
-        k = learner.attempts
+
+    def step(k):
         kind = kinds[int(kind_rng.integers(len(kinds)))]
         world = worlds[kind]
         _reset_in_region(world, kind, int(seeds.int_seed(str(k))), region)
@@ -406,12 +410,9 @@ def train_causative_stage(learner, *, attempts: int, seed: int | None = None, re
                            ("reward", float(ep.reward or 0.0))):
             history[key].append(value)
         bar.update(1)
-        if checkpoint is not None and learner.attempts % every == 0:
-            save_agent(learner, checkpoint)
-            last_saved = learner.attempts
-    bar.close()
-    if checkpoint is not None and last_saved != learner.attempts:
-        save_agent(learner, checkpoint)
+
+    _run_stage(learner, step, lambda: learner.attempts >= attempts,
+               bar=bar, checkpoint=checkpoint, every=every, resumed_at=resumed_at)
     return {"attempts": learner.attempts, "afforded": int(sum(history["afforded"])),
             "physics_errors": learner.physics_errors, "resumed_at": resumed_at,
             "elapsed_s": round(time.perf_counter() - t0, 3)}
