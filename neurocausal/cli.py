@@ -111,11 +111,37 @@ def _finish_checkpoint(ckpt, out: pathlib.Path) -> None:
         ckpt.unlink()  # the run finished: its final state is in --out
 
 
-def _train_touch(args) -> int:
-    from neurocausal.agentfile import load_agent, save_agent
-    from neurocausal.training import make_touch_agent, train_touch, touch_world
-
+def _check_low(*bounds) -> None:
+    """Each ``(flag, value, low)``: a given ``value`` must be ``>= low``."""
     from neurocausal.errors import ParameterError
+
+    for flag, value, low in bounds:
+        if value is not None and value < low:
+            raise ParameterError(flag, value, f">= {low}")
+
+
+def _reject_touch_flags(args, stage: str, takes: str) -> None:
+    """The flags of the touch stage are refused by ``--stage stage`` (which takes ``takes``)."""
+    given = [k for k, v in {"--touch-events": args.touch_events, "--max-attempts": args.max_attempts,
+                            "--training": args.training, "--window": args.window, "--rpe": args.rpe,
+                            "--annealing": args.annealing}.items() if v is not None]
+    if given:
+        raise CLIError(f"{', '.join(given)} belong to the touch stage; --stage {stage} takes {takes}")
+
+
+def _save_trained(trained, ckpt, out: pathlib.Path, res: dict) -> str:
+    """Save the trained agent or learner to ``out``, drop its checkpoint, and return the
+    ``", resumed at attempt K"`` note of the summary line (empty when it did not resume)."""
+    from neurocausal.agentfile import save_agent
+
+    save_agent(trained, out)
+    _finish_checkpoint(ckpt, out)
+    return "" if res["resumed_at"] is None else f", resumed at attempt {res['resumed_at']}"
+
+
+def _train_touch(args) -> int:
+    from neurocausal.agentfile import load_agent
+    from neurocausal.training import make_touch_agent, train_touch, touch_world
 
     if args.touch_events is None:
         raise CLIError("--stage touch needs --touch-events N")
@@ -123,11 +149,8 @@ def _train_touch(args) -> int:
         raise CLIError("--attempts counts grasp attempts (--stage grasp); the touch stage counts --touch-events")
     if args.region is not None:
         raise CLIError("--region places the objects of --stage causative; the touch stage samples the full workspace")
-    for flag, value, low in (("--touch-events", args.touch_events, 1), ("--max-attempts", args.max_attempts, 1),
-                             ("--checkpoint-every", args.checkpoint_every, 0), ("--window", args.window, 1),
-                             ("--seed", args.seed, 0)):
-        if value is not None and value < low:
-            raise ParameterError(flag, value, f">= {low}")
+    _check_low(("--touch-events", args.touch_events, 1), ("--max-attempts", args.max_attempts, 1),
+               ("--checkpoint-every", args.checkpoint_every, 0), ("--window", args.window, 1), ("--seed", args.seed, 0))
     fresh_only = {"--training": args.training, "--window": args.window, "--rpe": args.rpe,
                   "--annealing": args.annealing}
     out = pathlib.Path(args.out)
@@ -146,10 +169,8 @@ def _train_touch(args) -> int:
     res = train_touch(agent, touch_events=args.touch_events, seed=args.seed if args.from_path else None,
                       world=world, max_attempts=args.max_attempts, checkpoint=ckpt, every=max(1, args.checkpoint_every),
                       progress=not args.quiet)
-    save_agent(agent, out)
-    _finish_checkpoint(ckpt, out)
+    resumed = _save_trained(agent, ckpt, out, res)
     note = "" if res["stopped"] == "touch_events" else f" (stopped at --max-attempts {agent.attempts})"
-    resumed = "" if res["resumed_at"] is None else f", resumed at attempt {res['resumed_at']}"
     print(f"touch: {agent.touch_events} touch events in {agent.attempts} attempts{note} "
           f"(seed {agent.seeds.seed}, {agent.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
     return 0
@@ -157,25 +178,18 @@ def _train_touch(args) -> int:
 
 def _train_grasp(args) -> int:
     """Stage 2 (thesis §4.3): F5 perturbations of a saved stage-1 reach, random regime."""
-    from neurocausal.agentfile import file_kind, load_agent, load_learner, save_agent
-    from neurocausal.errors import ParameterError
+    from neurocausal.agentfile import file_kind, load_agent, load_learner
     from neurocausal.grasp import GraspLearner
     from neurocausal.training import train_grasp, touch_world
 
     if not args.from_path:
         raise CLIError("--stage grasp needs --from FILE.npz: a stage-1 agent (neurocausal train --stage touch) "
                        "or a grasp learner to continue")
-    given = [k for k, v in {"--touch-events": args.touch_events, "--max-attempts": args.max_attempts,
-                            "--training": args.training, "--window": args.window, "--rpe": args.rpe,
-                            "--annealing": args.annealing}.items() if v is not None]
-    if given:
-        raise CLIError(f"{', '.join(given)} belong to the touch stage; --stage grasp takes --attempts N")
+    _reject_touch_flags(args, "grasp", "--attempts N")
     if args.region is not None:
         raise CLIError("--region places the objects of --stage causative; the grasp stage samples the full workspace")
-    for flag, value, low in (("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
-                             ("--seed", args.seed, 0)):
-        if value is not None and value < low:
-            raise ParameterError(flag, value, f">= {low}")
+    _check_low(("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
+               ("--seed", args.seed, 0))
     attempts = 1500 if args.attempts is None else args.attempts
     out = pathlib.Path(args.out)
     ckpt = _checkpoint_for(args, out)
@@ -188,9 +202,7 @@ def _train_grasp(args) -> int:
         learner = GraspLearner(agent)
     res = train_grasp(learner, attempts=attempts, seed=args.seed, world=touch_world("tube"), checkpoint=ckpt,
                       every=max(1, args.checkpoint_every), progress=not args.quiet)
-    save_agent(learner, out)
-    _finish_checkpoint(ckpt, out)
-    resumed = "" if res["resumed_at"] is None else f", resumed at attempt {res['resumed_at']}"
+    resumed = _save_trained(learner, ckpt, out, res)
     print(f"grasp: {learner.stable_grasps} stable grasps ({learner.grasps} grasps) in {learner.attempts} attempts "
           f"(seed {learner.agent.seeds.seed}, {learner.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
     return 0
@@ -198,24 +210,16 @@ def _train_grasp(args) -> int:
 
 def _train_causative(args) -> int:
     """Stage 3 (thesis ch. 5): causative actions learned from their recognised effects."""
-    from neurocausal.agentfile import file_kind, load_causative, load_learner, save_agent
+    from neurocausal.agentfile import file_kind, load_causative, load_learner
     from neurocausal.causative import CausativeLearner
-    from neurocausal.errors import ParameterError
     from neurocausal.training import OBJECT_KINDS, train_causative_stage
 
     if not args.from_path:
         raise CLIError("--stage causative needs --from FILE.npz: a grasp learner (neurocausal train --stage grasp) "
                        "or a causative learner to continue")
-    given = [k for k, v in {"--touch-events": args.touch_events, "--max-attempts": args.max_attempts,
-                            "--training": args.training, "--window": args.window, "--rpe": args.rpe,
-                            "--annealing": args.annealing}.items() if v is not None]
-    if given:
-        raise CLIError(f"{', '.join(given)} belong to the touch stage; --stage causative takes --attempts N "
-                       "and --region")
-    for flag, value, low in (("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
-                             ("--seed", args.seed, 0)):
-        if value is not None and value < low:
-            raise ParameterError(flag, value, f">= {low}")
+    _reject_touch_flags(args, "causative", "--attempts N and --region")
+    _check_low(("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
+               ("--seed", args.seed, 0))
     attempts = 1500 if args.attempts is None else args.attempts
     region = args.region or "restricted"
     out = pathlib.Path(args.out)
@@ -231,9 +235,7 @@ def _train_causative(args) -> int:
                                    OBJECT_KINDS)
     res = train_causative_stage(learner, attempts=attempts, seed=args.seed, region=region, checkpoint=ckpt,
                                 every=max(1, args.checkpoint_every), progress=not args.quiet)
-    save_agent(learner, out)
-    _finish_checkpoint(ckpt, out)
-    resumed = "" if res["resumed_at"] is None else f", resumed at attempt {res['resumed_at']}"
+    resumed = _save_trained(learner, ckpt, out, res)
     print(f"causative: {res['afforded']} afforded actions achieved in {learner.attempts} attempts ({region} area; "
           f"seed {learner.agent.seeds.seed}, {learner.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
     return 0
