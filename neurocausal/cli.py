@@ -129,6 +129,30 @@ def _reject_touch_flags(args, stage: str, takes: str) -> None:
         raise CLIError(f"{', '.join(given)} belong to the touch stage; --stage {stage} takes {takes}")
 
 
+def _learner_stage_args(args, stage: str, needs: str, takes: str):
+    """The argument checks of ``--stage grasp`` and ``--stage causative`` (which need
+    ``--from``: ``needs`` describes what it must hold): the touch-stage flags refused,
+    ``--region`` refused unless the stage is causative, the ``>= low`` bounds.
+
+    Returns
+    -------
+    tuple
+        ``(attempts, out, ckpt)``: the attempts to reach (default 1500), the ``--out`` path,
+        the checkpoint (`_checkpoint_for`).
+    """
+    if not args.from_path:
+        raise CLIError(f"--stage {stage} needs --from FILE.npz: {needs}")
+    _reject_touch_flags(args, stage, takes)
+    if stage != "causative" and args.region is not None:
+        raise CLIError(f"--region places the objects of --stage causative; the {stage} stage samples the full "
+                       "workspace")
+    _check_low(("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
+               ("--seed", args.seed, 0))
+    attempts = 1500 if args.attempts is None else args.attempts
+    out = pathlib.Path(args.out)
+    return attempts, out, _checkpoint_for(args, out)
+
+
 def _save_trained(trained, ckpt, out: pathlib.Path, res: dict) -> str:
     """Save the trained agent or learner to ``out``, drop its checkpoint, and return the
     ``", resumed at attempt K"`` note of the summary line (empty when it did not resume)."""
@@ -182,17 +206,9 @@ def _train_grasp(args) -> int:
     from neurocausal.grasp import GraspLearner
     from neurocausal.training import train_grasp, touch_world
 
-    if not args.from_path:
-        raise CLIError("--stage grasp needs --from FILE.npz: a stage-1 agent (neurocausal train --stage touch) "
-                       "or a grasp learner to continue")
-    _reject_touch_flags(args, "grasp", "--attempts N")
-    if args.region is not None:
-        raise CLIError("--region places the objects of --stage causative; the grasp stage samples the full workspace")
-    _check_low(("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
-               ("--seed", args.seed, 0))
-    attempts = 1500 if args.attempts is None else args.attempts
-    out = pathlib.Path(args.out)
-    ckpt = _checkpoint_for(args, out)
+    attempts, out, ckpt = _learner_stage_args(
+        args, "grasp", "a stage-1 agent (neurocausal train --stage touch) or a grasp learner to continue",
+        "--attempts N")
     if file_kind(args.from_path) == "grasp_learner":
         learner = load_learner(args.from_path, backend=args.backend, codegen=args.codegen)
     else:
@@ -214,16 +230,10 @@ def _train_causative(args) -> int:
     from neurocausal.causative import CausativeLearner
     from neurocausal.training import OBJECT_KINDS, train_causative_stage
 
-    if not args.from_path:
-        raise CLIError("--stage causative needs --from FILE.npz: a grasp learner (neurocausal train --stage grasp) "
-                       "or a causative learner to continue")
-    _reject_touch_flags(args, "causative", "--attempts N and --region")
-    _check_low(("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
-               ("--seed", args.seed, 0))
-    attempts = 1500 if args.attempts is None else args.attempts
+    attempts, out, ckpt = _learner_stage_args(
+        args, "causative", "a grasp learner (neurocausal train --stage grasp) or a causative learner to continue",
+        "--attempts N and --region")
     region = args.region or "restricted"
-    out = pathlib.Path(args.out)
-    ckpt = _checkpoint_for(args, out)
     kind = file_kind(args.from_path)
     if kind == "agent":
         raise CLIError(f"{args.from_path}: a stage-1 agent; stage 3 builds on a grasp learner "
