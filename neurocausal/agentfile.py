@@ -506,6 +506,17 @@ def _build_agent(meta, arrays, path, backend, codegen):
     return agent
 
 
+def _check_agent_config(agent, meta: dict, path, hint: str = "") -> None:
+    """Refuse a file saved from an agent of another configuration (`agent_config`: seed,
+    joint limits, parameter dataclasses) than ``agent``'s, naming the keys that differ;
+    ``hint`` is appended to the message."""
+    mine = json.loads(json.dumps(agent_config(agent)))
+    theirs = {k: meta.get(k) for k in mine}
+    if mine != theirs:
+        diff = sorted(k for k in mine if mine[k] != theirs[k])
+        raise FileFormatError(f"{path}: saved from an agent with another configuration (differs in {diff}){hint}")
+
+
 def restore_agent(agent, path) -> dict:
     """Load the saved state of ``path`` into ``agent`` in place (resuming from a checkpoint).
 
@@ -528,12 +539,7 @@ def restore_agent(agent, path) -> dict:
         untouched.
     """
     meta, arrays = read_agent_file(path)
-    mine = json.loads(json.dumps(agent_config(agent)))
-    theirs = {k: meta.get(k) for k in mine}
-    if mine != theirs:
-        diff = sorted(k for k in mine if mine[k] != theirs[k])
-        raise FileFormatError(f"{path}: saved from an agent with another configuration (differs in {diff}); "
-                              "remove the file or use the matching configuration")
+    _check_agent_config(agent, meta, path, "; remove the file or use the matching configuration")
     _apply(agent, meta, arrays, path)
     return meta
 
@@ -690,11 +696,7 @@ def restore_learner(learner, path) -> dict:
     if cfg["params"] != learner.params:
         raise FileFormatError(f"{path}: saved from a learner with other GraspParams; remove the file or use the "
                               "matching parameters")
-    mine = json.loads(json.dumps(agent_config(learner.agent)))
-    theirs = {k: meta.get(k) for k in mine}
-    if mine != theirs:
-        diff = sorted(k for k in mine if mine[k] != theirs[k])
-        raise FileFormatError(f"{path}: saved from an agent with another configuration (differs in {diff})")
+    _check_agent_config(learner.agent, meta, path)
     _check_arrays(learner.agent, meta, arrays, path)
     _apply(learner.agent, meta, arrays, path)
     _apply_learner(learner, meta, arrays, cfg, path)
@@ -962,11 +964,7 @@ def restore_causative(cl, path) -> dict:
     cfg = _learner_configs(meta, path)
     if cfg["params"] != cl.grasp.params:
         raise FileFormatError(f"{path}: saved from a stage-2 learner with other GraspParams")
-    mine = json.loads(json.dumps(agent_config(cl.agent)))
-    theirs = {k: meta.get(k) for k in mine}
-    if mine != theirs:
-        diff = sorted(k for k in mine if mine[k] != theirs[k])
-        raise FileFormatError(f"{path}: saved from an agent with another configuration (differs in {diff})")
+    _check_agent_config(cl.agent, meta, path)
     _check_arrays(cl.agent, meta, arrays, path)
     _apply(cl.agent, meta, arrays, path)
     _apply_learner(cl.grasp, meta, arrays, cfg, path)
