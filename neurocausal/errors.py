@@ -5,6 +5,8 @@ Every bad-input error names the parameter, the value and what is allowed, subcla
 """
 from __future__ import annotations
 
+import math
+
 
 class ParameterError(ValueError):
     """A parameter outside its allowed range.
@@ -41,6 +43,19 @@ class PhysicsError(RuntimeError):
     """The physics simulation blew up (non-finite state, a body leaving the world)."""
 
 
+def _finite(name: str, value, allowed: str, not_a_number: str) -> float:
+    """``float(value)`` when it is a finite number, else ``ParameterError(name, value, ...)``
+    with ``not_a_number`` (no number at all) or ``allowed`` (NaN or infinite) as what is
+    allowed. The shared first step of the ``check_*`` functions."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, not_a_number) from None
+    if not math.isfinite(v):
+        raise ParameterError(name, value, allowed)
+    return v
+
+
 def check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
     """Check a positive parameter.
 
@@ -62,14 +77,10 @@ def check_positive(name: str, value: float, *, allow_zero: bool = False) -> floa
     ParameterError
         ``value`` is not a finite number > 0 (>= 0 with ``allow_zero``).
     """
-    import math
-
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, ">= 0" if allow_zero else "> 0") from None
-    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
-        raise ParameterError(name, value, "a finite number " + (">= 0" if allow_zero else "> 0"))
+    bound = ">= 0" if allow_zero else "> 0"
+    v = _finite(name, value, "a finite number " + bound, bound)
+    if v < 0 or (v == 0 and not allow_zero):
+        raise ParameterError(name, value, "a finite number " + bound)
     return v
 
 
@@ -91,15 +102,7 @@ def check_finite(name: str, value) -> float:
     ParameterError
         Not a number, NaN or infinite.
     """
-    import math
-
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, "a finite number") from None
-    if not math.isfinite(v):
-        raise ParameterError(name, value, "a finite number")
-    return v
+    return _finite(name, value, "a finite number", "a finite number")
 
 
 def check_range(name: str, value: float, low: float, high: float) -> float:
@@ -122,13 +125,8 @@ def check_range(name: str, value: float, low: float, high: float) -> float:
     ParameterError
         Not finite or outside ``[low, high]``.
     """
-    import math
-
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, f"a number in [{low}, {high}]") from None
-    if not math.isfinite(v) or not (low <= v <= high):
+    v = _finite(name, value, f"a finite number in [{low}, {high}]", f"a number in [{low}, {high}]")
+    if not (low <= v <= high):
         raise ParameterError(name, value, f"a finite number in [{low}, {high}]")
     return v
 
