@@ -299,6 +299,39 @@ def _lf_nodes(ep, any_outcome: bool) -> tuple:
              for x in lf.root.walk()], lf.sentence)
 
 
+def _move_setpoint(ep, centres, sp) -> None:
+    """Fill ``sp`` (bins x 2, rad) with the setpoint of ``ep``'s ``move`` phase from its
+    start on (F1's target posture, thesis §3.2), when the phase records one."""
+    move = ep.phases(name="move")
+    if move and "setpoint" in move[0].detail:
+        sp[centres >= move[0].t_start] = np.asarray(move[0].detail["setpoint"], dtype=float)
+
+
+def _f1_vta_signals(ep, centres, sp, signals) -> None:
+    """Add F1's setpoint ``sp`` (bins x 2) and VTA's dopamine and expectation, held from
+    each ``dopamine`` phase of ``ep`` on (thesis §3.3), to ``signals``."""
+    signals["F1.setpoint_shoulder"], signals["F1.setpoint_elbow"] = sp[:, 0], sp[:, 1]
+    da, ex = np.zeros(len(centres)), np.zeros(len(centres))
+    for p in ep.phases(area="VTA", name="dopamine"):
+        on = centres >= p.t_start
+        da[on] = p.detail.get("dopamine", 0.0)
+        ex[on] = p.detail.get("expectation", 0.0)
+    signals["VTA.dopamine"], signals["VTA.expectation"] = da, ex
+
+
+def _phase_records(ep) -> list:
+    """The phases of ``ep`` as JSON-ready dicts."""
+    return [{"name": p.name, "area": p.area, "t_start": p.t_start, "t_end": p.t_end,
+             "detail": json.loads(json.dumps(p.detail, default=_json_default))} for p in ep.timeline]
+
+
+def _goals(ep) -> tuple:
+    """``(goal, executed_goal)`` of ``ep`` as float arrays (NaN when absent)."""
+    goal = np.asarray(ep.goal if ep.goal is not None else [np.nan, np.nan], dtype=float)
+    exe = np.asarray(ep.executed_goal if ep.executed_goal is not None else [np.nan, np.nan], dtype=float)
+    return goal, exe
+
+
 def _recognition_into(r, bins, spikes, n_neurons, rates, signals) -> dict:
     """Add the recognition areas of one observation on the probe's bins; returns its meta."""
     centres = 0.5 * (bins[1:] + bins[:-1])
@@ -363,17 +396,9 @@ def _build_probe(agent, ep, spk, recs, bin_s: float, recognition=None) -> Probe:
         rates[area] = np.histogram(t, bins=bins)[0] / (n * bin_s)
     signals = {}
     sp = np.full((n_bins, 2), np.nan)
-    if move and "setpoint" in move[0].detail:
-        sp[centres >= move[0].t_start] = np.asarray(move[0].detail["setpoint"], dtype=float)
-    signals["F1.setpoint_shoulder"], signals["F1.setpoint_elbow"] = sp[:, 0], sp[:, 1]
-    da, ex = np.zeros(n_bins), np.zeros(n_bins)
-    for p in ep.phases(area="VTA", name="dopamine"):
-        on = centres >= p.t_start
-        da[on] = p.detail.get("dopamine", 0.0)
-        ex[on] = p.detail.get("expectation", 0.0)
-    signals["VTA.dopamine"], signals["VTA.expectation"] = da, ex
-    phases = [{"name": p.name, "area": p.area, "t_start": p.t_start, "t_end": p.t_end,
-               "detail": json.loads(json.dumps(p.detail, default=_json_default))} for p in ep.timeline]
+    _move_setpoint(ep, centres, sp)
+    _f1_vta_signals(ep, centres, sp, signals)
+    phases = _phase_records(ep)
     lf_nodes, sentence = _lf_nodes(ep, any_outcome=recognition is not None)
     rec_meta = None
     if recognition is not None:
@@ -389,8 +414,7 @@ def _build_probe(agent, ep, spk, recs, bin_s: float, recognition=None) -> Probe:
             "input_rates_hz_max": float(rec["rates_hz"].max()) if rec is not None else 0.0}
     if rec_meta is not None:
         meta["recognition"] = rec_meta
-    goal = np.asarray(ep.goal if ep.goal is not None else [np.nan, np.nan], dtype=float)
-    exe = np.asarray(ep.executed_goal if ep.executed_goal is not None else [np.nan, np.nan], dtype=float)
+    goal, exe = _goals(ep)
     return Probe(spikes=spikes, n_neurons=n_neurons, bins=bins, rates=rates, signals=signals, phases=phases,
                  lf_nodes=lf_nodes, counts=counts, grid_shape=tuple(code.shape), grid_low=np.asarray(code.low, float),
                  grid_high=np.asarray(code.high, float), goal=goal, executed_goal=exe, meta=meta, episode=ep)
@@ -458,22 +482,12 @@ def probe_episode(episode, recognition=None, *, result=None, agent=None, f2f4_re
         on = (centres >= 0.0) & (k < len(st))
         sp[on] = sq[k[on]]
     else:
-        move = episode.phases(name="move")
-        if move and "setpoint" in move[0].detail:
-            sp[centres >= move[0].t_start] = np.asarray(move[0].detail["setpoint"], dtype=float)
-    signals["F1.setpoint_shoulder"], signals["F1.setpoint_elbow"] = sp[:, 0], sp[:, 1]
-    da, ex = np.zeros(n_bins), np.zeros(n_bins)
-    for p in episode.phases(area="VTA", name="dopamine"):
-        on = centres >= p.t_start
-        da[on] = p.detail.get("dopamine", 0.0)
-        ex[on] = p.detail.get("expectation", 0.0)
-    signals["VTA.dopamine"], signals["VTA.expectation"] = da, ex
+        _move_setpoint(episode, centres, sp)
+    _f1_vta_signals(episode, centres, sp, signals)
     rec_meta = _recognition_into(r, bins, spikes, n_neurons, rates, signals)
-    phases = [{"name": p.name, "area": p.area, "t_start": p.t_start, "t_end": p.t_end,
-               "detail": json.loads(json.dumps(p.detail, default=_json_default))} for p in episode.timeline]
+    phases = _phase_records(episode)
     lf_nodes, sentence = _lf_nodes(episode, any_outcome=True)
-    goal = np.asarray(episode.goal if episode.goal is not None else [np.nan, np.nan], dtype=float)
-    exe = np.asarray(episode.executed_goal if episode.executed_goal is not None else [np.nan, np.nan], dtype=float)
+    goal, exe = _goals(episode)
     meta = {"versions": versions(), "backend": r.backend, "agent_backend": episode.backend, "bin_s": float(bin_s),
             "target": episode.object_name, "attempt": int(episode.attempt), "outcome": episode.outcome,
             "success": bool(episode.success), "sentence": sentence, "plan": episode.plan, "stage": episode.stage,
