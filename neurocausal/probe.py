@@ -580,17 +580,24 @@ def plot_rates(probe: Probe, path=None):
         ax_da.step(x, probe.signals[s], where="mid", label=s.split(".", 1)[1])
     ax_da.set_ylabel("VTA")
     ax_da.legend(fontsize=7)
-    nodes = [n for n in probe.lf_nodes if n["window"] is not None]
-    for k, n in enumerate(nodes):
-        w0, w1 = n["window"]
-        ax_lf.plot([w0, max(w1, w0 + 1e-3)], [k, k], lw=4)
-        ax_lf.text(w0, k + 0.2, f"{n['category']} {n['head']}", fontsize=6)
-    ax_lf.set_yticks([])
+    nodes = _plot_lf_windows(ax_lf, probe)
     ax_lf.set_ylabel("LF nodes" if nodes else "LF (no success)")
     for k, ax in enumerate((ax_r, ax_f1, ax_da, ax_lf)):
         _phase_markers(ax, probe, labels=(k == 0))
     ax_lf.set_xlabel("episode time (s); movement onset at 0")
     return _finish(fig, path)
+
+
+def _plot_lf_windows(ax, probe: Probe) -> list:
+    """One bar per LF node with a time window (thesis §6.2), labelled with its category
+    and head; returns those nodes."""
+    nodes = [n for n in probe.lf_nodes if n["window"] is not None]
+    for k, n in enumerate(nodes):
+        w0, w1 = n["window"]
+        ax.plot([w0, max(w1, w0 + 1e-3)], [k, k], lw=4)
+        ax.text(w0, k + 0.2, f"{n['category']} {n['head']}", fontsize=6)
+    ax.set_yticks([])
+    return nodes
 
 
 def plot_recognition(probe: Probe, path=None, min_rate: float = 0.5):
@@ -622,12 +629,7 @@ def plot_recognition(probe: Probe, path=None, min_rate: float = 0.5):
             ax.legend(fontsize=6, loc="upper left")
         _phase_markers(ax, probe, labels=(k == 0))
     ax_lf = axs[-1]
-    nodes = [n for n in probe.lf_nodes if n["window"] is not None]
-    for k, n in enumerate(nodes):
-        w0, w1 = n["window"]
-        ax_lf.plot([w0, max(w1, w0 + 1e-3)], [k, k], lw=4)
-        ax_lf.text(w0, k + 0.2, f"{n['category']} {n['head']}", fontsize=6)
-    ax_lf.set_yticks([])
+    _plot_lf_windows(ax_lf, probe)
     ax_lf.set_ylabel("LF nodes")
     _phase_markers(ax_lf, probe)
     ax_lf.set_xlabel("episode time (s); movement onset at 0")
