@@ -47,6 +47,25 @@ ACTIONS = {"touch": ("touch", "tube"), "grasp": ("grasp", "tube"), "squash": ("s
 PLANNING_WINDOW = 0.2   # s before movement onset (the F2/F4 window, SpikingMap.window)
 
 
+def add_agent_option(ap, help: str) -> None:
+    """The ``--agent {auto,scripted,trained}`` option of the studies that run these
+    executors (``studies/syntax_mapping.py``, ``studies/predictions.py``)."""
+    ap.add_argument("--agent", choices=("auto", "scripted", "trained"), default="auto", help=help)
+
+
+def resolve_executor(choice: str) -> str:
+    """The executor ``--agent choice`` asks for: ``"trained"`` (refused when
+    `neurocausal.causative` is not available) or ``"scripted"``; ``"auto"`` is the trained
+    agent when it is available."""
+    if choice == "trained":
+        if not trained_supported():
+            raise ParameterError("--agent", choice, "'scripted' (neurocausal.causative is not installed yet)")
+        return "trained"
+    if choice == "auto" and trained_supported():
+        return "trained"
+    return "scripted"
+
+
 def recognition_available() -> bool:
     return importlib.util.find_spec("neurocausal.circuits.recognition") is not None
 

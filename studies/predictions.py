@@ -675,13 +675,10 @@ def warmup(backend: str, codegen: str):
 
 def main(argv=None) -> dict:
     ap = _common.parser(__doc__, default_seeds=4)
-    ap.add_argument("--agent", choices=("auto", "scripted", "trained"), default="auto",
-                    help="who acts: the scripted executor, the trained causative agent, or auto")
+    X.add_agent_option(ap, "who acts: the scripted executor, the trained causative agent, or auto")
     args = ap.parse_args(argv)
     _common.check_args(args)
-    import syntax_mapping
-
-    executor = syntax_mapping.resolve_executor(args.agent)
+    executor = X.resolve_executor(args.agent)
     if not X.recognition_available():
         raise ParameterError("neurocausal.circuits.recognition", None, "the recognition pathway (circuits/recognition.py)")
     seeds = list(range(args.seed0, args.seed0 + args.seeds))

@@ -274,26 +274,13 @@ def plot(result: dict, out_dir) -> list:
     return [path]
 
 
-def resolve_executor(choice: str) -> str:
-    if choice == "trained":
-        if not X.trained_supported():
-            from neurocausal.errors import ParameterError
-
-            raise ParameterError("--agent", choice, "'scripted' (neurocausal.causative is not installed yet)")
-        return "trained"
-    if choice == "auto" and X.trained_supported():
-        return "trained"
-    return "scripted"
-
-
 def main(argv=None) -> dict:
     ap = _common.parser(__doc__, default_seeds=3)
-    ap.add_argument("--agent", choices=("auto", "scripted", "trained"), default="auto",
-                    help="who acts: the scripted executor, the trained causative agent (neurocausal.causative), "
-                         "or auto (trained if available)")
+    X.add_agent_option(ap, "who acts: the scripted executor, the trained causative agent (neurocausal.causative), "
+                           "or auto (trained if available)")
     args = ap.parse_args(argv)
     _common.check_args(args)
-    executor = resolve_executor(args.agent)
+    executor = X.resolve_executor(args.agent)
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
     out = pathlib.Path(args.out)
     source = X.source_state()
