@@ -64,16 +64,23 @@ def test_round_trip_state(trained):
     assert meta["format_version"] == FORMAT_VERSION and meta["versions"]["numpy"] == np.__version__
 
 
+def _same_attempts(a, b, world, seeds, act):
+    """Yield the episodes ``act(a)``, ``act(b)`` on worlds reset with each seed, checking
+    that they end alike (outcome, executed goal)."""
+    for seed in seeds:
+        eps = []
+        for x in (a, b):
+            world.reset(seed=seed)
+            eps.append(act(x))
+        assert eps[0].outcome == eps[1].outcome and np.array_equal(eps[0].executed_goal, eps[1].executed_goal)
+        yield eps
+
+
 def test_loaded_agent_makes_the_same_next_attempts(trained, world):
     """Same world seeds in, same episodes and weights out, bit for bit (rate realisation)."""
     agent, path = trained
     a, b = load_agent(path), load_agent(path)   # `agent` itself stays untouched for other tests
-    for k in range(40):
-        eps = []
-        for x in (a, b):
-            world.reset(seed=1000 + k)
-            eps.append(x.attempt_touch(world, "tube"))
-        assert eps[0].outcome == eps[1].outcome and np.array_equal(eps[0].executed_goal, eps[1].executed_goal)
+    list(_same_attempts(a, b, world, range(1000, 1040), lambda x: x.attempt_touch(world, "tube")))  # checks each
     assert a.touch_events == b.touch_events
     assert np.array_equal(a.brain.f2f4.weights, b.brain.f2f4.weights)
     # ... and the same as the agent that was saved, continued
@@ -215,12 +222,7 @@ def test_loaded_learner_makes_the_same_grasp_attempts(learner_file, world):
     """Same world seeds in, same grasp episodes, F5 weights and critic out, bit for bit."""
     _, path = learner_file
     a, b = load_learner(path), load_learner(path)
-    for k in range(30):
-        eps = []
-        for x in (a, b):
-            world.reset(seed=5000 + k)
-            eps.append(x.attempt_grasp(world, "tube"))
-        assert eps[0].outcome == eps[1].outcome and np.array_equal(eps[0].executed_goal, eps[1].executed_goal)
+    for eps in _same_attempts(a, b, world, range(5000, 5030), lambda x: x.attempt_grasp(world, "tube")):
         assert eps[0].perturbations == eps[1].perturbations
     assert a.log == b.log and np.array_equal(a.critic.v, b.critic.v)
     assert all(np.array_equal(x.weights, y.weights) for x, y in zip(a.f5.maps, b.f5.maps))
