@@ -19,6 +19,18 @@ def nc(*args, cwd=None, env=None, timeout=120):
                           cwd=cwd, env=env, timeout=timeout)
 
 
+def evaluate_json(path, task, trials, js, says):
+    """``neurocausal evaluate path --task task --trials N --json js``: it succeeds, prints
+    ``says``, and its JSON counts ``trials`` placements whose successes make its rate."""
+    out = nc("evaluate", path, "--task", task, "--trials", trials, "--json", js)
+    assert out.returncode == 0, out.stderr
+    assert says in out.stdout
+    rec = json.loads(js.read_text())
+    assert rec["task"] == task and rec["trials"] == trials and len(rec["per_placement"]) == trials
+    assert rec["success_rate"] == sum(p["success"] for p in rec["per_placement"]) / trials
+    return rec
+
+
 def assert_clean_error(out, code=2, *needles):
     """Exit ``code``, one line on stderr naming the problem, no traceback."""
     assert out.returncode == code, (out.returncode, out.stdout, out.stderr)
@@ -115,12 +127,7 @@ def test_train_grasp_bad_arguments(agent_file, tmp_path):
 
 def test_evaluate_grasp(grasp_file, agent_file, tmp_path):
     js = tmp_path / "grasp.json"
-    out = nc("evaluate", grasp_file, "--task", "grasp", "--trials", "3", "--json", js)
-    assert out.returncode == 0, out.stderr
-    assert "stable grasps" in out.stdout
-    rec = json.loads(js.read_text())
-    assert rec["task"] == "grasp" and rec["trials"] == 3 and len(rec["per_placement"]) == 3
-    assert rec["success_rate"] == sum(p["success"] for p in rec["per_placement"]) / 3
+    rec = evaluate_json(grasp_file, "grasp", 3, js, "stable grasps")
     assert {"object", "x", "y", "success", "outcome"} <= set(rec["per_placement"][0])
     assert sum(rec["outcomes"].values()) == 3
     ws = json.loads(nc("workspace", "--json").stdout)
@@ -139,13 +146,8 @@ def test_evaluate_grasp(grasp_file, agent_file, tmp_path):
 
 def test_evaluate_sampled_with_json(agent_file, tmp_path):
     js = tmp_path / "touch.json"
-    out = nc("evaluate", agent_file, "--task", "touch", "--trials", "4", "--json", js)
-    assert out.returncode == 0, out.stderr
-    assert "successes" in out.stdout
-    rec = json.loads(js.read_text())
-    assert rec["task"] == "touch" and rec["trials"] == 4 and len(rec["per_placement"]) == 4
+    rec = evaluate_json(agent_file, "touch", 4, js, "successes")
     assert 0.0 <= rec["success_rate"] <= 1.0
-    assert rec["success_rate"] == sum(p["success"] for p in rec["per_placement"]) / 4
     assert {"object", "x", "y", "success", "miss_distance_m", "outcome"} <= set(rec["per_placement"][0])
     assert rec["placements"] == {"sampled": "full", "seed": 1}
 
