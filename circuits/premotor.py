@@ -483,7 +483,15 @@ class CausativeMapParams:
         (rate, restricted area, 2000 stage-3 attempts, 30 forced tests each): 0.12 m squash
         77-80 % / bend 63 %, 0.16 m 23-63 % / 80-83 %, 0.2 m 43-67 % / 70-97 % (seeds 0-1);
         with the parietal/prefrontal selection, 0.12 m: squash 43 % / 73 %, bend 67 % / 100 %
-        (seeds 0 / 1). Run-to-run spread is large at 30 tests.
+        (seeds 0 / 1). Run-to-run spread is large at 30 tests. Why 0.12 m caps squash: the
+        reach goal puts the palm at the squashable's lower left on the elbow-down branch
+        (forearm pointing up, about 60 deg), so every route comes from below; at 0.12 m no
+        via point clears the object: forced squash with the learned plans 53 / 63 / 50 %
+        (seeds 0-2, rate, 30 restricted tests), and in all 40 failures the object was
+        knocked off its shelf before any squash; fixed hand-set plans reach at most 70 % at
+        0.12 m, 90 % at 0.2 m (up-left, then down through the plate; 20 tests, seeds 0-1).
+        At 0.2 m (rate, restricted, 1500 stage-3 attempts, the agent choosing): squash 87 /
+        67 / 87 %, bend 100 / 63 / 100 %, grasp 83 / 53 / 67 % (seeds 0-2).
     learning_rate, learn_threshold, wta_threshold, radius : as `PerturbationMapParams`.
     reach_distance : m, F1 removes a waypoint when the hand (body schema: FK of the actual
         joint angles) is this close to it (§7.3.1: removed "when the arm reached the
@@ -495,7 +503,7 @@ class CausativeMapParams:
     input_shape: tuple = (24, 24)
     n: int = 40
     n_condition: int = 8
-    scale: float = 0.12
+    scale: float = 0.2
     learning_rate: float = 0.3
     learn_threshold: float = 0.4
     wta_threshold: float = 0.5
