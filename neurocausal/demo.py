@@ -127,12 +127,14 @@ def run(out_dir="out/demo", seed: int = 0, *, touch_events: int = 200, grasp_att
     else:
         say("[4/6] test trials (rate twin) ...")
     causative.set_backend(test_backend, codegen)
-    # stage 1 is tested on its own saved reach (stage 2 refines the reach map for grasping)
-    from neurocausal.agentfile import load_agent
+    # each stage is tested as it was when it ended: stage 2 refines the reach map for
+    # grasping, and stage 3 goes on teaching F5 with its grasp plans
+    from neurocausal.agentfile import load_agent, load_learner
 
     touch_agent = load_agent(out / "agent.npz", backend=test_backend, codegen=codegen)
     touch_rows = evaluate_touch(touch_agent, touch_tests, progress=progress)
-    grasp_rows = evaluate_grasp(grasp, [{"object": "tube", "x": p["x"], "y": p["y"]}
+    grasp_stage2 = load_learner(out / "grasp.npz", backend=test_backend, codegen=codegen)
+    grasp_rows = evaluate_grasp(grasp_stage2, [{"object": "tube", "x": p["x"], "y": p["y"]}
                                         for p in sample_placements(trials, seed + 1)], progress=progress)
     effect_tests = [{"object": k, "x": p["x"], "y": p["y"]} for k in KINDS
                     for p in sample_placements(effect_trials, seed + 2, region="restricted", kind=k)]
