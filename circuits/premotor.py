@@ -18,6 +18,23 @@ from neurocausal.population import GridCode
 from neurocausal.projection import PopulationMap, WTAParams
 
 
+def body_forward(l1: float, l2: float, q) -> np.ndarray:
+    """The body schema of F5's frames: palm position (m, shoulder frame) of a two-link arm
+    with link lengths ``l1``, ``l2`` at joint angles ``q`` (rad)."""
+    return np.array([l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]), l1 * np.sin(q[0]) + l2 * np.sin(q[0] + q[1])])
+
+
+def body_inverse(l1: float, l2: float, xy, elbow_sign: float):
+    """The body schema's inverse on one arm branch (the sign of q2 is ``elbow_sign``):
+    joint angles (rad, q1 wrapped to [-pi, pi)) that put the palm at ``xy``; None out of reach."""
+    x, y = float(xy[0]), float(xy[1])
+    c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2 * l1 * l2)
+    if not -1.0 <= c2 <= 1.0:
+        return None
+    q2 = np.arccos(c2) * (1.0 if elbow_sign >= 0 else -1.0)
+    q1 = np.arctan2(y, x) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
+    return np.array([(q1 + np.pi) % (2 * np.pi) - np.pi, q2])
+
 @dataclass(frozen=True)
 class ReachMapParams:
     """F2/F4 parameters (thesis §4.2.2-4.2.3).
@@ -332,20 +349,11 @@ class PerturbationMap:
     # -- frame ------------------------------------------------------------------------------
     def forward(self, q) -> np.ndarray:
         """Body schema: palm position for joint angles ``q`` (m, shoulder frame)."""
-        l1, l2 = self.params.upper_length, self.params.fore_length
-        return np.array([l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]), l1 * np.sin(q[0]) + l2 * np.sin(q[0] + q[1])])
+        return body_forward(self.params.upper_length, self.params.fore_length, q)
 
     def inverse(self, xy, elbow_sign: float):
         """Body schema IK on one branch (``elbow_sign`` of q2); None when out of reach."""
-        l1, l2 = self.params.upper_length, self.params.fore_length
-        x, y = float(xy[0]), float(xy[1])
-        c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2 * l1 * l2)
-        if not -1.0 <= c2 <= 1.0:
-            return None
-        q2 = np.arccos(c2) * (1.0 if elbow_sign >= 0 else -1.0)
-        q1 = np.arctan2(y, x) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
-        q1 = (q1 + np.pi) % (2 * np.pi) - np.pi
-        return np.array([q1, q2])
+        return body_inverse(self.params.upper_length, self.params.fore_length, xy, elbow_sign)
 
     def delta(self, goal, components) -> np.ndarray:
         """The change of the goal motor state (rad) for perturbation ``components``.
@@ -654,18 +662,10 @@ class CausativeMap:
     # -- frame ------------------------------------------------------------------------------
     def forward(self, q) -> np.ndarray:
         """Body schema: palm position for joint angles ``q`` (m, shoulder frame)."""
-        l1, l2 = self.params.upper_length, self.params.fore_length
-        return np.array([l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]), l1 * np.sin(q[0]) + l2 * np.sin(q[0] + q[1])])
+        return body_forward(self.params.upper_length, self.params.fore_length, q)
 
     def _inverse(self, xy, elbow_sign: float):
-        l1, l2 = self.params.upper_length, self.params.fore_length
-        x, y = float(xy[0]), float(xy[1])
-        c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2 * l1 * l2)
-        if not -1.0 <= c2 <= 1.0:
-            return None
-        q2 = np.arccos(c2) * (1.0 if elbow_sign >= 0 else -1.0)
-        q1 = np.arctan2(y, x) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
-        return np.array([(q1 + np.pi) % (2 * np.pi) - np.pi, q2])
+        return body_inverse(self.params.upper_length, self.params.fore_length, xy, elbow_sign)
 
     def points(self, goal, waypoints) -> np.ndarray:
         """The waypoints as hand positions, (2, 2) m: ``FK(goal) + scale * c`` (object-centred)."""
