@@ -403,6 +403,13 @@ def _dp(words: str, role: str, index: str, reading=None, phases=(), events=()) -
               phases=list(phases), events=list(events), index=index, role=role)
 
 
+def _object_dp(noun: str, index: str, percept_phases, episode) -> XP:
+    """The attended object's DP: what attending to it returns (its V1 percept, §6.2)."""
+    return _dp(noun, "object", index, phases=percept_phases,
+               reading=SensorimotorReading(f"attention directed to {noun}", "identify the attended object",
+                                           f"its percept (V1: {_fmt_percept(episode)})", f"{noun} represented"))
+
+
 def _trace(index: str, role: str, phases=(), events=(), reading=None) -> XP:
     return XP("DP", Head("D", "t"), reading=reading, phases=list(phases), events=list(events),
               index=index, trace=True, role=role)
@@ -541,9 +548,7 @@ def logical_form(episode: Episode) -> LogicalForm:
     chain_v = ([inner.head] if inner is not None else []) + [outer.head]
 
     agr_ops = get("attend_object") or get("percept")
-    agr = XP("AgrP", Head("Agr", "AGR", phases=agr_ops), specifier=_dp(noun, "object", obj_i, phases=get("percept"),
-             reading=SensorimotorReading(f"attention directed to {noun}", "identify the attended object",
-                                         f"its percept (V1: {_fmt_percept(episode)})", f"{noun} represented")),
+    agr = XP("AgrP", Head("Agr", "AGR", phases=agr_ops), specifier=_object_dp(noun, obj_i, get("percept"), episode),
              complement=outer, role="attend to the object",
              reading=SensorimotorReading(
                  context="attending to the agent",
@@ -599,9 +604,7 @@ def _intransitive(ep: Episode, noun: str, events, get, unplaced, ep_window) -> L
                 new_context=f"{noun} {STATE_OF_EFFECT[eff].lower()}"))
     attend = get("attend_object") or get("percept")
     ip = XP("IP", Head("I", "PAST", form=past_tense(eff), phases=attend),
-            specifier=_dp(noun, "object", "j", phases=get("percept"),
-                          reading=SensorimotorReading(f"attention directed to {noun}", "identify the attended object",
-                                                      f"its percept (V1: {_fmt_percept(ep)})", f"{noun} represented")),
+            specifier=_object_dp(noun, "j", get("percept"), ep),
             complement=vp, role="attend to the object",
             reading=SensorimotorReading(
                 context="the initial state: nothing attended",
