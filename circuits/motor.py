@@ -87,3 +87,39 @@ class MotorCortex:
             self.active += 1
             return True
         return False
+
+
+# Joint-space via postures of a change of arm branch (rad): fold the forearm onto the upper
+# arm, swing the folded arm up past the face, unfold it pointing up (the route of the scripted
+# elbow-up plans, `neurocausal.worlds.plans`). Folded, the hand stays within about 0.21 m of
+# the shoulder, inside the workspace's inner edge, so the change sweeps through no object.
+FOLD_ELBOW = 2.4
+UP_SHOULDER = 1.45
+UP_ELBOW = 0.3
+
+
+def posture_route(q_now, q_target) -> list:
+    """F1's posture change (a motor synergy, not learned): the via postures, each with the
+    time (s) to ramp to it, that take the arm from ``q_now`` onto the branch of ``q_target``
+    (the sign of the elbow angle) without sweeping the workspace; empty when both are on
+    one branch.
+
+    Parameters
+    ----------
+    q_now, q_target : array_like (2,), rad (shoulder, elbow)
+
+    Returns
+    -------
+    list of (posture (2,) rad, duration s)
+    """
+    a, b = np.asarray(q_now, dtype=float), np.asarray(q_target, dtype=float)
+    if a.shape != (2,) or b.shape != (2,) or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise ParameterError("posture_route.q", (q_now, q_target), "two finite (shoulder, elbow) pairs in rad")
+    s_now = 1.0 if a[1] >= 0 else -1.0
+    s_target = 1.0 if b[1] >= 0 else -1.0
+    if s_now == s_target:
+        return []
+    # ramped, not jumped: a saturated swing of the folded arm overshoots into the workspace
+    return [(np.array([a[0], s_now * FOLD_ELBOW]), 0.2),
+            (np.array([UP_SHOULDER, s_now * FOLD_ELBOW]), 0.6),
+            (np.array([UP_SHOULDER, s_target * UP_ELBOW]), 0.4)]

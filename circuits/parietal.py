@@ -73,9 +73,12 @@ def shape_vector(features) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CIPSParams:
-    """cIPS shape population (thesis §5.1.3, §2.2.1). Ranges cover the objects of the world (measured
-    over 40 placements: tube area 1.2-1.35 cm^2, elongation 0-0.15, any orientation;
-    squashable 1.3-2.8 cm^2, 0.12-0.20, θ = 0; lever 2.3-3.8 cm^2, 0.81-0.84, |θ| < 0.04).
+    """cIPS shape population (thesis §5.1.3, §2.2.1). Ranges cover the objects of the world
+    (measured on the foveal image, `neurocausal.worlds.camera.CameraConfig.fovea` = 4, over 40
+    restricted placements: tube area 12.6 +- 0.1 cm^2, elongation 0-0.03, any orientation;
+    squashable 18.3 +- 1.1 cm^2, 0.14-0.17, θ = 0; lever 31.2 +- 0.9 cm^2, 0.82-0.83, θ = 0;
+    on the retina's own mask the tube and squashable overlapped: elongation 0-0.155 vs
+    0.118-0.296, squashable area 17 +- 5 cm^2).
 
     shape : (int, int, int)
         Neurons along log10 area, e cos 2θ and e sin 2θ.

@@ -460,12 +460,25 @@ def _run(realisation, a, rng):
 
 CAUSATIVE_ACTIONS = ("squash", "bend")
 _SHARED_SPIKING: dict = {}   # (n_pre, n_post, codegen) -> SpikingMap shared by the causative stages
-# The unfolded simple recurrent network computes the four waypoint components in series, in
-# the order (w1y, w1x, w2y, w2x); each later stage sees the goal context and the decoded
-# output of its parent stage (the recurrent copy of the SRN, unfolded): w1x and w2y that of
-# w1y (above or below the object: it decides the direction of the push), w2x that of w1x.
-WAYPOINT_ORDER = ((0, 1), (0, 0), (1, 1), (1, 0))   # (waypoint, axis) of each stage
+# The unfolded simple recurrent network computes the plan's components in series: first the
+# posture (the arm branch the plan runs on), then the waypoints in the order (w1y, w1x, w2y,
+# w2x); each later stage sees the goal context and the decoded output of its parent stage (the
+# recurrent copy of the SRN, unfolded): w1y that of the posture (the same object is approached
+# differently with the elbow up), w1x and w2y that of w1y (above or below the object: it
+# decides the direction of the push), w2x that of w1x.
+POSTURE = "posture"
+STAGE_OUTPUTS = (POSTURE, (0, 1), (0, 0), (1, 1), (1, 0))   # posture, then (waypoint, axis)
+STAGE_PARENTS = (None, 0, 1, 1, 2)
+# Without the posture stage (``CausativeMapParams.posture=False``, the thesis's map: every plan
+# on the reach goal's branch), the four waypoint stages of the first version of the map.
+WAYPOINT_ORDER = ((0, 1), (0, 0), (1, 1), (1, 0))
 WAYPOINT_PARENTS = (None, 0, 0, 1)
+
+
+def elbow_sign(posture: float) -> float:
+    """The arm branch a posture component codes: its sign is that of the elbow angle
+    (+1 elbow down, the reach's branch; -1 elbow up, the forearm reaching down over the object)."""
+    return 1.0 if posture >= 0 else -1.0
 
 
 @dataclass(frozen=True)
@@ -504,6 +517,15 @@ class CausativeMapParams:
     reach_distance : m, F1 removes a waypoint when the hand (body schema: FK of the actual
         joint angles) is this close to it (§7.3.1: removed "when the arm reached the
         perturbed goal arm state"), then applies the next.
+    posture : bool
+        The map's first stage chooses the arm branch the plan runs on (a component whose
+        sign is the elbow's, `elbow_sign`), and the waypoint stages are conditioned on it.
+        Not in the thesis, whose plans all stay on the reach goal's branch: there the
+        learned reach puts the palm below the squashable with the elbow down, so every
+        squash route came from below and knocked the object off its shelf (every one of 40
+        failures, rate, seeds 0-2); a squash from above needs the elbow up, as the scripted
+        squash does. False: the four waypoint stages on the goal's branch (the first
+        version of the map).
     actions : the causative actions (effects) the map has outputs for.
     upper_length, fore_length : m, the body schema.
     """
@@ -517,6 +539,7 @@ class CausativeMapParams:
     wta_threshold: float = 0.5
     radius: int = 2
     reach_distance: float = 0.03
+    posture: bool = True
     actions: tuple = CAUSATIVE_ACTIONS
     upper_length: float = 0.30
     fore_length: float = 0.25
@@ -534,6 +557,8 @@ class CausativeMapParams:
         check_range("CausativeMapParams.wta_threshold", self.wta_threshold, 0.0, 0.99)
         check_int("CausativeMapParams.radius", self.radius, low=1)
         check_positive("CausativeMapParams.reach_distance", self.reach_distance)
+        if not isinstance(self.posture, bool):
+            raise ParameterError("CausativeMapParams.posture", self.posture, "True or False")
         acts = tuple(self.actions)
         if not acts or len(set(acts)) != len(acts) or not all(isinstance(a, str) and a for a in acts):
             raise ParameterError("CausativeMapParams.actions", self.actions, "distinct non-empty action names")
@@ -548,14 +573,17 @@ class CausativeProposal:
     action : str
     waypoints : (2, 2) components in [-1, 1], rows (first, second) waypoint, columns (x, y);
         NaN when the map is silent (nothing learned for this action here)
-    activities : list of (n,) activity of each stage, in stage order (`WAYPOINT_ORDER`)
+    activities : list of (n,) activity of each stage, in stage order (`CausativeMap.stages`)
     drive : float, peak raw drive of the first stage
+    posture : float, the posture component in [-1, 1] (its sign is the elbow's); NaN when
+        the map is silent or has no posture stage (the plan runs on the goal's branch)
     """
 
     action: str
     waypoints: np.ndarray
     activities: list
     drive: float
+    posture: float = float("nan")
 
     @property
     def silent(self) -> bool:
@@ -574,12 +602,14 @@ class CausativeMap:
 
     Notes
     -----
-    For each action (the effect the plan is to cause: squash, bend) four serial stages,
+    For each action (the effect the plan is to cause: squash, bend) five serial stages,
     each a population of ``n`` neurons over [-1, 1] read out by WTA with local refinement
-    (fig 4.9), compute the components of two waypoints in the order of `WAYPOINT_ORDER`;
-    a later stage sees the conjunctive code of the goal context and its parent stage's
-    decoded output (`WAYPOINT_PARENTS`): the unfolded recurrence, which keeps the two modes
-    of a bend (from above, then down; from below, then up) from being averaged.
+    (fig 4.9), compute the plan's posture (the arm branch, `elbow_sign`) and the components
+    of two waypoints in the order of `STAGE_OUTPUTS`; a later stage sees the conjunctive code
+    of the goal context and its parent stage's decoded output (`STAGE_PARENTS`): the
+    unfolded recurrence, which keeps the two modes of a bend (from above with the elbow up,
+    then down; from below, then up) from being averaged. With ``params.posture=False`` the
+    four waypoint stages only (`WAYPOINT_ORDER`, `WAYPOINT_PARENTS`), on the goal's branch.
 
     The selected action gates which set of stages runs (the dlPFC plan, held through the
     movement): a conjunction of the plan units with the goal context, written as one weight
@@ -592,7 +622,9 @@ class CausativeMap:
     was selected when it was tried. No action is defined by its movement.
 
     Execution (§7.3.1): F1 applies waypoint 1, removes it when the hand reaches it
-    (`reach_distance`), then waypoint 2, then returns to the reach goal.
+    (`reach_distance`), then waypoint 2, then returns to the reach goal's hand position
+    (`branch_goal`). On the other branch F1 first changes posture
+    (`neurocausal.circuits.motor.posture_route`).
     """
 
     area = "F5"
@@ -611,11 +643,15 @@ class CausativeMap:
         self.component_code = PopulationCode(p.n, -1.0, 1.0)
         self.condition_code = PopulationCode(p.n_condition, -1.0, 1.0)
         conj = ConjunctiveCode([self.goal_code, self.condition_code])
-        self.stage_input = [self.goal_code if par is None else conj for par in WAYPOINT_PARENTS]
+        if p.posture:
+            self.stages, self.parents = STAGE_OUTPUTS, STAGE_PARENTS
+        else:
+            self.stages, self.parents = WAYPOINT_ORDER, WAYPOINT_PARENTS
+        self.stage_input = [self.goal_code if par is None else conj for par in self.parents]
         wta = WTAParams(threshold=p.wta_threshold)
         self.actions = tuple(p.actions)
         self.maps = {a: [PopulationMap(self.stage_input[k], self.component_code, wta=wta, name=f"F5c_{a}_{k}")
-                         for k in range(len(WAYPOINT_ORDER))] for a in self.actions}
+                         for k in range(len(self.stages))] for a in self.actions}
         self.rule = OutstarRule(learning_rate=p.learning_rate, pre_threshold=p.learn_threshold)
         self.realisation: dict = {}
         self.backend = None
@@ -672,11 +708,25 @@ class CausativeMap:
         w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)
         return self.forward(np.asarray(goal, dtype=float)) + self.params.scale * w
 
-    def deltas(self, goal, waypoints) -> list:
-        """The waypoints as changes of the goal motor state (rad), one (2,) per waypoint, on
-        the goal's arm branch; a point out of reach is pulled back toward the object until it
-        is reachable, and joint limits clip."""
+    def branch_goal(self, goal, posture=None) -> np.ndarray:
+        """The reach goal on the plan's arm branch (rad): ``goal`` itself when ``posture`` is
+        None or NaN or codes the goal's own branch, else the joint angles that put the hand
+        at the same place with the elbow the other way (body-schema inverse, joint limits
+        clip)."""
         g = np.asarray(goal, dtype=float)
+        if posture is None or not np.isfinite(posture) or elbow_sign(posture) == elbow_sign(g[1]):
+            return g.copy()
+        q = self._inverse(self.forward(g), elbow_sign(posture))
+        if q is None:   # the schema's own FK is always reachable; kept for safety
+            return g.copy()
+        return np.clip(q, self.joint_limits[:, 0], self.joint_limits[:, 1])
+
+    def deltas(self, goal, waypoints, posture=None) -> list:
+        """The waypoints as changes (rad), one (2,) per waypoint, of the goal motor state on
+        the plan's branch (`branch_goal`: with ``posture`` None, the goal's own branch); a
+        point out of reach is pulled back toward the object until it is reachable, and
+        joint limits clip."""
+        g = self.branch_goal(goal, posture)
         h = self.forward(g)
         w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)
         out = []
@@ -708,22 +758,22 @@ class CausativeMap:
         return float(np.clip(drive / s, 0.0, 1.0)) if s > 0 else 0.0
 
     def _stage_inputs(self, g, decoded, k):
-        par = WAYPOINT_PARENTS[k]
+        par = self.parents[k]
         if par is None:
             return self.goal_code.encode(g)
         return self.stage_input[k].encode([g, decoded[par]])
 
     def propose(self, context, action, rng=None) -> CausativeProposal:
-        """Run the stages of ``action`` in series on the goal context and read the two
-        waypoints out (WTA-local readout of each stage's realisation)."""
+        """Run the stages of ``action`` in series on the goal context and read the posture
+        and the two waypoints out (WTA-local readout of each stage's realisation)."""
         self._check_action(action)
         g = g_clip(context, self.goal_code)
         maps = self.maps[action]
         _, drive = maps[0].drive(self.goal_code.encode(g))
         if drive <= 0.0:
-            return CausativeProposal(action, np.full((2, 2), np.nan), [np.zeros(self.params.n)] * 4, 0.0)
+            return CausativeProposal(action, np.full((2, 2), np.nan), [np.zeros(self.params.n)] * len(maps), 0.0)
         decoded, acts = [], []
-        w = np.zeros((2, 2))
+        w, posture = np.zeros((2, 2)), float("nan")
         for k, m in enumerate(maps):
             a = self._stage_inputs(g, decoded, k)
             _, d = m.drive(a)
@@ -731,17 +781,29 @@ class CausativeMap:
             c = self.component_code.decode(act, method="wta_local", radius=self.params.radius) if act.sum() > 0 else 0.0
             decoded.append(float(c))
             acts.append(act)
-            i, j = WAYPOINT_ORDER[k]
-            w[i, j] = c
-        return CausativeProposal(action, w, acts, float(drive))
+            if self.stages[k] == POSTURE:
+                posture = float(c)
+            else:
+                i, j = self.stages[k]
+                w[i, j] = c
+        return CausativeProposal(action, w, acts, float(drive), posture)
 
-    def learn(self, context, action, waypoints, dopamine: float) -> float:
-        """Store the plan (two waypoints) that caused the effect ``action`` at this goal
-        context, at rate ``dopamine`` (thesis §5.1.6). Returns sum |dW|."""
+    def default_posture(self, context) -> float:
+        """The posture component of the context's own branch (+-0.5), what a plan without a
+        posture choice runs on."""
+        return 0.5 * elbow_sign(float(np.asarray(context, dtype=float)[1]))
+
+    def learn(self, context, action, waypoints, dopamine: float, posture=None) -> float:
+        """Store the plan (posture and two waypoints) that caused the effect ``action`` at
+        this goal context, at rate ``dopamine`` (thesis §5.1.6); ``posture`` None or NaN:
+        the context's own branch (`default_posture`). Returns sum |dW|."""
         self._check_action(action)
         g = g_clip(context, self.goal_code)
         w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)
-        comps = [float(w[i, j]) for i, j in WAYPOINT_ORDER]
+        if posture is None or not np.isfinite(posture):
+            posture = self.default_posture(context)
+        comps = [float(np.clip(posture, -1.0, 1.0)) if st == POSTURE else float(w[st[0], st[1]])
+                 for st in self.stages]
         n = 0.0
         for k, m in enumerate(self.maps[action]):
             a = self._stage_inputs(g, comps, k)

@@ -868,8 +868,11 @@ def load_causative(path, *, backend: str | None = None, codegen: str | None = No
         raise FileFormatError(f"{path}: the 'causative' section is missing")
     try:
         params = _from_dict(CausativeParams, c["params"], f"{path}: causative.params")
-        mp = None if c.get("map_params") is None else _from_dict(CausativeMapParams, c["map_params"],
-                                                                 f"{path}: causative.map_params")
+        mpd = c.get("map_params")
+        if isinstance(mpd, dict) and "posture" not in mpd:
+            # written before the map had a posture stage: its four waypoint stages
+            mpd = {**mpd, "posture": False}
+        mp = None if mpd is None else _from_dict(CausativeMapParams, mpd, f"{path}: causative.map_params")
         rp = None if c.get("recognition_params") is None else _from_dict(RecognitionParams, c["recognition_params"],
                                                                          f"{path}: causative.recognition_params")
         names = tuple(c["object_names"])

@@ -267,6 +267,7 @@ class CausativeLearner:
 
     def _causative(self, world, target, plan, v1, feats, *, learn, explore, stage, external) -> Episode:
         from neurocausal.circuits.motor import MotorCortex, MotorParams
+        from neurocausal.circuits.premotor import elbow_sign
 
         agent, brain, p, cmap = self.agent, self.brain, self.params, self.cmap
         spiking = brain.backend == "spiking"
@@ -293,24 +294,33 @@ class CausativeLearner:
         cp = cmap.propose(ctx, plan, rng=self.rng)
         expected = self.critic[plan].expectation(ctx_in)
         w = np.zeros((2, 2)) if cp.silent else cp.waypoints.copy()
+        # the plan's posture (arm branch); without a posture stage, the goal context's own
+        posture = cp.posture if np.isfinite(cp.posture) else cmap.default_posture(ctx)
+        choose = cmap.params.posture
         source = "map"
         if explore:
             u = (1.0 - float(np.clip(expected, 0.0, 1.0))) ** 2
             pr = p.p_random_min + (p.p_random_max - p.p_random_min) * u
             if cp.silent or self.rng.random() < pr:
                 w, source = self.rng.uniform(-1.0, 1.0, (2, 2)), "random"
+                if choose:
+                    posture = float(self.rng.uniform(-1.0, 1.0))
             else:
                 w = np.clip(w + p.sigma_waypoint * self.rng.standard_normal((2, 2)), -1.0, 1.0)
+                if choose:
+                    posture = float(np.clip(posture + p.sigma_waypoint * self.rng.standard_normal(), -1.0, 1.0))
                 source = "map+noise"
         elif cp.silent:
             source = "silent"
-        deltas = cmap.deltas(goal, w)
+        home = cmap.branch_goal(goal, posture)
+        deltas = cmap.deltas(goal, w, posture)
         ep.perturbations = [{"waypoint": k, "components": w[k].tolist(), "delta": deltas[k].tolist(),
-                             "point": cmap.points(goal, w)[k].tolist()} for k in range(2)]
+                             "point": cmap.points(goal, w)[k].tolist(), "posture": posture} for k in range(2)]
         ep.add_phase("plan_causative", "F5", t_plan, 0.0, action=plan, waypoints=w.tolist(), source=source,
-                     drive=cp.drive, expectation=expected)
+                     drive=cp.drive, expectation=expected, posture=posture,
+                     elbow="up" if elbow_sign(posture) < 0 else "down")
         f1 = MotorCortex(MotorParams(removal_distance=cmap.params.reach_distance))
-        setpoint = f1.start(goal, deltas)
+        setpoint = f1.start(home, deltas)
         removed_at = []
         try:
             t_end = self._move(world, target, f1, setpoint, removed_at, external)
@@ -337,7 +347,7 @@ class CausativeLearner:
         ep.success = plan in own
         ep._effect_label = effect
         if learn:
-            self._learn(ep, world, target, ctx, ctx_in, plan, effect, reward, w, rec)
+            self._learn(ep, world, target, ctx, ctx_in, plan, effect, reward, w, rec, posture)
         return ep
 
     def _move(self, world, target, f1, setpoint, removed_at, external) -> float:
@@ -345,17 +355,31 @@ class CausativeLearner:
         schema distance under ``reach_distance``) or after ``waypoint_timeout``; the
         movement ends ``after_effect`` s after an effect on the attended object, or at
         ``timeout``."""
+        from neurocausal.circuits.motor import posture_route
+
         p, cmap = self.params, self.cmap
-        world.set_goal(setpoint)
         dt = getattr(getattr(world, "config", None), "control_dt", 0.02)
         n0 = len(world.events)
+        k = 0
+        # a plan on the other arm branch: F1's posture change first (ramped via postures)
+        for via, duration in posture_route(world.joint_angles(), setpoint):
+            g0 = world.goal.copy()
+            n = max(1, int(round(duration / dt)))
+            for i in range(1, n + 1):
+                world.set_goal(g0 + (via - g0) * i / n)
+                world.step()
+                if external is not None:
+                    external(world, k)
+                k += 1
+        world.set_goal(setpoint)
         t0 = world.time
         t_wp = t0
         t_effect = None
-        for k in range(max(1, int(round(p.timeout / dt)))):
+        for _ in range(max(1, int(round(p.timeout / dt)))):
             world.step()
             if external is not None:
                 external(world, k)
+            k += 1
             if t_effect is None and any(e.kind in EFFECTS and e.object == target for e in world.events[n0:]):
                 t_effect = world.time
             if t_effect is not None and world.time - t_effect >= p.after_effect:
@@ -370,7 +394,7 @@ class CausativeLearner:
                     world.set_goal(f1.setpoint())
         return world.time
 
-    def _learn(self, ep, world, target, ctx, ctx_in, plan, effect, reward, w, rec) -> None:
+    def _learn(self, ep, world, target, ctx, ctx_in, plan, effect, reward, w, rec, posture=None) -> None:
         """Thesis §5.1.6: a recognised effect labels the plan that caused it, and the plan is
         learned under that effect at the rate of VTA's error against mPFC's expectation."""
         if effect is not None:
@@ -378,11 +402,11 @@ class CausativeLearner:
             victim = next((r["object"] for r in rec.reports if r["kind"] == effect), target)
             ep.dopamine, ep.expectation = da, expected
             ep.add_phase("dopamine", "VTA", world.time, world.time, dopamine=da, expectation=expected, effect=effect)
-            self.log.append({"context": np.asarray(ctx).tolist(), "waypoints": w.tolist(), "plan": plan,
-                             "effect": effect, "object": victim, "attended": victim == target,
+            self.log.append({"context": np.asarray(ctx).tolist(), "waypoints": w.tolist(), "posture": posture,
+                             "plan": plan, "effect": effect, "object": victim, "attended": victim == target,
                              "target_kind": ep.object_kind, "dopamine": da})
             if da > 0:
-                self.cmap.learn(ctx, effect, w, da)
+                self.cmap.learn(ctx, effect, w, da, posture)
                 ep.learned = True
                 ep.add_phase("learn", "F5", world.time, world.time, dopamine=da, effect=effect)
         if effect != plan:
@@ -394,7 +418,7 @@ class CausativeLearner:
                 ep.add_phase("dopamine", "VTA", world.time, world.time, dopamine=da, expectation=expected,
                              effect=None)
             if da < 0:
-                self.cmap.learn(ctx, plan, w, da)
+                self.cmap.learn(ctx, plan, w, da, posture)
                 ep.add_phase("learn", "F5", world.time, world.time, dopamine=da, effect=plan)
 
 

@@ -40,6 +40,48 @@ def test_causative_map_learns_waypoints_and_frame():
         m.propose(ctx, "throw")
     with pytest.raises(ParameterError):
         CausativeMapParams(scale=-1.0)
+    with pytest.raises(ParameterError):
+        CausativeMapParams(posture="yes")
+
+
+def test_causative_map_learns_the_posture_of_a_plan():
+    """The first stage stores the arm branch of the plan that caused the effect; the
+    waypoints are conditioned on it, and run through the body schema on that branch."""
+    m = CausativeMap(LIMITS)
+    up, down = np.array([[0.0, 0.6], [0.0, -0.6]]), np.array([[-0.5, -0.2], [0.4, 0.3]])
+    ctx_a, ctx_b = np.array([0.3, 1.2]), np.array([-0.6, 1.6])
+    for _ in range(3):
+        m.learn(ctx_a, "squash", up, 1.0, posture=-0.6)      # elbow up here
+        m.learn(ctx_b, "squash", down, 1.0)                  # the goal's own branch
+    pa, pb = m.propose(ctx_a, "squash"), m.propose(ctx_b, "squash")
+    assert pa.posture == pytest.approx(-0.6, abs=0.02) and pb.posture == pytest.approx(0.5, abs=0.02)
+    np.testing.assert_allclose(pa.waypoints, up, atol=0.02)
+    np.testing.assert_allclose(pb.waypoints, down, atol=0.02)
+    # elbow up: the same hand positions, reached with the elbow angle of the other sign
+    g = np.array([-0.3, 1.6])
+    home = m.branch_goal(g, -0.6)
+    assert home[1] < 0 and np.allclose(m.forward(home), m.forward(g), atol=1e-9)
+    np.testing.assert_allclose(m.branch_goal(g, 0.3), g)
+    for d, p in zip(m.deltas(g, up * 0.5, -0.6), m.points(g, up * 0.5)):
+        assert (home + d)[1] < 0
+        np.testing.assert_allclose(m.forward(home + d), p, atol=1e-9)
+    # without the posture stage: four stages, every plan on the goal's branch
+    m4 = CausativeMap(LIMITS, CausativeMapParams(posture=False))
+    assert len(m4.maps["squash"]) == 4 and len(m.maps["squash"]) == 5
+    m4.learn(ctx_a, "squash", up, 1.0, posture=-0.6)
+    assert np.isnan(m4.propose(ctx_a, "squash").posture)
+
+
+def test_posture_change_folds_the_arm_first():
+    """F1's posture route: none on one branch; to the other, fold, swing up, unfold."""
+    from neurocausal.circuits.motor import posture_route
+
+    assert posture_route([-1.4, 2.4], [0.2, 1.0]) == []
+    route = posture_route([-1.4, 2.4], [0.2, -1.0])
+    assert [v[1] > 0 for v, _ in route] == [True, True, False]
+    assert all(t > 0 for _, t in route)
+    with pytest.raises(ParameterError):
+        posture_route([0.0, np.nan], [0.0, 1.0])
 
 
 def test_waypoints_removed_in_order_when_reached():
@@ -79,7 +121,7 @@ def test_world_poke_is_an_external_cause():
 
 @pytest.fixture(scope="module")
 def trained():
-    """A quick stage 1-3 run on the rate twin (about 25 s on a free core)."""
+    """A quick stage 1-3 run on the rate twin (about 30 s on a free core)."""
     from neurocausal.worlds import World
 
     agent = make_touch_agent(3, "rate")
@@ -98,21 +140,23 @@ def trained():
             ep = chance.attempt(worlds[k], k, learn=False, explore=True, plan={"squashable": "squash", "lever": "bend"}[k])
             hits[k] += ep.success
     learner = CausativeLearner(gl, ("squashable", "lever"))
-    train_causative(learner, worlds, seeds.child("train"), 500, "restricted")
+    train_causative(learner, worlds, seeds.child("train"), 750, "restricted")
     res = evaluate_causative(learner, worlds, tests, 10_000, forced=True)
     return {"learner": learner, "worlds": worlds, "tests": tests, "res": res,
             "chance": {k: v / len(tests[k]) for k, v in hits.items()}}
 
 
 def test_squash_and_bend_learned_above_chance(trained):
-    """Chance = random two-waypoint plans from the same goals (measured here, 20 placements
-    each; about 0.2 for squash and 0.5 for bend). The learned plans must beat it by 0.2
-    (measured on this seed: see the assertion message)."""
+    """Chance = random plans (posture and two waypoints) from the same goals (measured here,
+    20 placements each; 0.6-0.75 for squash, half the random postures being elbow-up, and
+    0.35-0.55 for bend over seeds 3-5). The learned plans must beat it by 0.2, or reach 0.95
+    where chance leaves less room (measured on this seed, 750 attempts: 1.0 and 1.0 against
+    0.75 and 0.55; see the assertion message)."""
     res, chance = trained["res"], trained["chance"]
     rate = {k: float(np.mean([r["success"] for r in v])) for k, v in res.items()}
     msg = f"learned {rate} vs chance {chance}"
-    assert rate["squashable"] >= chance["squashable"] + 0.2, msg
-    assert rate["lever"] >= chance["lever"] + 0.2, msg
+    assert rate["squashable"] >= min(chance["squashable"] + 0.2, 0.95), msg
+    assert rate["lever"] >= min(chance["lever"] + 0.2, 0.95), msg
     # every plan stored came from an effect on the attended object
     assert trained["learner"].log and all(e["attended"] for e in trained["learner"].log)
 

@@ -7,6 +7,14 @@ centroid in retinal coordinates in [-1, 1]^2 (0 = the centre of the visual field
 and simple shape features for cIPS: area, elongation and orientation from the second
 moments of the mask. Occlusion by the arm is not modelled (the attended object is drawn
 alone).
+
+The shape features are read at foveal resolution (``CameraConfig.fovea``): the attended
+object is fixated, and the fovea resolves it ``fovea`` times finer than the retina's location
+map, each pixel weighted by the fraction of it the object covers. At the retina's own
+resolution (7.3 mm pixels) a 1 cm plate covers one or two rows of pixels depending on where
+it falls, so the squashable's area spread 17 +- 5 cm^2 over placements and its elongation
+overlapped the tube's (measured over 40 restricted placements: tube 0-0.155, squashable
+0.118-0.296), and the agent took 17-20 % of test tubes for another object.
 """
 from __future__ import annotations
 
@@ -24,11 +32,15 @@ class CameraConfig:
     """The eye's field of view in the shoulder frame, and the retina's resolution.
 
     centre : (x, y) m, the point at the centre of the visual field; half_size : m.
+    pixels : retina resolution (pixels per side): the centroid, V1's input.
+    fovea : sub-samples per pixel side of the shape features (area, elongation,
+        orientation; 1: the retina's own binary mask).
     """
 
     centre: tuple = (0.27, 0.02)  # m
     half_size: float = 0.47  # m: the field spans the whole workspace and the lever's rod
     pixels: int = 128
+    fovea: int = 4
 
     def __post_init__(self):
         c = self.centre
@@ -36,6 +48,7 @@ class CameraConfig:
             raise ParameterError("CameraConfig.centre", c, "a finite (x, y) pair")
         check_positive("CameraConfig.half_size", self.half_size)
         check_int("CameraConfig.pixels", self.pixels, 8, 1024)
+        check_int("CameraConfig.fovea", self.fovea, 1, 16)
 
 
 @dataclass(frozen=True)
@@ -94,8 +107,38 @@ class Camera:
             img[r0:r1, c0:c1] |= _inside(s, X, Y)
         return img
 
+    def coverage(self, shapes, samples: int) -> tuple:
+        """Foveal image: the fraction of each retina pixel the shapes cover, from ``samples``
+        x ``samples`` sub-samples per pixel, over the shapes' bounding box only.
+        Returns (weights, x, y): flat arrays of the covered sub-pixels' weights and centres."""
+        n, k = self.config.pixels, int(samples)
+        sub = self.pixel / k
+        masks = []
+        for s in shapes:
+            bb = s.bb
+            c0 = max(0, int((bb.left - self.xs[0]) / self.pixel))
+            c1 = min(n, int(math.ceil((bb.right - self.xs[0]) / self.pixel)) + 1)
+            r0 = max(0, int((self.ys[0] - bb.top) / self.pixel))
+            r1 = min(n, int(math.ceil((self.ys[0] - bb.bottom) / self.pixel)) + 1)
+            if c0 < c1 and r0 < r1:
+                masks.append((c0, c1, r0, r1, s))
+        if not masks:
+            return np.zeros(0), np.zeros(0), np.zeros(0)
+        c0, c1 = min(m[0] for m in masks), max(m[1] for m in masks)
+        r0, r1 = min(m[2] for m in masks), max(m[3] for m in masks)
+        offs = (np.arange(k) + 0.5) * sub - self.pixel / 2
+        xs = (self.xs[c0:c1, None] + offs[None, :]).ravel()
+        ys = (self.ys[r0:r1, None] - offs[None, :]).ravel()
+        X, Y = np.meshgrid(xs, ys)
+        inside = np.zeros(X.shape, dtype=bool)
+        for *_, s in masks:
+            inside |= _inside(s, X, Y)
+        # a sub-sample is 1 / k^2 of its pixel: the weights sum to the covered pixel count
+        return np.full(int(inside.sum()), 1.0 / (k * k)), X[inside], Y[inside]
+
     def percept(self, shapes) -> VisualPercept:
-        """The visual routine: centroid and moment features of the rendered mask."""
+        """The visual routine: the centroid of the retina's mask (V1) and the moment features
+        of the foveal image (cIPS; `coverage`, ``config.fovea`` sub-samples per pixel side)."""
         img = self.render(shapes)
         rows, cols = np.nonzero(img)
         if rows.size == 0:
@@ -104,8 +147,17 @@ class Camera:
         y = self.ys[rows]
         mx, my = x.mean(), y.mean()
         centroid = self.to_retina((mx, my))
-        cxx = ((x - mx) ** 2).mean() + self.pixel ** 2 / 12
-        cyy = ((y - my) ** 2).mean() + self.pixel ** 2 / 12
+        k = self.config.fovea
+        area = float(rows.size * self.pixel ** 2)
+        cell = self.pixel
+        if k > 1:
+            wts, x, y = self.coverage(shapes, k)
+            if wts.size:
+                area = float(wts.sum() * self.pixel ** 2)
+                mx, my = x.mean(), y.mean()
+                cell = self.pixel / k
+        cxx = ((x - mx) ** 2).mean() + cell ** 2 / 12
+        cyy = ((y - my) ** 2).mean() + cell ** 2 / 12
         cxy = ((x - mx) * (y - my)).mean()
         tr, det = cxx + cyy, cxx * cyy - cxy * cxy
         disc = math.sqrt(max(tr * tr / 4 - det, 0.0))
@@ -114,7 +166,7 @@ class Camera:
         theta = 0.5 * math.atan2(2 * cxy, cxx - cyy)
         if theta <= -math.pi / 2:
             theta += math.pi
-        return VisualPercept(centroid, float(rows.size * self.pixel ** 2), float(elong), float(theta))
+        return VisualPercept(centroid, area, float(elong), float(theta))
 
 
 def _inside(s, X, Y) -> np.ndarray:
