@@ -489,6 +489,11 @@ class CausativeMapParams:
         Neurons of the goal-context code (shoulder, elbow) over the joint limits. The goal
         context is the grasp plan of the object: the reach goal plus the F5 grasp
         perturbation (§5.1.6: "this perturbation is used as input to the new networks").
+        32 x 32, as the perturbation map's goal code: the restricted area spans only about
+        three spacings of a 24 x 24 code, so one plan served the whole area, and where the
+        reach goal falls 5-6 cm short of a high lever the plan missed it (rate, 1500
+        stage-3 attempts, 30 restricted tests, seeds 0-2: bend 73 / 97 / 97 % at 24 x 24,
+        97 / 93 / 97 % at 32 x 32; squash 100 / 70 / 100 vs 100 / 90 / 100 %).
     n : int
         Neurons per waypoint component, preferred values evenly over [-1, 1] (thesis: 40,
         as the perturbation map's).
@@ -530,7 +535,7 @@ class CausativeMapParams:
     upper_length, fore_length : m, the body schema.
     """
 
-    input_shape: tuple = (24, 24)
+    input_shape: tuple = (32, 32)
     n: int = 40
     n_condition: int = 8
     scale: float = 0.2
