@@ -70,11 +70,23 @@ class GraspParams:
     p_random_max, p_random_min : probability of a uniformly random perturbation (rather
         than F5's proposal plus noise) where the grasp critic expects nothing / everything.
     sigma_component : std of the noise added to F5's proposal, component units.
+    component_bound : "reflect" | "clip", how that noise is kept in [-1, 1]. Clipping piles
+        every overshoot onto the edge value, so the grasps learned there build a mode at the
+        edge of the code that F5's WTA then proposes (measured, rate, seed 0: below the
+        shoulder F5 proposed c0 = -0.97, 16 cm back, where the training grasps centred on
+        -0.7); reflecting keeps the noise's density smooth up to the edge.
     sigma_goal_max, sigma_goal_min : rad, exploratory noise on the reach goal, annealed by
         the grasp critic's expectation (the goal of a touch is not that of a grasp).
     critic_rate : learning rate of the grasp critic (expected grasp reward per goal).
+    failure_dip : gain of the negative dopamine dip ``-(V - r)`` with which a grasp that
+        fails where the critic expected more than it got depresses F5's association of the
+        goal with the perturbation tried (the signed error of `VTAParams`; 0: positive-only
+        dopamine, the thesis's blocking variant, §4.1.2).
     refine_reach : a stable grasp teaches F2/F4 the posture at the grasp (§3.3).
     refine_floor : the least dopamine of that teaching (the grasp critic's error otherwise).
+    refine_gain : scales that dopamine: below 1 the reach map averages the goals of many
+        stable grasps instead of following the last few (F5 and the critic are indexed by
+        the goal, so a reach goal that wanders leaves what they learned behind).
     refine_target : "goal" (the executed goal, exploration included, that led to the stable
         grasp: commanding it again reproduces the grasp) or "posture" (the joint angles at
         the grasp, as stage 1 learns the posture at a touch).
@@ -88,11 +100,14 @@ class GraspParams:
     p_random_max: float = 1.0
     p_random_min: float = 0.2
     sigma_component: float = 0.2
+    component_bound: str = "clip"
     sigma_goal_max: float = 0.06
     sigma_goal_min: float = 0.02
     critic_rate: float = 0.2
+    failure_dip: float = 0.0
     refine_reach: bool = True
     refine_floor: float = 0.0
+    refine_gain: float = 1.0
     refine_target: str = "goal"
     hold: float = 0.6
     lift_height: float = 0.06
@@ -106,10 +121,14 @@ class GraspParams:
         check_range("GraspParams.p_random_max", self.p_random_max, 0.0, 1.0)
         check_range("GraspParams.p_random_min", self.p_random_min, 0.0, self.p_random_max)
         check_positive("GraspParams.sigma_component", self.sigma_component, allow_zero=True)
+        if self.component_bound not in ("reflect", "clip"):
+            raise ParameterError("GraspParams.component_bound", self.component_bound, "'reflect' or 'clip'")
         check_positive("GraspParams.sigma_goal_max", self.sigma_goal_max, allow_zero=True)
         check_range("GraspParams.sigma_goal_min", self.sigma_goal_min, 0.0, self.sigma_goal_max)
         check_range("GraspParams.critic_rate", self.critic_rate, 0.0, 1.0)
+        check_range("GraspParams.failure_dip", self.failure_dip, 0.0, 10.0)
         check_range("GraspParams.refine_floor", self.refine_floor, 0.0, 1.0)
+        check_range("GraspParams.refine_gain", self.refine_gain, 0.0, 1.0)
         if self.refine_target not in ("goal", "posture"):
             raise ParameterError("GraspParams.refine_target", self.refine_target, "'goal' or 'posture'")
         check_positive("GraspParams.hold", self.hold)
@@ -223,7 +242,8 @@ class GraspLearner:
                 if silent or self.rng.random() < pr:
                     comps = self.rng.uniform(-1.0, 1.0, 2)
                 else:
-                    comps = np.clip(comps + p.sigma_component * self.rng.standard_normal(2), -1.0, 1.0)
+                    comps = comps + p.sigma_component * self.rng.standard_normal(2)
+                    comps = _reflect(comps) if p.component_bound == "reflect" else np.clip(comps, -1.0, 1.0)
             ep.add_phase("plan_perturbation", "F5", t_plan, 0.0, components=comps.tolist(), silent=bool(silent),
                          readout=readout, drive=f5p.drive)
         elif perturb == "random":
@@ -296,6 +316,10 @@ class GraspLearner:
         da, expected = self.critic.respond(r, ctx)
         ep.dopamine, ep.expectation = da, expected
         ep.add_phase("dopamine", "VTA", world.time, world.time, dopamine=da, expectation=expected)
+        if level < STABLE and expected > r and self.params.failure_dip > 0:
+            dip = -self.params.failure_dip * (expected - r)
+            self.f5.learn(goal, comps, dip)
+            ep.add_phase("learn", "F5", world.time, world.time, dopamine=dip)
         if level < UNSTABLE:
             return
         self.log.append({"goal": goal.tolist(), "components": comps.tolist(),
@@ -305,7 +329,7 @@ class GraspLearner:
             self.f5.learn(goal, comps, da)
             ep.learned = True
             ep.add_phase("learn", "F5", world.time, world.time, dopamine=da)
-        d_reach = max(da, self.params.refine_floor)
+        d_reach = self.params.refine_gain * max(da, self.params.refine_floor)
         if level == STABLE and self.params.refine_reach and d_reach > 0:
             q = goal if self.params.refine_target == "goal" else _grasp_posture(world, ep.object_name)
             if q is not None:
@@ -313,6 +337,13 @@ class GraspLearner:
                 # posture at the grasp with the grasp's dopamine (§3.3)
                 self.brain.f2f4.learn(v1, q, d_reach)
                 ep.add_phase("learn", "F2/F4", world.time, world.time, dopamine=d_reach)
+
+
+def _reflect(x, low: float = -1.0, high: float = 1.0) -> np.ndarray:
+    """Fold ``x`` back into [low, high] at its bounds (a mirror at each edge)."""
+    span = high - low
+    y = np.mod(np.asarray(x, dtype=float) - low, 2.0 * span)
+    return low + np.where(y > span, 2.0 * span - y, y)
 
 
 def _grasp_posture(world, name):

@@ -9,7 +9,15 @@ posture (the palm 2.5 cm short of the tube's centre along the forearm, body-sche
 kinematics). It answers: where do grasps fail, with which outcome, and does *any*
 perturbation give a stable grasp there (is the limit the physics or the model)?
 
+With ``--trained`` it diagnoses a *trained* agent instead (why a seed plateaus): the study's
+random regime is trained (rate), tested at random placements, and at each failing test
+placement it records the outcome, what F5 proposes, the grasp critic's expectation there, how
+far the reach-goal refinement moved the goal from the stage-1 reach, the training grasps
+nearby, and an exhaustive 9 x 9 scan of the components with the learned goal (does any
+perturbation grasp from there, and how far is the proposal from one that does?).
+
     python studies/grasp_diagnosis.py --out docs/results/reach_to_grasp/diagnosis
+    python studies/grasp_diagnosis.py --trained --out docs/results/reach_to_grasp/diagnosis
 """
 from __future__ import annotations
 
@@ -62,6 +70,74 @@ def scan(seed: int = 0, placements: int = 12, touches: int = 60, n: int = 9, f5_
                 maps.append(res.tolist())
             out["maps"][f"{rule}/{goal_kind}"] = maps
     return out
+
+
+def trained(seed: int = 0, attempts: int = 1500, tests: int = 60, n: int = 9, grasp_params=None,
+            f5_params=None) -> dict:
+    """Diagnose a trained random-regime learner at its failing test placements (rate).
+
+    The learner, its training and its test placements are those of
+    `reach_to_grasp.run` (same seed tree: ``train_random``, ``test_placements``, world seeds
+    10000 + i). Returns the success rate and one record per failing placement.
+    """
+    from neurocausal.grasp import evaluate, train_random
+    from neurocausal.seeding import SeedTree
+
+    world = rt.make_world()
+    seeds = SeedTree(seed)
+    stage1 = rg.train_stage1(world, seed, 200)
+    ref = rg._clone(world, stage1, seed)   # the stage-1 reach, not refined by grasping
+    L = GraspLearner(rg._clone(world, stage1, seed), grasp_params or rg.GRASP_PARAMS, f5_params or rg.F5_PARAMS)
+    train_random(L, world, seeds.child("train_random"), attempts)
+    rng = seeds.rng("test_placements")
+    P = [np.asarray(world.sample_placement(rng, "full", "tube")) for _ in range(tests)]
+    res = evaluate(L, world, P, 10_000)
+    vals = np.linspace(-1.0, 1.0, n)
+    log_pl = np.array([e["placement"] for e in L.log]) if L.log else np.zeros((0, 2))
+    log_stable = np.array([e["outcome"] == "STABLE_GRASP" for e in L.log], dtype=bool)
+    fails = []
+    for i, (pl, r) in enumerate(zip(P, res)):
+        if r["success"]:
+            continue
+        world.reset(seed=10_000 + i, options={"placements": {"tube": tuple(pl)}})
+        g = L.agent.plan_reach(L.agent.perceive(world, "tube")[1]).goal
+        g0 = ref.plan_reach(ref.perceive(world, "tube")[1]).goal
+        m = np.zeros((n, n), dtype=int)
+        for a, c0 in enumerate(vals):
+            for b, c1 in enumerate(vals):
+                world.reset(seed=10_000 + i, options={"placements": {"tube": tuple(pl)}})
+                ep = L.attempt_grasp(world, "tube", learn=False, explore=False, perturb="none", components=(c0, c1))
+                m[a, b] = LEVEL.get(ep.outcome, -1)
+        st = vals[np.argwhere(m == 3)]
+        c = np.asarray(r["components"], dtype=float)
+        near = np.linalg.norm(log_pl - pl, axis=1) < 0.04 if len(log_pl) else np.zeros(0, dtype=bool)
+        fails.append({"index": i, "placement": pl.round(4).tolist(), "outcome": r["outcome"],
+                      "proposal": c.round(3).tolist(), "expectation": round(L.expectation(g), 3),
+                      "f5_confidence": round(L.f5.confidence(g), 3), "goal": g.round(4).tolist(),
+                      "goal_drift_rad": (g - g0).round(4).tolist(),
+                      "palm_to_tube_m": round(float(np.linalg.norm(L.f5.forward(g) - pl)), 4),
+                      "palm_to_tube_stage1_m": round(float(np.linalg.norm(L.f5.forward(g0) - pl)), 4),
+                      "stable_cells": int(len(st)), "stable_centre": st.mean(axis=0).round(3).tolist() if len(st) else None,
+                      "proposal_to_nearest_stable": round(float(np.min(np.linalg.norm(st - c, axis=1))), 3)
+                      if len(st) else None,
+                      "training_grasps_within_4cm": int(near.sum()), "training_stable_within_4cm": int((near & log_stable).sum()),
+                      "scan": m.tolist()})
+    return {"seed": seed, "attempts": attempts, "tests": tests, "success_rate": float(np.mean([r["success"] for r in res])),
+            "components": vals.tolist(), "failures": fails}
+
+
+def summarise_trained(rec: dict) -> dict:
+    f = rec["failures"]
+    by = {}
+    for x in f:
+        by[x["outcome"]] = by.get(x["outcome"], 0) + 1
+    d = [x["proposal_to_nearest_stable"] for x in f if x["proposal_to_nearest_stable"] is not None]
+    return {"success_rate": rec["success_rate"], "failures": len(f), "outcomes": by,
+            "failures_below_shoulder_y<-0.1": sum(x["placement"][1] < -0.1 for x in f),
+            "failures_with_no_stable_perturbation_from_the_learned_goal": sum(x["stable_cells"] == 0 for x in f),
+            "median_proposal_to_nearest_stable": float(np.median(d)) if d else float("nan"),
+            "median_abs_goal_drift_rad": float(np.median([np.abs(x["goal_drift_rad"]).max() for x in f])) if f else 0.0,
+            "median_expectation": float(np.median([x["expectation"] for x in f])) if f else float("nan")}
 
 
 def summarise(out: dict) -> dict:
@@ -124,7 +200,33 @@ def main(argv=None) -> dict:
                     help="m per unit of a component (default: the reach_to_grasp study's F5)")
     ap.add_argument("--out", default="docs/results/reach_to_grasp/diagnosis")
     ap.add_argument("--replot", action="store_true", help="redraw the figures from the JSON in --out")
+    ap.add_argument("--trained", action="store_true",
+                    help="diagnose the failing test placements of a trained random-regime learner")
+    ap.add_argument("--attempts", type=int, default=1500, help="--trained: training attempts")
+    ap.add_argument("--tests", type=int, default=60, help="--trained: test placements")
+    ap.add_argument("--package-defaults", action="store_true",
+                    help="--trained: the package's GraspParams() instead of the study's GRASP_PARAMS")
     args = ap.parse_args(argv)
+    if args.trained:
+        t0 = time.perf_counter()
+        gp = GraspParams() if args.package_defaults else rg.GRASP_PARAMS
+        rec = trained(args.seed, args.attempts, args.tests, 5 if args.quick else 9, gp,
+                      PerturbationMapParams(scale=args.scale))
+        summary = summarise_trained(rec)
+        tag = "package_defaults" if args.package_defaults else "study"
+        out = {"study": "grasp_diagnosis_trained", "measured": summary,
+               "config": {"seed": args.seed, "attempts": args.attempts, "tests": args.tests, "backend": "rate",
+                          "grasp": {k: v for k, v in gp.__dict__.items() if k != "move"}, "scale_m": args.scale},
+               "trained": rec, "versions": versions(), "elapsed_s": round(time.perf_counter() - t0, 2)}
+        path = atomic_write_json(pathlib.Path(args.out) / f"trained_seed{args.seed}_{tag}.json", out)
+        print(f"trained-agent diagnosis (rate, seed {args.seed}, {tag}, {out['elapsed_s']:.0f} s) -> {path}")
+        for k, v in summary.items():
+            print(f"  {k}: {v}")
+        for x in rec["failures"]:
+            print(f"  #{x['index']:2d} {x['placement']} {x['outcome']:14s} proposal {x['proposal']} V {x['expectation']:.2f} "
+                  f"drift {x['goal_drift_rad']} stable cells {x['stable_cells']} centre {x['stable_centre']} "
+                  f"gap {x['proposal_to_nearest_stable']}")
+        return out
     if args.replot:
         import json
 

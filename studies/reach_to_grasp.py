@@ -43,6 +43,12 @@ NAME = "reach_to_grasp"
 # F5 of this study: a 16 cm perturbation range (PerturbationMapParams.scale; measured, rate,
 # seeds 0-4: 84 % serial / 91 % averaging against 82 / 83 % at the package default 0.12)
 F5_PARAMS = PerturbationMapParams(scale=0.16)
+# Stage 2's learning in this study (the package defaults stay those stage 3 was measured
+# with). Measured (rate twin, random regime, 1500 attempts, 60 test placements, seeds 0-1
+# x 2 training draws = 240 tests per row): package defaults 72.9 % serial / 77.1 % averaging;
+# exploration noise reflected at the code's edge rather than clipped 77.5 / 79.2; plus a
+# dopamine dip for failures the critic expected to succeed 84.2 / 87.1 (see GraspParams).
+GRASP_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0)
 THESIS = {
     "random_success_rate": 0.25,
     "grid_success_rate": 0.50,
@@ -54,11 +60,15 @@ THESIS = {
 def _config(quick: bool) -> dict:
     if quick:
         return {"touch_events": 60, "random_attempts": 300, "grid_spacing_m": 0.08, "grid_max_attempts": 10,
-                "test_trials": 10, "fig412_spacing_m": 0.08, "removal_distances": [0.01, 0.02, 0.04],
+                "grid_rounds": 2, "test_trials": 10, "fig412_spacing_m": 0.08, "removal_distances": [0.01, 0.02, 0.04],
                 "object_removal_distances": [0.05]}
+    # grid_rounds: passes over the grid (thesis: one, up to 30 attempts per place, until a
+    # stable grasp). One pass is ~330 attempts, a fifth of the random regime's; measured
+    # (rate, seeds 0-1, 60 tests): 1 pass 70.8 %, 4 passes (~1000 attempts) 77.5 %.
+    # test_trials: 60 per seed (the issue asks at least 30), 300 over 5 seeds.
     return {"touch_events": 200, "random_attempts": 1500, "grid_spacing_m": 0.04, "grid_max_attempts": 30,
-            "test_trials": 30, "fig412_spacing_m": 0.05, "removal_distances": [0.01, 0.02, 0.03, 0.05, 0.08],
-            "object_removal_distances": [0.03, 0.05, 0.08]}
+            "grid_rounds": 6, "test_trials": 60, "fig412_spacing_m": 0.05,
+            "removal_distances": [0.01, 0.02, 0.03, 0.05, 0.08], "object_removal_distances": [0.03, 0.05, 0.08]}
 
 
 def train_stage1(world, seed: int, touches: int):
@@ -101,7 +111,7 @@ def warmup(backend: str, codegen: str) -> None:
     if backend != "spiking":
         return
     world = rt.make_world()
-    L = GraspLearner(rt.make_agent(world, 0, "rate", codegen), f5_params=F5_PARAMS)
+    L = GraspLearner(rt.make_agent(world, 0, "rate", codegen), GRASP_PARAMS, f5_params=F5_PARAMS)
     share_spiking(L.brain, codegen)
     for m in L.brain.realisation.values():
         m.map.weights[...] = 0.01
@@ -146,12 +156,13 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     t1 = time.perf_counter() - t0
     # trial 1: random placements; trial 2: the grid regime; untrained F5 for the baseline.
     # One stage-1 agent per seed, cloned for each regime.
-    rand = GraspLearner(_clone(world, stage1, seed), f5_params=F5_PARAMS)
-    grid = GraspLearner(_clone(world, stage1, seed), f5_params=F5_PARAMS)
-    untrained = GraspLearner(_clone(world, stage1, seed), f5_params=F5_PARAMS)
+    rand = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
+    grid = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
+    untrained = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
     train_random(rand, world, seeds.child("train_random"), cfg["random_attempts"])
     gp = rt.grid_placements(world, cfg["grid_spacing_m"])
-    ginfo = train_grid(grid, world, seeds.child("train_grid"), gp, max_attempts=cfg["grid_max_attempts"])
+    ginfo = train_grid(grid, world, seeds.child("train_grid"), gp, max_attempts=cfg["grid_max_attempts"],
+                       rounds=cfg["grid_rounds"])
     t_train = time.perf_counter() - t0
     rng = seeds.rng("test_placements")
     test_p = [world.sample_placement(rng, "full", "tube") for _ in range(cfg["test_trials"])]
@@ -345,7 +356,7 @@ def main(argv=None) -> dict:
     measured = summarise(per_seed)
     config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
               "quick": args.quick, "jobs": args.jobs, "training_realisation": "rate",
-              "grasp": {k: v for k, v in GraspParams().__dict__.items() if k != "move"},
+              "grasp": {k: v for k, v in GRASP_PARAMS.__dict__.items() if k != "move"},
               "f5": dict(F5_PARAMS.__dict__), **_config(args.quick)}
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}

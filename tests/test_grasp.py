@@ -24,8 +24,8 @@ def trained():
 
     world = rt.make_world()
     stage1 = rg.train_stage1(world, 0, 60)
-    learner = GraspLearner(rg._clone(world, stage1, 0), f5_params=rg.F5_PARAMS)
-    untrained = GraspLearner(rg._clone(world, stage1, 0), f5_params=rg.F5_PARAMS)
+    learner = GraspLearner(rg._clone(world, stage1, 0), rg.GRASP_PARAMS, f5_params=rg.F5_PARAMS)
+    untrained = GraspLearner(rg._clone(world, stage1, 0), rg.GRASP_PARAMS, f5_params=rg.F5_PARAMS)
     w0 = learner.f5.maps[0].weights.copy()
     train_random(learner, world, SeedTree(0).child("train"), 800)
     rng = np.random.default_rng(11)
@@ -73,10 +73,45 @@ def test_grasp_params_validated():
         GraspParams(removal="elbow")
     with pytest.raises(ParameterError, match="refine_target"):
         GraspParams(refine_target="touch")
+    with pytest.raises(ParameterError, match="component_bound"):
+        GraspParams(component_bound="wrap")
+    with pytest.raises(ParameterError, match="failure_dip"):
+        GraspParams(failure_dip=-1.0)
+    with pytest.raises(ParameterError, match="refine_gain"):
+        GraspParams(refine_gain=1.5)
     from neurocausal.circuits.motor import MotorParams
 
     with pytest.raises(ParameterError, match="MotorParams.removal"):
         MotorParams(removal="hand")
+
+
+def test_exploration_noise_is_reflected_at_the_edge_of_the_code():
+    # reflecting keeps every value in [-1, 1] and piles none onto the edge (clipping put
+    # about half of the noise around a proposal at -0.97 exactly on -1)
+    from neurocausal.grasp import _reflect
+
+    assert np.allclose(_reflect(np.array([-1.2, 1.3, 0.5, -3.5, 1.0, -1.0])), [-0.8, 0.7, 0.5, 0.5, 1.0, -1.0])
+    x = _reflect(-0.97 + 0.2 * np.random.default_rng(0).standard_normal(10_000))
+    assert x.min() >= -1.0 and x.max() <= 1.0 and np.mean(x == -1.0) == 0.0
+
+
+def test_a_failure_the_critic_did_not_expect_depresses_f5():
+    # the dip -(V - r) of a failed grasp moves F5 away from the perturbation tried there
+    import reach_to_touch as rt
+
+    world = rt.make_world()
+    L = GraspLearner(rt.make_agent(world, 0, "rate", "numpy"), GraspParams(failure_dip=1.0))
+    g, c = np.array([-0.6, 1.6]), np.array([-0.5, 0.3])
+    L.f5.learn(g, c, 1.0)
+    L.critic.v[...] = 0.8                       # the critic expects a stable-ish grasp here
+    w = L.f5.maps[0].weights.copy()
+    from neurocausal.episode import Episode
+
+    ep = Episode("grasp", 0, "tube", "tube", (0.4, 0.0), plan="grasp", backend="rate")
+    L._learn(world, ep, None, g, c, level=1)    # a touch (reward 0.25): dip -0.55
+    k = L.f5.component_code.winner(L.f5.component_code.encode(c[0]))
+    assert L.f5.maps[0].weights[k].sum() < w[k].sum()
+    assert any(ph.area == "F5" and ph.detail["dopamine"] < 0 for ph in ep.timeline if ph.name == "learn")
 
 
 def test_forced_components_and_the_via_point(trained):
