@@ -17,12 +17,14 @@ effect on the attended object is the reward that labels and teaches the plan. Re
   its own (`World.poke`) during training, the gate on vs off; what the ungated agent
   wrongly learns (plans stored under effects on the distractor, the wrong affordances);
 - positive-only vs signed dopamine error: learning curves and final success;
+- the posture stage (not in the thesis): the causative map without it, every plan on the
+  reach goal's arm branch (the thesis's map), on the same stage-2 learner;
 - the transition grasp -> causative (§7.3.2): grasp success on the tube over stage 2 and
   stage 3 training (what the agent did when it saw a tube, and a fixed forced-grasp test).
 
 All training runs on the rate realisation (as in ``reach_to_grasp``); table 5.1 in both
 regions is tested on ``--backend`` (default spiking: V1 -> F2/F4, both F5 perturbation
-stages, the eight causative-map stages and the STS -> PF -> F5m pathway as brian2
+stages, the ten causative-map stages and the STS -> PF -> F5m pathway as brian2
 networks reading the same weights). The ablation and dopamine comparisons are tested on
 the rate twin.
 
@@ -43,6 +45,7 @@ import _common  # noqa: E402
 
 from neurocausal.causative import (AFFORDED, CausativeLearner, CausativeParams, _reset,  # noqa: E402
                                    evaluate_causative, train_causative)
+from neurocausal.circuits.premotor import CausativeMapParams  # noqa: E402
 from neurocausal.grasp import GraspLearner  # noqa: E402
 from neurocausal.seeding import SeedTree  # noqa: E402
 from neurocausal.stats import pooled_rate  # noqa: E402
@@ -150,6 +153,12 @@ def _final(hist, window: int) -> float:
     return float(np.mean([h["afforded"] for h in tail])) if tail else float("nan")
 
 
+def _elbow_up(learner, effect: str) -> float:
+    """Fraction of the plans stored under ``effect`` that ran with the elbow up."""
+    ps = [e["posture"] for e in learner.log if e["effect"] == effect and e.get("posture") is not None]
+    return float(np.mean(np.asarray(ps) < 0)) if ps else float("nan")
+
+
 def _wrong(learner) -> dict:
     """What a learner stored under effects on objects it was not attending to."""
     log = learner.log
@@ -222,6 +231,10 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     # signed dopamine
     signed = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(rpe="signed"))
     hist_signed = train_causative(signed, worlds, seeds.child("stage3_restricted_signed"), n3, "restricted")
+    # the thesis's map: no posture stage, every plan on the reach goal's arm branch
+    flat = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(),
+                            map_params=CausativeMapParams(posture=False))
+    hist_flat = train_causative(flat, worlds, seeds.child("stage3_restricted_no_posture"), n3, "restricted")
     # attention ablation: a distractor the environment pokes, gate on vs off
     dworlds = _worlds(distractor=True)
     abl = {}
@@ -235,6 +248,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     rate_tests = {
         "positive": evaluate_causative(main, worlds, tests["restricted"], 10_000),
         "signed": evaluate_causative(signed, worlds, tests["restricted"], 10_000),
+        "no_posture": evaluate_causative(flat, worlds, tests["restricted"], 10_000),
         "gate_on": evaluate_causative(abl[True][0], worlds, tests["restricted"], 10_000),
         "gate_off": evaluate_causative(abl[False][0], worlds, tests["restricted"], 10_000),
     }
@@ -253,8 +267,10 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         "table": {r: _summary(v) for r, v in res.items()},
         "rate_twin": {k: _summary(v) for k, v in rate_tests.items()},
         "curves": {"positive": _curve(hist_main, win), "signed": _curve(hist_signed, win),
-                   "full": _curve(hist_full, win)},
-        "final_training_success": {"positive": _final(hist_main, win), "signed": _final(hist_signed, win)},
+                   "full": _curve(hist_full, win), "no_posture": _curve(hist_flat, win)},
+        "final_training_success": {"positive": _final(hist_main, win), "signed": _final(hist_signed, win),
+                                   "no_posture": _final(hist_flat, win)},
+        "posture": {"squash_plans_elbow_up": _elbow_up(main, "squash"), "bend_plans_elbow_up": _elbow_up(main, "bend")},
         "ablation": {
             "gate_on": {"test": _summary(rate_tests["gate_on"]), "learned": _wrong(abl[True][0]),
                         "aip": _aip_wrong(abl[True][0], worlds, tests["restricted"])},
@@ -387,6 +403,12 @@ def main(argv=None) -> int:
                                    "choice_accuracy": _mean(per_seed, "rate_twin", mode, "choice_accuracy"),
                                    "final_training_success": _mean(per_seed, "final_training_success", mode)}
                             for mode in ("positive", "signed")}
+    measured["posture"] = {
+        "no_posture_stage": {**{a: _mean(per_seed, "rate_twin", "no_posture", a) for a in ("grasp", "squash", "bend")},
+                             "choice_accuracy": _mean(per_seed, "rate_twin", "no_posture", "choice_accuracy")},
+        "squash_plans_elbow_up": _mean(per_seed, "posture", "squash_plans_elbow_up"),
+        "bend_plans_elbow_up": _mean(per_seed, "posture", "bend_plans_elbow_up"),
+    }
     measured["ablation"] = {g: {**{a: _mean(per_seed, "ablation", g, "test", a) for a in ("grasp", "squash", "bend")},
                                 "choice_accuracy": _mean(per_seed, "ablation", g, "test", "choice_accuracy"),
                                 "fraction_learned_from_unattended": _mean(per_seed, "ablation", g, "learned",
@@ -419,6 +441,12 @@ def main(argv=None) -> int:
         d = measured["dopamine"][mode]
         rows.append((f"dopamine {mode} (rate twin)", "-", f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% "
                      f"bend {100 * d['bend']:.1f}% choice {100 * d['choice_accuracy']:.1f}%"))
+    d = measured["posture"]["no_posture_stage"]
+    rows.append(("no posture stage, the thesis's map (rate twin)", "-",
+                 f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% bend {100 * d['bend']:.1f}% "
+                 f"choice {100 * d['choice_accuracy']:.1f}%; stored plans elbow-up: squash "
+                 f"{100 * measured['posture']['squash_plans_elbow_up']:.0f}%, bend "
+                 f"{100 * measured['posture']['bend_plans_elbow_up']:.0f}%"))
     for g in ("gate_on", "gate_off"):
         d = measured["ablation"][g]
         rows.append((f"distractor, {g} (rate twin)", "-", f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% "
