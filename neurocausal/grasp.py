@@ -37,6 +37,26 @@ sampled perturbations grasp (5-10 from the grasp posture), in a small patch far 
 the forearm (`studies/grasp_diagnosis.py`), so exploration rarely finds it and F5's
 estimate there rests on few grasps.
 
+Why a trained seed plateaus (`studies/grasp_diagnosis.py --trained`, rate, seed 0, 1500
+attempts, 60 test placements, 8-11 failures): most failures are a TOUCH (the fingers reach
+the tube, no grasp closes), 7 of them below the shoulder, from a learned goal where 1-24 of
+81 sampled perturbations do grasp stably (none at 1-2 places) and where the training had
+found 4-38 stable grasps within 4 cm; what F5 proposes there lies next to that patch (median
+0.3-0.6 component units from its nearest stable cell), not in it. Three causes, measured: (1) clipping the exploration
+noise at the code's edge piled overshoots on c0 = -1, so F5 learned a mode at the edge and
+proposed c0 = -0.97 over the whole region below the shoulder, where the training grasps
+centred on -0.7 (`GraspParams.component_bound`); (2) with positive-only dopamine a wrong
+proposal is never unlearned, only outvoted by later stable grasps, which exploitation draws
+from around the proposal itself (`GraspParams.failure_dip`: the signed error of a failure the
+critic expected to succeed depresses that goal-perturbation association); (3) F5 generalises
+over about 0.3 rad of goal, so one proposal serves places 10 cm apart whose patches differ
+(above the shoulder c1 about +0.6, below it -0.6; proposals near the boundary fall between),
+and the reach-goal refinement moves the goal (up to 0.2 rad below the shoulder) to where
+F5 and the critic learned less, at two of the failing places to a goal from which no
+sampled perturbation grasps. Narrower generalisation, a finer goal code, a slower
+refinement or none, more training and other exploration settings did not change the rate
+beyond the spread between training draws (about 80-87 %, see `studies/reach_to_grasp.py`).
+
 Two training regimes (table 4.2): `train_random` (trial 1: objects at random placements)
 and `train_grid` (trial 2: a grid of placements presented at random, up to 30 attempts
 each, until a stable grasp).

@@ -44,10 +44,15 @@ NAME = "reach_to_grasp"
 # seeds 0-4: 84 % serial / 91 % averaging against 82 / 83 % at the package default 0.12)
 F5_PARAMS = PerturbationMapParams(scale=0.16)
 # Stage 2's learning in this study (the package defaults stay those stage 3 was measured
-# with). Measured (rate twin, random regime, 1500 attempts, 60 test placements, seeds 0-1
-# x 2 training draws = 240 tests per row): package defaults 72.9 % serial / 77.1 % averaging;
-# exploration noise reflected at the code's edge rather than clipped 77.5 / 79.2; plus a
-# dopamine dip for failures the critic expected to succeed 84.2 / 87.1 (see GraspParams).
+# with). Measured (rate twin, random regime, 1500 attempts, 60 test placements per run;
+# serial / averaging readout): package defaults, seeds 0-4, 84.3 / 88.0 %, seeds 0-1 with a
+# second training draw 72.9 / 77.1 % (540 tests: 79.3 % serial); exploration noise reflected
+# at the code's edge instead of clipped 81.3 / 83.3 and 77.5 / 79.2 % (79.6 %: it removes
+# F5's proposals piled at c0 = -1, not the failures); plus a dopamine dip for failures the
+# critic expected to succeed (GraspParams.failure_dip) 86.7 / 85.7 and 84.2 / 87.1 % (85.6 %).
+# Not better, seeds 0-4 with the dip: dip 2.0 83.3 %, learn_threshold 0.3 83.7 %, 48 x 48 goal
+# code 84.7 %, refine_gain 0.2 85.7 %, no reach refinement 82.0 %; 3000 attempts (seeds 0-1,
+# two draws) 82.1 % against 84.2 %.
 GRASP_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0)
 THESIS = {
     "random_success_rate": 0.25,
