@@ -91,18 +91,25 @@ class Camera:
         c, h = self.config.centre, self.config.half_size
         return np.asarray(uv, dtype=float) * h + np.asarray(c)
 
+    def _window(self, shape):
+        """(c0, c1, r0, r1): the pixel columns and rows of a shape's bounding box, clipped
+        to the retina; None when it lies outside."""
+        n, bb = self.config.pixels, shape.bb
+        c0 = max(0, int((bb.left - self.xs[0]) / self.pixel))
+        c1 = min(n, int(math.ceil((bb.right - self.xs[0]) / self.pixel)) + 1)
+        r0 = max(0, int((self.ys[0] - bb.top) / self.pixel))
+        r1 = min(n, int(math.ceil((self.ys[0] - bb.bottom) / self.pixel)) + 1)
+        return (c0, c1, r0, r1) if c0 < c1 and r0 < r1 else None
+
     def render(self, shapes) -> np.ndarray:
         """Boolean retina image (pixels, pixels) of the given pymunk shapes."""
         n = self.config.pixels
         img = np.zeros((n, n), dtype=bool)
         for s in shapes:
-            bb = s.bb
-            c0 = max(0, int((bb.left - self.xs[0]) / self.pixel))
-            c1 = min(n, int(math.ceil((bb.right - self.xs[0]) / self.pixel)) + 1)
-            r0 = max(0, int((self.ys[0] - bb.top) / self.pixel))
-            r1 = min(n, int(math.ceil((self.ys[0] - bb.bottom) / self.pixel)) + 1)
-            if c0 >= c1 or r0 >= r1:
+            win = self._window(s)
+            if win is None:
                 continue
+            c0, c1, r0, r1 = win
             X, Y = np.meshgrid(self.xs[c0:c1], self.ys[r0:r1])
             img[r0:r1, c0:c1] |= _inside(s, X, Y)
         return img
@@ -111,17 +118,9 @@ class Camera:
         """Foveal image: the fraction of each retina pixel the shapes cover, from ``samples``
         x ``samples`` sub-samples per pixel, over the shapes' bounding box only.
         Returns (weights, x, y): flat arrays of the covered sub-pixels' weights and centres."""
-        n, k = self.config.pixels, int(samples)
+        k = int(samples)
         sub = self.pixel / k
-        masks = []
-        for s in shapes:
-            bb = s.bb
-            c0 = max(0, int((bb.left - self.xs[0]) / self.pixel))
-            c1 = min(n, int(math.ceil((bb.right - self.xs[0]) / self.pixel)) + 1)
-            r0 = max(0, int((self.ys[0] - bb.top) / self.pixel))
-            r1 = min(n, int(math.ceil((self.ys[0] - bb.bottom) / self.pixel)) + 1)
-            if c0 < c1 and r0 < r1:
-                masks.append((c0, c1, r0, r1, s))
+        masks = [(*w, s) for s in shapes if (w := self._window(s)) is not None]
         if not masks:
             return np.zeros(0), np.zeros(0), np.zeros(0)
         c0, c1 = min(m[0] for m in masks), max(m[1] for m in masks)
