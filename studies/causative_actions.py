@@ -2,8 +2,9 @@
 §5.1.6-5.1.8, §7.3.2).
 
 A stage-1 agent (reach-to-touch, 200 touches) and its stage-2 F5 perturbation map
-(reach-to-grasp on the tube) are given the F5 causative map, the recognition pathway with
-its attention gate, AIP affordances and dlPFC plan selection (`neurocausal.causative`).
+(reach-to-grasp on the tube, with the settings of `reach_to_grasp`) are given the F5
+causative map, the recognition pathway with its attention gate, AIP affordances and dlPFC
+plan selection (`neurocausal.causative`).
 Stage 3 presents a tube, a squashable or a lever at random; the agent chooses a plan from
 the object's shape, tries it (random two-waypoint plans at first), and the recognised
 effect on the attended object is the reward that labels and teaches the plan. Reproduced:
@@ -42,6 +43,7 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import _common  # noqa: E402
+import reach_to_grasp  # noqa: E402
 
 from neurocausal.causative import (AFFORDED, CausativeLearner, CausativeParams, _reset,  # noqa: E402
                                    evaluate_causative, train_causative)
@@ -78,11 +80,19 @@ def _worlds(distractor: bool = False) -> dict:
     return {k: World(objects=(k,)) for k in KINDS}
 
 
+# Stage 2 as the reach_to_grasp study trains it (its F5 range and grasp learning). Measured
+# (rate, stage 2 in the restricted area, 600 attempts, 30 forced restricted grasps, seeds 0-3):
+# 93 / 80 / 90 / 83 % against 87 / 57 / 80 / 80 % with the package defaults, where the map's
+# proposals piled at the code's edge (c0 = -0.98 at every placement).
+STAGE2_PARAMS = reach_to_grasp.GRASP_PARAMS
+STAGE2_F5_PARAMS = reach_to_grasp.F5_PARAMS
+
+
 def _stage2(stage1, seed: int, region: str, attempts: int, probe=None):
     """Stage 2 in ``region`` on a copy of the stage-1 agent; ``probe(learner, k)`` after each attempt."""
     from neurocausal.worlds import World
 
-    gl = GraspLearner(copy.deepcopy(stage1))
+    gl = GraspLearner(copy.deepcopy(stage1), STAGE2_PARAMS, f5_params=STAGE2_F5_PARAMS)
     world = World(objects=("tube",))
     seeds = SeedTree(seed).child(f"grasp_{region}")
     for k in range(attempts):
@@ -380,7 +390,8 @@ def _mean(per_seed, *path):
         for k in path:
             d = d[k]
         v.append(d)
-    return float(np.nanmean(v))
+    v = np.asarray(v, dtype=float)
+    return float(np.mean(v[np.isfinite(v)])) if np.isfinite(v).any() else float("nan")
 
 
 def main(argv=None) -> int:
@@ -423,7 +434,10 @@ def main(argv=None) -> int:
     }
     config = {"backend": args.backend, "codegen": args.codegen, "quick": args.quick, "jobs": args.jobs,
               **_config(args.quick), "training_backend": "rate",
-              "params": {k: v for k, v in CausativeParams().__dict__.items()}}
+              "params": {k: v for k, v in CausativeParams().__dict__.items()},
+              "map_params": dict(CausativeMapParams().__dict__),
+              "stage2": {"grasp": {k: v for k, v in STAGE2_PARAMS.__dict__.items() if k != "move"},
+                         "f5": dict(STAGE2_F5_PARAMS.__dict__)}}
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     out = pathlib.Path(args.out) / NAME
     _common.write_result(out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
