@@ -2,9 +2,9 @@
 §5.1.6-5.1.8, §7.3.2).
 
 A stage-1 agent (reach-to-touch, 200 touches) and its stage-2 F5 perturbation map
-(reach-to-grasp on the tube, with the settings of `reach_to_grasp`) are given the F5
-causative map, the recognition pathway with its attention gate, AIP affordances and dlPFC
-plan selection (`neurocausal.causative`).
+(reach-to-grasp on the tube, with reach_to_grasp's settings: `STAGE2_PARAMS`) are given
+the F5 causative map, the recognition pathway with its attention gate, AIP affordances and
+dlPFC plan selection (`neurocausal.causative`).
 Stage 3 presents a tube, a squashable or a lever at random; the agent chooses a plan from
 the object's shape, tries it (random two-waypoint plans at first), and the recognised
 effect on the attended object is the reward that labels and teaches the plan. Reproduced:
@@ -43,12 +43,11 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import _common  # noqa: E402
-import reach_to_grasp  # noqa: E402
 
 from neurocausal.causative import (AFFORDED, CausativeLearner, CausativeParams, _reset,  # noqa: E402
                                    evaluate_causative, train_causative)
-from neurocausal.circuits.premotor import CausativeMapParams  # noqa: E402
-from neurocausal.grasp import GraspLearner  # noqa: E402
+from neurocausal.circuits.premotor import CausativeMapParams, PerturbationMapParams  # noqa: E402
+from neurocausal.grasp import GraspLearner, GraspParams  # noqa: E402
 from neurocausal.seeding import SeedTree  # noqa: E402
 from neurocausal.stats import pooled_rate  # noqa: E402
 from neurocausal.training import make_touch_agent, train_touch  # noqa: E402
@@ -80,12 +79,13 @@ def _worlds(distractor: bool = False) -> dict:
     return {k: World(objects=(k,)) for k in KINDS}
 
 
-# Stage 2 as the reach_to_grasp study trains it (its F5 range and grasp learning). Measured
-# (rate, stage 2 in the restricted area, 600 attempts, 30 forced restricted grasps, seeds 0-3):
-# 93 / 80 / 90 / 83 % against 87 / 57 / 80 / 80 % with the package defaults, where the map's
-# proposals piled at the code's edge (c0 = -0.98 at every placement).
-STAGE2_PARAMS = reach_to_grasp.GRASP_PARAMS
-STAGE2_F5_PARAMS = reach_to_grasp.F5_PARAMS
+# Stage 2 with the settings reach_to_grasp used at commit 8fbd05e (a 16 cm F5 range,
+# exploration noise reflected at the code's edge, a dopamine dip for expected failures).
+# Measured (rate, stage 2 in the restricted area, 600 attempts, 30 forced restricted grasps,
+# seeds 0-3): 93 / 80 / 90 / 83 % against 87 / 57 / 80 / 80 % with the package defaults, where
+# the map's proposals piled at the code's edge (c0 = -0.98 at every placement).
+STAGE2_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0)
+STAGE2_F5_PARAMS = PerturbationMapParams(scale=0.16)
 
 
 def _stage2(stage1, seed: int, region: str, attempts: int, probe=None):
