@@ -51,8 +51,10 @@ F5_PARAMS = PerturbationMapParams(scale=0.16)
 # F5's proposals piled at c0 = -1, not the failures); plus a dopamine dip for failures the
 # critic expected to succeed (GraspParams.failure_dip) 86.7 / 85.7 and 84.2 / 87.1 % (85.6 %).
 # Not better, seeds 0-4 with the dip: dip 2.0 83.3 %, learn_threshold 0.3 83.7 %, 48 x 48 goal
-# code 84.7 %, refine_gain 0.2 85.7 %, no reach refinement 82.0 %; 3000 attempts (seeds 0-1,
-# two draws) 82.1 % against 84.2 %.
+# code 84.7 %, refine_gain 0.2 85.7 %, no reach refinement 82.0 %, WTA-local radius 4
+# 80.7 %, goal noise up to 0.1 rad 79.7 %, component noise 0.3 83.7 %, p_random_min 0.1 /
+# 0.5 / 1.0 84.3 / 85.7 / 72.3 %, critic rate 0.1 78.3 %, a second critic judging random
+# perturbations apart 80.7 %; 3000 attempts (seeds 0-1, two draws) 82.1 % against 84.2 %.
 GRASP_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0)
 THESIS = {
     "random_success_rate": 0.25,
@@ -165,6 +167,8 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     grid = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
     untrained = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
     train_random(rand, world, seeds.child("train_random"), cfg["random_attempts"])
+    # the learner's counters go on counting the test attempts: keep the training's
+    rand_training = {"attempts": rand.attempts, "grasps": rand.grasps, "stable": rand.stable_grasps}
     gp = rt.grid_placements(world, cfg["grid_spacing_m"])
     ginfo = train_grid(grid, world, seeds.child("train_grid"), gp, max_attempts=cfg["grid_max_attempts"],
                        rounds=cfg["grid_rounds"])
@@ -219,7 +223,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         "fig412": fig412, "fig412_successes": sum(t["success"] for t in fig412),
         "fig49": fig49,
         "train_log_random": rand.log, "train_log_grid": grid.log,
-        "random_training": {"attempts": rand.attempts, "grasps": rand.grasps, "stable": rand.stable_grasps},
+        "random_training": rand_training,
         "grid_training": {**ginfo, "placements": len(gp)},
         "physics_errors": rand.physics_errors + grid.physics_errors,
         "stage1_s": round(t1, 2), "train_s": round(t_train, 2), "rate_tests_s": round(t_rate - t_train, 2),
