@@ -458,7 +458,7 @@ def main(argv=None) -> int:
     d = measured["posture"]["no_posture_stage"]
     rows.append(("no posture stage, the thesis's map (rate twin)", "-",
                  f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% bend {100 * d['bend']:.1f}% "
-                 f"choice {100 * d['choice_accuracy']:.1f}%; stored plans elbow-up: squash "
+                 f"choice {100 * d['choice_accuracy']:.1f}%; the posture agent's stored plans elbow-up: squash "
                  f"{100 * measured['posture']['squash_plans_elbow_up']:.0f}%, bend "
                  f"{100 * measured['posture']['bend_plans_elbow_up']:.0f}%"))
     for g in ("gate_on", "gate_off"):
