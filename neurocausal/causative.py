@@ -74,7 +74,13 @@ class CausativeParams:
     waypoint_timeout : s, F1 gives a waypoint up if the hand has not reached it by then.
     timeout : s, the longest causative movement.
     after_effect : s the movement goes on after the attended effect (then it ends).
-    learn_grasp : a grasp plan still teaches F5's perturbation map (stage 2 goes on).
+    learn_grasp : a grasp plan still teaches F5's perturbation map and the reach (stage 2
+        goes on). Off by default: stage 2 is consolidated when causative learning starts.
+        With it on, grasps of the squashable and the lever (which the hand can also grasp)
+        teach F5 and F2/F4 for their places, which neither sees the shape of, and the
+        tube's grasps drop (rate, restricted, 30 forced tube grasps, seeds 1 / 3: 80 / 83 %
+        at the end of stage 2, 63-70 / 57-73 % over 1500 stage-3 attempts; off: 80 / 83 %
+        throughout); the transition of §7.3.2, measured in ``studies/causative_actions.py``.
     grasp_value : the reward of a grasp plan for AIP is its stage-2 reward times this
         (§4.1.2: a grasp rewards less than an effect caused on the object). Measured (rate,
         seed 0, restricted area): at 1.0 the squashable, which the hand can also grasp (mean
@@ -95,7 +101,7 @@ class CausativeParams:
     waypoint_timeout: float = 1.2
     timeout: float = 3.2
     after_effect: float = 0.2
-    learn_grasp: bool = True
+    learn_grasp: bool = False
     grasp_value: float = 0.5
 
     def __post_init__(self):

@@ -21,7 +21,9 @@ effect on the attended object is the reward that labels and teaches the plan. Re
 - the posture stage (not in the thesis): the causative map without it, every plan on the
   reach goal's arm branch (the thesis's map), on the same stage-2 learner;
 - the transition grasp -> causative (§7.3.2): grasp success on the tube over stage 2 and
-  stage 3 training (what the agent did when it saw a tube, and a fixed forced-grasp test).
+  stage 3 training (what the agent did when it saw a tube, and a fixed forced-grasp test),
+  with stage 2 consolidated (the main agent, `CausativeParams.learn_grasp` off) and with
+  grasp learning going on through stage 3 (the same attempts).
 
 All training runs on the rate realisation (as in ``reach_to_grasp``); table 5.1 in both
 regions is tested on ``--backend`` (default spiking: V1 -> F2/F4, both F5 perturbation
@@ -216,7 +218,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     probe_pl = [probe_world.sample_placement(probe_rng, "restricted", "tube") for _ in range(cfg["grasp_probe_trials"])]
     probe = _grasp_probe(probe_world, probe_pl)
     # stage 2 (rate) in each region; the restricted one records the transition curve
-    transition = {"stage2_probe": [], "stage3_probe": []}
+    transition = {"stage2_probe": [], "stage3_probe": [], "stage3_probe_grasp_learning": []}
 
     def probe2(gl, k):
         if (k + 1) % cfg["grasp_probe_every"] == 0:
@@ -226,15 +228,18 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     timing["stage2_s"] = round(time.perf_counter() - t0 - timing["stage1_s"], 1)
     base_r = copy.deepcopy(gl_r)   # the stage-2 learner every restricted condition starts from
     n3 = cfg["causative_attempts"]
-    # stage 3, restricted, thesis settings (positive-only dopamine, gate on)
+    # stage 3, restricted, thesis settings (positive-only dopamine, gate on; stage 2
+    # consolidated); and the same attempts with grasp learning going on (§7.3.2)
     main = CausativeLearner(gl_r, KINDS, CausativeParams())
-    hist_main = []
+    going_on = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(learn_grasp=True))
+    hist_main, hist_going = [], []
     step = cfg["grasp_probe_every"]
     for k0 in range(0, n3, step):
-        h = train_causative(main, worlds, seeds.child("stage3_restricted").child(str(k0)), min(step, n3 - k0),
-                            "restricted")
-        hist_main.extend(h)
-        transition["stage3_probe"].append([cfg["grasp_attempts"] + k0 + len(h), probe(main.grasp)])
+        for L, hist, key in ((main, hist_main, "stage3_probe"), (going_on, hist_going, "stage3_probe_grasp_learning")):
+            h = train_causative(L, worlds, seeds.child("stage3_restricted").child(str(k0)), min(step, n3 - k0),
+                                "restricted")
+            hist.extend(h)
+            transition[key].append([cfg["grasp_attempts"] + k0 + len(h), probe(L.grasp)])
     # stage 3, full workspace
     full = CausativeLearner(gl_f, KINDS, CausativeParams())
     hist_full = train_causative(full, worlds, seeds.child("stage3_full"), n3, "full")
@@ -259,6 +264,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         "positive": evaluate_causative(main, worlds, tests["restricted"], 10_000),
         "signed": evaluate_causative(signed, worlds, tests["restricted"], 10_000),
         "no_posture": evaluate_causative(flat, worlds, tests["restricted"], 10_000),
+        "grasp_learning": evaluate_causative(going_on, worlds, tests["restricted"], 10_000),
         "gate_on": evaluate_causative(abl[True][0], worlds, tests["restricted"], 10_000),
         "gate_off": evaluate_causative(abl[False][0], worlds, tests["restricted"], 10_000),
     }
@@ -271,6 +277,13 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     timing["tests_s"] = round(time.perf_counter() - t_rate, 1)
     # transition: what the agent got on tube presentations, stage 2 then stage 3
     tube3 = [h["afforded"] for h in hist_main if h["kind"] == "tube"]
+    tube3g = [h["afforded"] for h in hist_going if h["kind"] == "tube"]
+
+    def fifth(v, last):
+        if not v:
+            return None
+        n = max(1, len(v) // 5)
+        return float(np.mean(v[-n:] if last else v[:n]))
     win = cfg["window"]
     return {
         "seed": seed,
@@ -288,8 +301,10 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
                          "aip": _aip_wrong(abl[False][0], worlds, tests["restricted"])},
             "pokes_per_attempt": cfg["p_poke"],
         },
-        "transition": {**transition, "tube_trials_stage3_first": float(np.mean(tube3[: max(1, len(tube3) // 5)])) if tube3 else None,
-                       "tube_trials_stage3_last": float(np.mean(tube3[-max(1, len(tube3) // 5):])) if tube3 else None,
+        "transition": {**transition, "tube_trials_stage3_first": fifth(tube3, False),
+                       "tube_trials_stage3_last": fifth(tube3, True),
+                       "tube_trials_stage3_first_grasp_learning": fifth(tube3g, False),
+                       "tube_trials_stage3_last_grasp_learning": fifth(tube3g, True),
                        "stage2_attempts": cfg["grasp_attempts"]},
         "plans_tried": {p: sum(h["plan"] == p for h in hist_main) for p in ("touch", "grasp", "squash", "bend")},
         "physics_errors": main.physics_errors + full.physics_errors,
@@ -358,7 +373,11 @@ def plot(result: dict, out) -> list:
         t = r["transition"]
         pts = t["stage2_probe"] + t["stage3_probe"]
         ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, color="C0", alpha=0.6,
-                label="forced grasp test (10 tubes)" if i == 0 else None)
+                label="forced grasp test (10 tubes), stage 2 consolidated" if i == 0 else None)
+        if t.get("stage3_probe_grasp_learning"):
+            pts = t["stage2_probe"][-1:] + t["stage3_probe_grasp_learning"]
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "s--", ms=3, color="C3", alpha=0.6,
+                    label="the same, grasp learning going on in stage 3" if i == 0 else None)
         c = r["curves"]["positive"]["tube"]
         ax.plot(np.array(c["attempt"]) + t["stage2_attempts"], c["success"], color="C2", alpha=0.6, lw=1,
                 label="tube presentations: grasped (own choice)" if i == 0 else None)
@@ -429,6 +448,11 @@ def main(argv=None) -> int:
     measured["transition"] = {
         "forced_grasp_end_of_stage2": float(np.mean([t["stage2_probe"][-1][1] for t in tr if t["stage2_probe"]])),
         "forced_grasp_end_of_stage3": float(np.mean([t["stage3_probe"][-1][1] for t in tr if t["stage3_probe"]])),
+        "forced_grasp_end_of_stage3_grasp_learning": float(np.mean(
+            [t["stage3_probe_grasp_learning"][-1][1] for t in tr if t["stage3_probe_grasp_learning"]])),
+        "forced_grasp_min_over_stage3_grasp_learning": float(np.mean(
+            [min(p[1] for p in t["stage3_probe_grasp_learning"]) for t in tr if t["stage3_probe_grasp_learning"]])),
+        "table_with_grasp_learning": {a: _mean(per_seed, "rate_twin", "grasp_learning", a) for a in ("grasp", "squash", "bend")},
         "tube_presentations_grasped_first_fifth_of_stage3": float(np.mean([t["tube_trials_stage3_first"] for t in tr])),
         "tube_presentations_grasped_last_fifth_of_stage3": float(np.mean([t["tube_trials_stage3_last"] for t in tr])),
     }
@@ -468,7 +492,12 @@ def main(argv=None) -> int:
                      f"unattended effects {100 * d['fraction_learned_from_unattended']:.1f}%"))
     t = measured["transition"]
     rows.append(("forced grasp, end of stage 2 -> 3", "drop (qualitative)",
-                 f"{100 * t['forced_grasp_end_of_stage2']:.1f}% -> {100 * t['forced_grasp_end_of_stage3']:.1f}%"))
+                 f"{100 * t['forced_grasp_end_of_stage2']:.1f}% -> {100 * t['forced_grasp_end_of_stage3']:.1f}% "
+                 f"(stage 2 consolidated); with grasp learning going on -> "
+                 f"{100 * t['forced_grasp_end_of_stage3_grasp_learning']:.1f}% (lowest "
+                 f"{100 * t['forced_grasp_min_over_stage3_grasp_learning']:.1f}%), table 5.1 on the rate twin "
+                 f"{100 * t['table_with_grasp_learning']['grasp']:.1f} / {100 * t['table_with_grasp_learning']['squash']:.1f}"
+                 f" / {100 * t['table_with_grasp_learning']['bend']:.1f}%"))
     rows.append(("tube presentations grasped, stage 3 first -> last fifth", "drop (qualitative)",
                  f"{100 * t['tube_presentations_grasped_first_fifth_of_stage3']:.1f}% -> "
                  f"{100 * t['tube_presentations_grasped_last_fifth_of_stage3']:.1f}%"))
