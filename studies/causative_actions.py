@@ -67,9 +67,16 @@ THESIS = {
 
 def _config(quick: bool) -> dict:
     if quick:
-        return {"touch_events": 40, "grasp_attempts": 60, "causative_attempts": 90, "ablation_attempts": 60,
+        return {"touch_events": 40, "grasp_attempts": 60, "full_grasp_attempts": 60, "causative_attempts": 90,
+                "full_causative_attempts": 90,
+                "ablation_attempts": 60,
                 "test_trials": 3, "grasp_probe_every": 30, "grasp_probe_trials": 3, "p_poke": 0.5, "window": 30}
-    return {"touch_events": 200, "grasp_attempts": 600, "causative_attempts": 1500, "ablation_attempts": 1000,
+    # the full workspace is about 5 times the restricted area: stage 2 there as long as
+    # reach_to_grasp's random regime, and twice the stage-3 attempts (rate, seed 0:
+    # full-workspace squash / bend 90 / 93 % after 1500 attempts, 93 / 97 % after 3000)
+    return {"touch_events": 200, "grasp_attempts": 600, "full_grasp_attempts": 1500, "causative_attempts": 1500,
+            "full_causative_attempts": 3000,
+            "ablation_attempts": 1000,
             "test_trials": 30, "grasp_probe_every": 150, "grasp_probe_trials": 10, "p_poke": 0.5, "window": 150}
 
 
@@ -224,7 +231,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         if (k + 1) % cfg["grasp_probe_every"] == 0:
             transition["stage2_probe"].append([k + 1, probe(gl)])
     gl_r = _stage2(stage1, seed, "restricted", cfg["grasp_attempts"], probe2)
-    gl_f = _stage2(stage1, seed, "full", cfg["grasp_attempts"])
+    gl_f = _stage2(stage1, seed, "full", cfg["full_grasp_attempts"])
     timing["stage2_s"] = round(time.perf_counter() - t0 - timing["stage1_s"], 1)
     base_r = copy.deepcopy(gl_r)   # the stage-2 learner every restricted condition starts from
     n3 = cfg["causative_attempts"]
@@ -242,7 +249,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
             transition[key].append([cfg["grasp_attempts"] + k0 + len(h), probe(L.grasp)])
     # stage 3, full workspace
     full = CausativeLearner(gl_f, KINDS, CausativeParams())
-    hist_full = train_causative(full, worlds, seeds.child("stage3_full"), n3, "full")
+    hist_full = train_causative(full, worlds, seeds.child("stage3_full"), cfg["full_causative_attempts"], "full")
     # signed dopamine
     signed = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(rpe="signed"))
     hist_signed = train_causative(signed, worlds, seeds.child("stage3_restricted_signed"), n3, "restricted")
