@@ -357,10 +357,11 @@ class CausativeLearner:
         return ep
 
     def _move(self, world, target, f1, setpoint, removed_at, external) -> float:
-        """F1 runs the waypoints (§7.3.1): each is removed when the hand reaches it (body
+        """F1 runs the waypoints (§7.3.1), after its posture change when the plan is on the
+        other arm branch (`posture_route`): each is removed when the hand reaches it (body
         schema distance under ``reach_distance``) or after ``waypoint_timeout``; the
         movement ends ``after_effect`` s after an effect on the attended object, or at
-        ``timeout``."""
+        ``timeout`` after the posture change."""
         from neurocausal.circuits.motor import posture_route
 
         p, cmap = self.params, self.cmap
