@@ -18,7 +18,9 @@ perturbation map (`neurocausal.circuits.premotor.PerturbationMap`). One attempt:
    non-stable grasps goes to zero over training, §4.3.4 likening it to the reward
    prediction of §4.1.1), stable ones teach until they are reliable;
 6. a stable grasp also refines the reach map (thesis §3.3: grasping feeds back into
-   reaching): V1 is associated with the executed goal that grasped, at the same dopamine.
+   reaching): V1 is associated, at the same dopamine, with the executed goal that grasped
+   (``refine_target="goal"``) or with the power-grasp posture, the object where the hand
+   first felt it held against the palm (``"palm"``, the default since it was measured, below).
 
 What limited stage 2 (measured, rate, seed 0 unless stated, 1500 random-regime attempts, 60 test
 placements): with the thesis's removal near the object and a cartesian perturbation, 30 %
@@ -57,6 +59,17 @@ sampled perturbation grasps. Narrower generalisation, a finer goal code, a slowe
 refinement or none, more training and other exploration settings did not change the rate
 beyond the spread between training draws (about 80-87 %, see `studies/reach_to_grasp.py`).
 
+What the plateau was, in the end (`studies/grasp_diagnosis.py --goal-ablation`, rate, seeds
+0-4, 1500 attempts, 60 tests each): the reach goal, not F5. With the body schema's power-grasp
+posture as the goal (the palm 2.5 cm behind the tube's centre, elbow down) the same F5 and
+learning reached 98.7 %: from there one perturbation patch serves the whole workspace. The
+goals F2/F4 learned (stage 1's touch postures, refined with the executed goals of stable
+grasps) put the palm 1-9 cm from that posture, and F5's patch moves with the goal. Teaching
+F2/F4, at each stable grasp, the posture that puts the object where the hand first felt it
+``grasp_offset`` in front of the palm (``refine_target="palm"``) gave 98.0 % against 86.7 %;
+the posture at the grasp itself 78.0 %, the in-hand distance measured at the hold instead of
+the palm's 2.5 cm 82.7 % (the tube is often held between the fingertips, 3-5 cm out).
+
 Two training regimes (table 4.2): `train_random` (trial 1: objects at random placements)
 and `train_grid` (trial 2: a grid of placements presented at random, up to 30 attempts
 each, until a stable grasp).
@@ -75,6 +88,7 @@ from .errors import ParameterError, PhysicsError, check_int, check_positive, che
 from .loop import MoveParams, move_until_touch
 
 PERTURB_MODES = ("map", "none", "random")
+REFINE_TARGETS = ("goal", "posture", "palm")
 STABLE, UNSTABLE, TOUCH = 3, 2, 1  # Outcome levels of the world (NONE < TOUCH < UNSTABLE < STABLE)
 REWARD = {0: 0.0, 1: 0.25, 2: 0.5, 3: 1.0}
 
@@ -90,6 +104,13 @@ class GraspParams:
     p_random_max, p_random_min : probability of a uniformly random perturbation (rather
         than F5's proposal plus noise) where the grasp critic expects nothing / everything.
     sigma_component : std of the noise added to F5's proposal, component units.
+
+    Defaults: the settings of `studies/reach_to_grasp.py` (reflected noise, the failure dip,
+    the palm refinement) but F5's 12 cm range (`PerturbationMapParams.scale`; the studies use
+    16 cm). Measured (rate, random regime, 1500 attempts, 60 tests, seeds 0-2): 93 / 90 /
+    93 % with these defaults and the 12 cm range (97 / 95 / 100 % with 16 cm), against 82 %
+    (seeds 0-4) with the previous ones (clipped noise, no dip, the executed goal as the
+    refinement) and 12 cm.
     component_bound : "reflect" | "clip", how that noise is kept in [-1, 1]. Clipping piles
         every overshoot onto the edge value, so the grasps learned there build a mode at the
         edge of the code that F5's WTA then proposes (measured, rate, seed 0: below the
@@ -108,8 +129,14 @@ class GraspParams:
         stable grasps instead of following the last few (F5 and the critic are indexed by
         the goal, so a reach goal that wanders leaves what they learned behind).
     refine_target : "goal" (the executed goal, exploration included, that led to the stable
-        grasp: commanding it again reproduces the grasp) or "posture" (the joint angles at
-        the grasp, as stage 1 learns the posture at a touch).
+        grasp: commanding it again reproduces the grasp), "posture" (the joint angles at
+        the grasp, as stage 1 learns the posture at a touch) or "palm" (the posture that
+        puts the object, where the hand first felt it, ``grasp_offset`` in front of the palm
+        centre along the forearm: the power-grasp posture, found with F5's body schema on
+        the goal's arm branch).
+    grasp_offset : m, for ``refine_target="palm"``: where a held object's centre sits in
+        front of the palm centre (the tube: its 2 cm radius plus about the palm plate's
+        0.8 cm half-thickness; the study's value 2.5 cm).
     hold : s after the touch to let the reflex close and the grasp settle.
     lift_height, lift_duration : the lift test (m, s).
     move : MoveParams of the reach.
@@ -120,15 +147,16 @@ class GraspParams:
     p_random_max: float = 1.0
     p_random_min: float = 0.2
     sigma_component: float = 0.2
-    component_bound: str = "clip"
+    component_bound: str = "reflect"
     sigma_goal_max: float = 0.06
     sigma_goal_min: float = 0.02
     critic_rate: float = 0.2
-    failure_dip: float = 0.0
+    failure_dip: float = 1.0
     refine_reach: bool = True
     refine_floor: float = 0.0
     refine_gain: float = 1.0
-    refine_target: str = "goal"
+    refine_target: str = "palm"
+    grasp_offset: float = 0.025
     hold: float = 0.6
     lift_height: float = 0.06
     lift_duration: float = 0.6
@@ -149,8 +177,9 @@ class GraspParams:
         check_range("GraspParams.failure_dip", self.failure_dip, 0.0, 10.0)
         check_range("GraspParams.refine_floor", self.refine_floor, 0.0, 1.0)
         check_range("GraspParams.refine_gain", self.refine_gain, 0.0, 1.0)
-        if self.refine_target not in ("goal", "posture"):
-            raise ParameterError("GraspParams.refine_target", self.refine_target, "'goal' or 'posture'")
+        if self.refine_target not in REFINE_TARGETS:
+            raise ParameterError("GraspParams.refine_target", self.refine_target, f"one of {REFINE_TARGETS}")
+        check_range("GraspParams.grasp_offset", self.grasp_offset, 0.0, 0.1)
         check_positive("GraspParams.hold", self.hold)
         check_positive("GraspParams.lift_height", self.lift_height)
         check_positive("GraspParams.lift_duration", self.lift_duration)
@@ -194,6 +223,7 @@ class GraspLearner:
         self.stable_grasps = 0
         self.grasps = 0
         self.physics_errors = 0
+        self._felt = None   # where the hand first felt the object in the last attempt (m)
 
     @property
     def brain(self):
@@ -284,6 +314,9 @@ class GraspLearner:
         try:
             mv = move_until_touch(world, setpoint, target, p.move, motor=f1, distance=dist)
             t_touch = world.time
+            # the object where the hand first touched it (touch and proprioception localise
+            # it there; the grasp may push it on): the "palm" refinement's target
+            self._felt = np.asarray(obj.position(), dtype=float) if mv.touched else None
             if mv.touched:
                 # the touch ends the approach: drop what is left of the perturbation, let the
                 # reflex close and the grasp settle, then lift (§4.3.4)
@@ -351,12 +384,27 @@ class GraspLearner:
             ep.add_phase("learn", "F5", world.time, world.time, dopamine=da)
         d_reach = self.params.refine_gain * max(da, self.params.refine_floor)
         if level == STABLE and self.params.refine_reach and d_reach > 0:
-            q = goal if self.params.refine_target == "goal" else _grasp_posture(world, ep.object_name)
+            q = self._refine_posture(world, ep, goal)
             if q is not None:
                 # V1 as seen at planning (the lift has moved the tube since), taught the
                 # posture at the grasp with the grasp's dopamine (§3.3)
                 self.brain.f2f4.learn(v1, q, d_reach)
                 ep.add_phase("learn", "F2/F4", world.time, world.time, dopamine=d_reach)
+
+
+    def _refine_posture(self, world, ep, goal):
+        """The posture a stable grasp teaches F2/F4 (`GraspParams.refine_target`)."""
+        tgt = self.params.refine_target
+        if tgt == "goal":
+            return goal
+        if tgt == "posture":
+            return _grasp_posture(world, ep.object_name)
+        if self._felt is None:
+            return None
+        from neurocausal.circuits.premotor import body_inverse
+
+        f = self.f5.params
+        return body_inverse(f.upper_length, f.fore_length + self.params.grasp_offset, self._felt, goal[1])
 
 
 def _reflect(x, low: float = -1.0, high: float = 1.0) -> np.ndarray:

@@ -92,8 +92,10 @@ def _worlds(distractor: bool = False) -> dict:
 # exploration noise reflected at the code's edge, a dopamine dip for expected failures).
 # Measured (rate, stage 2 in the restricted area, 600 attempts, 30 forced restricted grasps,
 # seeds 0-3): 93 / 80 / 90 / 83 % against 87 / 57 / 80 / 80 % with the package defaults, where
-# the map's proposals piled at the code's edge (c0 = -0.98 at every placement).
-STAGE2_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0)
+# the map's proposals piled at the code's edge (c0 = -0.98 at every placement). A stable grasp
+# teaches F2/F4 the power-grasp posture (GraspParams.refine_target="palm", as reach_to_grasp:
+# there 98.0 against 86.7 %, rate, seeds 0-4).
+STAGE2_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0, refine_target="palm")
 STAGE2_F5_PARAMS = PerturbationMapParams(scale=0.16)
 
 

@@ -18,6 +18,11 @@ perturbation grasp from there, and how far is the proposal from one that does?).
 
     python studies/grasp_diagnosis.py --out docs/results/reach_to_grasp/diagnosis
     python studies/grasp_diagnosis.py --trained --out docs/results/reach_to_grasp/diagnosis
+    python studies/grasp_diagnosis.py --goal-ablation --refine-target goal --seeds 5
+
+``--goal-ablation`` asks whether the reach goal or F5 limits the trained agent: the random
+regime trained and tested with the goal F2/F4 learned and with the body schema's power-grasp
+posture as the goal (`goal_ablation`).
 """
 from __future__ import annotations
 
@@ -126,6 +131,68 @@ def trained(seed: int = 0, attempts: int = 1500, tests: int = 60, n: int = 9, gr
             "components": vals.tolist(), "failures": fails}
 
 
+def goal_ablation(seed: int = 0, attempts: int = 1500, tests: int = 60, grasp_params=None, f5_params=None) -> dict:
+    """Is the reach goal or F5 the limit? The study's random regime trained and tested twice
+    on the same seed tree (rate): with the goal F2/F4 proposes (the learned reach, refined by
+    grasping), and with the body schema's grasp posture as the goal (the palm 2.5 cm short of
+    the tube's centre along the forearm, elbow down: the posture from which one constant
+    perturbation grasped every tested placement). For the learned reach it also records, per
+    test placement, how far the goal's palm lies from the grasp posture's palm.
+    """
+    from neurocausal.grasp import evaluate, train_random
+    from neurocausal.seeding import SeedTree
+
+    world = rt.make_world()
+    stage1 = rg.train_stage1(world, seed, 200)
+    out = {"seed": seed, "attempts": attempts, "tests": tests}
+    for goal_kind in ("learned_reach", "grasp_posture"):
+        seeds = SeedTree(seed)
+        L = GraspLearner(rg._clone(world, stage1, seed), grasp_params or rg.GRASP_PARAMS, f5_params or rg.F5_PARAMS)
+        learned = L.agent.plan_reach
+
+        def posture(v1, world=world):
+            q = np.asarray(inverse(np.asarray(world.placements["tube"]), "down", extension=0.025), dtype=float)
+            return ReachProposal(q, np.zeros(1), 1.0)
+
+        if goal_kind == "grasp_posture":
+            L.agent.plan_reach = posture
+        train_random(L, world, seeds.child("train_random"), attempts)
+        rng = seeds.rng("test_placements")
+        P = [np.asarray(world.sample_placement(rng, "full", "tube")) for _ in range(tests)]
+        res = evaluate(L, world, P, 10_000)
+        rows = []
+        for i, (pl, r) in enumerate(zip(P, res)):
+            world.reset(seed=10_000 + i, options={"placements": {"tube": tuple(pl)}})
+            g = learned(L.agent.perceive(world, "tube")[1]).goal
+            ideal = posture(None).goal
+            rows.append({"placement": pl.round(4).tolist(), "success": bool(r["success"]), "outcome": r["outcome"],
+                         "palm_to_grasp_posture_m": round(float(np.linalg.norm(L.f5.forward(g) - L.f5.forward(ideal))), 4)
+                         if np.all(np.isfinite(g)) else None})
+        out[goal_kind] = {"success_rate": float(np.mean([r["success"] for r in res])), "tests": rows}
+    return out
+
+
+def summarise_goal_ablation(recs: list) -> dict:
+    """Pooled success of both goals (Wilson 95 %), and the learned reach's success by how
+    far its palm lies from the grasp posture's."""
+    from neurocausal.stats import pooled_rate
+
+    m = {}
+    for k in ("learned_reach", "grasp_posture"):
+        ok = [sum(t["success"] for t in r[k]["tests"]) for r in recs]
+        m[k] = pooled_rate(ok, [len(r[k]["tests"]) for r in recs])
+    rows = [t for r in recs for t in r["learned_reach"]["tests"] if t["palm_to_grasp_posture_m"] is not None]
+    d = np.array([t["palm_to_grasp_posture_m"] for t in rows])
+    s = np.array([t["success"] for t in rows], dtype=float)
+    bins = [0.0, 0.02, 0.04, 0.06, 0.1, 1.0]
+    m["learned_reach_by_palm_offset"] = [
+        {"palm_offset_m": [lo, hi], "tests": int(((d >= lo) & (d < hi)).sum()),
+         "success_rate": float(s[(d >= lo) & (d < hi)].mean()) if ((d >= lo) & (d < hi)).any() else None}
+        for lo, hi in zip(bins[:-1], bins[1:])]
+    m["learned_reach_median_palm_offset_m"] = float(np.median(d)) if len(d) else float("nan")
+    return m
+
+
 def summarise_trained(rec: dict) -> dict:
     f = rec["failures"]
     by = {}
@@ -204,9 +271,37 @@ def main(argv=None) -> dict:
                     help="diagnose the failing test placements of a trained random-regime learner")
     ap.add_argument("--attempts", type=int, default=1500, help="--trained: training attempts")
     ap.add_argument("--tests", type=int, default=60, help="--trained: test placements")
+    ap.add_argument("--goal-ablation", action="store_true",
+                    help="train and test the random regime with the learned reach and with the grasp posture as goal")
+    ap.add_argument("--seeds", type=int, default=5, help="--goal-ablation: seeds 0..N-1")
+    ap.add_argument("--refine-target", default=None, choices=("goal", "posture", "palm"),
+                    help="--goal-ablation: GraspParams.refine_target of the learned reach (default: the study's)")
     ap.add_argument("--package-defaults", action="store_true",
                     help="--trained: the package's GraspParams() instead of the study's GRASP_PARAMS")
     args = ap.parse_args(argv)
+    if args.goal_ablation:
+        t0 = time.perf_counter()
+        from dataclasses import replace
+
+        gp = replace(rg.GRASP_PARAMS, refine_target=args.refine_target or rg.GRASP_PARAMS.refine_target)
+        recs = [goal_ablation(s, args.attempts, args.tests, gp, PerturbationMapParams(scale=args.scale))
+                for s in range(args.seeds)]
+        summary = summarise_goal_ablation(recs)
+        out = {"study": "grasp_diagnosis_goal_ablation", "measured": summary,
+               "config": {"seeds": list(range(args.seeds)), "attempts": args.attempts, "tests": args.tests,
+                          "backend": "rate", "grasp": {k: v for k, v in gp.__dict__.items() if k != "move"},
+                          "scale_m": args.scale},
+               "per_seed": recs, "versions": versions(), "elapsed_s": round(time.perf_counter() - t0, 2)}
+        path = atomic_write_json(pathlib.Path(args.out) / f"goal_ablation_refine_{gp.refine_target}.json", out)
+        print(f"goal ablation (rate, {args.seeds} seeds x {args.tests} tests, {out['elapsed_s']:.0f} s) -> {path}")
+        for k in ("learned_reach", "grasp_posture"):
+            v = summary[k]
+            print(f"  goal = {k:14s} {100 * v['mean']:.1f} % (Wilson [{100 * v['wilson_low']:.1f}, {100 * v['wilson_high']:.1f}]) "
+                  f"per seed {[round(100 * x) for x in v['per_seed']]}")
+        for b in summary["learned_reach_by_palm_offset"]:
+            print(f"  learned reach, palm {b['palm_offset_m']} m from the grasp posture's: {b['tests']} tests, "
+                  f"success {b['success_rate']}")
+        return out
     if args.trained:
         t0 = time.perf_counter()
         gp = GraspParams() if args.package_defaults else rg.GRASP_PARAMS

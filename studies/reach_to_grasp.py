@@ -43,8 +43,8 @@ NAME = "reach_to_grasp"
 # F5 of this study: a 16 cm perturbation range (PerturbationMapParams.scale; measured, rate,
 # seeds 0-4: 84 % serial / 91 % averaging against 82 / 83 % at the package default 0.12)
 F5_PARAMS = PerturbationMapParams(scale=0.16)
-# Stage 2's learning in this study (the package defaults stay those stage 3 was measured
-# with). Measured (rate twin, random regime, 1500 attempts, 60 test placements per run;
+# Stage 2's learning in this study (since the palm refinement, the package's GraspParams
+# defaults too; they keep F5's 12 cm range). Measured (rate twin, random regime, 1500 attempts, 60 test placements per run;
 # serial / averaging readout): package defaults, seeds 0-4, 84.3 / 88.0 %, seeds 0-1 with a
 # second training draw 72.9 / 77.1 % (540 tests: 79.3 % serial); exploration noise reflected
 # at the code's edge instead of clipped 81.3 / 83.3 and 77.5 / 79.2 % (79.6 %: it removes
@@ -54,8 +54,19 @@ F5_PARAMS = PerturbationMapParams(scale=0.16)
 # code 84.7 %, refine_gain 0.2 85.7 %, no reach refinement 82.0 %, WTA-local radius 4
 # 80.7 %, goal noise up to 0.1 rad 79.7 %, component noise 0.3 83.7 %, p_random_min 0.1 /
 # 0.5 / 1.0 84.3 / 85.7 / 72.3 %, critic rate 0.1 78.3 %, a second critic judging random
-# perturbations apart 80.7 %; 3000 attempts (seeds 0-1, two draws) 82.1 % against 84.2 %.
-GRASP_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0)
+# perturbations apart 80.7 %; 3000 attempts (seeds 0-1, two draws) 82.1 % against 84.2 %;
+# F5 learning rate 0.1 82.0 %, an 8 -> 16-neuron condition code 86.3 %, a 20 cm range 81.7 %,
+# component noise 0.1 78.0 %, dopamine weighted by the inverse of the exploration's density
+# (importance sampling) 65.3 %.
+# What limited it was the reach goal, not F5 (`grasp_diagnosis.py --goal-ablation`): with the
+# body schema's power-grasp posture as the goal (the palm 2.5 cm behind the tube's centre)
+# the same F5 learned 98.7 % (rate, seeds 0-4); the goals F2/F4 had learned (refined with the
+# executed goal of each stable grasp) left the palm 1-9 cm from it. So a stable grasp now
+# teaches F2/F4 that posture: the object where the hand first felt it, 2.5 cm in front of the
+# palm (GraspParams.refine_target="palm"): 98.0 % (97 / 95 / 100 / 98 / 100) against 86.7 %
+# (82 / 88 / 93 / 85 / 85) with the executed goal; the posture at the grasp instead 78.0 %,
+# the felt object at the in-hand distance measured at the hold (2.8-5 cm) 82.7 %.
+GRASP_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0, refine_target="palm")
 THESIS = {
     "random_success_rate": 0.25,
     "grid_success_rate": 0.50,

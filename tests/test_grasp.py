@@ -79,6 +79,8 @@ def test_grasp_params_validated():
         GraspParams(failure_dip=-1.0)
     with pytest.raises(ParameterError, match="refine_gain"):
         GraspParams(refine_gain=1.5)
+    with pytest.raises(ParameterError, match="grasp_offset"):
+        GraspParams(grasp_offset=-0.01)
     from neurocausal.circuits.motor import MotorParams
 
     with pytest.raises(ParameterError, match="MotorParams.removal"):
@@ -112,6 +114,23 @@ def test_a_failure_the_critic_did_not_expect_depresses_f5():
     k = L.f5.component_code.winner(L.f5.component_code.encode(c[0]))
     assert L.f5.maps[0].weights[k].sum() < w[k].sum()
     assert any(ph.area == "F5" and ph.detail["dopamine"] < 0 for ph in ep.timeline if ph.name == "learn")
+
+
+def test_palm_refinement_teaches_the_power_grasp_posture():
+    # refine_target="palm": the posture F2/F4 is taught puts the felt object grasp_offset in
+    # front of the palm centre along the forearm (F5's body schema), on the goal's branch
+    import reach_to_touch as rt
+
+    world = rt.make_world()
+    L = GraspLearner(rt.make_agent(world, 0, "rate", "numpy"), GraspParams(refine_target="palm", grasp_offset=0.025))
+    L._felt = np.array([0.38, -0.12])
+    goal = np.array([-1.0, 1.7])
+    q = L._refine_posture(world, None, goal)
+    th = q[0] + q[1]
+    point = L.f5.forward(q) + 0.025 * np.array([np.cos(th), np.sin(th)])
+    assert np.allclose(point, L._felt, atol=1e-9) and q[1] > 0
+    L._felt = None                      # no touch: nothing to teach
+    assert L._refine_posture(world, None, goal) is None
 
 
 def test_forced_components_and_the_via_point(trained):
