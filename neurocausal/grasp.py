@@ -391,7 +391,6 @@ class GraspLearner:
                 self.brain.f2f4.learn(v1, q, d_reach)
                 ep.add_phase("learn", "F2/F4", world.time, world.time, dopamine=d_reach)
 
-
     def _refine_posture(self, world, ep, goal):
         """The posture a stable grasp teaches F2/F4 (`GraspParams.refine_target`)."""
         tgt = self.params.refine_target
