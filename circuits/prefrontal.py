@@ -230,13 +230,18 @@ class ActionSelection:
 
     def _integrate(self, u: np.ndarray, inputs: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
         p = self.params
-        a = p.dt / p.tau
+        a, se, inh = p.dt / p.tau, p.self_excitation, p.inhibition
+        # Python floats, not numpy: with a handful of plan units the ufunc dispatch of
+        # np.clip dominated stage 3 (measured 14 % of a causative attempt); the arithmetic
+        # is the same, in the same order, so the result is bit-identical.
+        uu, xs = [float(v) for v in u], [float(v) for v in inputs]
         out = np.empty((steps, u.size))
         for k in range(steps):
-            r = np.clip(u, 0.0, 1.0)
-            u = u + a * (-u + inputs + p.self_excitation * r - p.inhibition * (r.sum() - r))
-            out[k] = np.clip(u, 0.0, 1.0)
-        return u, out
+            r = [min(max(v, 0.0), 1.0) for v in uu]
+            total = sum(r)
+            uu = [v + a * (-v + x + se * ri - inh * (total - ri)) for v, x, ri in zip(uu, xs, r)]
+            out[k] = [min(max(v, 0.0), 1.0) for v in uu]
+        return np.array(uu), out
 
     def select(self, aip_bias=None, explore: float | None = None, mask=None) -> Selection:
         """Run the competition and hold its winner.

@@ -39,6 +39,7 @@ import gc
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.signal import lfilter
 
 from neurocausal.errors import ParameterError, check_int, check_positive, check_range
 from neurocausal.seeding import SeedTree
@@ -363,11 +364,10 @@ class ActionRecognition:
         """Mean-field LIF: drive (T, n) in thresholds per second -> rate (T, n), Hz."""
         p = self.params
         a = p.dt / p.tau_m
-        mu = np.zeros(drive_hz.shape[1])
-        out = np.empty_like(drive_hz)
-        for i in range(drive_hz.shape[0]):
-            mu += a * (p.tau_m * drive_hz[i] - mu)
-            out[i] = mu
+        # Euler step of tau_m dmu/dt = tau_m drive - mu from mu = 0:
+        # mu[i] = (1 - a) mu[i-1] + a tau_m drive[i], a first-order recursive filter run
+        # by scipy over time (a Python loop over steps was a quarter of a stage-3 attempt)
+        out = lfilter([a * p.tau_m], [1.0, -(1.0 - a)], np.asarray(drive_hz, dtype=float), axis=0)
         return p.phi(out)
 
     def gains(self, attended: str | None, gate: bool = True) -> np.ndarray:

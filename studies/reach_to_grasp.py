@@ -10,7 +10,9 @@ grasp. Reproduced side by side with the thesis:
   (trial 1, thesis 25 %) and on a grid of placements with up to 30 attempts each (trial 2,
   thesis 50 %);
 - fig 4.7 vs 4.8: the same training data read out by the averaging (parallel) network and by
-  the serial population-code network; and the touch-only reach (no perturbation);
+  the serial population-code network, for the main agent and for fig 4.7's case (grid regime,
+  reach refined to the executed goal, where the stable perturbations are multimodal); and the
+  touch-only reach (no perturbation);
 - fig 4.9: the population activity of a perturbation component and its readout;
 - figs 4.10, 4.11: the perturbations of the training grasps as vectors over the workspace;
 - fig 4.12: grasp success over a uniform grid spanning the workspace (grid-regime agent);
@@ -67,6 +69,13 @@ F5_PARAMS = PerturbationMapParams(scale=0.16)
 # (82 / 88 / 93 / 85 / 85) with the executed goal; the posture at the grasp instead 78.0 %,
 # the felt object at the in-hand distance measured at the hold (2.8-5 cm) 82.7 %.
 GRASP_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0, refine_target="palm")
+# Fig 4.7's case: the same grid-regime learning with the reach refined to the executed goal
+# of each stable grasp (the refinement before the palm one). Its goals lie 1-9 cm off the
+# grasp posture, so the stable perturbations at one place spread into several modes, the
+# data on which the thesis's averaging network failed (previous record, rate, seeds 0-4:
+# serial 85.0 % against averaging 76.7 %). From the power-grasp posture they form one patch
+# and the two readouts agree.
+MULTIMODAL_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0, refine_target="goal")
 THESIS = {
     "random_success_rate": 0.25,
     "grid_success_rate": 0.50,
@@ -177,12 +186,16 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     rand = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
     grid = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
     untrained = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
+    executed = GraspLearner(_clone(world, stage1, seed), MULTIMODAL_PARAMS, f5_params=F5_PARAMS)
     train_random(rand, world, seeds.child("train_random"), cfg["random_attempts"])
     # the learner's counters go on counting the test attempts: keep the training's
     rand_training = {"attempts": rand.attempts, "grasps": rand.grasps, "stable": rand.stable_grasps}
     gp = rt.grid_placements(world, cfg["grid_spacing_m"])
     ginfo = train_grid(grid, world, seeds.child("train_grid"), gp, max_attempts=cfg["grid_max_attempts"],
                        rounds=cfg["grid_rounds"])
+    # the same grid training draw for fig 4.7's case
+    train_grid(executed, world, seeds.child("train_grid"), gp, max_attempts=cfg["grid_max_attempts"],
+               rounds=cfg["grid_rounds"])
     t_train = time.perf_counter() - t0
     rng = seeds.rng("test_placements")
     test_p = [world.sample_placement(rng, "full", "tube") for _ in range(cfg["test_trials"])]
@@ -193,6 +206,8 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         "averaging": evaluate(rand, world, test_p, 10_000, readout="averaging"),
         "grid_serial_rate": evaluate(grid, world, test_p, 10_000),
         "grid_averaging": evaluate(grid, world, test_p, 10_000, readout="averaging"),
+        "executed_serial_rate": evaluate(executed, world, test_p, 10_000),
+        "executed_averaging": evaluate(executed, world, test_p, 10_000, readout="averaging"),
     }
     sweep = {}
     rule = rand.params.removal
@@ -231,6 +246,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         "removal_sweep": sweep, "removal_rule": rule, "removal_sweep_object_rule": thesis_rule,
         "multimodality_random": multimodality(rand.log, rand.f5),
         "multimodality_grid": multimodality(grid.log, grid.f5),
+        "multimodality_executed": multimodality(executed.log, executed.f5),
         "fig412": fig412, "fig412_successes": sum(t["success"] for t in fig412),
         "fig49": fig49,
         "train_log_random": rand.log, "train_log_grid": grid.log,
@@ -247,7 +263,7 @@ def summarise(per_seed: list) -> dict:
         return pooled_rate([r[key + "_successes"] for r in per_seed], [r["trials"] for r in per_seed])
 
     keys = ("random", "grid", "serial_rate", "averaging", "grid_serial_rate", "grid_averaging", "touch_only",
-            "untrained")
+            "untrained", "executed_serial_rate", "executed_averaging")
     m = {k: pooled(k) for k in keys}
     sweep = {d: float(np.mean([r["removal_sweep"][d] for r in per_seed])) for d in per_seed[0]["removal_sweep"]}
     obj = {d: float(np.mean([r["removal_sweep_object_rule"][d] for r in per_seed]))
@@ -269,6 +285,10 @@ def summarise(per_seed: list) -> dict:
         "population_readout_success_rate": m["serial_rate"]["mean"],
         "readout_gap": m["serial_rate"]["mean"] - m["averaging"]["mean"],
         "readout_gap_grid": m["grid_serial_rate"]["mean"] - m["grid_averaging"]["mean"],
+        # fig 4.7's case: grid regime, reach refined to the executed goal (MULTIMODAL_PARAMS)
+        "executed_goal_serial_success_rate": m["executed_serial_rate"]["mean"],
+        "executed_goal_averaging_success_rate": m["executed_averaging"]["mean"],
+        "readout_gap_executed_goal": m["executed_serial_rate"]["mean"] - m["executed_averaging"]["mean"],
         "population_readout_success_rate_spiking": m["random"]["mean"],
         "touch_only_success_rate": m["touch_only"]["mean"],
         "untrained_success_rate": m["untrained"]["mean"],
@@ -277,7 +297,8 @@ def summarise(per_seed: list) -> dict:
         "removal_sweep_rate_twin": sweep, "best_removal_distance": float(best),
         "removal_sensitivity": float(max(sweep.values()) - min(sweep.values())),
         "removal_sweep_object_rule_rate_twin": obj,
-        "multimodality": {"random": modal("multimodality_random"), "grid": modal("multimodality_grid")},
+        "multimodality": {"random": modal("multimodality_random"), "grid": modal("multimodality_grid"),
+                          "executed_goal": modal("multimodality_executed")},
         "detail": {**m, "fig412": f412},
     }
 
@@ -349,16 +370,20 @@ def plot(result: dict, out_dir) -> list:
     fig.tight_layout()
     paths.append(atomic_savefig(fig, out / "removal_sweep.png", dpi=120))
     plt.close(fig)
-    # fig 4.7 vs 4.8: both readouts of the same maps (rate twin), per seed
-    fig, ax = plt.subplots(figsize=(4.8, 3.2))
+    # fig 4.7 vs 4.8: both readouts of the same maps (rate twin), per seed; the main agent
+    # (random regime) and fig 4.7's case (grid regime, reach refined to the executed goal)
+    fig, axes = plt.subplots(1, 2, figsize=(8.4, 3.2), sharey=True)
     x = np.arange(len(per_seed))
-    for j, (k, lab) in enumerate((("serial_rate", "serial population (fig 4.8)"), ("averaging", "averaging (fig 4.7)"))):
-        ax.bar(x + 0.38 * j, [100 * r[k + "_successes"] / r["trials"] for r in per_seed], width=0.38, label=lab)
-    ax.set_xticks(x + 0.19, [str(r["seed"]) for r in per_seed])
-    ax.set_xlabel("seed")
-    ax.set_ylabel("stable grasps (%)")
-    ax.set_title("Readouts of the same F5, random regime")
-    ax.legend(fontsize=7)
+    for ax, (ks, kav, title) in zip(axes, (("serial_rate", "averaging", "random regime, palm refinement"),
+                                           ("executed_serial_rate", "executed_averaging",
+                                            "grid regime, executed-goal refinement"))):
+        for j, (k, lab) in enumerate(((ks, "serial population (fig 4.8)"), (kav, "averaging (fig 4.7)"))):
+            ax.bar(x + 0.38 * j, [100 * r[k + "_successes"] / r["trials"] for r in per_seed], width=0.38, label=lab)
+        ax.set_xticks(x + 0.19, [str(r["seed"]) for r in per_seed])
+        ax.set_xlabel("seed")
+        ax.set_title(f"Readouts of the same F5: {title}", fontsize=8)
+    axes[0].set_ylabel("stable grasps (%)")
+    axes[0].legend(fontsize=7)
     fig.tight_layout()
     paths.append(atomic_savefig(fig, out / "fig4_7_vs_4_8_readouts.png", dpi=120))
     plt.close(fig)
@@ -377,6 +402,7 @@ def main(argv=None) -> dict:
     config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
               "quick": args.quick, "jobs": args.jobs, "training_realisation": "rate",
               "grasp": {k: v for k, v in GRASP_PARAMS.__dict__.items() if k != "move"},
+              "grasp_fig4_7_case": {k: v for k, v in MULTIMODAL_PARAMS.__dict__.items() if k != "move"},
               "f5": dict(F5_PARAMS.__dict__), **_config(args.quick)}
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
@@ -393,9 +419,13 @@ def main(argv=None) -> dict:
         ("averaging readout (fig 4.7), same maps, rate", "fails (no number)", _common.fmt_rate(d["averaging"])),
         ("  grid regime: serial / averaging (rate)", "-",
          f"{100 * d['grid_serial_rate']['mean']:.1f}% / {100 * d['grid_averaging']['mean']:.1f}%"),
+        ("  executed-goal reach, grid: serial / averaging (rate)", "serial better",
+         f"{100 * d['executed_serial_rate']['mean']:.1f}% / {100 * d['executed_averaging']['mean']:.1f}% "
+         f"(gap {100 * measured['readout_gap_executed_goal']:+.1f})"),
         ("multimodal places (mean in a gap > 0.2)", "'very variable'",
          f"random {mm['random']['multimodal_bins']}/{mm['random']['bins']}, "
-         f"grid {mm['grid']['multimodal_bins']}/{mm['grid']['bins']} bins of 4 cm"),
+         f"grid {mm['grid']['multimodal_bins']}/{mm['grid']['bins']}, "
+         f"executed-goal {mm['executed_goal']['multimodal_bins']}/{mm['executed_goal']['bins']} bins of 4 cm"),
         ("touch-only reach (no perturbation)", "-", _common.fmt_rate(d["touch_only"])),
         ("untrained F5", "-", _common.fmt_rate(d["untrained"])),
         ("fig 4.12 grid (grid-regime agent)", "right and middle", _common.fmt_rate(d["fig412"])),
