@@ -18,7 +18,7 @@ perturbation grasp from there, and how far is the proposal from one that does?).
 
     python studies/grasp_diagnosis.py --out docs/results/reach_to_grasp/diagnosis
     python studies/grasp_diagnosis.py --trained --out docs/results/reach_to_grasp/diagnosis
-    python studies/grasp_diagnosis.py --goal-ablation --refine-target goal --seeds 5
+    python studies/grasp_diagnosis.py --goal-ablation --refine-target goal --seeds 5 --jobs 2
 
 ``--goal-ablation`` asks whether the reach goal or F5 limits the trained agent: the random
 regime trained and tested with the goal F2/F4 learned and with the body schema's power-grasp
@@ -274,6 +274,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--goal-ablation", action="store_true",
                     help="train and test the random regime with the learned reach and with the grasp posture as goal")
     ap.add_argument("--seeds", type=int, default=5, help="--goal-ablation: seeds 0..N-1")
+    ap.add_argument("--jobs", type=int, default=1, help="--goal-ablation: worker processes (one seed each)")
     ap.add_argument("--refine-target", default=None, choices=("goal", "posture", "palm"),
                     help="--goal-ablation: GraspParams.refine_target of the learned reach (default: the study's)")
     ap.add_argument("--package-defaults", action="store_true",
@@ -284,12 +285,15 @@ def main(argv=None) -> dict:
         from dataclasses import replace
 
         gp = replace(rg.GRASP_PARAMS, refine_target=args.refine_target or rg.GRASP_PARAMS.refine_target)
-        recs = [goal_ablation(s, args.attempts, args.tests, gp, PerturbationMapParams(scale=args.scale))
-                for s in range(args.seeds)]
+        from neurocausal.sweep import run_tasks
+
+        f5 = PerturbationMapParams(scale=args.scale)
+        recs = run_tasks(goal_ablation, [{"seed": s, "attempts": args.attempts, "tests": args.tests, "grasp_params": gp,
+                                          "f5_params": f5} for s in range(args.seeds)], jobs=args.jobs)
         summary = summarise_goal_ablation(recs)
         out = {"study": "grasp_diagnosis_goal_ablation", "measured": summary,
                "config": {"seeds": list(range(args.seeds)), "attempts": args.attempts, "tests": args.tests,
-                          "backend": "rate", "grasp": {k: v for k, v in gp.__dict__.items() if k != "move"},
+                          "backend": "rate", "jobs": args.jobs, "grasp": {k: v for k, v in gp.__dict__.items() if k != "move"},
                           "scale_m": args.scale},
                "per_seed": recs, "versions": versions(), "elapsed_s": round(time.perf_counter() - t0, 2)}
         path = atomic_write_json(pathlib.Path(args.out) / f"goal_ablation_refine_{gp.refine_target}.json", out)

@@ -258,6 +258,17 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     }
 
 
+def paired(per_seed: list, a: str, b: str) -> dict:
+    """Tests that readout ``a`` grasped and ``b`` did not, and the reverse (same placements,
+    same maps), with McNemar's exact two-sided p (a binomial test on the discordant pairs)."""
+    from scipy.stats import binomtest
+
+    only_a = sum(x["success"] and not y["success"] for r in per_seed for x, y in zip(r["tests"][a], r["tests"][b]))
+    only_b = sum(y["success"] and not x["success"] for r in per_seed for x, y in zip(r["tests"][a], r["tests"][b]))
+    p = binomtest(only_a, only_a + only_b, 0.5).pvalue if only_a + only_b else 1.0
+    return {"only_" + a: int(only_a), "only_" + b: int(only_b), "mcnemar_p": float(p)}
+
+
 def summarise(per_seed: list) -> dict:
     def pooled(key):
         return pooled_rate([r[key + "_successes"] for r in per_seed], [r["trials"] for r in per_seed])
@@ -279,6 +290,10 @@ def summarise(per_seed: list) -> dict:
 
     return {
         "random_success_rate": m["random"]["mean"],
+        # the readouts are tested on the same placements: a paired (McNemar) comparison
+        "readout_paired": {"random": paired(per_seed, "serial_rate", "averaging"),
+                           "grid": paired(per_seed, "grid_serial_rate", "grid_averaging"),
+                           "executed_goal": paired(per_seed, "executed_serial_rate", "executed_averaging")},
         "grid_success_rate": m["grid"]["mean"],
         # fig 4.7 vs 4.8: both readouts of the same trained maps, both on the rate twin
         "averaging_readout_success_rate": m["averaging"]["mean"],
@@ -421,7 +436,8 @@ def main(argv=None) -> dict:
          f"{100 * d['grid_serial_rate']['mean']:.1f}% / {100 * d['grid_averaging']['mean']:.1f}%"),
         ("  executed-goal reach, grid: serial / averaging (rate)", "serial better",
          f"{100 * d['executed_serial_rate']['mean']:.1f}% / {100 * d['executed_averaging']['mean']:.1f}% "
-         f"(gap {100 * measured['readout_gap_executed_goal']:+.1f})"),
+         f"(gap {100 * measured['readout_gap_executed_goal']:+.1f}, McNemar p "
+         f"{measured['readout_paired']['executed_goal']['mcnemar_p']:.2g})"),
         ("multimodal places (mean in a gap > 0.2)", "'very variable'",
          f"random {mm['random']['multimodal_bins']}/{mm['random']['bins']}, "
          f"grid {mm['grid']['multimodal_bins']}/{mm['grid']['bins']}, "
