@@ -53,5 +53,21 @@ def test_reach_to_grasp_quick(tmp_path):
     for key in ("random_success_rate", "grid_success_rate", "averaging_readout_success_rate",
                 "population_readout_success_rate"):
         assert 0.0 <= m[key] <= 1.0, key
+    assert 0.0 <= m["executed_goal_serial_success_rate"] <= 1.0
+    assert set(m["readout_paired"]) == {"random", "grid", "executed_goal"}
     assert rec["config"]["backend"] == "rate" and "versions" in rec
     assert list(tmp_path.glob("*.png"))
+
+
+def test_paired_readout_comparison_counts_discordant_tests():
+    """McNemar on the same placements: only the tests one readout grasped and the other did not count."""
+    sys.path.insert(0, str(STUDIES))
+    import reach_to_grasp as rg
+
+    ok = [{"success": v} for v in (True, True, True, False, True, True, True, True, True, True)]
+    bad = [{"success": v} for v in (True, False, False, False, False, False, False, False, False, True)]
+    per_seed = [{"tests": {"a": ok, "b": bad}}]
+    r = rg.paired(per_seed, "a", "b")
+    assert r["only_a"] == 7 and r["only_b"] == 0
+    assert r["mcnemar_p"] == pytest.approx(2 * 0.5 ** 7)   # exact two-sided binomial on 7 discordant pairs
+    assert rg.paired(per_seed, "a", "a")["mcnemar_p"] == 1.0   # no discordant pair: no evidence
