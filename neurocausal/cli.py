@@ -698,9 +698,12 @@ def main(argv=None) -> int:
     """
     from neurocausal.errors import FileFormatError, ParameterError
 
+    from neurocausal.sweep import one_blas_thread
+
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        with one_blas_thread():
+            return args.func(args)
     except CLIError as err:
         print(f"neurocausal {args.command}: error: {err}", file=sys.stderr)
         return err.code

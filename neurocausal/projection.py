@@ -199,9 +199,10 @@ class PopulationMap:
         Returns zeros and 0.0 when no post neuron is driven (untrained map or silent input).
         """
         a = self.check_pre_activity(pre_activity)
-        # einsum, not BLAS: a multi-threaded gemv this small stalls for milliseconds when the
-        # other core is busy (measured 8 ms vs 0.2 ms on 2 loaded cores).
-        raw = np.einsum("ij,j->i", self.weights, a)
+        # BLAS gemv: 1.3 ms for F2/F4's 1600 x 1600 on one thread against 3.3 ms for einsum
+        # (measured). A multi-threaded gemv stalls when both cores are busy (8 ms): sweeps and
+        # the CLI run with one BLAS thread per process (`neurocausal.sweep.one_blas_thread`).
+        raw = self.weights @ a
         peak = float(raw.max()) if raw.size else 0.0
         if peak <= 0.0:
             return np.zeros(self.n_post), 0.0

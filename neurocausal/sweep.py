@@ -29,6 +29,7 @@ global state (preferences, the magic network) and a spiking run is not thread-sa
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import pathlib
 import shutil
@@ -111,6 +112,20 @@ def worker_cache_dir(sweep_dir, seed_cache=None, host: str | None = None) -> pat
     return d
 
 
+@contextlib.contextmanager
+def one_blas_thread():
+    """Run the block with BLAS on one thread in this process.
+
+    The maps' matrix-vector products (`PopulationMap.drive`) are too small for threads: a
+    two-thread OpenBLAS gemv of F2/F4's 1600 x 1600 weights took 8 ms with both cores busy
+    against 2.6 ms on one thread (measured here), and a sweep keeps every core busy.
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
+
 class SweepInfo(dict):
     """What ran a sweep (recorded in a study's JSON): ``engine`` (one of `ENGINES`),
     ``jobs``, ``scheduler``, ``workers`` (the worker count the engine reported) and
@@ -129,7 +144,8 @@ def _run_one(blob: bytes, kwargs: dict, sys_path: list, sweep_dir, seed_cache, h
     if sweep_dir is not None:
         worker_cache_dir(sweep_dir, seed_cache, host)
     fn = cloudpickle.loads(blob)
-    return fn(**kwargs)
+    with one_blas_thread():
+        return fn(**kwargs)
 
 
 def _cloudpickle():
@@ -192,7 +208,8 @@ def run_tasks(fn, tasks, *, jobs: int = 1, scheduler: str | None = None, warmup=
     if info is not None:
         info.update(rec)
     if engine == "serial":
-        return [fn(**t) for t in tasks]
+        with one_blas_thread():
+            return [fn(**t) for t in tasks]
 
     cloudpickle = _cloudpickle()
     blob = cloudpickle.dumps(fn)

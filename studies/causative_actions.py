@@ -72,10 +72,13 @@ def _config(quick: bool) -> dict:
                 "ablation_attempts": 60,
                 "test_trials": 3, "grasp_probe_every": 30, "grasp_probe_trials": 3, "p_poke": 0.5, "window": 30}
     # the full workspace is about 5 times the restricted area: stage 2 there as long as
-    # reach_to_grasp's random regime, and twice the stage-3 attempts (rate, seed 0:
-    # full-workspace squash / bend 90 / 93 % after 1500 attempts, 93 / 97 % after 3000)
-    return {"touch_events": 200, "grasp_attempts": 600, "full_grasp_attempts": 1500, "causative_attempts": 1500,
-            "full_causative_attempts": 3000,
+    # reach_to_grasp's random regime. Stage-3 attempts where the tests stop improving
+    # (rate twin, 30 tests per object, seeds 0-4 restricted, 0-3 full, 2026-12-15):
+    # restricted grasp / squash / bend 99.3 / 100 / 97.3 % after 600 attempts, 99.3 / 100 /
+    # 98.0 % after 900, 1050 and 1500; full 97.5 / 100 / 87.5 % after 1500, 97.5 / 99.2 /
+    # 89.2 % after 3000 (bend per seed 70-100 % at every length: noise, not a trend)
+    return {"touch_events": 200, "grasp_attempts": 600, "full_grasp_attempts": 1500, "causative_attempts": 900,
+            "full_causative_attempts": 1500,
             "ablation_attempts": 1000,
             "test_trials": 30, "grasp_probe_every": 150, "grasp_probe_trials": 10, "p_poke": 0.5, "window": 150}
 

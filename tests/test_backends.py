@@ -188,3 +188,68 @@ def test_reusing_code_objects_gives_bit_identical_results(small, plastic):
         out.append(m.weights.copy())
         results.append(out)
     assert all(np.array_equal(a, b) for a, b in zip(*results))
+
+
+def test_poisson_trains_have_the_law_of_a_bernoulli_draw_per_step():
+    """The SpikingMap input: counts Binomial(n_steps, r dt) (mean and variance within 4
+    standard errors over 4000 trains), spike steps uniform (chi-square over 10 bins below its
+    0.999 quantile), at most one spike per neuron and step, sorted by step then neuron."""
+    from scipy import stats
+
+    from neurocausal.backends.spiking import poisson_trains
+
+    rng = np.random.default_rng(3)
+    rates = np.array([0.0, 5.0, 50.0, 200.0])
+    dt, n_steps, reps = 2e-4, 1000, 4000
+    counts = np.zeros((reps, rates.size))
+    step_hist = np.zeros(10)
+    for r in range(reps):
+        idx, steps = poisson_trains(rates, dt, n_steps, rng)
+        assert np.all(np.diff(steps) >= 0)
+        same_step = np.diff(steps) == 0
+        assert np.all(np.diff(idx)[same_step] > 0)      # sorted by neuron within a step, no doubles
+        counts[r] = np.bincount(idx, minlength=rates.size)
+        step_hist += np.bincount(steps * 10 // n_steps, minlength=10)
+    p = rates * dt
+    mean, var = n_steps * p, n_steps * p * (1 - p)
+    assert np.all(counts[:, 0] == 0)                    # a silent input never spikes
+    se_mean = np.sqrt(var[1:] / reps)
+    assert np.all(np.abs(counts[:, 1:].mean(0) - mean[1:]) < 4 * se_mean)
+    se_var = var[1:] * np.sqrt(2.0 / (reps - 1))
+    assert np.all(np.abs(counts[:, 1:].var(0, ddof=1) - var[1:]) < 4 * se_var)
+    chi2 = ((step_hist - step_hist.mean()) ** 2 / step_hist.mean()).sum()
+    assert chi2 < stats.chi2.ppf(0.999, 9)
+
+
+def test_poisson_trains_same_seed_same_trains_and_bad_rates_named():
+    from neurocausal.backends.spiking import poisson_trains
+
+    a = poisson_trains(np.full(50, 100.0), 2e-4, 500, np.random.default_rng(9))
+    b = poisson_trains(np.full(50, 100.0), 2e-4, 500, np.random.default_rng(9))
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    with pytest.raises(ParameterError, match="poisson_trains.rates"):
+        poisson_trains(np.array([-1.0, 10.0]), 2e-4, 10, np.random.default_rng(0))
+    with pytest.raises(ParameterError, match="poisson_trains.rates"):
+        poisson_trains(np.array([1e5]), 2e-4, 10, np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("reuse", [False, True])
+def test_the_input_layer_plays_exactly_the_drawn_trains(small, reuse):
+    """Across runs whose spike counts grow past the input arrays' capacity (weak, then strong
+    input), the recorded input spikes are the trains `poisson_trains` draws for that run's
+    seed, and no padding spike is ever played."""
+    from neurocausal.backends.spiking import _run_seed, poisson_trains
+
+    m = PopulationMap(small.pre, small.post, small.weights.copy(), name="trains_test")
+    spk = SpikingMap(m, seed=5, codegen="numpy", reuse_code=reuse)
+    p = m.spiking
+    n_steps = int(round(spk.window / p.dt))
+    for k, gain in enumerate([0.05, 0.05, 1.0, 0.3, 1.0]):
+        a = np.clip(gain * m.pre.encode((0.2 * k - 0.4, 0.1)) * 3.0, 0.0, 1.0)
+        spk.run(a, record=True)
+        rec = spk.last_record["inp"]
+        idx, steps = poisson_trains(a * p.max_rate, p.dt, n_steps, np.random.default_rng(_run_seed(5, k)))
+        got = np.lexsort((rec["i"], np.rint(rec["t"] / p.dt)))
+        assert np.array_equal(rec["i"][got], idx)
+        assert np.array_equal(np.rint(rec["t"][got] / p.dt).astype(int), steps)
+    assert spk._capacity > 0

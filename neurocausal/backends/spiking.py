@@ -28,7 +28,7 @@ from ..plasticity import RewardModulatedSTDP
 from ..projection import PopulationMap
 from ..versions import versions
 
-__all__ = ["SpikingMap", "plastic_synapses", "catch_up_synapses", "deliver_dopamine", "CODEGEN_TARGETS"]
+__all__ = ["SpikingMap", "poisson_trains", "plastic_synapses", "catch_up_synapses", "deliver_dopamine", "CODEGEN_TARGETS"]
 
 CODEGEN_TARGETS = ("cython", "numpy")
 
@@ -37,7 +37,6 @@ dv/dt = (-v - gi) / tau_m : 1 (unless refractory)
 dgi/dt = -gi / tau_inh : 1
 nspk : 1
 """
-_INH_EQS = "dv/dt = -v / tau_m : 1 (unless refractory)"
 
 
 class _QuickGC:
@@ -66,6 +65,33 @@ def _keep_code_objects(run_namespace) -> None:
 def _run_seed(seed: int, k: int) -> int:
     # Seed of the k-th run: same (seed, k), same spikes, independent of other instances.
     return int(np.random.SeedSequence([seed, k]).generate_state(1, dtype=np.uint32)[0] >> 1)
+
+
+def poisson_trains(rates, dt: float, n_steps: int, rng) -> tuple[np.ndarray, np.ndarray]:
+    """Spike trains of independent Bernoulli neurons: neuron ``i`` spikes at each of
+    ``n_steps`` steps with probability ``rates[i] * dt`` (brian2's PoissonGroup process).
+
+    Drawn as the count of each neuron, Binomial(n_steps, p_i), and its spike steps, a uniform
+    subset of that size: the same law as a draw per step, at a cost in the number of spikes
+    instead of neurons x steps.
+
+    Returns
+    -------
+    (indices, steps) : int arrays, sorted by step then neuron (a SpikeGeneratorGroup's order)
+    """
+    p = np.asarray(rates, dtype=float) * float(dt)
+    if p.ndim != 1 or not np.all(np.isfinite(p)) or p.min(initial=0.0) < 0 or p.max(initial=0.0) > 1:
+        raise ParameterError("poisson_trains.rates", "rates * dt outside [0, 1]", "rates in [0, 1 / dt] Hz")
+    counts = rng.binomial(int(n_steps), p)
+    idx = np.repeat(np.arange(p.size), counts)
+    steps = np.empty(idx.size, dtype=np.int64)
+    at = 0
+    for i in np.flatnonzero(counts):
+        c = counts[i]
+        steps[at:at + c] = rng.choice(n_steps, size=c, replace=False)
+        at += c
+    order = np.lexsort((idx, steps))
+    return idx[order], steps[order]
 
 
 def plastic_synapses(source, target, rule: RewardModulatedSTDP, *, transmit: str = "", name: str | None = None,
@@ -147,7 +173,7 @@ class SpikingMap:
         Its ``weights`` are written into the synapses before a run whenever they changed,
         and (with ``plasticity``) written back after it, so `RateMap` sees learned weights.
     seed : int
-        Seed of this instance: the k-th run uses ``brian2.seed`` derived from (seed, k),
+        Seed of this instance: the k-th run draws its input trains from (seed, k),
         so two instances with the same seed give the same counts run for run.
     codegen : {"cython", "numpy"}
         brian2 code generation target. Cython compiles once per machine (about a minute
@@ -206,18 +232,25 @@ class SpikingMap:
         self.namespace = {
             "tau_m": p.tau_m * b2.second,
             "tau_inh": p.tau_inh * b2.second,
-            "j_ei": p.j_ei,
-            "j_ie": p.j_ie,
         }
         # Jump per unit normalised weight: mean free v of a neuron with drive u is u / theta.
         self._j = 1.0 / (max(m.wta.threshold, 1e-3) * p.max_rate * p.tau_m)
-        self.inp = b2.PoissonGroup(n_pre, rates=np.zeros(n_pre) * b2.Hz, dt=dt, name=f"inp_{uid}")
-        self.out = b2.NeuronGroup(n_post, _OUT_EQS, threshold="v > 1", reset="v = 0\nnspk += 1",
-                                  refractory=p.refractory * b2.second, method="exponential_euler", dt=dt,
-                                  name=f"out_{uid}")
-        self.inh = b2.NeuronGroup(p.n_inh, _INH_EQS, threshold="v > 1", reset="v = 0",
-                                  refractory=p.refractory * b2.second, method="exponential_euler", dt=dt,
-                                  name=f"inh_{uid}")
+        # The input layer is a Poisson process drawn in numpy (`poisson_trains`) and played
+        # by a SpikeGeneratorGroup: a PoissonGroup draws a random number per neuron per step,
+        # 8192 x 1000 of them per window for F5's conjunctive maps, where a population code
+        # drives about 130 inputs (70 % of a window's cost, measured); the trains have the
+        # same law (Bernoulli with p = rate * dt at every step).
+        self.inp = b2.SpikeGeneratorGroup(n_pre, np.zeros(0, dtype=int), np.zeros(0) * b2.second, dt=dt,
+                                          name=f"inp_{uid}")
+        # The output neurons and the inhibitory pool are one NeuronGroup (`out` and `inh` are
+        # its two subgroups) and their two all-to-all projections one Synapses (`wta`): the
+        # same equations and jumps as two groups and two projections (the pool's gi stays 0,
+        # nothing projects there), with half the objects brian2 steps through at every dt
+        # (its per-step Python overhead dominated a window; counts checked bit-identical).
+        self.neurons = b2.NeuronGroup(n_post + p.n_inh, _OUT_EQS, threshold="v > 1", reset="v = 0\nnspk += 1",
+                                      refractory=p.refractory * b2.second, method="exponential_euler", dt=dt,
+                                      name=f"out_{uid}")
+        self.out, self.inh = self.neurons[:n_post], self.neurons[n_post:]
         if self.plasticity is None:
             self.syn = b2.Synapses(self.inp, self.out, model="w : 1\ng : 1 (shared)", on_pre="v_post += g * w",
                                    dt=dt, name=f"ff_{uid}")
@@ -227,11 +260,18 @@ class SpikingMap:
             self.namespace.update(self.plasticity.namespace())
         # i-major order, so the synapse array is W.T.ravel() (W is (n_post, n_pre)).
         self.syn.connect(i=np.repeat(np.arange(n_pre), n_post), j=np.tile(np.arange(n_post), n_pre))
-        self.ei = b2.Synapses(self.out, self.inh, on_pre="v_post += j_ei", dt=dt, name=f"ei_{uid}")
-        self.ei.connect()
-        self.ie = b2.Synapses(self.inh, self.out, on_pre="gi_post += j_ie", dt=dt, name=f"ie_{uid}")
-        self.ie.connect()
-        self.net = b2.Network(self.inp, self.out, self.inh, self.syn, self.ei, self.ie, name=f"net_{uid}")
+        # E -> I (every output neuron excites every pool neuron by j_ei) and I -> E (every pool
+        # neuron adds j_ie to every output neuron's gi)
+        self.wta = b2.Synapses(self.neurons, self.neurons, model="jv : 1 (constant)\njg : 1 (constant)",
+                               on_pre="v_post += jv\ngi_post += jg", dt=dt, name=f"wta_{uid}")
+        exc, inh = np.arange(n_post), n_post + np.arange(p.n_inh)
+        self.wta.connect(i=np.concatenate([np.repeat(exc, p.n_inh), np.repeat(inh, n_post)]),
+                         j=np.concatenate([np.tile(inh, n_post), np.tile(exc, p.n_inh)]))
+        n_ei = n_post * p.n_inh
+        self.wta.jv_[:] = np.r_[np.full(n_ei, p.j_ei), np.zeros(n_ei)]
+        self.wta.jg_[:] = np.r_[np.zeros(n_ei), np.full(n_ei, p.j_ie)]
+        self._capacity = 0      # length of the input's spike arrays (`_set_input`)
+        self.net = b2.Network(self.inp, self.neurons, self.syn, self.wta, name=f"net_{uid}")
         self._w_written = None
         self._write_weights()
 
@@ -273,18 +313,16 @@ class SpikingMap:
         _, peak = self.map.drive(a)
         p = self.map.spiking
         self.syn.g = (self._j / peak) if peak > 0 else 0.0
-        self.inp.rates_[:] = a * p.max_rate
-        self.out.v_[:] = 0.0
-        self.out.gi_[:] = 0.0
-        self.out.nspk_[:] = 0.0
-        self.inh.v_[:] = 0.0
+        grown = self._set_input(a * p.max_rate, int(round(dur / p.dt)))
+        self.neurons.v_[:] = 0.0
+        self.neurons.gi_[:] = 0.0
+        self.neurons.nspk_[:] = 0.0
         prev = b2.prefs.codegen.target
         b2.prefs.codegen.target = self.codegen
         record = record or self._recordings is not None
         mons = self._add_monitors() if record else None
         t0 = self.t
         try:
-            b2.seed(_run_seed(self.seed, self.n_runs))
             _netmod.gc = _QuickGC()
             self.net.run(dur * b2.second, namespace=self.namespace)
         finally:
@@ -297,11 +335,32 @@ class SpikingMap:
             self.last_record = rec
             if self._recordings is not None:
                 self._recordings.append(rec)
-        if self.reuse_code and not self._code_frozen:
+        if self.reuse_code and (not self._code_frozen or grown):
             self._freeze_code_objects()
         if self.plasticity is not None:
             self._read_back()
         return self.out.nspk_[:].astype(np.int64)
+
+    def _set_input(self, rates, n_steps: int) -> bool:
+        """This run's input trains into the SpikeGeneratorGroup; True when its arrays grew.
+
+        The group's arrays keep a fixed length (``_capacity``): the spikes of this run, then
+        padding spikes of neuron 0 one per step after the run's end, which are never played
+        (the next run sets new trains). Frozen code objects hold these arrays, so they stay
+        valid; when a run needs more room the arrays grow and the input's code objects are
+        made anew for that run.
+        """
+        dt = self.map.spiking.dt
+        idx, steps = poisson_trains(rates, dt, n_steps, np.random.default_rng(_run_seed(self.seed, self.n_runs)))
+        grown = idx.size > self._capacity
+        if grown:
+            self._capacity = max(2 * self._capacity, idx.size + 64)
+            self.inp.__dict__.pop("create_code_objects", None)
+        pad = self._capacity - idx.size
+        idx = np.concatenate([idx, np.zeros(pad, dtype=idx.dtype)])
+        steps = np.concatenate([steps, n_steps + 1 + np.arange(pad)])
+        self.inp.set_spikes(idx, (self.t + steps * dt) * b2.second, sorted=True)
+        return grown
 
     # -- recording (opt-in, for probes) -----------------------------------------------------
     _recordings = None   # a list while inside `recording()`
@@ -327,7 +386,7 @@ class SpikingMap:
         mons = {}
         for key in ("inp", "out", "inh"):
             group = getattr(self, key)
-            name = f"probe_{group.name}"
+            name = f"probe_{key}_{self.net.name}"
             try:
                 mon = b2.SpikeMonitor(group, record=True, name=name)
             except ValueError:   # an earlier monitor of that name not yet collected
@@ -357,6 +416,8 @@ class SpikingMap:
         # the namespace (constants of frozen parameter sets) and the arrays (written in
         # place) stay the same. So after the first run each object keeps its code objects.
         # tests/test_backends.py checks the counts are bit-identical to regenerating.
+        # The input's spike arrays keep one size (`_set_input`), so the arrays its code
+        # objects hold stay the ones `set_spikes` writes into.
         for obj in self.net.sorted_objects:
             if hasattr(obj, "create_code_objects"):
                 obj.create_code_objects = _keep_code_objects
