@@ -133,11 +133,11 @@ class ReachMap:
 
     def propose(self, v1_activity, realisation, rng=None) -> ReachProposal:
         """Run the map (either realisation) on V1 activity and read out the goal."""
-        _, drive = self.map.drive(v1_activity)
+        u, drive = self.map.drive(v1_activity)
         if drive <= 0.0:
             return ReachProposal(np.full(2, np.nan), np.zeros(self.code.n), 0.0)
         if realisation.realisation == "rate":
-            act = realisation.run(v1_activity, rng=rng)
+            act = realisation.run(v1_activity, rng=rng, drive=(u, drive))
         else:
             act = realisation.run(v1_activity)
         goal = self.code.decode(act, method="wta_local", radius=self.params.radius)
@@ -420,11 +420,11 @@ class PerturbationMap:
             comps = np.array([code.decode(u0, method="mean"), code.decode(u1, method="mean") if d1 > 0 else 0.0])
         else:
             acts = []
-            act0 = _run(realisations[0], a0, rng)
+            act0 = _run(realisations[0], a0, rng, (u0, drive))
             c0 = code.decode(act0, method="wta_local", radius=self.params.radius) if act0.sum() > 0 else 0.0
             a1 = self.stage_input[1].encode([g_clip(g, self.goal_code), c0])
-            _, d1 = self.maps[1].drive(a1)
-            act1 = _run(realisations[1], a1, rng) if d1 > 0 else np.zeros(self.params.n)
+            u1, d1 = self.maps[1].drive(a1)
+            act1 = _run(realisations[1], a1, rng, (u1, d1)) if d1 > 0 else np.zeros(self.params.n)
             c1 = code.decode(act1, method="wta_local", radius=self.params.radius) if act1.sum() > 0 else 0.0
             acts = [act0, act1]
             comps = np.array([c0, c1], dtype=float)
@@ -448,9 +448,10 @@ def g_clip(g, code) -> np.ndarray:
     return np.clip(np.asarray(g, dtype=float), code.low, code.high)
 
 
-def _run(realisation, a, rng):
+def _run(realisation, a, rng, drive=None):
+    # drive: the map's (u, peak) for ``a`` when the caller computed it already (rate only)
     if realisation.realisation == "rate":
-        return np.asarray(realisation.run(a, rng=rng), dtype=float)
+        return np.asarray(realisation.run(a, rng=rng, drive=drive), dtype=float)
     return np.asarray(realisation.run(a), dtype=float)
 
 
@@ -774,15 +775,17 @@ class CausativeMap:
         self._check_action(action)
         g = g_clip(context, self.goal_code)
         maps = self.maps[action]
-        _, drive = maps[0].drive(self.goal_code.encode(g))
+        first = maps[0].drive(self.goal_code.encode(g))
+        drive = first[1]
         if drive <= 0.0:
             return CausativeProposal(action, np.full((2, 2), np.nan), [np.zeros(self.params.n)] * len(maps), 0.0)
         decoded, acts = [], []
         w, posture = np.zeros((2, 2)), float("nan")
         for k, m in enumerate(maps):
             a = self._stage_inputs(g, decoded, k)
-            _, d = m.drive(a)
-            act = _run(self.realisation[m.name], a, rng) if d > 0 else np.zeros(self.params.n)
+            # stage 0 (no parent) sees the goal code whose drive was read above
+            u, d = first if k == 0 and self.parents[0] is None else m.drive(a)
+            act = _run(self.realisation[m.name], a, rng, (u, d)) if d > 0 else np.zeros(self.params.n)
             c = self.component_code.decode(act, method="wta_local", radius=self.params.radius) if act.sum() > 0 else 0.0
             decoded.append(float(c))
             acts.append(act)

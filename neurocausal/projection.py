@@ -80,7 +80,10 @@ class SpikingParams:
     tau_m: float = 0.02
     tau_inh: float = 0.005
     refractory: float = 0.002
-    dt: float = 0.0002
+    # 0.5 ms: exponential Euler is exact for these linear membranes, and the decoded value
+    # of a trained 400 -> 1600 map differs from the rate twin's as at 0.2 ms (median 0.12
+    # grid spacings at both, 40 inputs, measured 2026-12-15) at half the cost of a window
+    dt: float = 0.0005
     n_inh: int = 10
     j_ei: float = 0.05
     j_ie: float = 0.1

@@ -46,15 +46,18 @@ class RateMap:
             raise ParameterError("RateMap.m", m, "a PopulationMap")
         self.map = m
 
-    def run(self, pre_activity, rng: np.random.Generator | int | None = None) -> np.ndarray:
+    def run(self, pre_activity, rng: np.random.Generator | int | None = None, drive=None) -> np.ndarray:
         """Post activity in [0, 1], shape (n_post,), after WTA lateral inhibition.
 
         Parameters
         ----------
         pre_activity : array_like (n_pre,), in [0, 1]
         rng : numpy Generator or int seed; needed only when ``wta.noise > 0``.
+        drive : (u, peak), optional
+            ``self.map.drive(pre_activity)`` when the caller has it already (a map's
+            proposal reads the peak first): the same result without a second product.
         """
-        u, peak = self.map.drive(pre_activity)
+        u, peak = self.map.drive(pre_activity) if drive is None else drive
         wta = self.map.wta
         if wta.noise > 0:
             u = u + wta.noise * as_generator(rng, "RateMap.run.rng").standard_normal(u.shape)
