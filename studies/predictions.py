@@ -619,8 +619,9 @@ def _plot(result: dict, per_seed: list, out_dir) -> list:
         conds = list(p)
         for k, cond in enumerate(conds):
             d = p[cond]
-            axs[2].bar(k, d["rate"], color=cc[cond], yerr=[[d["rate"] - d["wilson_low"]], [d["wilson_high"] - d["rate"]]],
-                       capsize=3)
+            # clipped at 0: at a rate of 0 or 1 the Wilson bound equals it up to rounding
+            err = [[max(0.0, d["rate"] - d["wilson_low"])], [max(0.0, d["wilson_high"] - d["rate"])]]
+            axs[2].bar(k, d["rate"], color=cc[cond], yerr=err, capsize=3)
         axs[2].set_xticks(range(len(conds)))
         axs[2].set_xticklabels([c.replace("_", " ") for c in conds], fontsize=8)
         axs[2].set_ylim(0, 1.05)
@@ -708,9 +709,10 @@ def main(argv=None) -> dict:
             for r in per_seed]
     save_features(per_seed, out / "predictions_trials.npz")
     result = {"measured": measured, "config": config}
-    plot(result, per_seed, out)
+    # the result first: a failing figure must not lose a measured run
     path = _common.write_result(out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
                                 per_seed=slim, elapsed_s=elapsed, extra={"probes": per_seed[0]["probes"], "source": source})
+    plot(result, per_seed, out)
     m = measured["actions"]
     rows = []
     if m.get("rates"):
