@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .episode import Episode
-from .errors import ParameterError, PhysicsError, check_int, check_positive, check_range
-from .loop import MoveParams, move_until_touch, uniform_goal
+from .errors import ParameterError, check_int, check_positive, check_range
+from .loop import MoveParams, uniform_goal
 from .replay import Experience, ReplayBuffer
 from .seeding import SeedTree
 
@@ -201,14 +201,14 @@ class Agent:
         self.stages: list = []  # stages trained so far ("touch", "grasp", ...)
 
     # -- perception and planning -------------------------------------------------------------
-    def perceive(self, world, target: str) -> tuple[np.ndarray, np.ndarray, dict]:
+    def perceive(self, senses, target: str) -> tuple[np.ndarray, np.ndarray, dict]:
         """Look at ``target``: the visual routine's percept and its V1 code (thesis §4.2.2).
 
         Parameters
         ----------
-        world : World
+        senses : neurocausal.senses.Senses
             Anything with ``percept(target)`` (centroid in retinal coordinates in [-1, 1],
-            area, elongation, orientation).
+            area, elongation, orientation): the agent's senses, or a world.
         target : str
             The object's name in the world.
 
@@ -221,7 +221,7 @@ class Agent:
         features : dict
             ``centroid``, ``area``, ``elongation``, ``orientation`` (JSON-able; cIPS's input).
         """
-        p = world.percept(target)
+        p = senses.percept(target)
         feats = {"centroid": np.asarray(p.centroid).tolist(), "area": p.area,
                  "elongation": p.elongation, "orientation": p.orientation}
         return np.asarray(p.centroid, dtype=float), self.brain.v1.encode(p.centroid), feats
@@ -252,7 +252,9 @@ class Agent:
         real = realisation or self.brain.realisation["F2/F4"]
         return self.brain.f2f4.propose(v1, real, rng=self.rng)
 
-    # -- one attempt ------------------------------------------------------------------------
+    # -- one attempt (the trial's hooks, `neurocausal.trial.run_trial`) ----------------------
+    stage = "touch"
+
     def attempt_touch(self, world, target: str, *, learn: bool = True, explore: bool = True,
                       stage: str = "touch") -> Episode:
         """One reach-to-touch attempt on a freshly reset world (thesis §4.2.3).
@@ -277,17 +279,20 @@ class Agent:
             executed setpoint, trajectory, events, ``outcome`` ("TOUCH", "NONE",
             "PHYSICS_ERROR"), ``success``, ``reward`` (the touch score) and
             ``miss_distance`` (m, the hand's closest approach in a miss).
-
-        Notes
-        -----
-        A physics blow-up ends the attempt as ``PHYSICS_ERROR`` (counted in
-        ``physics_errors``); nothing is learned from it.
         """
+        from .trial import run_trial
+
+        return run_trial(world, self, target, learn=learn, explore=explore, stage=stage)
+
+    def plan(self, senses, ep: Episode, *, explore: bool = True, learn: bool = True):
+        """Perceive the target, let F2/F4 propose a goal, add exploratory noise; the plan is a
+        `neurocausal.movement.Reach` through F1."""
+        from .movement import Reach
+        from .trial import Plan
+
         t_plan = -self.brain.realisation["F2/F4"].window if self.brain.backend == "spiking" else 0.0
-        obj = world.objects[target]
-        ep = Episode(stage, self.attempts, target, obj.kind, tuple(world.placements[target]), plan="touch",
-                     backend=self.brain.backend)
-        centroid, v1, feats = self.perceive(world, target)
+        ep.attempt, ep.plan = self.attempts, "touch"
+        centroid, v1, feats = self.perceive(senses, ep.object_name)
         ep.percept = feats
         ep.add_phase("perceive", "V1", t_plan, t_plan, centroid=feats["centroid"])
         conf = self.confidence(v1)
@@ -302,10 +307,19 @@ class Agent:
         ep.goal = prop.goal
         ep.add_phase("plan_reach", "F2/F4", t_plan, 0.0, goal=np.nan_to_num(prop.goal).tolist(),
                      confidence=conf, silent=bool(np.isnan(prop.goal).any()))
-        silent = bool(np.isnan(prop.goal).any())
-        if silent and not explore:
-            goal, noise = world.joint_angles(), np.zeros(2)   # nothing to reach with: stay put
-        elif silent:
+        goal, noise = self._explore(senses, prop, v1, centroid, conf, explore)
+        ep.exploration = noise
+        setpoint = self.brain.f1.start(goal)
+        ep.executed_goal = setpoint
+        self.attempts += 1
+        return Plan(Reach(setpoint, ep.object_name, self.training.move, track_closest=not learn), self,
+                    {"v1": v1, "centroid": centroid})
+
+    def _explore(self, senses, prop, v1, centroid, conf: float, explore: bool):
+        """The goal to execute and the exploratory noise added to F2/F4's proposal."""
+        if bool(np.isnan(prop.goal).any()):
+            if not explore:
+                return senses.joint_angles(), np.zeros(2)   # nothing to reach with: stay put
             # Babble around the posture that touched the nearest place seen so far (a rate
             # map would hallucinate that bump out of its receptive fields' far tails; a
             # spiking map is silent), or uniformly before any touch.
@@ -313,52 +327,38 @@ class Agent:
                 cs = np.array([c for c, _ in self.reaches])
                 base = self.reaches[int(np.argmin(np.linalg.norm(cs - centroid, axis=1)))][1]
                 noise = self.exploration.sigma_max * self.rng.standard_normal(2)
-                goal = base + noise
-            else:
-                goal, noise = uniform_goal(self.brain.joint_limits, self.rng), np.zeros(2)
-        else:
-            expected = self.brain.vta.expectation(v1)
-            sigma = self.exploration.sigma(conf, self.touch_events, expected) if explore else 0.0
-            noise = sigma * self.rng.standard_normal(2)
-            goal = prop.goal + noise
-        ep.exploration = noise
-        setpoint = self.brain.f1.start(goal)
-        ep.executed_goal = setpoint
-        try:
-            mv = move_until_touch(world, setpoint, target, self.training.move, track_closest=not learn)
-        except PhysicsError as err:
-            # A blow-up (e.g. the object knocked out of the world) ends the attempt, is
-            # counted and reported; nothing is learned from it.
-            self.attempts += 1
-            self.physics_errors += 1
-            ep.outcome, ep.success = "PHYSICS_ERROR", False
-            ep.add_phase("physics_error", "world", world.time, world.time, message=str(err))
-            return ep
-        t_end = float(mv.trajectory["t"][-1]) if len(mv.trajectory["t"]) else 0.0
-        ep.add_phase("move", "F1", 0.0, t_end, setpoint=setpoint.tolist())
-        ep.trajectory = mv.trajectory
-        ep.events = [e.__dict__ if hasattr(e, "__dict__") else dict(e) for e in mv.new_events]
-        ep.q_final = world.joint_angles()
+                return base + noise, noise
+            return uniform_goal(self.brain.joint_limits, self.rng), np.zeros(2)
+        expected = self.brain.vta.expectation(v1)
+        sigma = self.exploration.sigma(conf, self.touch_events, expected) if explore else 0.0
+        noise = sigma * self.rng.standard_normal(2)
+        return prop.goal + noise, noise
+
+    def assess(self, ep: Episode, plan, result, senses) -> None:
+        """A touch is the success; its reward is the touch score (thesis §4.2.3). A miss
+        records the hand's closest approach (table 4.1)."""
+        mv = result.movement
         ep.success = mv.touched
-        ep.outcome = "TOUCH" if mv.touched else "NONE"
-        # The distance from the target in a miss (thesis table 4.1): the hand's closest
-        # approach during the movement (an object knocked away by the arm is not "far").
-        ep.miss_distance = 0.0 if mv.touched else (mv.closest if np.isfinite(mv.closest) else hand_distance(world, target))
+        ep.miss_distance = 0.0 if mv.touched else result.extra.get("miss_distance", float("nan"))
         if mv.touched:
             ep.add_phase("touch", "hand", mv.touch_time, mv.touch_time, score=mv.touch_score, part=mv.touch_part)
         ep.reward = mv.touch_score if mv.touched else 0.0
-        self.attempts += 1
-        if learn:
-            self._learn_touch(world, ep, v1, centroid, mv, t_end)
-        return ep
 
-    def _learn_touch(self, world, ep: Episode, v1, centroid, mv, t_end: float) -> None:
+    def learn(self, ep: Episode, plan, result, senses) -> None:
+        """Stage 1's learning from one attempt (`_learn_touch`); nothing without a movement."""
+        if result is not None:
+            self._learn_touch(senses, ep, plan.memo["v1"], plan.memo["centroid"], result.movement, result.t_end)
+
+    def finish(self, ep: Episode, plan) -> None:
+        """Nothing is added to a touch episode."""
+
+    def _learn_touch(self, senses, ep: Episode, v1, centroid, mv, t_end: float) -> None:
         brain, tr = self.brain, self.training
         if mv.touched and mv.touch_score > tr.min_score:
             self.touch_events += 1
             # Associate what the eye sees *at the touch*: a sweeping arm may have pushed the
             # object since the plan was made, and the posture belongs to where it is now.
-            seen = np.asarray(world.percept(ep.object_name).centroid, dtype=float)
+            seen = np.asarray(senses.percept(ep.object_name).centroid, dtype=float)
             if np.all(np.isfinite(seen)):      # (out of view: keep the planning percept)
                 centroid, v1 = seen, brain.v1.encode(seen)
             da, expected = brain.vta.respond(mv.touch_score, v1)
@@ -398,22 +398,3 @@ class Agent:
             if da > 0:
                 f2f4.learn_pattern(exp.pre, exp.post, da)
 
-
-def hand_distance(world, target: str) -> float:
-    """Distance from the hand to the target's surface, m.
-
-    Parameters
-    ----------
-    world : World
-    target : str
-
-    Returns
-    -------
-    float
-        The world's own ``hand_distance`` if it has one, else the distance from the palm
-        centre to the object's reference point.
-    """
-    if hasattr(world, "hand_distance"):
-        return float(world.hand_distance(target))
-    h = np.asarray(world.hand_pose())[:2]
-    return float(np.linalg.norm(h - np.asarray(world.objects[target].position())))

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .episode import Episode
-from .errors import ParameterError, PhysicsError, check_int, check_positive, check_range
+from .errors import ParameterError, check_int, check_positive, check_range
 from .reward import RPE_MODES
 
 __all__ = ["PLANS", "AFFORDED", "CausativeParams", "CausativeLearner", "train_causative",
@@ -49,8 +49,7 @@ AFFORDED = {"tube": "grasp", "squashable": "squash", "lever": "bend"}
 # The progression of intrinsic rewards (thesis §4.1.2, §5.1.4): touch < unstable grasp < stable
 # grasp < an effect caused on the object. The recognised effect rewards up to 1; a grasp plan's
 # graded outcome (stage 2: touch 0.25, unstable 0.5, stable 1) is scaled by ``grasp_value``.
-TOUCH_REWARD = 0.125
-GRASP_REWARD = {0: 0.0, 1: 0.25, 2: 0.5, 3: 1.0}
+from .trial import GRASP_REWARD, TOUCH_PLAN_REWARD as TOUCH_REWARD  # noqa: E402,F401  (one ladder)
 
 
 @dataclass(frozen=True)
@@ -196,7 +195,9 @@ class CausativeLearner:
             self.recognition = ActionRecognition(self.object_names, self.recognition.params, backend=backend,
                                                  seeds=self.agent.seeds.child("stage3"), codegen=codegen)
 
-    # -- one attempt ------------------------------------------------------------------------
+    # -- one attempt (the trial's hooks, `neurocausal.trial.run_trial`) ----------------------
+    stage = "causative"
+
     def attempt(self, world, target: str, *, learn: bool = True, explore: bool = True, plan: str | None = None,
                 stage: str = "causative", external=None) -> Episode:
         """One stage-3 attempt on a freshly reset world.
@@ -209,12 +210,24 @@ class CausativeLearner:
             ``external(world, step)`` after every control step of a causative movement: the
             environment's own causes (the distractor of the attention ablation).
         """
+        from .trial import run_trial
+
         if plan is not None and plan not in PLANS:
             raise ParameterError("CausativeLearner.plan", plan, f"one of {PLANS}")
+        return run_trial(world, self, target, learn=learn, explore=explore, stage=stage, external=external,
+                         plan=plan)
+
+    def plan(self, senses, ep: Episode, *, explore: bool = True, learn: bool = True, plan: str | None = None):
+        """Perceive the object; dlPFC selects a plan under AIP's bias (or ``plan`` is
+        forced); touch and grasp plans are the earlier stages' own, a squash or bend plan
+        is the causative map's (`_plan_causative`)."""
+        from .trial import Plan
+
         agent, p = self.agent, self.params
-        obj = world.objects[target]
-        centroid, v1, feats = agent.perceive(world, target)
+        target = ep.object_name
+        centroid, v1, feats = agent.perceive(senses, target)
         values = self.aip.bias(feats)
+        chosen_by = "forced"
         if plan is None:
             # dlPFC: the plan units compete (WTA) under AIP's bias; exploring, only one
             # random plan is let into the competition, less often as AIP's best rises
@@ -225,32 +238,56 @@ class CausativeLearner:
                 mask = np.arange(len(PLANS)) == int(self.rng.integers(len(PLANS)))
             plan = self.dlpfc.select(values, explore=0.0, mask=mask).plan
             chosen_by = "dlPFC"
-        else:
-            chosen_by = "forced"
         self.attempts += 1
+        memo = {"plan": plan, "values": values, "chosen_by": chosen_by, "feats": feats}
         if plan == "grasp":
-            ep = self.grasp.attempt_grasp(world, target, learn=learn and p.learn_grasp, explore=explore, stage=stage)
-            level = {"NONE": 0, "TOUCH": 1, "UNSTABLE_GRASP": 2, "STABLE_GRASP": 3}.get(ep.outcome, 0)
-            reward = p.grasp_value * GRASP_REWARD[level]
+            inner = self.grasp.plan(senses, ep, explore=explore)
         elif plan == "touch":
-            ep = agent.attempt_touch(world, target, learn=False, explore=explore, stage=stage)
-            ep.plan = "touch"
-            reward = TOUCH_REWARD if ep.success else 0.0
+            inner = agent.plan(senses, ep, explore=explore, learn=False)
         else:
-            ep = self._causative(world, target, plan, v1, feats, learn=learn, explore=explore, stage=stage,
-                                 external=external)
-            reward = ep.reward
-        self._deictic(ep, plan, values, chosen_by)
-        ep.object_kind = obj.kind
-        if learn and ep.outcome != "PHYSICS_ERROR":
-            # AIP: the plan that brought the reward, on this shape. A causative plan is
-            # labelled with the effect it caused (a squash plan that bent the lever teaches
-            # "bend" on the lever's shape); with the gate off, any object's effect counts.
-            label = getattr(ep, "_effect_label", None) or plan
-            self.aip.learn(feats, label, self.aip.error(feats, label, reward))
-            if label != plan:
-                self.aip.learn(feats, plan, self.aip.error(feats, plan, 0.0))
-        return ep
+            inner = self._plan_causative(senses, ep, plan, v1, feats, explore)
+        memo["inner"] = inner
+        return Plan(inner.movement, inner.owner, memo)
+
+    def assess(self, ep: Episode, plan, result, senses) -> None:
+        """Touch and grasp plans are graded as in their own stages (AIP's reward: a touch
+        `TOUCH_PLAN_REWARD`, a grasp ``grasp_value`` times its stage-2 reward); a causative
+        plan by the recognised effect on the attended object (`_recognise`)."""
+        m = plan.memo
+        if m["plan"] == "grasp":
+            self.grasp.assess(ep, m["inner"], result, senses)
+            m["aip_reward"] = self.params.grasp_value * GRASP_REWARD[result.level]
+        elif m["plan"] == "touch":
+            self.agent.assess(ep, m["inner"], result, senses)
+            m["aip_reward"] = TOUCH_REWARD if ep.success else 0.0
+        else:
+            self._recognise(ep, m, senses)
+            m["aip_reward"] = ep.reward
+
+    def learn(self, ep: Episode, plan, result, senses) -> None:
+        """The plan's own learning (a causative plan: the map and mPFC, `_learn`; a grasp
+        plan: stage 2's when ``learn_grasp``), then AIP: the plan that brought the reward, on
+        this shape."""
+        m = plan.memo
+        if m["plan"] == "grasp":
+            if self.params.learn_grasp:
+                self.grasp.learn(ep, m["inner"], result, senses)
+        elif m["plan"] != "touch" and result is not None:
+            c = m["inner"].memo
+            self._learn(ep, senses, ep.object_name, c["ctx"], c["ctx_in"], m["plan"], m["effect"], ep.reward,
+                        c["w"], m["rec"], c["posture"])
+        # A causative plan is labelled with the effect it caused (a squash plan that bent
+        # the lever teaches "bend" on the lever's shape); with the gate off, any object's
+        # effect counts.
+        feats, label, reward = m["feats"], m.get("effect") or m["plan"], m.get("aip_reward", 0.0)
+        self.aip.learn(feats, label, self.aip.error(feats, label, reward))
+        if label != m["plan"]:
+            self.aip.learn(feats, m["plan"], self.aip.error(feats, m["plan"], 0.0))
+
+    def finish(self, ep: Episode, plan) -> None:
+        """The deictic routine and the selected plan, ahead of what the stage recorded."""
+        m = plan.memo
+        self._deictic(ep, m["plan"], m["values"], m["chosen_by"])
 
     def _deictic(self, ep: Episode, plan: str, values, chosen_by: str) -> None:
         """The deictic routine and the plan (ch. 6) ahead of what the stage recorded."""
@@ -271,24 +308,24 @@ class CausativeLearner:
         comps = np.zeros(2) if np.isnan(prop.components).any() else prop.components
         return np.asarray(goal, dtype=float) + f5.delta(goal, comps), comps
 
-    def _causative(self, world, target, plan, v1, feats, *, learn, explore, stage, external) -> Episode:
-        from neurocausal.circuits.motor import MotorCortex, MotorParams
-        from neurocausal.circuits.premotor import elbow_sign
+    def _plan_causative(self, senses, ep, plan, v1, feats, explore):
+        """A squash or bend plan: the reach goal, F5's grasp plan as the goal context, the
+        causative map's posture and two waypoints (exploring: random plans, annealed by
+        mPFC's expectation); run by a `neurocausal.movement.CausativeMovement`."""
+        from neurocausal.circuits.premotor import elbow_sign as _elbow_sign
+
+        from .trial import Plan
 
         agent, brain, p, cmap = self.agent, self.brain, self.params, self.cmap
-        spiking = brain.backend == "spiking"
-        t_plan = -brain.realisation["F2/F4"].window if spiking else 0.0
-        obj = world.objects[target]
-        ep = Episode(stage, self.attempts - 1, target, obj.kind, tuple(world.placements[target]), plan=plan,
-                     backend=brain.backend)
+        t_plan = -brain.realisation["F2/F4"].window if brain.backend == "spiking" else 0.0
+        ep.plan = plan
         ep.percept = feats
         ep.add_phase("perceive", "V1", t_plan, t_plan, centroid=feats["centroid"])
         prop = agent.plan_reach(v1)
         ep.add_phase("plan_reach", "F2/F4", t_plan, 0.0, goal=np.nan_to_num(prop.goal).tolist(),
                      silent=bool(np.isnan(prop.goal).any()))
         if np.isnan(prop.goal).any():
-            ep.outcome, ep.success = "NONE", False
-            return ep
+            return Plan(None, self, {})
         goal = prop.goal.copy()
         if explore and p.sigma_goal > 0:
             lim = brain.joint_limits
@@ -297,13 +334,27 @@ class CausativeLearner:
         ctx, grasp_comps = self.goal_context(goal)
         ep.add_phase("plan_perturbation", "F5", t_plan, 0.0, components=grasp_comps.tolist(), role="goal context")
         ctx_in = cmap.context_input(ctx)
+        w, posture, source, expected, drive = self._waypoints(ctx, ctx_in, plan, explore)
+        deltas = cmap.deltas(goal, w, posture)
+        ep.perturbations = [{"waypoint": k, "components": w[k].tolist(), "delta": deltas[k].tolist(),
+                             "point": cmap.points(goal, w)[k].tolist(), "posture": posture} for k in range(2)]
+        ep.add_phase("plan_causative", "F5", t_plan, 0.0, action=plan, waypoints=w.tolist(), source=source,
+                     drive=drive, expectation=expected, posture=posture,
+                     elbow="up" if _elbow_sign(posture) < 0 else "down")
+        return Plan(self._movement(ep.object_name, cmap.branch_goal(goal, posture), deltas), self,
+                    {"ctx": ctx, "ctx_in": ctx_in, "w": w, "posture": posture})
+
+    def _waypoints(self, ctx, ctx_in, plan, explore):
+        """The causative map's plan for ``plan`` in this context, with exploration: the
+        waypoints (2, 2), the posture, where they came from, mPFC's expectation, F5's drive."""
+        p, cmap = self.params, self.cmap
         cp = cmap.propose(ctx, plan, rng=self.rng)
         expected = self.critic[plan].expectation(ctx_in)
         w = np.zeros((2, 2)) if cp.silent else cp.waypoints.copy()
         # the plan's posture (arm branch); without a posture stage, the goal context's own
         posture = cp.posture if np.isfinite(cp.posture) else cmap.default_posture(ctx)
         choose = cmap.params.posture
-        source = "map"
+        source = "silent" if cp.silent and not explore else "map"
         if explore:
             u = (1.0 - float(np.clip(expected, 0.0, 1.0))) ** 2
             pr = p.p_random_min + (p.p_random_max - p.p_random_min) * u
@@ -316,117 +367,65 @@ class CausativeLearner:
                 if choose:
                     posture = float(np.clip(posture + p.sigma_waypoint * self.rng.standard_normal(), -1.0, 1.0))
                 source = "map+noise"
-        elif cp.silent:
-            source = "silent"
-        home = cmap.branch_goal(goal, posture)
-        deltas = cmap.deltas(goal, w, posture)
-        ep.perturbations = [{"waypoint": k, "components": w[k].tolist(), "delta": deltas[k].tolist(),
-                             "point": cmap.points(goal, w)[k].tolist(), "posture": posture} for k in range(2)]
-        ep.add_phase("plan_causative", "F5", t_plan, 0.0, action=plan, waypoints=w.tolist(), source=source,
-                     drive=cp.drive, expectation=expected, posture=posture,
-                     elbow="up" if elbow_sign(posture) < 0 else "down")
+        return w, posture, source, expected, cp.drive
+
+    def _movement(self, target, home, deltas):
+        """F1 runs the waypoints from the plan's branch goal ``home`` (§7.3.1)."""
+        from neurocausal.circuits.motor import MotorCortex, MotorParams
+
+        from .movement import CausativeMovement
+
+        p, cmap = self.params, self.cmap
         f1 = MotorCortex(MotorParams(removal_distance=cmap.params.reach_distance))
         setpoint = f1.start(home, deltas)
-        removed_at = []
-        try:
-            t_end = self._move(world, target, f1, setpoint, removed_at, external)
-        except PhysicsError as err:
-            self.physics_errors += 1
-            ep.outcome, ep.success = "PHYSICS_ERROR", False
-            ep.add_phase("physics_error", "world", world.time, world.time, message=str(err))
-            return ep
-        ep.add_phase("move", "F1", 0.0, t_end, setpoint=setpoint.tolist(), waypoints_removed=removed_at)
-        ep.events = [dict(e.__dict__) for e in world.events]
-        ep.q_final = world.joint_angles()
-        # recognition of what happened, gated by attention
-        rec = self.recognition.observe(world.events, attended=target, t_end=max(world.time, 0.1) + 0.3,
+        return CausativeMovement(f1, setpoint, target, cmap.distance, p.timeout, p.waypoint_timeout,
+                                 p.after_effect)
+
+    def _recognise(self, ep: Episode, memo: dict, senses) -> None:
+        """STS -> PF observes the episode's events, gated by attention on the target; the
+        strongest recognised effect is the reward, success is the selected plan's own effect
+        on the attended object (thesis §5.1.2, §5.1.6)."""
+        target, plan = ep.object_name, memo["plan"]
+        rec = self.recognition.observe(senses.event_reports(), attended=target, t_end=max(senses.time, 0.1) + 0.3,
                                        gate=self.gate.enabled)
         for name, area, a, b, d in rec.phases():
             ep.add_phase(name, area, a, b, **d)
         strengths = {e: self.gate.reward(rec, attended=target, effect=e) for e in EFFECTS}
         effect = max(strengths, key=strengths.get) if max(strengths.values()) > 0 else None
         own = {r["kind"] for r in rec.recognised(object=target) if r["kind"] in EFFECTS}
-        reward = strengths[effect] if effect else 0.0
-        ep.reward = reward
-        ep.outcome = effect.upper() if effect and effect in own else (
-            "TOUCH" if any(e.kind == "touch" and e.object == target and e.part != "arm" for e in world.events) else "NONE")
+        ep.reward = strengths[effect] if effect else 0.0
+        if effect and effect in own:
+            ep.outcome = effect.upper()
         ep.success = plan in own
         ep._effect_label = effect
-        if learn:
-            self._learn(ep, world, target, ctx, ctx_in, plan, effect, reward, w, rec, posture)
-        return ep
+        memo.update(rec=rec, effect=effect)
 
-    def _move(self, world, target, f1, setpoint, removed_at, external) -> float:
-        """F1 runs the waypoints (§7.3.1), after its posture change when the plan is on the
-        other arm branch (`posture_route`): each is removed when the hand reaches it (body
-        schema distance under ``reach_distance``) or after ``waypoint_timeout``; the
-        movement ends ``after_effect`` s after an effect on the attended object, or at
-        ``timeout`` after the posture change."""
-        from neurocausal.circuits.motor import posture_route
-
-        p, cmap = self.params, self.cmap
-        dt = getattr(getattr(world, "config", None), "control_dt", 0.02)
-        n0 = len(world.events)
-        k = 0
-        # a plan on the other arm branch: F1's posture change first (ramped via postures)
-        for via, duration in posture_route(world.joint_angles(), setpoint):
-            g0 = world.goal.copy()
-            n = max(1, int(round(duration / dt)))
-            for i in range(1, n + 1):
-                world.set_goal(g0 + (via - g0) * i / n)
-                world.step()
-                if external is not None:
-                    external(world, k)
-                k += 1
-        world.set_goal(setpoint)
-        t0 = world.time
-        t_wp = t0
-        t_effect = None
-        for _ in range(max(1, int(round(p.timeout / dt)))):
-            world.step()
-            if external is not None:
-                external(world, k)
-            k += 1
-            if t_effect is None and any(e.kind in EFFECTS and e.object == target for e in world.events[n0:]):
-                t_effect = world.time
-            if t_effect is not None and world.time - t_effect >= p.after_effect:
-                break
-            if f1.active < len(f1.perturbations):
-                d = cmap.distance(world.joint_angles(), f1.setpoint())
-                if f1.update(d) or world.time - t_wp >= p.waypoint_timeout:
-                    if f1.active < len(f1.perturbations) and d > f1.params.removal_distance:
-                        f1.active += 1   # given up: not reached in time
-                    removed_at.append(round(world.time, 3))
-                    t_wp = world.time
-                    world.set_goal(f1.setpoint())
-        return world.time
-
-    def _learn(self, ep, world, target, ctx, ctx_in, plan, effect, reward, w, rec, posture=None) -> None:
+    def _learn(self, ep, senses, target, ctx, ctx_in, plan, effect, reward, w, rec, posture=None) -> None:
         """Thesis §5.1.6: a recognised effect labels the plan that caused it, and the plan is
         learned under that effect at the rate of VTA's error against mPFC's expectation."""
         if effect is not None:
             da, expected = self.critic[effect].respond(reward, ctx_in)
             victim = next((r["object"] for r in rec.reports if r["kind"] == effect), target)
             ep.dopamine, ep.expectation = da, expected
-            ep.add_phase("dopamine", "VTA", world.time, world.time, dopamine=da, expectation=expected, effect=effect)
+            ep.add_phase("dopamine", "VTA", senses.time, senses.time, dopamine=da, expectation=expected, effect=effect)
             self.log.append({"context": np.asarray(ctx).tolist(), "waypoints": w.tolist(), "posture": posture,
                              "plan": plan, "effect": effect, "object": victim, "attended": victim == target,
                              "target_kind": ep.object_kind, "dopamine": da})
             if da > 0:
                 self.cmap.learn(ctx, effect, w, da, posture)
                 ep.learned = True
-                ep.add_phase("learn", "F5", world.time, world.time, dopamine=da, effect=effect)
+                ep.add_phase("learn", "F5", senses.time, senses.time, dopamine=da, effect=effect)
         if effect != plan:
             # the selected plan's effect did not come: mPFC's expectation of it falls; with
             # the signed error that dip depresses the plan that was tried
             da, expected = self.critic[plan].respond(0.0, ctx_in)
             if effect is None:
                 ep.dopamine, ep.expectation = da, expected
-                ep.add_phase("dopamine", "VTA", world.time, world.time, dopamine=da, expectation=expected,
+                ep.add_phase("dopamine", "VTA", senses.time, senses.time, dopamine=da, expectation=expected,
                              effect=None)
             if da < 0:
                 self.cmap.learn(ctx, plan, w, da, posture)
-                ep.add_phase("learn", "F5", world.time, world.time, dopamine=da, effect=plan)
+                ep.add_phase("learn", "F5", senses.time, senses.time, dopamine=da, effect=plan)
 
 
 # -- training and testing ---------------------------------------------------------------------
@@ -470,21 +469,18 @@ def _reset(world, kind, seed, region, placement=None):
 def evaluate_causative(learner: CausativeLearner, worlds: dict, placements: dict, seed_base: int,
                        forced: bool = False) -> dict:
     """Test trials (no exploration, no learning; thesis table 5.1): for each kind, the
-    placements given; the agent chooses the plan from the shape (``forced``: the object's
-    afforded plan is imposed, the execution test).
+    placements given (trial ``i`` of a kind reset with ``seed_base + i``); the agent chooses
+    the plan from the shape (``forced``: the object's afforded plan is imposed, the execution
+    test). `neurocausal.evaluation.evaluate` per kind.
 
     Returns {kind: list of {"x", "y", "plan", "chosen_ok", "success", "outcome"}} where
     ``success`` is the afforded effect achieved (grasp: stable grasp).
     """
+    from .evaluation import evaluate
+
     out = {}
     for kind, pls in placements.items():
-        world, rows = worlds[kind], []
-        for i, pl in enumerate(pls):
-            _reset(world, kind, seed_base + i, "full", placement=pl)
-            ep = learner.attempt(world, kind, learn=False, explore=False,
-                                 plan=AFFORDED[world.objects[kind].kind] if forced else None, stage="test")
-            ok_plan = ep.plan == AFFORDED[world.objects[kind].kind]
-            rows.append({"x": float(pl[0]), "y": float(pl[1]), "plan": ep.plan, "chosen_ok": bool(ok_plan),
-                         "success": bool(ok_plan and ep.success), "outcome": ep.outcome})
-        out[kind] = rows
+        rows = evaluate(learner, [{"object": kind, "x": pl[0], "y": pl[1]} for pl in pls], seed_base=seed_base,
+                        worlds={kind: worlds[kind]}, forced=forced)
+        out[kind] = [{k: v for k, v in r.items() if k != "object"} for r in rows]
     return out

@@ -309,136 +309,96 @@ def read_placements(path) -> list:
     return out
 
 
-def _evaluate_touch(args) -> int:
-    from neurocausal.agentfile import load_agent
-    from neurocausal.io import atomic_write_json
-    from neurocausal.stats import wilson_ci
-    from neurocausal.training import evaluate_touch, sample_placements
-    from neurocausal.versions import versions
-
-    if args.placements and args.trials is not None:
-        raise CLIError("--trials samples placements; it cannot be combined with --placements")
-    if args.trials is not None and args.trials < 1:
-        raise CLIError(f"--trials must be >= 1 (got {args.trials})")
-    # Check the inputs before the (slower) agent load.
-    placements = read_placements(args.placements) if args.placements else None
-    agent = load_agent(args.agent, backend=args.backend, codegen=args.codegen)
-    seed = agent.seeds.seed if args.seed is None else args.seed
-    if placements is None:
-        placements = sample_placements(args.trials or 30, seed, region=args.region)
-    per = evaluate_touch(agent, placements, progress=not args.quiet)
-    n, k = len(per), sum(p["success"] for p in per)
-    lo, hi = wilson_ci(k, n)
-    misses = [p["miss_distance_m"] for p in per if not p["success"] and p["miss_distance_m"] is not None]
-    record = {"task": "touch", "trials": n, "success_rate": k / n, "successes": k,
-              "success_wilson95": [lo, hi],
-              "miss_distance_cm_mean": 100 * sum(misses) / len(misses) if misses else None,
-              "per_placement": per,
-              "agent": str(args.agent), "backend": agent.brain.backend,
-              "placements": str(args.placements) if args.placements else {"sampled": "full" if args.region is None else args.region, "seed": seed},
-              "touch_events_trained": agent.touch_events, "versions": versions()}
-    if args.json:
-        atomic_write_json(args.json, record)
-    miss = "" if not misses else f"; misses {record['miss_distance_cm_mean']:.2f} cm from the target on average"
-    print(f"touch: {k}/{n} successes ({100 * k / n:.1f}%, Wilson 95% [{100 * lo:.1f}, {100 * hi:.1f}]){miss}"
-          + (f" -> {args.json}" if args.json else ""))
-    return 0
+# What `neurocausal evaluate` does per task: the agent file's loader, the object the task is
+# about (None: any), what a success is, and what the record adds.
+EVAL_TASKS = {
+    "touch": {"load": "load_agent", "object": None, "success": None},
+    "grasp": {"load": "load_learner", "object": "tube", "success": "stable grasp (lift test, thesis §4.3.4)"},
+    "squash": {"load": "load_causative", "object": "squashable",
+               "success": "the squash effect on the squashable, with the plan dlPFC selected (thesis table 5.1)"},
+    "bend": {"load": "load_causative", "object": "lever",
+             "success": "the bend effect on the lever, with the plan dlPFC selected (thesis table 5.1)"},
+}
+GRASP_OUTCOMES = ("STABLE_GRASP", "UNSTABLE_GRASP", "TOUCH", "NONE", "PHYSICS_ERROR")
 
 
-def _evaluate_grasp(args) -> int:
-    """Stable-grasp test trials of a saved stage-2 learner (thesis table 4.2)."""
-    from neurocausal.agentfile import load_learner
+def _task_placements(args, obj):
+    """The placements file's entries, each checked to be the task's object; None: sample."""
     from neurocausal.errors import ParameterError
-    from neurocausal.io import atomic_write_json
-    from neurocausal.stats import wilson_ci
-    from neurocausal.training import evaluate_grasp, sample_placements
-    from neurocausal.versions import versions
 
     if args.placements and args.trials is not None:
         raise CLIError("--trials samples placements; it cannot be combined with --placements")
     if args.trials is not None and args.trials < 1:
         raise CLIError(f"--trials must be >= 1 (got {args.trials})")
     placements = read_placements(args.placements) if args.placements else None
-    if placements is not None:
-        for i, p in enumerate(placements):
-            if p["object"] != "tube":
-                raise ParameterError(f"{pathlib.Path(args.placements).name}[{i}].object", p["object"],
-                                     "'tube' (the graspable object of stage 2)")
-    learner = load_learner(args.agent, backend=args.backend, codegen=args.codegen)
-    seed = learner.agent.seeds.seed if args.seed is None else args.seed
-    if placements is None:
-        placements = sample_placements(args.trials or 30, seed, region=args.region)
-    per = evaluate_grasp(learner, placements, progress=not args.quiet)
-    n, k = len(per), sum(p["success"] for p in per)
-    lo, hi = wilson_ci(k, n)
-    outcomes = {o: sum(p["outcome"] == o for p in per) for o in ("STABLE_GRASP", "UNSTABLE_GRASP", "TOUCH", "NONE",
-                                                               "PHYSICS_ERROR")}
-    record = {"task": "grasp", "trials": n, "success_rate": k / n, "successes": k,
-              "success_wilson95": [lo, hi], "success": "stable grasp (lift test, thesis §4.3.4)",
-              "outcomes": outcomes, "per_placement": per,
-              "agent": str(args.agent), "backend": learner.brain.backend,
-              "placements": str(args.placements) if args.placements else {"sampled": args.region, "seed": seed},
-              "grasp_attempts_trained": learner.attempts, "touch_events_trained": learner.agent.touch_events,
-              "versions": versions()}
-    if args.json:
-        atomic_write_json(args.json, record)
-    print(f"grasp: {k}/{n} stable grasps ({100 * k / n:.1f}%, Wilson 95% [{100 * lo:.1f}, {100 * hi:.1f}]); "
-          f"{outcomes['UNSTABLE_GRASP']} unstable, {outcomes['TOUCH']} touches only"
-          + (f" -> {args.json}" if args.json else ""))
-    return 0
+    for i, p in enumerate((placements or []) if obj else []):
+        if p["object"] != obj:
+            what = "the graspable object of stage 2" if args.task == "grasp" else f"the object of --task {args.task}"
+            raise ParameterError(f"{pathlib.Path(args.placements).name}[{i}].object", p["object"], f"{obj!r} ({what})")
+    return placements
 
 
-def _evaluate_effect(args) -> int:
-    """Squash / bend test trials of a saved stage-3 learner (thesis table 5.1): the agent
-    sees the object, dlPFC selects a plan from its shape, the plan runs; success = the
-    afforded effect happened to it."""
-    from neurocausal.agentfile import load_causative
-    from neurocausal.errors import ParameterError
-    from neurocausal.io import atomic_write_json
-    from neurocausal.stats import wilson_ci
-    from neurocausal.training import EFFECT_OBJECTS, evaluate_effects, sample_placements
-    from neurocausal.versions import versions
-
-    task, obj = args.task, EFFECT_OBJECTS[args.task]
-    if args.placements and args.trials is not None:
-        raise CLIError("--trials samples placements; it cannot be combined with --placements")
-    if args.trials is not None and args.trials < 1:
-        raise CLIError(f"--trials must be >= 1 (got {args.trials})")
-    placements = read_placements(args.placements) if args.placements else None
-    if placements is not None:
-        for i, p in enumerate(placements):
-            if p["object"] != obj:
-                raise ParameterError(f"{pathlib.Path(args.placements).name}[{i}].object", p["object"],
-                                     f"{obj!r} (the object of --task {task})")
-    learner = load_causative(args.agent, backend=args.backend, codegen=args.codegen)
-    seed = learner.agent.seeds.seed if args.seed is None else args.seed
-    if placements is None:
-        placements = sample_placements(args.trials or 30, seed, region=args.region, kind=obj)
-    per = evaluate_effects(learner, placements, progress=not args.quiet)
-    n, k = len(per), sum(p["success"] for p in per)
-    lo, hi = wilson_ci(k, n)
+def _task_record(task, learner, per) -> tuple[dict, str]:
+    """The task's own entries of the evaluation record, and the tail of its printed line."""
+    if task == "touch":
+        misses = [p["miss_distance_m"] for p in per if not p["success"] and p["miss_distance_m"] is not None]
+        mean = 100 * sum(misses) / len(misses) if misses else None
+        tail = "" if not misses else f"; misses {mean:.2f} cm from the target on average"
+        return {"miss_distance_cm_mean": mean}, tail
+    if task == "grasp":
+        outcomes = {o: sum(p["outcome"] == o for p in per) for o in GRASP_OUTCOMES}
+        return ({"outcomes": outcomes},
+                f"; {outcomes['UNSTABLE_GRASP']} unstable, {outcomes['TOUCH']} touches only")
     chosen = sum(p["chosen_ok"] for p in per)
-    record = {"task": task, "trials": n, "success_rate": k / n, "successes": k, "success_wilson95": [lo, hi],
-              "success": f"the {task} effect on the {obj}, with the plan dlPFC selected (thesis table 5.1)",
-              "plan_chosen_rate": chosen / n, "per_placement": per,
-              "agent": str(args.agent), "backend": learner.brain.backend,
-              "placements": str(args.placements) if args.placements else {"sampled": args.region, "seed": seed},
-              "causative_attempts_trained": learner.attempts, "versions": versions()}
-    if args.json:
-        atomic_write_json(args.json, record)
-    print(f"{task}: {k}/{n} successes ({100 * k / n:.1f}%, Wilson 95% [{100 * lo:.1f}, {100 * hi:.1f}]); "
-          f"the {task} plan chosen in {chosen}/{n}" + (f" -> {args.json}" if args.json else ""))
-    return 0
+    return {"plan_chosen_rate": chosen / len(per)}, f"; the {task} plan chosen in {chosen}/{len(per)}"
 
 
-EVAL_TASKS = {"touch": _evaluate_touch, "grasp": _evaluate_grasp, "squash": _evaluate_effect, "bend": _evaluate_effect}
+def _trained_counts(task, learner) -> dict:
+    if task == "touch":
+        return {"touch_events_trained": learner.touch_events}
+    if task == "grasp":
+        return {"grasp_attempts_trained": learner.attempts, "touch_events_trained": learner.agent.touch_events}
+    return {"causative_attempts_trained": learner.attempts}
 
 
 def _evaluate(args) -> int:
-    fn = EVAL_TASKS[args.task]
-    if fn is None:
-        raise _not_available("task", args.task, [k for k, v in EVAL_TASKS.items() if v is not None])
-    return fn(args)
+    """Test trials of a saved agent on ``--task`` (no exploration, no learning): touch
+    (table 4.1), stable grasps (table 4.2), squash or bend with the plan dlPFC selects
+    from the shape (table 5.1)."""
+    from neurocausal import agentfile
+    from neurocausal.evaluation import evaluate, sample_placements
+    from neurocausal.io import atomic_write_json
+    from neurocausal.stats import wilson_ci
+    from neurocausal.versions import versions
+
+    task = args.task
+    spec = EVAL_TASKS[task]
+    if spec is None:
+        raise _not_available("task", task, [k for k, v in EVAL_TASKS.items() if v is not None])
+    obj = spec["object"]
+    placements = _task_placements(args, obj)   # checked before the (slower) agent load
+    learner = getattr(agentfile, spec["load"])(args.agent, backend=args.backend, codegen=args.codegen)
+    agent = getattr(learner, "agent", learner)
+    seed = agent.seeds.seed if args.seed is None else args.seed
+    if placements is None:
+        placements = sample_placements(args.trials or 30, seed, region=args.region, kind=obj or "tube")
+    per = evaluate(learner, placements, progress=not args.quiet,
+                   desc="grasp test trials" if task == "grasp" else "test trials")
+    n, k = len(per), sum(p["success"] for p in per)
+    lo, hi = wilson_ci(k, n)
+    extra, tail = _task_record(task, learner, per)
+    sampled = {"sampled": "full" if args.region is None else args.region, "seed": seed}
+    record = {"task": task, "trials": n, "success_rate": k / n, "successes": k, "success_wilson95": [lo, hi],
+              **({"success": spec["success"]} if spec["success"] else {}), **extra, "per_placement": per,
+              "agent": str(args.agent), "backend": learner.brain.backend,
+              "placements": str(args.placements) if args.placements else sampled,
+              **_trained_counts(task, learner), "versions": versions()}
+    if args.json:
+        atomic_write_json(args.json, record)
+    what = "stable grasps" if task == "grasp" else "successes"
+    print(f"{task}: {k}/{n} {what} ({100 * k / n:.1f}%, Wilson 95% [{100 * lo:.1f}, {100 * hi:.1f}]){tail}"
+          + (f" -> {args.json}" if args.json else ""))
+    return 0
 
 
 # -- workspace ----------------------------------------------------------------------------------

@@ -84,13 +84,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .episode import Episode
-from .errors import ParameterError, PhysicsError, check_int, check_positive, check_range
-from .loop import MoveParams, move_until_touch
+from .errors import ParameterError, check_int, check_positive, check_range
+from .loop import MoveParams
 
 PERTURB_MODES = ("map", "none", "random")
 REFINE_TARGETS = ("goal", "posture", "palm")
 STABLE, UNSTABLE, TOUCH = 3, 2, 1  # Outcome levels of the world (NONE < TOUCH < UNSTABLE < STABLE)
-REWARD = {0: 0.0, 1: 0.25, 2: 0.5, 3: 1.0}
+from .trial import GRASP_REWARD as REWARD  # noqa: E402  (the ladder lives with the trial)
 
 
 @dataclass(frozen=True)
@@ -223,7 +223,6 @@ class GraspLearner:
         self.stable_grasps = 0
         self.grasps = 0
         self.physics_errors = 0
-        self._felt = None   # where the hand first felt the object in the last attempt (m)
 
     @property
     def brain(self):
@@ -239,10 +238,12 @@ class GraspLearner:
     def expectation(self, goal) -> float:
         return self.critic.expectation(self.f5.goal_input(goal))
 
+    stage = "grasp"
+
     def attempt_grasp(self, world, target: str, *, learn: bool = True, explore: bool = True,
                       perturb: str = "map", readout: str = "serial", stage: str = "grasp",
                       components=None) -> Episode:
-        """One reach-to-grasp attempt on a freshly reset world.
+        """One reach-to-grasp attempt on a freshly reset world (`neurocausal.trial.run_trial`).
 
         Parameters
         ----------
@@ -253,15 +254,24 @@ class GraspLearner:
             Apply exactly this perturbation (overrides ``perturb``): the exhaustive sampling
             of the diagnosis, and scripted probes.
         """
+        from .trial import run_trial
+
+        return run_trial(world, self, target, learn=learn, explore=explore, stage=stage, perturb=perturb,
+                         readout=readout, components=components)
+
+    # -- the trial's hooks ------------------------------------------------------------------
+    def plan(self, senses, ep: Episode, *, explore: bool = True, learn: bool = True, perturb: str = "map",
+             readout: str = "serial", components=None):
+        """Perceive the tube, F2/F4's reach goal (with exploratory noise), F5's perturbation
+        of it; the plan is a `neurocausal.movement.ReachGraspLift` (None: F2/F4 is silent)."""
+        from .trial import Plan
+
         if perturb not in PERTURB_MODES:
             raise ParameterError("attempt_grasp.perturb", perturb, f"one of {PERTURB_MODES}")
         agent, brain, p = self.agent, self.brain, self.params
-        spiking = brain.backend == "spiking"
-        t_plan = -brain.realisation["F2/F4"].window if spiking else 0.0
-        obj = world.objects[target]
-        ep = Episode(stage, self.attempts, target, obj.kind, tuple(world.placements[target]), plan="grasp",
-                     backend=brain.backend)
-        centroid, v1, feats = agent.perceive(world, target)
+        t_plan = -brain.realisation["F2/F4"].window if brain.backend == "spiking" else 0.0
+        ep.attempt, ep.plan = self.attempts, "grasp"
+        centroid, v1, feats = agent.perceive(senses, ep.object_name)
         ep.percept = feats
         ep.add_phase("perceive", "V1", t_plan, t_plan, centroid=feats["centroid"])
         prop = agent.plan_reach(v1)
@@ -270,10 +280,8 @@ class GraspLearner:
                      silent=bool(np.isnan(prop.goal).any()))
         self.attempts += 1
         if np.isnan(prop.goal).any():
-            ep.outcome, ep.success = "NONE", False   # nothing learned here: stay put
-            return ep
-        expected = self.expectation(prop.goal)
-        u = (1.0 - float(np.clip(expected, 0.0, 1.0))) ** 2
+            return Plan(None, self, {})   # nothing learned here: stay put (outcome NONE)
+        u = (1.0 - float(np.clip(self.expectation(prop.goal), 0.0, 1.0))) ** 2
         goal = prop.goal.copy()
         if explore:
             sg = p.sigma_goal_min + (p.sigma_goal_max - p.sigma_goal_min) * u
@@ -281,8 +289,19 @@ class GraspLearner:
             lim = brain.joint_limits
             goal = np.clip(goal, lim[:, 0], lim[:, 1])
         ep.exploration = goal - prop.goal
-        # F5: the perturbation, in series (fig 4.8)
-        comps, f5p = np.zeros(2), None
+        comps = self._perturbation(ep, goal, u, t_plan, explore, perturb, readout, components)
+        delta = self.f5.delta(goal, comps)
+        ep.perturbations = [{"components": comps.tolist(), "delta": delta.tolist(),
+                             "displacement": self.f5.displacement(goal, comps).tolist()}]
+        ep.executed_goal = goal
+        movement = self._movement(ep.object_name, goal, delta)
+        return Plan(movement, self, {"v1": v1, "goal": goal, "comps": comps})
+
+    def _perturbation(self, ep, goal, u, t_plan, explore, perturb, readout, components) -> np.ndarray:
+        """F5's perturbation, in series (fig 4.8), with exploration around it; or a random
+        one, none, or exactly ``components``."""
+        p = self.params
+        comps = np.zeros(2)
         if perturb == "map":
             f5p = self.f5.propose(goal, self.f5_realisations(), readout=readout, rng=self.rng)
             silent = np.isnan(f5p.components).any()
@@ -300,59 +319,46 @@ class GraspLearner:
             comps = self.rng.uniform(-1.0, 1.0, 2)
         if components is not None:
             comps = np.clip(np.asarray(components, dtype=float).reshape(2), -1.0, 1.0)
-        delta = self.f5.delta(goal, comps)
-        ep.perturbations = [{"components": comps.tolist(), "delta": delta.tolist(),
-                             "displacement": self.f5.displacement(goal, comps).tolist()}]
-        f1 = brain.f1
+        return comps
+
+    def _movement(self, target, goal, delta):
+        """F1 with the perturbation, removed at its target (§4.3.2), then grasp and lift."""
+        from .movement import ReachGraspLift
+
+        p, f1 = self.params, self.brain.f1
         setpoint = f1.start(goal, [delta] if np.any(delta != 0) else [])
-        ep.executed_goal = goal
         if f1.params.removal == "via":
             via = self.f5.forward(goal + delta)   # the hand position the perturbation aims at
-            dist = (lambda w: float(np.hypot(*(w.hand_pose()[:2] - via))))
+            dist = (lambda s: float(np.hypot(*(s.oracle_hand_position() - via))))
         else:
-            dist = (lambda w: float(w.hand_distance(target)))
-        try:
-            mv = move_until_touch(world, setpoint, target, p.move, motor=f1, distance=dist)
-            t_touch = world.time
-            # the object where the hand first touched it (touch and proprioception localise
-            # it there; the grasp may push it on): the "palm" refinement's target
-            self._felt = np.asarray(obj.position(), dtype=float) if mv.touched else None
-            if mv.touched:
-                # the touch ends the approach: drop what is left of the perturbation, let the
-                # reflex close and the grasp settle, then lift (§4.3.4)
-                f1.active = len(f1.perturbations)
-                world.set_goal(f1.setpoint())
-                n = max(1, int(round(p.hold / getattr(world.config, "control_dt", 0.02))))
-                for _ in range(n):
-                    world.step()
-                    if world.grasped_object() == target:
-                        break
-                if world.grasped_object() == target:
-                    world.lift_test(height=p.lift_height, duration=p.lift_duration)
-            level = int(world.outcome(target))
-        except PhysicsError as err:
-            self.physics_errors += 1
-            ep.outcome, ep.success = "PHYSICS_ERROR", False
-            ep.add_phase("physics_error", "world", world.time, world.time, message=str(err))
-            return ep
-        ep.add_phase("move", "F1", 0.0, t_touch, setpoint=setpoint.tolist(), removed=f1.active >= 1)
-        ep.trajectory = mv.trajectory
-        ep.events = [dict(e.__dict__) for e in world.events]
-        ep.q_final = world.joint_angles()
-        ep.outcome = ("NONE", "TOUCH", "UNSTABLE_GRASP", "STABLE_GRASP")[level]
+            dist = (lambda s: s.oracle_hand_distance(target))
+        # where the hand first touched the object (touch and proprioception localise it there;
+        # the grasp may push it on): the "palm" refinement's target
+        feel = (lambda s: s.oracle_object_position(target))
+        return ReachGraspLift(f1, setpoint, target, p.move, dist, p.hold, p.lift_height, p.lift_duration, feel)
+
+    def assess(self, ep: Episode, plan, result, senses) -> None:
+        """The lift test grades the grasp (§4.3.4): stable 1, unstable 0.5, a touch 0.25."""
+        level = result.level
         ep.success = level == STABLE
         ep.reward = REWARD[level]
         if level >= UNSTABLE:
             self.grasps += 1
             self.stable_grasps += level == STABLE
-        if learn:
-            self._learn(world, ep, v1, goal, comps, level)
-        return ep
+
+    def learn(self, ep: Episode, plan, result, senses) -> None:
+        """Stage 2's learning from one attempt (`_learn`); nothing without a movement."""
+        if result is not None:
+            m = plan.memo
+            self._learn(senses, ep, m["v1"], m["goal"], m["comps"], result.level, result.extra.get("felt"))
+
+    def finish(self, ep: Episode, plan) -> None:
+        """Nothing is added to a grasp episode."""
 
     def f5_realisations(self):
         return [self.brain.realisation["F5.0"], self.brain.realisation["F5.1"]]
 
-    def _learn(self, world, ep, v1, goal, comps, level: int) -> None:
+    def _learn(self, senses, ep, v1, goal, comps, level: int, felt=None) -> None:
         """Thesis §4.3.4: a grasp is logged with its perturbation and learned at a rate set by
         its stability against the critic's expectation.
 
@@ -368,11 +374,12 @@ class GraspLearner:
         ctx = self.f5.goal_input(goal)
         da, expected = self.critic.respond(r, ctx)
         ep.dopamine, ep.expectation = da, expected
-        ep.add_phase("dopamine", "VTA", world.time, world.time, dopamine=da, expectation=expected)
+        t = senses.time
+        ep.add_phase("dopamine", "VTA", t, t, dopamine=da, expectation=expected)
         if level < STABLE and expected > r and self.params.failure_dip > 0:
             dip = -self.params.failure_dip * (expected - r)
             self.f5.learn(goal, comps, dip)
-            ep.add_phase("learn", "F5", world.time, world.time, dopamine=dip)
+            ep.add_phase("learn", "F5", t, t, dopamine=dip)
         if level < UNSTABLE:
             return
         self.log.append({"goal": goal.tolist(), "components": comps.tolist(),
@@ -381,29 +388,30 @@ class GraspLearner:
         if da > 0:
             self.f5.learn(goal, comps, da)
             ep.learned = True
-            ep.add_phase("learn", "F5", world.time, world.time, dopamine=da)
+            ep.add_phase("learn", "F5", t, t, dopamine=da)
         d_reach = self.params.refine_gain * max(da, self.params.refine_floor)
         if level == STABLE and self.params.refine_reach and d_reach > 0:
-            q = self._refine_posture(world, ep, goal)
+            q = self._refine_posture(senses, ep, goal, felt)
             if q is not None:
                 # V1 as seen at planning (the lift has moved the tube since), taught the
                 # posture at the grasp with the grasp's dopamine (§3.3)
                 self.brain.f2f4.learn(v1, q, d_reach)
-                ep.add_phase("learn", "F2/F4", world.time, world.time, dopamine=d_reach)
+                ep.add_phase("learn", "F2/F4", t, t, dopamine=d_reach)
 
-    def _refine_posture(self, world, ep, goal):
-        """The posture a stable grasp teaches F2/F4 (`GraspParams.refine_target`)."""
+    def _refine_posture(self, senses, ep, goal, felt=None):
+        """The posture a stable grasp teaches F2/F4 (`GraspParams.refine_target`); ``felt``
+        is where the hand first touched the object (m; None: no touch)."""
         tgt = self.params.refine_target
         if tgt == "goal":
             return goal
         if tgt == "posture":
-            return _grasp_posture(world, ep.object_name)
-        if self._felt is None:
+            return _grasp_posture(senses, ep.object_name)
+        if felt is None:
             return None
         from neurocausal.circuits.premotor import body_inverse
 
         f = self.f5.params
-        return body_inverse(f.upper_length, f.fore_length + self.params.grasp_offset, self._felt, goal[1])
+        return body_inverse(f.upper_length, f.fore_length + self.params.grasp_offset, felt, goal[1])
 
 
 def _reflect(x, low: float = -1.0, high: float = 1.0) -> np.ndarray:
@@ -413,8 +421,9 @@ def _reflect(x, low: float = -1.0, high: float = 1.0) -> np.ndarray:
     return low + np.where(y > span, 2.0 * span - y, y)
 
 
-def _grasp_posture(world, name):
-    for e in world.events:
+def _grasp_posture(senses, name):
+    """The posture (proprioception) when the reflex closed on ``name``, or None."""
+    for e in senses.hand_reports():
         if e.kind == "grasp" and e.object == name and e.q is not None:
             return np.asarray(e.q, dtype=float)
     return None
@@ -464,15 +473,13 @@ def train_grid(learner: GraspLearner, world, seeds, placements, max_attempts: in
 
 def evaluate(learner: GraspLearner, world, placements, seed_base: int, perturb: str = "map",
              readout: str = "serial", target: str = "tube") -> list:
-    """Test trials (no exploration, no learning) at the given placements."""
-    out = []
-    for i, pl in enumerate(placements):
-        world.reset(seed=seed_base + i, options={"placements": {target: tuple(pl)}})
-        ep = learner.attempt_grasp(world, target, learn=False, explore=False, perturb=perturb, readout=readout,
-                                   stage="test")
-        out.append({"x": float(pl[0]), "y": float(pl[1]), "success": bool(ep.success), "outcome": ep.outcome,
-                    "components": ep.perturbations[0]["components"] if ep.perturbations else None})
-    return out
+    """Test trials (no exploration, no learning) at the given placements (``(x, y)`` m):
+    `neurocausal.evaluation.evaluate` in ``world``."""
+    from .evaluation import evaluate as _evaluate
+
+    rows = _evaluate(learner, [{"object": target, "x": pl[0], "y": pl[1]} for pl in placements],
+                     seed_base=seed_base, worlds={target: world}, perturb=perturb, readout=readout)
+    return [{k: v for k, v in r.items() if k != "object"} for r in rows]
 
 
 # -- one compiled spiking network per map structure, shared by learners -----------------------

@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 from .errors import ParameterError, check_int
+from .evaluation import evaluate_effects, evaluate_grasp, evaluate_touch, sample_placements  # noqa: F401
 from .seeding import SeedTree
 
 __all__ = ["make_touch_agent", "touch_world", "train_touch", "evaluate_touch", "sample_placements",
@@ -293,39 +294,6 @@ def train_grasp(learner, *, attempts: int, seed: int | None = None, world=None, 
             "elapsed_s": round(time.perf_counter() - t0, 3)}
 
 
-def evaluate_grasp(learner, placements, *, seed_base: int = 10_000, progress: bool = False) -> list:
-    """Grasp test trials (no exploration, no learning) at the given placements (table 4.2).
-
-    Parameters
-    ----------
-    learner : neurocausal.grasp.GraspLearner
-    placements : sequence of dict
-        ``{"object", "x", "y"}`` (metres from the shoulder); the object is the one grasped.
-    seed_base : int
-        Trial ``i`` resets its world with seed ``seed_base + i`` (the study's 10 000).
-
-    Returns
-    -------
-    list of dict
-        Per placement: ``object``, ``x``, ``y``, ``success`` (a stable grasp), ``outcome``
-        (``NONE``, ``TOUCH``, ``UNSTABLE_GRASP``, ``STABLE_GRASP``), ``components`` (F5's
-        perturbation).
-    """
-    from .grasp import evaluate
-
-    worlds, out = {}, []
-    bar = progress_bar(len(placements), "grasp test trials", progress)
-    for i, p in enumerate(placements):
-        kind = p["object"]
-        if kind not in worlds:
-            worlds[kind] = touch_world(kind)
-        [r] = evaluate(learner, worlds[kind], [(float(p["x"]), float(p["y"]))], seed_base + i, target=kind)
-        out.append({"object": kind, **r})
-        bar.update(1)
-    bar.close()
-    return out
-
-
 def _causative_worlds(kinds):
     return {k: touch_world(k) for k in kinds}
 
@@ -333,9 +301,9 @@ def _causative_worlds(kinds):
 def _reset_in_region(world, kind, seed: int, region: str, placement=None) -> None:
     """`neurocausal.causative`'s reset: the target sampled in ``region`` from
     ``default_rng(seed)`` (or at ``placement``), the world reset with ``seed``."""
-    if placement is None:
-        placement = world.sample_placement(np.random.default_rng(seed), region, world.objects[kind].kind)
-    world.reset(seed=seed, options={"placements": {kind: tuple(placement)}})
+    from .causative import _reset
+
+    _reset(world, kind, seed, region, placement)
 
 
 def train_causative_stage(learner, *, attempts: int, seed: int | None = None, region: str = "restricted",
@@ -416,99 +384,3 @@ def train_causative_stage(learner, *, attempts: int, seed: int | None = None, re
     return {"attempts": learner.attempts, "afforded": int(sum(history["afforded"])),
             "physics_errors": learner.physics_errors, "resumed_at": resumed_at,
             "elapsed_s": round(time.perf_counter() - t0, 3)}
-
-
-def evaluate_effects(learner, placements, *, seed_base: int = 10_000, forced: bool = False,
-                     progress: bool = False) -> list:
-    """Stage-3 test trials (no exploration, no learning; thesis table 5.1).
-
-    Parameters
-    ----------
-    learner : neurocausal.causative.CausativeLearner
-    placements : sequence of dict
-        ``{"object", "x", "y"}`` (metres from the shoulder).
-    seed_base : int
-        Trial ``i`` resets its world with seed ``seed_base + i``.
-    forced : bool
-        Impose the object's afforded plan (the execution test) instead of letting dlPFC
-        choose it from the shape.
-
-    Returns
-    -------
-    list of dict
-        Per placement: ``object``, ``x``, ``y``, ``plan`` (the plan run), ``chosen_ok``
-        (the afforded one), ``success`` (the afforded effect happened: squashed, bent, a
-        stable grasp), ``outcome``.
-    """
-    from .causative import evaluate_causative
-
-    worlds = _causative_worlds(sorted({p["object"] for p in placements}))
-    out = []
-    bar = progress_bar(len(placements), "test trials", progress)
-    for i, p in enumerate(placements):
-        kind = p["object"]
-        res = evaluate_causative(learner, {kind: worlds[kind]}, {kind: [(float(p["x"]), float(p["y"]))]},
-                                 seed_base + i, forced=forced)
-        out.append({"object": kind, **res[kind][0]})
-        bar.update(1)
-    bar.close()
-    return out
-
-
-def sample_placements(n: int, seed: int, region: str = "full", kind: str = "tube") -> list:
-    """Random placements of an object: the study's test set for a seed.
-
-    Parameters
-    ----------
-    n : int
-        How many.
-    seed : int
-        Draws from ``SeedTree(seed).rng("test_placements")``: the test placements of
-        ``studies/reach_to_touch.py`` for that seed.
-    region : {"full", "restricted"}
-        The workspace, or the restricted area of thesis §5.1.6.
-    kind : {"tube", "squashable", "lever"}
-
-    Returns
-    -------
-    list of dict
-        ``{"object", "x", "y"}``, metres from the shoulder (the placements-file format).
-    """
-    n = check_int("trials", n, low=1)
-    world = touch_world(kind)
-    rng = SeedTree(seed).rng("test_placements")
-    return [{"object": kind, "x": float(p[0]), "y": float(p[1])}
-            for p in (world.sample_placement(rng, region, kind) for _ in range(n))]
-
-
-def evaluate_touch(agent, placements, *, seed_base: int = 10_000, progress: bool = False) -> list:
-    """Test trials (no exploration, no learning) at the given placements (thesis table 4.1).
-
-    Parameters
-    ----------
-    agent : neurocausal.agent.Agent
-    placements : sequence of dict
-        ``{"object": "tube" | "squashable" | "lever", "x": m, "y": m}`` (from the shoulder).
-    seed_base : int
-        Trial ``i`` resets its world with seed ``seed_base + i`` (the study's 10 000).
-
-    Returns
-    -------
-    list of dict
-        Per placement: ``object``, ``x``, ``y``, ``success``, ``miss_distance_m``, ``outcome``.
-    """
-    worlds, out = {}, []
-    bar = progress_bar(len(placements), "test trials", progress)
-    for i, p in enumerate(placements):
-        kind = p["object"]
-        if kind not in worlds:
-            worlds[kind] = touch_world(kind)
-        world = worlds[kind]
-        world.reset(seed=seed_base + i, options={"placements": {kind: (float(p["x"]), float(p["y"]))}})
-        ep = agent.attempt_touch(world, kind, learn=False, explore=False, stage="test")
-        md = float(ep.miss_distance) if ep.miss_distance is not None else float("nan")
-        out.append({"object": kind, "x": float(p["x"]), "y": float(p["y"]), "success": bool(ep.success),
-                    "miss_distance_m": md if np.isfinite(md) else None, "outcome": ep.outcome})
-        bar.update(1)
-    bar.close()
-    return out

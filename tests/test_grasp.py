@@ -123,14 +123,13 @@ def test_palm_refinement_teaches_the_power_grasp_posture():
 
     world = rt.make_world()
     L = GraspLearner(rt.make_agent(world, 0, "rate", "numpy"), GraspParams(refine_target="palm", grasp_offset=0.025))
-    L._felt = np.array([0.38, -0.12])
+    felt = np.array([0.38, -0.12])
     goal = np.array([-1.0, 1.7])
-    q = L._refine_posture(world, None, goal)
+    q = L._refine_posture(None, None, goal, felt)
     th = q[0] + q[1]
     point = L.f5.forward(q) + 0.025 * np.array([np.cos(th), np.sin(th)])
-    assert np.allclose(point, L._felt, atol=1e-9) and q[1] > 0
-    L._felt = None                      # no touch: nothing to teach
-    assert L._refine_posture(world, None, goal) is None
+    assert np.allclose(point, felt, atol=1e-9) and q[1] > 0
+    assert L._refine_posture(None, None, goal, None) is None   # no touch: nothing to teach
 
 
 def test_forced_components_and_the_via_point(trained):
