@@ -27,12 +27,10 @@ class MotorParams:
         ``"object"`` (thesis §4.3.2): the hand's distance to the object's surface.
         ``"via"``: the hand's distance to the perturbed goal's hand position, the via point
         the perturbation sends the hand to (the movement's sub-goal is reached, so it is
-        dropped). Measured (`neurocausal.grasp`, stage 2): with ``"object"`` the fingers,
-        5.5 cm ahead of the palm, come within the distance while the hand still sweeps
-        sideways past the object, so below the shoulder almost no perturbation grasps (0-3
-        stable of 81 sampled per placement); a via point 6-12 cm back along the grasp
-        posture's forearm axis, dropped at 1-3 cm, grasps stably at all 12 placements
-        tested. The caller measures the distance (`update`); F1 knows no world.
+        dropped; with ``"object"`` the fingers, 5.5 cm ahead of the palm, come within the
+        distance while the hand still sweeps past the object; measurements:
+        see docs/notes/2026-12-17-docstring-history.md).
+        The caller measures the distance (`update`); F1 knows no world.
     """
 
     removal_distance: float = 0.05

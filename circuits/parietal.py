@@ -9,8 +9,8 @@ returns them as a dict) and codes the object's shape as a 3-D Gaussian populatio
 the elongation as an axial vector, so that a round blob (the tube; its orientation is
 arbitrary, its elongation pixel noise) sits near the origin in every direction, while the
 squashable's plates (elongated along x, θ = 0) and the lever's rod sit on the positive axis.
-Measured on the world's camera: with (log area, elongation) only, a tube seen at e = 0.15
-overlaps the squashable (e = 0.13) and 22-45 % of test tubes were taken for squashables.
+With (log area, elongation) only, tubes and squashables overlap on the world's camera
+(see docs/notes/2026-12-17-docstring-history.md).
 
 AIP holds, per candidate plan, a linear read of the cIPS population: the affordance of plan
 p for a shape is
@@ -73,12 +73,9 @@ def shape_vector(features) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CIPSParams:
-    """cIPS shape population (thesis §5.1.3, §2.2.1). Ranges cover the objects of the world
-    (measured on the foveal image, `neurocausal.worlds.camera.CameraConfig.fovea` = 4, over 40
-    restricted placements: tube area 12.6 +- 0.1 cm^2, elongation 0-0.03, any orientation;
-    squashable 18.3 +- 1.1 cm^2, 0.14-0.17, θ = 0; lever 31.2 +- 0.9 cm^2, 0.82-0.83, θ = 0;
-    on the retina's own mask the tube and squashable overlapped: elongation 0-0.155 vs
-    0.118-0.296, squashable area 17 +- 5 cm^2).
+    """cIPS shape population (thesis §5.1.3, §2.2.1). The ranges cover the world's objects
+    on the foveal image (default chosen by measurement:
+    see docs/notes/2026-12-17-docstring-history.md).
 
     shape : (int, int, int)
         Neurons along log10 area, e cos 2θ and e sin 2θ.
@@ -135,9 +132,8 @@ class AffordanceParams:
     """AIP affordances (thesis §5.1.3-5.1.4).
 
     learning_rate : float in (0, 1]
-        eta of the three-factor rule per unit dopamine. Measured (rate, 60 placements per
-        object x 3 epochs, 100 test placements each): 0.1 gave 95 % / 100 % / 100 % right
-        choices on tube / squashable / lever, 0.2 gave 94 %, 0.3 89 % on tube.
+        eta of the three-factor rule per unit dopamine (default chosen by measurement:
+        see docs/notes/2026-12-17-docstring-history.md).
     w_max : float > 0
         Weights are kept in [0, w_max].
     initial : float >= 0

@@ -80,9 +80,8 @@ class SpikingParams:
     tau_m: float = 0.02
     tau_inh: float = 0.005
     refractory: float = 0.002
-    # 0.5 ms: exponential Euler is exact for these linear membranes, and the decoded value
-    # of a trained 400 -> 1600 map differs from the rate twin's as at 0.2 ms (median 0.12
-    # grid spacings at both, 40 inputs, measured 2026-12-15) at half the cost of a window
+    # 0.5 ms: exponential Euler is exact for these linear membranes (default chosen by
+    # measurement: see docs/notes/2026-12-17-docstring-history.md)
     dt: float = 0.0005
     n_inh: int = 10
     j_ei: float = 0.05
@@ -202,9 +201,9 @@ class PopulationMap:
         Returns zeros and 0.0 when no post neuron is driven (untrained map or silent input).
         """
         a = self.check_pre_activity(pre_activity)
-        # BLAS gemv: 1.3 ms for F2/F4's 1600 x 1600 on one thread against 3.3 ms for einsum
-        # (measured). A multi-threaded gemv stalls when both cores are busy (8 ms): sweeps and
-        # the CLI run with one BLAS thread per process (`neurocausal.sweep.one_blas_thread`).
+        # BLAS gemv, faster than einsum; sweeps and the CLI run it on one BLAS thread per
+        # process (`neurocausal.sweep.one_blas_thread`; timings:
+        # see docs/notes/2026-12-17-docstring-history.md).
         raw = self.weights @ a
         peak = float(raw.max()) if raw.size else 0.0
         if peak <= 0.0:

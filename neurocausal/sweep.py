@@ -116,9 +116,8 @@ def worker_cache_dir(sweep_dir, seed_cache=None, host: str | None = None) -> pat
 def one_blas_thread():
     """Run the block with BLAS on one thread in this process.
 
-    The maps' matrix-vector products (`PopulationMap.drive`) are too small for threads: a
-    two-thread OpenBLAS gemv of F2/F4's 1600 x 1600 weights took 8 ms with both cores busy
-    against 2.6 ms on one thread (measured here), and a sweep keeps every core busy.
+    The maps' matrix-vector products (`PopulationMap.drive`) are too small for threads, and
+    a sweep keeps every core busy (timings: see docs/notes/2026-12-17-docstring-history.md).
     """
     from threadpoolctl import threadpool_limits
 

@@ -6,11 +6,6 @@ per wall second, median of repeats, one core. ``reset_s``: median wall seconds o
 `World.reset` (which rebuilds the pymunk Space). ``step_s``: the same trials' wall seconds per
 control step (PID sub-steps, contact sensing, event detectors). ``hand_distance_s``: one
 `World.hand_distance` call (the reach error of thesis table 4.1).
-
-Since touches are sensed at physics sub-steps, the seed-0 sweep's transient palm touch of the
-tube closes the reflex early, so the hand no longer ends up grasping the squashable: the
-``hand_distance_s`` figures from then on are the full computation for all three objects (one
-of them was a contact short-cut before, about half the cost).
 """
 from __future__ import annotations
 

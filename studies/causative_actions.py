@@ -73,10 +73,7 @@ def _config(quick: bool) -> dict:
                 "test_trials": 3, "grasp_probe_every": 30, "grasp_probe_trials": 3, "p_poke": 0.5, "window": 30}
     # the full workspace is about 5 times the restricted area: stage 2 there as long as
     # reach_to_grasp's random regime. Stage-3 attempts where the tests stop improving
-    # (rate twin, 30 tests per object, seeds 0-4 restricted, 0-3 full, 2026-12-15):
-    # restricted grasp / squash / bend 99.3 / 100 / 97.3 % after 600 attempts, 99.3 / 100 /
-    # 98.0 % after 900, 1050 and 1500; full 97.5 / 100 / 87.5 % after 1500, 97.5 / 99.2 /
-    # 89.2 % after 3000 (bend per seed 70-100 % at every length: noise, not a trend)
+    # (chosen by measurement: see docs/notes/2026-12-17-docstring-history.md)
     return {"touch_events": 200, "grasp_attempts": 600, "full_grasp_attempts": 1500, "causative_attempts": 900,
             "full_causative_attempts": 1500,
             "ablation_attempts": 1000,
@@ -91,13 +88,10 @@ def _worlds(distractor: bool = False) -> dict:
     return {k: World(objects=(k,)) for k in KINDS}
 
 
-# Stage 2 with the settings reach_to_grasp used at commit 8fbd05e (a 16 cm F5 range,
-# exploration noise reflected at the code's edge, a dopamine dip for expected failures).
-# Measured (rate, stage 2 in the restricted area, 600 attempts, 30 forced restricted grasps,
-# seeds 0-3): 93 / 80 / 90 / 83 % against 87 / 57 / 80 / 80 % with the package defaults, where
-# the map's proposals piled at the code's edge (c0 = -0.98 at every placement). A stable grasp
-# teaches F2/F4 the power-grasp posture (GraspParams.refine_target="palm", as reach_to_grasp:
-# there 98.0 against 86.7 %, rate, seeds 0-4).
+# Stage 2 with reach_to_grasp's settings: a 16 cm F5 range, exploration noise reflected at
+# the code's edge, a dopamine dip for expected failures, and a stable grasp teaching F2/F4
+# the power-grasp posture (GraspParams.refine_target="palm"). Chosen by measurement:
+# see docs/notes/2026-12-17-docstring-history.md.
 STAGE2_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0, refine_target="palm")
 STAGE2_F5_PARAMS = PerturbationMapParams(scale=0.16)
 

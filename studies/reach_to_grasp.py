@@ -42,39 +42,20 @@ from neurocausal.seeding import SeedTree  # noqa: E402
 from neurocausal.stats import pooled_rate  # noqa: E402
 
 NAME = "reach_to_grasp"
-# F5 of this study: a 16 cm perturbation range (PerturbationMapParams.scale; measured, rate,
-# seeds 0-4: 84 % serial / 91 % averaging against 82 / 83 % at the package default 0.12)
+# F5 of this study: a 16 cm perturbation range (PerturbationMapParams.scale; the package
+# default is 0.12; chosen by measurement: see docs/notes/2026-12-17-docstring-history.md)
 F5_PARAMS = PerturbationMapParams(scale=0.16)
-# Stage 2's learning in this study (since the palm refinement, the package's GraspParams
-# defaults too; they keep F5's 12 cm range). Measured (rate twin, random regime, 1500 attempts, 60 test placements per run;
-# serial / averaging readout): package defaults, seeds 0-4, 84.3 / 88.0 %, seeds 0-1 with a
-# second training draw 72.9 / 77.1 % (540 tests: 79.3 % serial); exploration noise reflected
-# at the code's edge instead of clipped 81.3 / 83.3 and 77.5 / 79.2 % (79.6 %: it removes
-# F5's proposals piled at c0 = -1, not the failures); plus a dopamine dip for failures the
-# critic expected to succeed (GraspParams.failure_dip) 86.7 / 85.7 and 84.2 / 87.1 % (85.6 %).
-# Not better, seeds 0-4 with the dip: dip 2.0 83.3 %, learn_threshold 0.3 83.7 %, 48 x 48 goal
-# code 84.7 %, refine_gain 0.2 85.7 %, no reach refinement 82.0 %, WTA-local radius 4
-# 80.7 %, goal noise up to 0.1 rad 79.7 %, component noise 0.3 83.7 %, p_random_min 0.1 /
-# 0.5 / 1.0 84.3 / 85.7 / 72.3 %, critic rate 0.1 78.3 %, a second critic judging random
-# perturbations apart 80.7 %; 3000 attempts (seeds 0-1, two draws) 82.1 % against 84.2 %;
-# F5 learning rate 0.1 82.0 %, an 8 -> 16-neuron condition code 86.3 %, a 20 cm range 81.7 %,
-# component noise 0.1 78.0 %, dopamine weighted by the inverse of the exploration's density
-# (importance sampling) 65.3 %.
-# What limited it was the reach goal, not F5 (`grasp_diagnosis.py --goal-ablation`): with the
-# body schema's power-grasp posture as the goal (the palm 2.5 cm behind the tube's centre)
-# the same F5 learned 98.7 % (rate, seeds 0-4); the goals F2/F4 had learned (refined with the
-# executed goal of each stable grasp) left the palm 1-9 cm from it. So a stable grasp now
-# teaches F2/F4 that posture: the object where the hand first felt it, 2.5 cm in front of the
-# palm (GraspParams.refine_target="palm"): 98.0 % (97 / 95 / 100 / 98 / 100) against 86.7 %
-# (82 / 88 / 93 / 85 / 85) with the executed goal; the posture at the grasp instead 78.0 %,
-# the felt object at the in-hand distance measured at the hold (2.8-5 cm) 82.7 %.
+# Stage 2's learning in this study (the package's GraspParams defaults too, which keep F5's
+# 12 cm range): exploration noise reflected at the code's edge, a dopamine dip for failures
+# the critic expected to succeed (GraspParams.failure_dip), and a stable grasp teaching F2/F4
+# the posture that holds the object 2.5 cm in front of the palm (refine_target="palm": an
+# oracle, see the README). Chosen by measurement: see docs/notes/2026-12-17-docstring-history.md.
 GRASP_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0, refine_target="palm")
 # Fig 4.7's case: the same grid-regime learning with the reach refined to the executed goal
 # of each stable grasp (the refinement before the palm one). Its goals lie 1-9 cm off the
 # grasp posture, so the stable perturbations at one place spread into several modes, the
-# data on which the thesis's averaging network failed (previous record, rate, seeds 0-4:
-# serial 85.0 % against averaging 76.7 %). From the power-grasp posture they form one patch
-# and the two readouts agree.
+# data on which the thesis's averaging network failed. From the power-grasp posture they
+# form one patch and the two readouts agree (see docs/notes/2026-12-17-docstring-history.md).
 MULTIMODAL_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0, refine_target="goal")
 THESIS = {
     "random_success_rate": 0.25,
@@ -90,8 +71,8 @@ def _config(quick: bool) -> dict:
                 "grid_rounds": 2, "test_trials": 10, "fig412_spacing_m": 0.08, "removal_distances": [0.01, 0.02, 0.04],
                 "object_removal_distances": [0.05]}
     # grid_rounds: passes over the grid (thesis: one, up to 30 attempts per place, until a
-    # stable grasp). One pass is ~330 attempts, a fifth of the random regime's; measured
-    # (rate, seeds 0-1, 60 tests): 1 pass 70.8 %, 4 passes (~1000 attempts) 77.5 %.
+    # stable grasp). One pass is ~330 attempts, a fifth of the random regime's (passes
+    # chosen by measurement: see docs/notes/2026-12-17-docstring-history.md).
     # test_trials: 60 per seed (the issue asks at least 30), 300 over 5 seeds.
     return {"touch_events": 200, "random_attempts": 1500, "grid_spacing_m": 0.04, "grid_max_attempts": 30,
             "grid_rounds": 6, "test_trials": 60, "fig412_spacing_m": 0.05,

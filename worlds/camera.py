@@ -12,9 +12,8 @@ The shape features are read at foveal resolution (``CameraConfig.fovea``): the a
 object is fixated, and the fovea resolves it ``fovea`` times finer than the retina's location
 map, each pixel weighted by the fraction of it the object covers. At the retina's own
 resolution (7.3 mm pixels) a 1 cm plate covers one or two rows of pixels depending on where
-it falls, so the squashable's area spread 17 +- 5 cm^2 over placements and its elongation
-overlapped the tube's (measured over 40 restricted placements: tube 0-0.155, squashable
-0.118-0.296), and the agent took 17-20 % of test tubes for another object.
+it falls, too coarse to tell the squashable's shape from the tube's (measurements:
+see docs/notes/2026-12-17-docstring-history.md).
 """
 from __future__ import annotations
 
