@@ -1,6 +1,7 @@
 """The README's main job: the whole curriculum -- touch, grasp, causative actions -- and what it means.
 
-``neurocausal demo`` (on the embedded defaults, a few minutes on 2 cores):
+``neurocausal demo`` (on the embedded defaults; about 7 minutes on 2 cores with a warm brian2
+cache, longer when the first spiking run compiles the networks):
 
 1. stage 1 (thesis §4.2): motor babbling until 200 touch events;
 2. stage 2 (§4.3): reach-to-grasp by perturbing the learned reach (F5), random placements;
