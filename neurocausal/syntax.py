@@ -214,20 +214,7 @@ def logical_form(episode: Episode) -> LogicalForm:
     contact = [e for e in events if (e["kind"] == "touch" and e.get("part") != "arm") or e["kind"] in ("grasp", "lift")]
     grasps = [e for e in events if e["kind"] == "grasp"]
     hand_touch = [e for e in events if e["kind"] == "touch" and e.get("part") != "arm"]
-
-    if effect is not None:
-        recognised = effect["kind"]
-        outer_feature = "CAUSE"
-    elif plan == "grasp" and grasps:
-        recognised, outer_feature = "grasp", "GRASP"
-    elif plan == "touch" and (hand_touch or grasps):
-        recognised, outer_feature = "touch", "TOUCH"
-    elif grasps:                                      # a grasp where a touch or effect was planned
-        recognised, outer_feature = "grasp", "GRASP"
-    elif hand_touch:
-        recognised, outer_feature = "touch", CONTACT_VERB_OF_PLAN[plan]
-    else:
-        recognised, outer_feature = None, "MISS"
+    recognised, outer_feature = _recognised(plan, effect, grasps, hand_touch)
     verb = recognised if effect is not None else VERB_OF_FEATURE[outer_feature]
     confirmed = recognised == plan
     subj, obj_i = "i", "j"
@@ -243,27 +230,59 @@ def logical_form(episode: Episode) -> LogicalForm:
     else:
         recog_effect, recog_contact = [], recog
     # The inner VP (the effect the object undergoes), only when it happened.
-    inner = None
-    if effect is not None:
-        eff = effect["kind"]
-        state_ev = [effect]
-        state = XP("AP", Head("A", STATE_OF_EFFECT[eff], events=state_ev), role="new state",
-                   phases=list(get("reward")),
-                   reading=SensorimotorReading(
-                       context=f"{noun} {past_tense(eff)}",
-                       operation=f"hold the state {STATE_OF_EFFECT[eff]}",
-                       reafferent_feedback="-",
-                       new_context="the episode complete; its reward (VTA) signalled"))
-        inner = XP("VP", Head("V", eff.upper(), phases=get("causative"), events=[effect], read_from=select),
-                   specifier=_trace(obj_i, "object", phases=recog_effect, events=[effect]),
-                   complement=state, role="effect",
-                   reading=SensorimotorReading(
-                       context=f"the agent touching {noun} (the outer VP's new context)",
-                       operation=f"{eff.upper()}: the causative plan, defined by its effect (§6.3.3)",
-                       reafferent_feedback=f"{noun} as its configuration changes, recognised (STS, PF)",
-                       new_context=f"{noun} {STATE_OF_EFFECT[eff].lower()}"))
+    inner = None if effect is None else _inner_vp(effect, noun, get, select, obj_i, recog_effect)
+    outer = _outer_vp(inner, outer_feature, recognised, noun, get, select, subj, obj_i, contact, grasps,
+                      recog_contact)
+    chain_v = ([inner.head] if inner is not None else []) + [outer.head]
+    agr, ip = _attention_phrases(episode, noun, verb, get, select, subj, obj_i, outer)
+    kind = "causative" if inner is not None else "transitive"
+    return LogicalForm(ip, kind, verb, plan, source, recognised, confirmed,
+                       tuple(chain_v) + (agr.head, ip.head), ep_window, unplaced)
 
-    # The outer VP: the stage 1-2 motor program, ending with the hand on the object (§6.3.2).
+
+def _recognised(plan: str, effect, grasps, hand_touch) -> tuple:
+    """(recognised event kind or None, the outer V head's feature) of an episode the agent
+    acted in: the effect (CAUSE), else the grasp or touch that confirms the plan, else what
+    the hand did instead (a failed causative: PRESS / PUSH), else MISS."""
+    if effect is not None:
+        return effect["kind"], "CAUSE"
+    if plan == "grasp" and grasps:
+        return "grasp", "GRASP"
+    if plan == "touch" and (hand_touch or grasps):
+        return "touch", "TOUCH"
+    if grasps:                                        # a grasp where a touch or effect was planned
+        return "grasp", "GRASP"
+    if hand_touch:
+        return "touch", CONTACT_VERB_OF_PLAN[plan]
+    return None, "MISS"
+
+
+def _inner_vp(effect, noun: str, get, select, obj_i: str, recog_effect) -> XP:
+    """The inner VP of a VP shell: the effect the object undergoes, with its result state
+    as complement (thesis §6.3.3, fig 6.12)."""
+    eff = effect["kind"]
+    state_ev = [effect]
+    state = XP("AP", Head("A", STATE_OF_EFFECT[eff], events=state_ev), role="new state",
+               phases=list(get("reward")),
+               reading=SensorimotorReading(
+                   context=f"{noun} {past_tense(eff)}",
+                   operation=f"hold the state {STATE_OF_EFFECT[eff]}",
+                   reafferent_feedback="-",
+                   new_context="the episode complete; its reward (VTA) signalled"))
+    return XP("VP", Head("V", eff.upper(), phases=get("causative"), events=[effect], read_from=select),
+              specifier=_trace(obj_i, "object", phases=recog_effect, events=[effect]),
+              complement=state, role="effect",
+              reading=SensorimotorReading(
+                  context=f"the agent touching {noun} (the outer VP's new context)",
+                  operation=f"{eff.upper()}: the causative plan, defined by its effect (§6.3.3)",
+                  reafferent_feedback=f"{noun} as its configuration changes, recognised (STS, PF)",
+                  new_context=f"{noun} {STATE_OF_EFFECT[eff].lower()}"))
+
+
+def _outer_vp(inner, outer_feature: str, recognised, noun: str, get, select, subj: str, obj_i: str, contact,
+              grasps, recog_contact) -> XP:
+    """The outer VP: the stage 1-2 motor program, ending with the hand on the object
+    (thesis §6.3.2); its complement is the inner VP when there is one."""
     feedback_ev = contact
     if inner is not None:
         new_context = inner
@@ -280,19 +299,23 @@ def logical_form(episode: Episode) -> LogicalForm:
     areas = {p.area for p in get("action")}
     programs = [f"{what_} ({a})" for a, what_ in (("F2/F4", "reach"), ("F5", "perturbations"), ("F1", "motor command"))
                 if a in areas]
-    outer = XP("VP", Head("V", outer_feature, phases=get("action"), read_from=select,
-                          events=[] if inner is not None else contact),
-               specifier=_trace(subj, "agent", phases=get("feedback") + recog_contact,
-                                events=feedback_ev),
-               complement=new_context, role="cause" if inner is not None else "action",
-               reading=SensorimotorReading(
-                   context=f"attending to the agent and to {noun}: the motor program is initiated",
-                   operation=f"{outer_feature}: the motor program " + (" + ".join(programs) or "(no circuit recorded)"),
-                   reafferent_feedback="the agent's body moving through space; the hand's contacts",
-                   new_context=(f"the agent touching {noun}" if inner is not None
-                                else f"the agent {what} {noun}")))
-    chain_v = ([inner.head] if inner is not None else []) + [outer.head]
+    return XP("VP", Head("V", outer_feature, phases=get("action"), read_from=select,
+                         events=[] if inner is not None else contact),
+              specifier=_trace(subj, "agent", phases=get("feedback") + recog_contact,
+                               events=feedback_ev),
+              complement=new_context, role="cause" if inner is not None else "action",
+              reading=SensorimotorReading(
+                  context=f"attending to the agent and to {noun}: the motor program is initiated",
+                  operation=f"{outer_feature}: the motor program " + (" + ".join(programs) or "(no circuit recorded)"),
+                  reafferent_feedback="the agent's body moving through space; the hand's contacts",
+                  new_context=(f"the agent touching {noun}" if inner is not None
+                               else f"the agent {what} {noun}")))
 
+
+def _attention_phrases(episode: Episode, noun: str, verb: str, get, select, subj: str, obj_i: str,
+                       outer: XP) -> tuple:
+    """(AgrP, IP): attending to the object, then to the agent, above the outer VP
+    (Knott's sequence, thesis §6.2, fig 6.10)."""
     agr_ops = get("attend_object") or get("percept")
     agr = XP("AgrP", Head("Agr", "AGR", phases=agr_ops), specifier=_object_dp(noun, obj_i, get("percept"), episode),
              complement=outer, role="attend to the object",
@@ -312,9 +335,7 @@ def logical_form(episode: Episode) -> LogicalForm:
                 operation="attend to the agent (self); the PAST inflection read from this planned operation (§6.2)",
                 reafferent_feedback="the agent: a representation of its own body",
                 new_context="attending to the agent"))
-    kind = "causative" if inner is not None else "transitive"
-    return LogicalForm(ip, kind, verb, plan, source, recognised, confirmed,
-                       tuple(chain_v) + (agr.head, ip.head), ep_window, unplaced)
+    return agr, ip
 
 
 def _fmt_percept(ep: Episode) -> str:
