@@ -1,7 +1,10 @@
-"""The sensorimotor loop (thesis §4.1.1): present an object, perceive, plan, act, learn, reset.
+"""The sensorimotor loop's vocabulary (thesis §4.1.1): the `World` protocol, how long a
+movement may run (`MoveParams`), what a movement did (`Movement`), motor babbling.
 
-It binds a brain to anything that fits the small `World` protocol below (the pymunk world of
-`neurocausal.worlds` does), so the core never imports the physics.
+The trial itself is `neurocausal.trial.run_trial`; the movements are in
+`neurocausal.movement`. The core binds a brain to anything that fits the small `World`
+protocol below (the pymunk world of `neurocausal.worlds` does), so it never imports the
+physics.
 """
 from __future__ import annotations
 
@@ -74,77 +77,6 @@ class Movement:
     closest: float = float("nan")
 
 
-def move_until_touch(world: World, setpoint, target: str, params: MoveParams, motor=None,
-                     distance=None, track_closest: bool = False) -> Movement:
-    """Drive the arm toward ``setpoint`` until the hand touches ``target``, the arm settles,
-    or the timeout.
-
-    Parameters
-    ----------
-    world : World
-    setpoint : (2,) rad
-    target : str
-        Name of the attended object.
-    params : MoveParams
-    motor : MotorCortex, optional
-        If given, F1 updates the setpoint every step from ``distance(world)`` (the hand's
-        distance to the perturbation's target), removing perturbations as the hand arrives.
-    track_closest : bool
-        Also record the hand's closest approach to the target over the movement
-        (``Movement.closest``, m; needs ``world.hand_distance``).
-    """
-    sp = np.asarray(setpoint, dtype=float)
-    world.set_goal(sp)
-    n0 = len(world.events)
-    dt = getattr(getattr(world, "config", None), "control_dt", 0.02)
-    n_steps = max(1, int(round(params.timeout / dt)))
-    t0 = world.time
-    ts, qs, hs = [], [], []
-    touched, t_touch, q_touch, score, part = False, float("nan"), None, 0.0, ""
-    seen = n0
-    closest = float("inf") if track_closest else None
-    for _ in range(n_steps):
-        world.step()
-        q = world.joint_angles()
-        ts.append(world.time)
-        qs.append(q)
-        hs.append(world.hand_pose())
-        ev = world.events
-        for e in ev[seen:]:
-            # A touch of the hand (not an arm link hitting the object); the world finds its
-            # onset at physics sub-step resolution, so brief contacts are not missed.
-            if e.kind == "touch" and e.object == target and e.part != "arm" and not touched:
-                touched, t_touch, part = True, e.time, e.part
-        seen = len(ev)
-        # The posture to learn is one with the hand resting on the object at the end of a
-        # control step, not the first instant of a contact: a brief bounce leaves the hand
-        # off the object, and a goal at a contact's onset is reproduced just short of the
-        # surface (measured, rate twin, 4 seeds: 94 % test success, against 99 % below).
-        if touched and _hand_on(world, target):
-            q_touch = q.copy()
-            score = float(world.touch_score(target))
-            break
-        if closest is not None:
-            closest = min(closest, float(world.hand_distance(target)))
-        if touched and world.time - t_touch > params.hold_after_touch:
-            break   # touched, but the hand did not stay on the object
-        if motor is not None and distance is not None and motor.update(distance(world)):
-            sp = motor.setpoint()
-            world.set_goal(sp)
-        if (world.time - t0 >= params.min_time and np.max(np.abs(world.joint_velocities())) < params.settle_speed
-                and np.max(np.abs(q - world.goal if hasattr(world, "goal") else q - sp)) < params.settle_error):
-            break
-    traj = {"t": np.array(ts), "q": np.array(qs).reshape(-1, 2), "hand": np.array(hs).reshape(-1, 3)}
-    return Movement(touched, t_touch, q_touch, score, part, traj, list(world.events[n0:]),
-                    0.0 if touched else (closest if closest is not None else float("nan")))
-
-
-def _hand_on(world, target: str) -> bool:
-    """The palm or a finger is in contact with ``target`` at the end of this control step."""
-    contacts = world.contacts() if hasattr(world, "contacts") else {}
-    return any(obj == target and part in ("palm", "inner_finger", "finger") for obj, part in contacts)
-
-
 def uniform_goal(limits, rng: np.random.Generator) -> np.ndarray:
     """Motor babbling: a goal drawn uniformly within the joint limits (thesis §4.2.3).
 
@@ -162,3 +94,7 @@ def uniform_goal(limits, rng: np.random.Generator) -> np.ndarray:
     if lim.shape != (2, 2):
         raise ParameterError("limits", limits, "a (2, 2) array of (low, high) rows")
     return lim[:, 0] + (lim[:, 1] - lim[:, 0]) * rng.random(2)
+
+
+# The reach itself lives with the other movement programs (one place for each thing).
+from .movement import move_until_touch  # noqa: E402,F401

@@ -226,11 +226,10 @@ def _events_since(world, n0: int) -> list:
     return out
 
 
-def _finish(trial: Trial, world, n0: int, log: dict, plan_outcome: str | None) -> float:
+def _hand_outcome(trial: Trial, log: dict, plan_outcome: str | None) -> None:
+    """The hand's phases (touch, grasp, lift on the target), the outcome and the effect of
+    a recorded episode."""
     ep = trial.episode
-    ep.events = _events_since(world, n0)
-    t_end = float(log["t"][-1]) if len(log["t"]) else 0.0
-    ep.trajectory = {"t": log["t"], "q": log["q"], "hand": log["hand"]}
     trial.setpoint = log
     on = [e for e in ep.events if e["object"] == trial.target]
     hand = [e for e in on if e["kind"] == "touch" and e["part"] != "arm"]
@@ -250,8 +249,68 @@ def _finish(trial: Trial, world, n0: int, log: dict, plan_outcome: str | None) -
         trial.effect = bool(hand)
         ep.outcome = "TOUCH" if hand else "NONE"
     ep.success = trial.effect
-    ep.q_final = world.joint_angles()
-    return t_end
+
+
+@dataclass
+class ScriptedMovement:
+    """The scripted controller of `neurocausal.worlds.plans` (analytic IK and waypoints)
+    carrying out ``plan``, its setpoint, joint angles and hand logged every control step."""
+
+    plan: str
+    target: str
+
+    def run(self, world, external=None):
+        from neurocausal.movement import MovementResult
+
+        n0 = len(world.events)
+        with _Recorder(world) as w:
+            if self.plan == "failed_squash":
+                res = _plans.touch(world, self.target, hold=0.6)
+            else:
+                res = _plans.run_plan(world, self.plan, self.target)
+        log = w.arrays()
+        t_end = float(log["t"][-1]) if len(log["t"]) else 0.0
+        return MovementResult(0, t_end, {"executor": "scripted", "plan": self.plan}, _events_since(world, n0),
+                              trajectory={"t": log["t"], "q": log["q"], "hand": log["hand"]},
+                              extra={"log": log, "outcome": res.outcome.name})
+
+
+class ScriptedExecutor:
+    """The trial's learner for a scripted execution (`neurocausal.trial.run_trial`): the
+    plan is the scripted controller's (`ScriptedMovement`); the agent's V1 and F2/F4 plan
+    on the attended object (its own goal, not used), and its recognition pathway observes
+    what happened. Nothing is learned."""
+
+    stage = "scripted"
+
+    def __init__(self, plan: str, agent, rec, gate, *, attempt: int, spiking: bool, rpe, tail: float):
+        self.plan_name, (self.verb, self.target) = plan, ACTIONS[plan]
+        self.agent, self.brain, self.rec, self.gate = agent, agent.brain, rec, gate
+        self.attempts, self.physics_errors = attempt, 0
+        self.spiking, self.rpe, self.tail = spiking, rpe, tail
+        self.trial = None
+
+    def plan(self, senses, ep, *, explore=False, learn=False):
+        from neurocausal.trial import Plan
+
+        ep.plan, ep.backend = self.verb, "spiking" if self.spiking else "rate"
+        self.trial = trial = Trial(self.plan_name, self.verb, self.target, ep, executor="scripted")
+        trial.f2f4, trial.f2f4_goal, trial.f2f4_activity = _perceive_and_plan(self.agent, senses, self.target, ep,
+                                                                              self.spiking)
+        return Plan(ScriptedMovement(self.plan_name, self.target), self)
+
+    def assess(self, ep, plan, result, senses) -> None:
+        # the hand's phases are listed before the movement's, as the study records have them
+        move = ep.timeline.pop()
+        _hand_outcome(self.trial, result.extra["log"], result.extra["outcome"])
+        ep.timeline.append(move)
+        _observe(self.trial, self.rec, self.gate, self.rpe, result.t_end + self.tail)
+
+    def learn(self, ep, plan, result, senses) -> None:
+        """A scripted execution teaches nothing."""
+
+    def finish(self, ep, plan) -> None:
+        """Nothing is added."""
 
 
 def execute(plan: str, world, agent, rec, gate, *, seed: int, attempt: int = 0, spiking: bool = False,
@@ -262,25 +321,15 @@ def execute(plan: str, world, agent, rec, gate, *, seed: int, attempt: int = 0, 
     Movement onset is ``t = 0`` (the world's clock after the reset); the F2/F4 planning window
     lies before it (``-0.2 .. 0``), as in `Agent.attempt_touch`.
     """
+    from neurocausal.trial import run_trial
+
     if plan not in ACTIONS:
         raise ParameterError("plan", plan, f"one of {tuple(ACTIONS)}")
-    verb, target = ACTIONS[plan]
+    executor = ScriptedExecutor(plan, agent, rec, gate, attempt=attempt, spiking=spiking,
+                                rpe=rpe or RewardPredictionError(), tail=tail)
     world.reset(seed=int(seed), options={"region": region})
-    ep = Episode("scripted", attempt, target, world.objects[target].kind, tuple(world.placements[target]),
-                 plan=verb, backend="spiking" if spiking else "rate")
-    trial = Trial(plan, verb, target, ep, executor="scripted")
-    trial.f2f4, trial.f2f4_goal, trial.f2f4_activity = _perceive_and_plan(agent, world, target, ep, spiking)
-    n0 = len(world.events)
-    with _Recorder(world) as w:
-        if plan == "failed_squash":
-            res = _plans.touch(world, target, hold=0.6)
-        else:
-            res = _plans.run_plan(world, plan, target)
-    log = w.arrays()
-    t_end = _finish(trial, world, n0, log, res.outcome.name)
-    ep.add_phase("move", "F1", 0.0, t_end, executor="scripted", plan=plan)
-    _observe(trial, rec, gate, rpe or RewardPredictionError(), t_end + tail)
-    return trial
+    run_trial(world, executor, executor.target, learn=False, explore=False)
+    return executor.trial
 
 
 def agent_touch(world, agent, rec, gate, *, seed: int, attempt: int = 0, spiking: bool = False,
