@@ -94,8 +94,6 @@ class TouchTraining:
         (the thesis's scheme, §4.1.1) or learn online from each touch once (default). The
         thesis needed replay for back-propagation; for the outstar rule, replay pulls each
         V1 neuron's weights toward the mean of every pattern in the window, blurring the map.
-        Measured (rate twin, 4 seeds x 30 test trials, 200 touches): online 99.2 % test /
-        95.5 % grid success; replay of 50: 94.2 % / 91.2 %.
     window : int
     min_score : float
         Touches scoring at or below this are not experiences (the outer side of a finger).

@@ -26,8 +26,8 @@ mPFC expectation. One attempt (§5.1.6):
    that effect (whatever plan was selected); AIP learns which plan is rewarded on which
    shape. No action is ever defined by its movement.
 
-Core module: it knows no pymunk, only the `World` protocol plus ``objects``, ``placements``,
-``hand_distance`` and the event list of the world it is given.
+Core module: it knows no pymunk; the learner reads the world only through the trial's
+`neurocausal.senses.Senses` (a causative movement ends on ``oracle_effect_on``).
 """
 from __future__ import annotations
 
@@ -76,15 +76,10 @@ class CausativeParams:
     learn_grasp : a grasp plan still teaches F5's perturbation map and the reach (stage 2
         goes on). Off by default: stage 2 is consolidated when causative learning starts.
         With it on, grasps of the squashable and the lever (which the hand can also grasp)
-        teach F5 and F2/F4 for their places, which neither sees the shape of, and the
-        tube's grasps drop (rate, restricted, 30 forced tube grasps, seeds 1 / 3: 80 / 83 %
-        at the end of stage 2, 63-70 / 57-73 % over 1500 stage-3 attempts; off: 80 / 83 %
-        throughout); the transition of §7.3.2, measured in ``studies/causative_actions.py``.
+        teach F5 and F2/F4 for their places, which neither sees the shape of (the transition
+        of §7.3.2, measured in ``studies/causative_actions.py``).
     grasp_value : the reward of a grasp plan for AIP is its stage-2 reward times this
-        (§4.1.2: a grasp rewards less than an effect caused on the object). Measured (rate,
-        seed 0, restricted area): at 1.0 the squashable, which the hand can also grasp (mean
-        grasp-plan reward 0.51 against 0.5 for an early squash plan), was chosen for a grasp
-        in 12 to 23 of 30 tests.
+        (§4.1.2: a grasp rewards less than an effect caused on the object).
     """
 
     rpe: str = "positive"

@@ -20,62 +20,16 @@ perturbation map (`neurocausal.circuits.premotor.PerturbationMap`). One attempt:
 6. a stable grasp also refines the reach map (thesis §3.3: grasping feeds back into
    reaching): V1 is associated, at the same dopamine, with the executed goal that grasped
    (``refine_target="goal"``) or with the power-grasp posture, the object where the hand
-   first felt it held against the palm (``"palm"``, the default since it was measured, below).
-
-What limited stage 2 (measured, rate, seed 0 unless stated, 1500 random-regime attempts, 60 test
-placements): with the thesis's removal near the object and a cartesian perturbation, 30 %
-stable grasps; below the shoulder the fingers (5.5 cm ahead of the palm) come within the
-removal distance while the hand still sweeps sideways and knock or brush the tube, so
-0-3 of 81 sampled perturbations grasp there. The physics allows a stable grasp at every
-placement tested (a via point 6-12 cm back along the forearm, then the grasp posture). The
-fixes, each measured on that set: via-point removal and the hand frame (48-57 %), a critic
-taught by every attempt and the reach refined with the executed goal (77 %, seeds 0-1), F5 learning
-over a wider goal neighbourhood and exploring more around its proposal (82-87 %), a
-perturbation range of 16 cm rather than 12 (seeds 0-4: 84 % serial, 91 % averaging; the
-study's ``F5_PARAMS``, the package default stays 0.12 for the causative stage). The
-spiking study (5 seeds, 30 test placements each): 85 % random regime, 77 % grid regime.
-What still fails lies below the shoulder: from the learned reach goal there, 0-7 of 81
-sampled perturbations grasp (5-10 from the grasp posture), in a small patch far back along
-the forearm (`studies/grasp_diagnosis.py`), so exploration rarely finds it and F5's
-estimate there rests on few grasps.
-
-Why a trained seed plateaus (`studies/grasp_diagnosis.py --trained`, rate, seed 0, 1500
-attempts, 60 test placements, 8-11 failures): most failures are a TOUCH (the fingers reach
-the tube, no grasp closes), 7 of them below the shoulder, from a learned goal where 1-24 of
-81 sampled perturbations do grasp stably (none at 1-2 places) and where the training had
-found 4-38 stable grasps within 4 cm; what F5 proposes there lies next to that patch (median
-0.3-0.6 component units from its nearest stable cell), not in it. Three causes, measured: (1) clipping the exploration
-noise at the code's edge piled overshoots on c0 = -1, so F5 learned a mode at the edge and
-proposed c0 = -0.97 over the whole region below the shoulder, where the training grasps
-centred on -0.7 (`GraspParams.component_bound`); (2) with positive-only dopamine a wrong
-proposal is never unlearned, only outvoted by later stable grasps, which exploitation draws
-from around the proposal itself (`GraspParams.failure_dip`: the signed error of a failure the
-critic expected to succeed depresses that goal-perturbation association); (3) F5 generalises
-over about 0.3 rad of goal, so one proposal serves places 10 cm apart whose patches differ
-(above the shoulder c1 about +0.6, below it -0.6; proposals near the boundary fall between),
-and the reach-goal refinement moves the goal (up to 0.2 rad below the shoulder) to where
-F5 and the critic learned less, at two of the failing places to a goal from which no
-sampled perturbation grasps. Narrower generalisation, a finer goal code, a slower
-refinement or none, more training and other exploration settings did not change the rate
-beyond the spread between training draws (about 80-87 %, see `studies/reach_to_grasp.py`).
-
-What the plateau was, in the end (`studies/grasp_diagnosis.py --goal-ablation`, rate, seeds
-0-4, 1500 attempts, 60 tests each): the reach goal, not F5. With the body schema's power-grasp
-posture as the goal (the palm 2.5 cm behind the tube's centre, elbow down) the same F5 and
-learning reached 98.7 %: from there one perturbation patch serves the whole workspace. The
-goals F2/F4 learned (stage 1's touch postures, refined with the executed goals of stable
-grasps) put the palm 1-9 cm from that posture, and F5's patch moves with the goal. Teaching
-F2/F4, at each stable grasp, the posture that puts the object where the hand first felt it
-``grasp_offset`` in front of the palm (``refine_target="palm"``) gave 98.0 % against 86.7 %;
-the posture at the grasp itself 78.0 %, the in-hand distance measured at the hold instead of
-the palm's 2.5 cm 82.7 % (the tube is often held between the fingertips, 3-5 cm out).
+   first felt it held against the palm (``"palm"``, the default; its history is in
+   docs/notes/2026-12-17-stage-histories.md).
 
 Two training regimes (table 4.2): `train_random` (trial 1: objects at random placements)
 and `train_grid` (trial 2: a grid of placements presented at random, up to 30 attempts
 each, until a stable grasp).
 
-This module is core: it knows no pymunk, only the `World` protocol plus ``lift_test``,
-``outcome``, ``grasped_object`` and ``hand_distance`` of the world it is given.
+This module is core: it knows no pymunk. The learner reads the world only through the
+trial's `neurocausal.senses.Senses` (the palm refinement and F1's removal use its
+``oracle_*`` members, listed in the README).
 """
 from __future__ import annotations
 
@@ -107,15 +61,11 @@ class GraspParams:
 
     Defaults: the settings of `studies/reach_to_grasp.py` (reflected noise, the failure dip,
     the palm refinement) but F5's 12 cm range (`PerturbationMapParams.scale`; the studies use
-    16 cm). Measured (rate, random regime, 1500 attempts, 60 tests, seeds 0-2): 93 / 90 /
-    93 % with these defaults and the 12 cm range (97 / 95 / 100 % with 16 cm), against 82 %
-    (seeds 0-4) with the previous ones (clipped noise, no dip, the executed goal as the
-    refinement) and 12 cm.
+    16 cm).
     component_bound : "reflect" | "clip", how that noise is kept in [-1, 1]. Clipping piles
-        every overshoot onto the edge value, so the grasps learned there build a mode at the
-        edge of the code that F5's WTA then proposes (measured, rate, seed 0: below the
-        shoulder F5 proposed c0 = -0.97, 16 cm back, where the training grasps centred on
-        -0.7); reflecting keeps the noise's density smooth up to the edge.
+        every overshoot onto the edge value, so grasps learned there build a mode at the
+        edge of the code that F5's WTA then proposes; reflecting keeps the noise's density
+        smooth up to the edge.
     sigma_goal_max, sigma_goal_min : rad, exploratory noise on the reach goal, annealed by
         the grasp critic's expectation (the goal of a touch is not that of a grasp).
     critic_rate : learning rate of the grasp critic (expected grasp reward per goal).
@@ -365,10 +315,8 @@ class GraspLearner:
         The grasp critic learns from *every* attempt (reward 0 for a miss, 0.25 for a
         touch), so its expectation is the expected grasp reward at this goal: exploration
         stays wide where grasps still fail, and the dopamine of a stable grasp, ``1 - V``,
-        stays positive until stable grasps there are reliable. (A critic taught by grasps
-        only expects 1 wherever one stable grasp happened: measured, rate, seed 0, its
-        expectation exceeded 0.9 at test goals that grasped in 48 % of trials, so exploration
-        and learning had stopped.) Unstable grasps (0.5) teach F5 only while ``V < 0.5``.
+        stays positive until stable grasps there are reliable.
+Unstable grasps (0.5) teach F5 only while ``V < 0.5``.
         """
         r = REWARD[level]
         ctx = self.f5.goal_input(goal)
