@@ -31,7 +31,7 @@ Core module: it knows no pymunk; the learner reads the world only through the tr
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -31,8 +31,6 @@ import os
 import pathlib
 import sys
 
-EXIT_USAGE = 2
-EXIT_NOT_AVAILABLE = 3
 
 _DESCRIPTION = """\
 A spiking, biologically grounded model of how an agent learns causative actions
@@ -51,20 +49,10 @@ exit codes: 0 success, 2 bad arguments/parameters/files, 3 stage or task not ava
 Positions are metres in the vertical plane, relative to the shoulder joint."""
 
 
-class CLIError(Exception):
-    """A user-facing error: printed as one line, exit with ``code``."""
-
-    def __init__(self, message: str, code: int = EXIT_USAGE):
-        super().__init__(message)
-        self.code = code
+from neurocausal.cli_parser import EXIT_NOT_AVAILABLE, EXIT_USAGE, CLIError, not_available as _not_available  # noqa: E402,F401
+from neurocausal.cli_train import _train_causative, _train_grasp, _train_touch  # noqa: E402
 
 
-def _not_available(kind: str, name: str, available) -> CLIError:
-    return CLIError(f"{kind} {name!r} is not available yet (being built); available: {', '.join(available)}",
-                    EXIT_NOT_AVAILABLE)
-
-
-# -- demo ---------------------------------------------------------------------------------------
 def _demo(args) -> int:
     # The CLI puts the layers together, so it may import the world (lazily: `import
     # neurocausal` alone must not load pymunk).
@@ -77,180 +65,6 @@ def _demo(args) -> int:
 
 
 # -- train --------------------------------------------------------------------------------------
-def _checkpoint_path(out: pathlib.Path) -> pathlib.Path:
-    name = out.name[:-4] if out.name.endswith(".npz") else out.name
-    return out.with_name(name + ".ckpt.npz")
-
-
-def _given(value, default):
-    return default if value is None else value
-
-
-def _checkpoint_for(args, out: pathlib.Path):
-    """The checkpoint file of this run (None with ``--checkpoint-every 0``), after the
-    ``--resume`` rule: an existing checkpoint is continued only with ``--resume``; without
-    it, the command refuses to overwrite it (an interrupted run's progress is never lost
-    by accident)."""
-    if args.checkpoint_every <= 0:
-        if args.resume:
-            raise CLIError("--resume needs checkpoints (--checkpoint-every K > 0)")
-        return None
-    ckpt = pathlib.Path(args.checkpoint) if args.checkpoint else _checkpoint_path(out)
-    if ckpt.exists():
-        if not args.resume:
-            raise CLIError(f"{ckpt} exists (an interrupted run's checkpoint): pass --resume to continue from it, "
-                           "or remove it to start again")
-        print(f"resuming from checkpoint {ckpt}", file=sys.stderr)
-    elif args.resume:
-        print(f"no checkpoint {ckpt} yet: starting from the beginning", file=sys.stderr)
-    return ckpt
-
-
-def _finish_checkpoint(ckpt, out: pathlib.Path) -> None:
-    if ckpt is not None and ckpt.exists() and ckpt.resolve() != out.resolve():
-        ckpt.unlink()  # the run finished: its final state is in --out
-
-
-def _check_low(*bounds) -> None:
-    """Each ``(flag, value, low)``: a given ``value`` must be ``>= low``."""
-    from neurocausal.errors import ParameterError
-
-    for flag, value, low in bounds:
-        if value is not None and value < low:
-            raise ParameterError(flag, value, f">= {low}")
-
-
-def _reject_touch_flags(args, stage: str, takes: str) -> None:
-    """The flags of the touch stage are refused by ``--stage stage`` (which takes ``takes``)."""
-    given = [k for k, v in {"--touch-events": args.touch_events, "--max-attempts": args.max_attempts,
-                            "--training": args.training, "--window": args.window, "--rpe": args.rpe,
-                            "--annealing": args.annealing}.items() if v is not None]
-    if given:
-        raise CLIError(f"{', '.join(given)} belong to the touch stage; --stage {stage} takes {takes}")
-
-
-def _learner_stage_args(args, stage: str, needs: str, takes: str):
-    """The argument checks of ``--stage grasp`` and ``--stage causative`` (which need
-    ``--from``: ``needs`` describes what it must hold): the touch-stage flags refused,
-    ``--region`` refused unless the stage is causative, the ``>= low`` bounds.
-
-    Returns
-    -------
-    tuple
-        ``(attempts, out, ckpt)``: the attempts to reach (default 1500), the ``--out`` path,
-        the checkpoint (`_checkpoint_for`).
-    """
-    if not args.from_path:
-        raise CLIError(f"--stage {stage} needs --from FILE.npz: {needs}")
-    _reject_touch_flags(args, stage, takes)
-    if stage != "causative" and args.region is not None:
-        raise CLIError(f"--region places the objects of --stage causative; the {stage} stage samples the full "
-                       "workspace")
-    _check_low(("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
-               ("--seed", args.seed, 0))
-    attempts = 1500 if args.attempts is None else args.attempts
-    out = pathlib.Path(args.out)
-    return attempts, out, _checkpoint_for(args, out)
-
-
-def _save_trained(trained, ckpt, out: pathlib.Path, res: dict) -> str:
-    """Save the trained agent or learner to ``out``, drop its checkpoint, and return the
-    ``", resumed at attempt K"`` note of the summary line (empty when it did not resume)."""
-    from neurocausal.agentfile import save_agent
-
-    save_agent(trained, out)
-    _finish_checkpoint(ckpt, out)
-    return "" if res["resumed_at"] is None else f", resumed at attempt {res['resumed_at']}"
-
-
-def _train_touch(args) -> int:
-    from neurocausal.agentfile import load_agent
-    from neurocausal.training import make_touch_agent, train_touch, touch_world
-
-    if args.touch_events is None:
-        raise CLIError("--stage touch needs --touch-events N")
-    if args.attempts is not None:
-        raise CLIError("--attempts counts grasp attempts (--stage grasp); the touch stage counts --touch-events")
-    if args.region is not None:
-        raise CLIError("--region places the objects of --stage causative; the touch stage samples the full workspace")
-    _check_low(("--touch-events", args.touch_events, 1), ("--max-attempts", args.max_attempts, 1),
-               ("--checkpoint-every", args.checkpoint_every, 0), ("--window", args.window, 1), ("--seed", args.seed, 0))
-    fresh_only = {"--training": args.training, "--window": args.window, "--rpe": args.rpe,
-                  "--annealing": args.annealing}
-    out = pathlib.Path(args.out)
-    ckpt = _checkpoint_for(args, out)        # before the (slower) agent build
-    world = touch_world()
-    if args.from_path:
-        given = [k for k, v in fresh_only.items() if v is not None]
-        if given:
-            raise CLIError(f"{', '.join(given)} configure a new agent; an agent given with --from keeps its own")
-        agent = load_agent(args.from_path, backend=args.backend, codegen=args.codegen)
-    else:
-        agent = make_touch_agent(args.seed if args.seed is not None else 0, args.backend or "spiking",
-                                 args.codegen or "cython", joint_limits=world.geometry.limits,
-                                 training=_given(args.training, "online"), window=_given(args.window, 50),
-                                 rpe=_given(args.rpe, "positive"), annealing=_given(args.annealing, "confidence"))
-    res = train_touch(agent, touch_events=args.touch_events, seed=args.seed if args.from_path else None,
-                      world=world, max_attempts=args.max_attempts, checkpoint=ckpt, every=max(1, args.checkpoint_every),
-                      progress=not args.quiet)
-    resumed = _save_trained(agent, ckpt, out, res)
-    note = "" if res["stopped"] == "touch_events" else f" (stopped at --max-attempts {agent.attempts})"
-    print(f"touch: {agent.touch_events} touch events in {agent.attempts} attempts{note} "
-          f"(seed {agent.seeds.seed}, {agent.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
-    return 0
-
-
-def _train_grasp(args) -> int:
-    """Stage 2 (thesis §4.3): F5 perturbations of a saved stage-1 reach, random regime."""
-    from neurocausal.agentfile import file_kind, load_agent, load_learner
-    from neurocausal.grasp import GraspLearner
-    from neurocausal.training import train_grasp, touch_world
-
-    attempts, out, ckpt = _learner_stage_args(
-        args, "grasp", "a stage-1 agent (neurocausal train --stage touch) or a grasp learner to continue",
-        "--attempts N")
-    if file_kind(args.from_path) == "grasp_learner":
-        learner = load_learner(args.from_path, backend=args.backend, codegen=args.codegen)
-    else:
-        agent = load_agent(args.from_path, backend=args.backend, codegen=args.codegen)
-        if agent.touch_events == 0:
-            print(f"warning: {args.from_path} has no touch events (an untrained reach)", file=sys.stderr)
-        learner = GraspLearner(agent)
-    res = train_grasp(learner, attempts=attempts, seed=args.seed, world=touch_world("tube"), checkpoint=ckpt,
-                      every=max(1, args.checkpoint_every), progress=not args.quiet)
-    resumed = _save_trained(learner, ckpt, out, res)
-    print(f"grasp: {learner.stable_grasps} stable grasps ({learner.grasps} grasps) in {learner.attempts} attempts "
-          f"(seed {learner.agent.seeds.seed}, {learner.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
-    return 0
-
-
-def _train_causative(args) -> int:
-    """Stage 3 (thesis ch. 5): causative actions learned from their recognised effects."""
-    from neurocausal.agentfile import file_kind, load_causative, load_learner
-    from neurocausal.causative import CausativeLearner
-    from neurocausal.training import OBJECT_KINDS, train_causative_stage
-
-    attempts, out, ckpt = _learner_stage_args(
-        args, "causative", "a grasp learner (neurocausal train --stage grasp) or a causative learner to continue",
-        "--attempts N and --region")
-    region = args.region or "restricted"
-    kind = file_kind(args.from_path)
-    if kind == "agent":
-        raise CLIError(f"{args.from_path}: a stage-1 agent; stage 3 builds on a grasp learner "
-                       "(neurocausal train --stage grasp --from it first)")
-    if kind == "causative_learner":
-        learner = load_causative(args.from_path, backend=args.backend, codegen=args.codegen)
-    else:
-        learner = CausativeLearner(load_learner(args.from_path, backend=args.backend, codegen=args.codegen),
-                                   OBJECT_KINDS)
-    res = train_causative_stage(learner, attempts=attempts, seed=args.seed, region=region, checkpoint=ckpt,
-                                every=max(1, args.checkpoint_every), progress=not args.quiet)
-    resumed = _save_trained(learner, ckpt, out, res)
-    print(f"causative: {res['afforded']} afforded actions achieved in {learner.attempts} attempts ({region} area; "
-          f"seed {learner.agent.seeds.seed}, {learner.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
-    return 0
-
-
 TRAIN_STAGES = {"touch": _train_touch, "grasp": _train_grasp, "causative": _train_causative}
 
 
@@ -501,144 +315,14 @@ def _study(args) -> int:
 # -- parser -------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The ``neurocausal`` argument parser: one sub-command per job (demo, train, evaluate,
-    workspace, probe, study), each with its own ``--help`` and examples."""
+    workspace, probe, study), each with its own ``--help`` and examples
+    (`neurocausal.cli_parser`)."""
     from neurocausal import __version__
+    from neurocausal.cli_parser import build_parser as _build
 
-
-    def fmt(prog):
-        return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
-    ap = argparse.ArgumentParser(prog="neurocausal", description=_DESCRIPTION, epilog=_EPILOG, formatter_class=fmt)
-    ap.add_argument("--version", action="version", version=f"neurocausal {__version__}")
-    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND", title="commands")
-
-    demo = sub.add_parser("demo", help="run the main job on the embedded defaults", formatter_class=fmt,
-                          description="Run the main job on the embedded defaults.")
-    demo.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
-    demo.add_argument("--seed", type=int, default=0, help="root seed (default: 0)")
-    demo.add_argument("--no-animation", action="store_true", help="skip writing GIFs")
-    demo.add_argument("--backend", choices=("spiking", "rate"), default="spiking",
-                      help="realisation of the test trials (default spiking; training uses the rate twin)")
-    demo.add_argument("--touch-events", type=int, default=200, help="touch events of stage-1 training (default 200)")
-    demo.add_argument("--grasp-attempts", type=int, default=600, help="stage-2 grasp attempts (default 600)")
-    demo.add_argument("--causative-attempts", type=int, default=1500,
-                      help="stage-3 attempts on tube, squashable and lever (default 1500)")
-    demo.add_argument("--trials", type=int, default=30, help="test trials of stages 1 and 2 (default 30)")
-    demo.add_argument("--effect-trials", type=int, default=10,
-                      help="stage-3 test trials per object, restricted area (default 10)")
-    demo.set_defaults(func=_demo)
-
-    tr = sub.add_parser(
-        "train", help="train an agent on a stage and save it to one .npz file", formatter_class=fmt,
-        description="Train an agent on a stage and save it to one .npz file.\n\n"
-                    "touch (thesis §4.2): motor babbling until the agent has --touch-events touches in\n"
-                    "total.\n"
-                    "grasp (thesis §4.3): F5 perturbations of the reach of a saved agent (--from), at\n"
-                    "random placements, until --attempts grasp attempts in total (random regime of\n"
-                    "table 4.2). Saves a stage-2 learner (agent file format 2).\n"
-                    "causative (thesis ch. 5): on a saved grasp learner (--from), attempts on a tube, a\n"
-                    "squashable and a lever in --region; plans are labelled with the effect they caused.\n\n"
-                    "A checkpoint (<out>.ckpt.npz: the agent with its generators and counters) is written\n"
-                    "every --checkpoint-every attempts. After an interruption, run the same command with\n"
-                    "--resume: it continues from the last checkpoint (losing at most one interval) and\n"
-                    "ends with the agent an uninterrupted run makes.",
-        epilog="examples:\n  neurocausal train --stage touch --backend rate --touch-events 200 --out touch.npz\n"
-               "  neurocausal train --stage grasp --from touch.npz --attempts 1500 --out grasp.npz\n"
-               "  neurocausal train --stage grasp --from touch.npz --attempts 1500 --out grasp.npz --resume")
-    tr.add_argument("--stage", required=True, choices=tuple(TRAIN_STAGES),
-                    help="stage to train (available now: "
-                         + ", ".join(k for k, v in TRAIN_STAGES.items() if v is not None) + ")")
-    tr.add_argument("--seed", type=int, default=None,
-                    help="root seed of a new agent (default 0); with --from, the seed of the world stream "
-                         "(default: the agent's own)")
-    tr.add_argument("--backend", choices=("spiking", "rate"), default=None,
-                    help="realisation: spiking (brian2, the model; default) or rate (numpy twin, fast); "
-                         "with --from, default the agent's")
-    tr.add_argument("--codegen", choices=("cython", "numpy"), default=None,
-                    help="brian2 code generation target of the spiking realisation (default cython)")
-    tr.add_argument("--touch-events", type=int, default=None, metavar="N",
-                    help="touch stage: train until the agent has N touch events in total (thesis: 200)")
-    tr.add_argument("--max-attempts", type=int, default=None, metavar="N",
-                    help="touch stage: stop after N attempts in total (default max(20 x touch events, 1000))")
-    tr.add_argument("--attempts", type=int, default=None, metavar="N",
-                    help="grasp / causative stage: train until N attempts of that stage in total (default 1500)")
-    tr.add_argument("--region", choices=("restricted", "full"), default=None,
-                    help="causative stage: where objects are placed (default restricted, thesis §5.1.6)")
-    tr.add_argument("--out", required=True, metavar="FILE.npz", help="where to save the trained agent")
-    tr.add_argument("--from", dest="from_path", default=None, metavar="FILE.npz",
-                    help="continue training a saved agent (grasp: the stage-1 agent to build on)")
-    tr.add_argument("--checkpoint-every", type=int, default=100, metavar="K",
-                    help="write a checkpoint every K attempts (default 100; 0: none)")
-    tr.add_argument("--checkpoint", default=None, metavar="FILE.npz",
-                    help="checkpoint file (default: <out>.ckpt.npz; removed when the run finishes)")
-    tr.add_argument("--resume", action="store_true",
-                    help="continue from the checkpoint of an interrupted run (start afresh when there is none); "
-                         "without it an existing checkpoint is an error, never silently overwritten")
-    g = tr.add_argument_group("options of a new agent (as in studies/reach_to_touch.py)")
-    g.add_argument("--training", choices=("online", "replay"), default=None,
-                   help="learn online from each touch (default) or replay a sliding window (thesis §4.1.1)")
-    g.add_argument("--window", type=int, default=None, help="replay window, experiences (default 50)")
-    g.add_argument("--rpe", choices=("positive", "signed"), default=None,
-                   help="dopamine error: positive-only (thesis blocking, default) or signed")
-    g.add_argument("--annealing", choices=("confidence", "global"), default=None,
-                   help="exploration noise shrinks with the map's local confidence (default) or globally")
-    tr.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
-    tr.set_defaults(func=_train)
-
-    ev = sub.add_parser(
-        "evaluate", help="test a saved agent on a task (no exploration, no learning)", formatter_class=fmt,
-        description="Test a saved agent on a task: no exploration, no learning.\n\n"
-                    "Placements come from --placements, a JSON list such as\n"
-                    '  [{"object": "tube", "x": 0.35, "y": 0.10}, {"object": "lever", "x": 0.2, "y": -0.1}]\n'
-                    "(objects: tube, squashable, lever; metres from the shoulder, inside the workspace),\n"
-                    "or are sampled: --trials N placements of a tube in --region, from --seed (the study's\n"
-                    "test set of that seed).",
-        epilog="examples:\n  neurocausal evaluate agent.npz --task touch --trials 30 --json touch.json\n"
-               "  neurocausal evaluate grasp.npz --task grasp --placements tubes.json --json grasp.json")
-    ev.add_argument("agent", metavar="AGENT.npz", help="a saved agent (neurocausal train --out)")
-    ev.add_argument("--task", required=True, choices=tuple(EVAL_TASKS),
-                    help="task (available now: " + ", ".join(k for k, v in EVAL_TASKS.items() if v is not None)
-                         + "); grasp needs a stage-2 file, success = a stable grasp")
-    ev.add_argument("--placements", default=None, metavar="FILE.json", help="placements to test")
-    ev.add_argument("--trials", type=int, default=None, metavar="N",
-                    help="number of sampled placements (default 30, as thesis table 4.1)")
-    ev.add_argument("--region", choices=("full", "restricted"), default="full",
-                    help="region of sampled placements (default full)")
-    ev.add_argument("--seed", type=int, default=None, help="seed of sampled placements (default: the agent's)")
-    ev.add_argument("--backend", choices=("spiking", "rate"), default=None,
-                    help="run on this realisation (default: the agent's)")
-    ev.add_argument("--codegen", choices=("cython", "numpy"), default=None, help="brian2 code generation target")
-    ev.add_argument("--json", default=None, metavar="OUT.json",
-                    help='write {"task", "trials", "success_rate", "per_placement": [...], ...}')
-    ev.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
-    ev.set_defaults(func=_evaluate)
-
-    ws = sub.add_parser("workspace", help="the workspace and the restricted area as polygons", formatter_class=fmt,
-                        description="The full reachable workspace and the restricted area (thesis §5.1.6) as "
-                                    "polygons, metres from the shoulder joint.")
-    ws.add_argument("--json", action="store_true", help='print {"full": [[x, y], ...], "restricted": [[x, y], ...]}')
-    ws.set_defaults(func=_workspace)
-
-    pr = sub.add_parser("probe", help="record what each area did in one reach of a saved agent", formatter_class=fmt,
-                        description="One test reach of a saved agent through the spiking realisation: spike trains\n"
-                                    "of V1, F2/F4 and its inhibitory pool, binned rates, F1 and VTA signals, aligned to\n"
-                                    "the episode's phases (probe.npz) and plotted (raster, rates, F2/F4 snapshot, wiring).",
-                        epilog="example:\n  neurocausal probe agent.npz --out probe/ --x 0.38 --y 0.05")
-    pr.add_argument("agent", metavar="AGENT.npz", help="a saved agent (neurocausal train)")
-    pr.add_argument("--out", default="probe", help="output folder (default: probe/)")
-    pr.add_argument("--seed", type=int, default=0, help="world seed (placement when --x/--y are not given)")
-    pr.add_argument("--x", type=float, default=None, help="tube placement x, m from the shoulder")
-    pr.add_argument("--y", type=float, default=None, help="tube placement y, m from the shoulder")
-    pr.add_argument("--codegen", choices=("cython", "numpy"), default=None, help="brian2 code generation target")
-    pr.set_defaults(func=_probe)
-
-    st = sub.add_parser("study", help="run a studies/ script (thesis tables and figures)", formatter_class=fmt,
-                        description="Run studies/NAME.py with the remaining arguments (its own --help lists them).\n"
-                                    "Without NAME, list the studies. Needs a source checkout (or NEUROCAUSAL_STUDIES).",
-                        epilog="example:\n  neurocausal study reach_to_touch --quick --backend rate --seeds 2 --out /tmp/q")
-    st.add_argument("name", nargs="?", default=None, metavar="NAME", help="study name, e.g. reach_to_touch")
-    st.add_argument("args", nargs=argparse.REMAINDER, metavar="ARGS", help="arguments passed to the study")
-    st.set_defaults(func=_study)
-    return ap
+    handlers = {"demo": _demo, "train": _train, "evaluate": _evaluate, "workspace": _workspace, "probe": _probe,
+                "study": _study}
+    return _build(_DESCRIPTION, _EPILOG, __version__, handlers, TRAIN_STAGES, EVAL_TASKS)
 
 
 def main(argv=None) -> int:

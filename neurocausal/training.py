@@ -20,8 +20,6 @@ import pathlib
 import sys
 import time
 
-import numpy as np
-
 from .errors import ParameterError, check_int
 from .evaluation import evaluate_effects, evaluate_grasp, evaluate_touch, sample_placements  # noqa: F401
 from .seeding import SeedTree

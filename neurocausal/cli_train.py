@@ -1,0 +1,182 @@
+"""``neurocausal train``: one stage of the curriculum, with checkpoints, saved to one agent
+file (the commands' arguments are checked before any work starts)."""
+from __future__ import annotations
+
+import pathlib
+import sys
+
+from neurocausal.cli_parser import CLIError
+
+
+def _checkpoint_path(out: pathlib.Path) -> pathlib.Path:
+    name = out.name[:-4] if out.name.endswith(".npz") else out.name
+    return out.with_name(name + ".ckpt.npz")
+
+
+def _given(value, default):
+    return default if value is None else value
+
+
+def _checkpoint_for(args, out: pathlib.Path):
+    """The checkpoint file of this run (None with ``--checkpoint-every 0``), after the
+    ``--resume`` rule: an existing checkpoint is continued only with ``--resume``; without
+    it, the command refuses to overwrite it (an interrupted run's progress is never lost
+    by accident)."""
+    if args.checkpoint_every <= 0:
+        if args.resume:
+            raise CLIError("--resume needs checkpoints (--checkpoint-every K > 0)")
+        return None
+    ckpt = pathlib.Path(args.checkpoint) if args.checkpoint else _checkpoint_path(out)
+    if ckpt.exists():
+        if not args.resume:
+            raise CLIError(f"{ckpt} exists (an interrupted run's checkpoint): pass --resume to continue from it, "
+                           "or remove it to start again")
+        print(f"resuming from checkpoint {ckpt}", file=sys.stderr)
+    elif args.resume:
+        print(f"no checkpoint {ckpt} yet: starting from the beginning", file=sys.stderr)
+    return ckpt
+
+
+def _finish_checkpoint(ckpt, out: pathlib.Path) -> None:
+    if ckpt is not None and ckpt.exists() and ckpt.resolve() != out.resolve():
+        ckpt.unlink()  # the run finished: its final state is in --out
+
+
+def _check_low(*bounds) -> None:
+    """Each ``(flag, value, low)``: a given ``value`` must be ``>= low``."""
+    from neurocausal.errors import ParameterError
+
+    for flag, value, low in bounds:
+        if value is not None and value < low:
+            raise ParameterError(flag, value, f">= {low}")
+
+
+def _reject_touch_flags(args, stage: str, takes: str) -> None:
+    """The flags of the touch stage are refused by ``--stage stage`` (which takes ``takes``)."""
+    given = [k for k, v in {"--touch-events": args.touch_events, "--max-attempts": args.max_attempts,
+                            "--training": args.training, "--window": args.window, "--rpe": args.rpe,
+                            "--annealing": args.annealing}.items() if v is not None]
+    if given:
+        raise CLIError(f"{', '.join(given)} belong to the touch stage; --stage {stage} takes {takes}")
+
+
+def _learner_stage_args(args, stage: str, needs: str, takes: str):
+    """The argument checks of ``--stage grasp`` and ``--stage causative`` (which need
+    ``--from``: ``needs`` describes what it must hold): the touch-stage flags refused,
+    ``--region`` refused unless the stage is causative, the ``>= low`` bounds.
+
+    Returns
+    -------
+    tuple
+        ``(attempts, out, ckpt)``: the attempts to reach (default 1500), the ``--out`` path,
+        the checkpoint (`_checkpoint_for`).
+    """
+    if not args.from_path:
+        raise CLIError(f"--stage {stage} needs --from FILE.npz: {needs}")
+    _reject_touch_flags(args, stage, takes)
+    if stage != "causative" and args.region is not None:
+        raise CLIError(f"--region places the objects of --stage causative; the {stage} stage samples the full "
+                       "workspace")
+    _check_low(("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
+               ("--seed", args.seed, 0))
+    attempts = 1500 if args.attempts is None else args.attempts
+    out = pathlib.Path(args.out)
+    return attempts, out, _checkpoint_for(args, out)
+
+
+def _save_trained(trained, ckpt, out: pathlib.Path, res: dict) -> str:
+    """Save the trained agent or learner to ``out``, drop its checkpoint, and return the
+    ``", resumed at attempt K"`` note of the summary line (empty when it did not resume)."""
+    from neurocausal.agentfile import save_agent
+
+    save_agent(trained, out)
+    _finish_checkpoint(ckpt, out)
+    return "" if res["resumed_at"] is None else f", resumed at attempt {res['resumed_at']}"
+
+
+def _train_touch(args) -> int:
+    from neurocausal.agentfile import load_agent
+    from neurocausal.training import make_touch_agent, train_touch, touch_world
+
+    if args.touch_events is None:
+        raise CLIError("--stage touch needs --touch-events N")
+    if args.attempts is not None:
+        raise CLIError("--attempts counts grasp attempts (--stage grasp); the touch stage counts --touch-events")
+    if args.region is not None:
+        raise CLIError("--region places the objects of --stage causative; the touch stage samples the full workspace")
+    _check_low(("--touch-events", args.touch_events, 1), ("--max-attempts", args.max_attempts, 1),
+               ("--checkpoint-every", args.checkpoint_every, 0), ("--window", args.window, 1), ("--seed", args.seed, 0))
+    fresh_only = {"--training": args.training, "--window": args.window, "--rpe": args.rpe,
+                  "--annealing": args.annealing}
+    out = pathlib.Path(args.out)
+    ckpt = _checkpoint_for(args, out)        # before the (slower) agent build
+    world = touch_world()
+    if args.from_path:
+        given = [k for k, v in fresh_only.items() if v is not None]
+        if given:
+            raise CLIError(f"{', '.join(given)} configure a new agent; an agent given with --from keeps its own")
+        agent = load_agent(args.from_path, backend=args.backend, codegen=args.codegen)
+    else:
+        agent = make_touch_agent(args.seed if args.seed is not None else 0, args.backend or "spiking",
+                                 args.codegen or "cython", joint_limits=world.geometry.limits,
+                                 training=_given(args.training, "online"), window=_given(args.window, 50),
+                                 rpe=_given(args.rpe, "positive"), annealing=_given(args.annealing, "confidence"))
+    res = train_touch(agent, touch_events=args.touch_events, seed=args.seed if args.from_path else None,
+                      world=world, max_attempts=args.max_attempts, checkpoint=ckpt, every=max(1, args.checkpoint_every),
+                      progress=not args.quiet)
+    resumed = _save_trained(agent, ckpt, out, res)
+    note = "" if res["stopped"] == "touch_events" else f" (stopped at --max-attempts {agent.attempts})"
+    print(f"touch: {agent.touch_events} touch events in {agent.attempts} attempts{note} "
+          f"(seed {agent.seeds.seed}, {agent.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
+    return 0
+
+
+def _train_grasp(args) -> int:
+    """Stage 2 (thesis §4.3): F5 perturbations of a saved stage-1 reach, random regime."""
+    from neurocausal.agentfile import file_kind, load_agent, load_learner
+    from neurocausal.grasp import GraspLearner
+    from neurocausal.training import train_grasp, touch_world
+
+    attempts, out, ckpt = _learner_stage_args(
+        args, "grasp", "a stage-1 agent (neurocausal train --stage touch) or a grasp learner to continue",
+        "--attempts N")
+    if file_kind(args.from_path) == "grasp_learner":
+        learner = load_learner(args.from_path, backend=args.backend, codegen=args.codegen)
+    else:
+        agent = load_agent(args.from_path, backend=args.backend, codegen=args.codegen)
+        if agent.touch_events == 0:
+            print(f"warning: {args.from_path} has no touch events (an untrained reach)", file=sys.stderr)
+        learner = GraspLearner(agent)
+    res = train_grasp(learner, attempts=attempts, seed=args.seed, world=touch_world("tube"), checkpoint=ckpt,
+                      every=max(1, args.checkpoint_every), progress=not args.quiet)
+    resumed = _save_trained(learner, ckpt, out, res)
+    print(f"grasp: {learner.stable_grasps} stable grasps ({learner.grasps} grasps) in {learner.attempts} attempts "
+          f"(seed {learner.agent.seeds.seed}, {learner.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
+    return 0
+
+
+def _train_causative(args) -> int:
+    """Stage 3 (thesis ch. 5): causative actions learned from their recognised effects."""
+    from neurocausal.agentfile import file_kind, load_causative, load_learner
+    from neurocausal.causative import CausativeLearner
+    from neurocausal.training import OBJECT_KINDS, train_causative_stage
+
+    attempts, out, ckpt = _learner_stage_args(
+        args, "causative", "a grasp learner (neurocausal train --stage grasp) or a causative learner to continue",
+        "--attempts N and --region")
+    region = args.region or "restricted"
+    kind = file_kind(args.from_path)
+    if kind == "agent":
+        raise CLIError(f"{args.from_path}: a stage-1 agent; stage 3 builds on a grasp learner "
+                       "(neurocausal train --stage grasp --from it first)")
+    if kind == "causative_learner":
+        learner = load_causative(args.from_path, backend=args.backend, codegen=args.codegen)
+    else:
+        learner = CausativeLearner(load_learner(args.from_path, backend=args.backend, codegen=args.codegen),
+                                   OBJECT_KINDS)
+    res = train_causative_stage(learner, attempts=attempts, seed=args.seed, region=region, checkpoint=ckpt,
+                                every=max(1, args.checkpoint_every), progress=not args.quiet)
+    resumed = _save_trained(learner, ckpt, out, res)
+    print(f"causative: {res['afforded']} afforded actions achieved in {learner.attempts} attempts ({region} area; "
+          f"seed {learner.agent.seeds.seed}, {learner.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
+    return 0
