@@ -73,16 +73,8 @@ def run(out_dir="out/demo", seed: int = 0, *, touch_events: int = 200, grasp_att
     test_backend : "spiking" | "rate"
         The realisation of the test trials.
     """
-    from neurocausal.agentfile import save_agent
-    from neurocausal.causative import CausativeLearner
     from neurocausal.errors import ParameterError, check_int
-    from neurocausal.grasp import GraspLearner
     from neurocausal.io import atomic_write_json
-    from neurocausal.syntax import logical_form, render_tree
-    from neurocausal.training import (_reset_in_region, evaluate_effects, evaluate_grasp, evaluate_touch,
-                                      make_touch_agent, sample_placements, touch_world, train_causative_stage,
-                                      train_grasp, train_touch)
-    from neurocausal.versions import versions
 
     for name, v, low in (("touch_events", touch_events, 1), ("grasp_attempts", grasp_attempts, 1),
                          ("causative_attempts", causative_attempts, 1), ("trials", trials, 1),
@@ -93,63 +85,115 @@ def run(out_dir="out/demo", seed: int = 0, *, touch_events: int = 200, grasp_att
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     progress = sys.stderr.isatty() if progress is None else progress
-    say = (lambda *a: print(*a, file=sys.stderr, flush=True))
     t0 = time.perf_counter()
     timing, files = {}, {}
+    agent, g, causative = _train_stages(out, seed, touch_events, grasp_attempts, causative_attempts, progress,
+                                        timing, files)
+    touch_agent, results = _test_stages(out, seed, causative, trials, effect_trials, test_backend, codegen,
+                                        progress, timing)
+    lfs = _show_episodes(out, seed, touch_agent, causative, test_backend, animate, files)
+    _say("[6/6] writing demo.json ...")
+    touch, misses, grasp_res, effects, choice = results
+    summary = {
+        "stage1": {"touch_events": agent.touch_events, "training_realisation": "rate",
+                   "test_realisation": test_backend, "test_trials": touch["trials"],
+                   "test_successes": touch["successes"], "test_success_rate": touch["rate"],
+                   "wilson95": touch["wilson95"], "miss_distance_cm": misses},
+        "stage2": {"attempts": g["attempts"], "stable_grasps_in_training": g["stable_grasps"],
+                   "test": grasp_res, "regime": "random placements, full workspace"},
+        "stage3": {"attempts": causative.attempts, "region": "restricted", "test": effects,
+                   "choice_accuracy": choice},
+        "thesis": THESIS,
+        "logical_forms": lfs,
+        "files": files,
+        "seed": seed,
+        "test_realisation": test_backend,
+        "codegen": codegen if test_backend == "spiking" else None,
+        "timing": timing,
+        "versions": _versions(),
+        "elapsed_s": round(time.perf_counter() - t0, 1),
+    }
+    atomic_write_json(out / "demo.json", summary)
+    _print_summary(out, seed, summary, results, lfs, trials, effect_trials, test_backend)
+    return summary
 
-    # -- training, rate twin -----------------------------------------------------------------
-    say(f"[1/6] stage 1: babbling until {touch_events} touch events (rate twin) ...")
+
+def _say(*a) -> None:
+    print(*a, file=sys.stderr, flush=True)
+
+
+def _versions() -> dict:
+    from neurocausal.versions import versions
+
+    return versions()
+
+
+def _train_stages(out, seed, touch_events, grasp_attempts, causative_attempts, progress, timing, files):
+    """Stages 1-3 on the rate twin, each saved as it ends."""
+    from neurocausal.agentfile import save_agent
+    from neurocausal.causative import CausativeLearner
+    from neurocausal.grasp import GraspLearner
+    from neurocausal.training import make_touch_agent, train_causative_stage, train_grasp, train_touch
+
+    t0 = time.perf_counter()
+    _say(f"[1/6] stage 1: babbling until {touch_events} touch events (rate twin) ...")
     agent = make_touch_agent(seed, backend="rate")
     train_touch(agent, touch_events=touch_events, seed=seed, progress=progress)
     timing["stage1_train_s"] = round(time.perf_counter() - t0, 1)
-    say(f"      {agent.touch_events} touch events in {agent.attempts} attempts, {timing['stage1_train_s']:.0f} s")
+    _say(f"      {agent.touch_events} touch events in {agent.attempts} attempts, {timing['stage1_train_s']:.0f} s")
     files["agent"] = str(save_agent(agent, out / "agent.npz"))   # stage 1 alone, before stage 2 refines it
-    touch_tests = sample_placements(trials, seed)
 
     t = time.perf_counter()
-    say(f"[2/6] stage 2: {grasp_attempts} grasp attempts at random placements (rate twin) ...")
+    _say(f"[2/6] stage 2: {grasp_attempts} grasp attempts at random placements (rate twin) ...")
     grasp = GraspLearner(agent)
     g = train_grasp(grasp, attempts=grasp_attempts, seed=seed, progress=progress)
     timing["stage2_train_s"] = round(time.perf_counter() - t, 1)
-    say(f"      {g['stable_grasps']} stable grasps in {g['attempts']} attempts, {timing['stage2_train_s']:.0f} s")
+    _say(f"      {g['stable_grasps']} stable grasps in {g['attempts']} attempts, {timing['stage2_train_s']:.0f} s")
     files["grasp_agent"] = str(save_agent(grasp, out / "grasp.npz"))
 
     t = time.perf_counter()
-    say(f"[3/6] stage 3: {causative_attempts} causative attempts on tube, squashable, lever (restricted area) ...")
+    _say(f"[3/6] stage 3: {causative_attempts} causative attempts on tube, squashable, lever (restricted area) ...")
     causative = CausativeLearner(grasp, KINDS)
     train_causative_stage(causative, attempts=causative_attempts, seed=seed, region="restricted", progress=progress)
     timing["stage3_train_s"] = round(time.perf_counter() - t, 1)
     files["causative_agent"] = str(save_agent(causative, out / "causative.npz"))
+    return agent, g, causative
 
-    # -- tests, chosen realisation -----------------------------------------------------------
+
+def _test_stages(out, seed, causative, trials, effect_trials, test_backend, codegen, progress, timing):
+    """Each stage tested as it was when it ended (stage 2 refines the reach map for
+    grasping, and stage 3 goes on teaching F5 with its grasp plans), on ``test_backend``."""
+    from neurocausal.agentfile import load_agent, load_learner
+    from neurocausal.evaluation import evaluate_effects, evaluate_grasp, evaluate_touch, sample_placements
+
     t = time.perf_counter()
     if test_backend == "spiking":
-        say("[4/6] test trials through the spiking realisation (brian2 compiles on first use: minutes once) ...")
+        _say("[4/6] test trials through the spiking realisation (brian2 compiles on first use: minutes once) ...")
     else:
-        say("[4/6] test trials (rate twin) ...")
+        _say("[4/6] test trials (rate twin) ...")
+    touch_tests = sample_placements(trials, seed)
     causative.set_backend(test_backend, codegen)
-    # each stage is tested as it was when it ended: stage 2 refines the reach map for
-    # grasping, and stage 3 goes on teaching F5 with its grasp plans
-    from neurocausal.agentfile import load_agent, load_learner
-
     touch_agent = load_agent(out / "agent.npz", backend=test_backend, codegen=codegen)
     touch_rows = evaluate_touch(touch_agent, touch_tests, progress=progress)
     grasp_stage2 = load_learner(out / "grasp.npz", backend=test_backend, codegen=codegen)
     grasp_rows = evaluate_grasp(grasp_stage2, [{"object": "tube", "x": p["x"], "y": p["y"]}
-                                        for p in sample_placements(trials, seed + 1)], progress=progress)
+                                               for p in sample_placements(trials, seed + 1)], progress=progress)
     effect_tests = [{"object": k, "x": p["x"], "y": p["y"]} for k in KINDS
                     for p in sample_placements(effect_trials, seed + 2, region="restricted", kind=k)]
     effect_rows = evaluate_effects(causative, effect_tests, progress=progress)
     timing["tests_s"] = round(time.perf_counter() - t, 1)
-
-    touch = _rate(touch_rows)
     misses = [100 * r["miss_distance_m"] for r in touch_rows if not r["success"] and np.isfinite(r["miss_distance_m"])]
-    grasp_res = _rate(grasp_rows)
     effects = {ACTION[k]: _rate([r for r in effect_rows if r["object"] == k]) for k in KINDS}
-    choice = _rate(effect_rows, key="chosen_ok")
+    return touch_agent, (_rate(touch_rows), misses, _rate(grasp_rows), effects, _rate(effect_rows, key="chosen_ok"))
 
-    # -- one episode of each learned action: GIFs and the LF tree ----------------------------
-    say("[5/6] one learned episode of each action, its animation and logical form ...")
+
+def _show_episodes(out, seed, touch_agent, causative, test_backend, animate, files) -> dict:
+    """One learned episode of each action: its GIF and its LF tree."""
+    from neurocausal.errors import ParameterError
+    from neurocausal.syntax import logical_form, render_tree
+    from neurocausal.training import _reset_in_region, touch_world
+
+    _say("[5/6] one learned episode of each action, its animation and logical form ...")
     shown = {}
     w = touch_world("tube")
     w.record_every = 2 if animate else 0
@@ -181,29 +225,11 @@ def run(out_dir="out/demo", seed: int = 0, *, touch_events: int = 200, grasp_att
         lfs[action] = {"sentence": lf.sentence, "bracketed": lf.bracketed()}
         if action in ("squash", "touch") or (action == "bend" and "squash" not in shown):
             files[f"lf_{action}_png"] = str(render_tree(lf, out / f"lf_{action}.png", title=lf.sentence))
+    return lfs
 
-    say("[6/6] writing demo.json ...")
-    summary = {
-        "stage1": {"touch_events": agent.touch_events, "training_realisation": "rate",
-                   "test_realisation": test_backend, "test_trials": touch["trials"],
-                   "test_successes": touch["successes"], "test_success_rate": touch["rate"],
-                   "wilson95": touch["wilson95"], "miss_distance_cm": misses},
-        "stage2": {"attempts": g["attempts"], "stable_grasps_in_training": g["stable_grasps"],
-                   "test": grasp_res, "regime": "random placements, full workspace"},
-        "stage3": {"attempts": causative.attempts, "region": "restricted", "test": effects,
-                   "choice_accuracy": choice},
-        "thesis": THESIS,
-        "logical_forms": lfs,
-        "files": files,
-        "seed": seed,
-        "test_realisation": test_backend,
-        "codegen": codegen if test_backend == "spiking" else None,
-        "timing": timing,
-        "versions": versions(),
-        "elapsed_s": round(time.perf_counter() - t0, 1),
-    }
-    atomic_write_json(out / "demo.json", summary)
 
+def _print_summary(out, seed, summary, results, lfs, trials, effect_trials, test_backend) -> None:
+    touch, misses, grasp_res, effects, choice = results
     miss = f"{np.mean(misses):.2f} cm (n={len(misses)})" if misses else "no misses"
     rows = [
         ("stage 1: touch test success", "80 %", _fmt(touch)),
@@ -223,4 +249,3 @@ def run(out_dir="out/demo", seed: int = 0, *, touch_events: int = 200, grasp_att
     print(f"\n  one seed, {trials} / {trials} / {effect_trials} per object test trials; "
           f"studies/ has the multi-seed measurements")
     print(f"  wrote {out}/ (demo.json, agent files, GIFs, LF trees) in {summary['elapsed_s']:.0f} s")
-    return summary
