@@ -21,7 +21,8 @@ function that runs it from the parsed arguments, or to ``None`` while its module
 built (the command then says "not available yet" and exits with `EXIT_NOT_AVAILABLE`).
 
 Exit codes: 0 success; 2 bad arguments, bad input files or parameters (one line on stderr,
-no traceback); 3 a stage or task that is not available yet; 130 interrupted.
+no traceback); 3 a stage or task that is not available yet; 4 a training run that learned
+nothing (its file is saved all the same); 130 interrupted.
 """
 from __future__ import annotations
 
@@ -45,12 +46,16 @@ examples:
 """
 
 _EPILOG = """\
-exit codes: 0 success, 2 bad arguments/parameters/files, 3 stage or task not available yet.
+exit codes: 0 success, 2 bad arguments/parameters/files, 3 stage or task not available yet,
+4 a training run that learned nothing (0 touch events; the file is saved), 130 interrupted.
 Positions are metres in the vertical plane, relative to the shoulder joint."""
 
 
-from neurocausal.cli_parser import EXIT_NOT_AVAILABLE, EXIT_USAGE, CLIError, not_available as _not_available  # noqa: E402,F401
+from neurocausal.cli_parser import (EXIT_NOT_AVAILABLE, EXIT_NOTHING_LEARNED, EXIT_USAGE, CLIError,  # noqa: E402,F401
+                                    not_available as _not_available)
 from neurocausal.cli_train import _train_causative, _train_grasp, _train_touch  # noqa: E402
+from neurocausal.cli_train import _checkpoint_path as _checkpoint_name  # noqa: E402
+from neurocausal.cli_train import check_output  # noqa: E402
 
 
 def _demo(args) -> int:
@@ -94,6 +99,8 @@ def read_placements(path) -> list:
     from neurocausal.training import OBJECT_KINDS, touch_world
 
     path = pathlib.Path(path)
+    if path.is_dir():
+        raise FileFormatError(f"{path}: a folder, not a placements file (a JSON list of {{\"object\", \"x\", \"y\"}})")
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -190,6 +197,8 @@ def _evaluate(args) -> int:
     if spec is None:
         raise _not_available("task", task, [k for k, v in EVAL_TASKS.items() if v is not None])
     obj = spec["object"]
+    if args.json:
+        check_output(args.json, "--json")
     placements = _task_placements(args, obj)   # checked before the (slower) agent load
     learner = getattr(agentfile, spec["load"])(args.agent, backend=args.backend, codegen=args.codegen)
     agent = getattr(learner, "agent", learner)
@@ -360,7 +369,11 @@ def main(argv=None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except KeyboardInterrupt:
-        print(f"neurocausal {args.command}: interrupted", file=sys.stderr)
+        hint = ""
+        if args.command == "train" and getattr(args, "checkpoint_every", 0) > 0:
+            hint = ("; run the same command with --resume to continue from the last checkpoint "
+                    f"({args.checkpoint or _checkpoint_name(pathlib.Path(args.out))})")
+        print(f"neurocausal {args.command}: interrupted{hint}", file=sys.stderr)
         return 130
 
 

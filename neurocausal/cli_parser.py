@@ -7,6 +7,7 @@ import argparse
 
 EXIT_USAGE = 2
 EXIT_NOT_AVAILABLE = 3
+EXIT_NOTHING_LEARNED = 4    # a training run that learned nothing (its file is saved all the same)
 
 
 class CLIError(Exception):
@@ -73,14 +74,17 @@ def _add_train(sub, fmt, handlers, train_stages, eval_tasks) -> None:
     tr.add_argument("--codegen", choices=("cython", "numpy"), default=None,
                     help="brian2 code generation target of the spiking realisation (default cython)")
     tr.add_argument("--touch-events", type=int, default=None, metavar="N",
-                    help="touch stage: train until the agent has N touch events in total (thesis: 200)")
+                    help="touch stage: train until the agent has N touch events in total (default 200, "
+                         "the thesis's)")
     tr.add_argument("--max-attempts", type=int, default=None, metavar="N",
                     help="touch stage: stop after N attempts in total (default max(20 x touch events, 1000))")
     tr.add_argument("--attempts", type=int, default=None, metavar="N",
                     help="grasp / causative stage: train until N attempts of that stage in total (default 1500)")
     tr.add_argument("--region", choices=("restricted", "full"), default=None,
                     help="causative stage: where objects are placed (default restricted, thesis §5.1.6)")
-    tr.add_argument("--out", required=True, metavar="FILE.npz", help="where to save the trained agent")
+    tr.add_argument("--out", required=True, metavar="FILE.npz",
+                    help="where to save the trained agent (refused when it exists, unless --force)")
+    tr.add_argument("--force", action="store_true", help="replace an existing --out")
     tr.add_argument("--from", dest="from_path", default=None, metavar="FILE.npz",
                     help="continue training a saved agent (grasp: the stage-1 agent to build on)")
     tr.add_argument("--checkpoint-every", type=int, default=100, metavar="K",

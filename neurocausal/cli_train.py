@@ -2,10 +2,54 @@
 file (the commands' arguments are checked before any work starts)."""
 from __future__ import annotations
 
+import os
 import pathlib
 import sys
 
-from neurocausal.cli_parser import CLIError
+from neurocausal.cli_parser import EXIT_NOTHING_LEARNED, CLIError
+
+# The curriculum's order: a file of a later stage holds what an earlier stage would drop.
+STAGE_OF_FILE = {"agent": 1, "grasp_learner": 2, "causative_learner": 3}
+STAGE_ORDER = {"touch": 1, "grasp": 2, "causative": 3}
+FILE_WORDS = {"agent": "a stage-1 agent", "grasp_learner": "a stage-2 grasp learner",
+              "causative_learner": "a stage-3 causative learner"}
+
+
+def check_output(path, flag: str, *, force: bool = True) -> pathlib.Path:
+    """An output file the command will write, checked before any work starts: not a folder,
+    its folder exists and is writable, and (unless ``force``) it does not exist yet."""
+    out = pathlib.Path(path)
+    if out.is_dir():
+        raise CLIError(f"{flag} {out} is a folder: give a file name")
+    parent = out.parent if str(out.parent) else pathlib.Path(".")
+    if not parent.is_dir():
+        raise CLIError(f"{flag} {out}: the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise CLIError(f"{flag} {out}: the folder {parent} is not writable")
+    if out.exists() and not force:
+        raise CLIError(f"{flag} {out} exists: pass --force to replace it, or choose another name")
+    return out
+
+
+def _check_outputs(args) -> pathlib.Path:
+    """``--out`` (refused when it exists, unless ``--force``) and the checkpoint's folder."""
+    out = check_output(args.out, "--out", force=args.force)
+    if args.checkpoint:
+        check_output(args.checkpoint, "--checkpoint")
+    return out
+
+
+def _check_from(args, stage: str):
+    """``--from``'s kind: a file of a later stage than ``--stage`` is refused (training an
+    earlier stage would drop what was learned later and leave metadata that lies)."""
+    from neurocausal.agentfile import file_kind
+
+    kind = file_kind(args.from_path)
+    if STAGE_OF_FILE.get(kind, 1) > STAGE_ORDER[stage]:
+        later = [s for s, k in STAGE_ORDER.items() if k == STAGE_OF_FILE[kind]][0]
+        raise CLIError(f"{args.from_path} holds {FILE_WORDS[kind]}: --stage {stage} would drop what it learned "
+                       f"later; continue it with --stage {later}")
+    return kind
 
 
 def _checkpoint_path(out: pathlib.Path) -> pathlib.Path:
@@ -80,7 +124,7 @@ def _learner_stage_args(args, stage: str, needs: str, takes: str):
     _check_low(("--attempts", args.attempts, 1), ("--checkpoint-every", args.checkpoint_every, 0),
                ("--seed", args.seed, 0))
     attempts = 1500 if args.attempts is None else args.attempts
-    out = pathlib.Path(args.out)
+    out = _check_outputs(args)
     return attempts, out, _checkpoint_for(args, out)
 
 
@@ -99,7 +143,7 @@ def _train_touch(args) -> int:
     from neurocausal.training import make_touch_agent, train_touch, touch_world
 
     if args.touch_events is None:
-        raise CLIError("--stage touch needs --touch-events N")
+        args.touch_events = 200   # the thesis's stage 1 (§4.2.4)
     if args.attempts is not None:
         raise CLIError("--attempts counts grasp attempts (--stage grasp); the touch stage counts --touch-events")
     if args.region is not None:
@@ -108,10 +152,11 @@ def _train_touch(args) -> int:
                ("--checkpoint-every", args.checkpoint_every, 0), ("--window", args.window, 1), ("--seed", args.seed, 0))
     fresh_only = {"--training": args.training, "--window": args.window, "--rpe": args.rpe,
                   "--annealing": args.annealing}
-    out = pathlib.Path(args.out)
+    out = _check_outputs(args)
     ckpt = _checkpoint_for(args, out)        # before the (slower) agent build
     world = touch_world()
     if args.from_path:
+        _check_from(args, "touch")
         given = [k for k, v in fresh_only.items() if v is not None]
         if given:
             raise CLIError(f"{', '.join(given)} configure a new agent; an agent given with --from keeps its own")
@@ -128,19 +173,23 @@ def _train_touch(args) -> int:
     note = "" if res["stopped"] == "touch_events" else f" (stopped at --max-attempts {agent.attempts})"
     print(f"touch: {agent.touch_events} touch events in {agent.attempts} attempts{note} "
           f"(seed {agent.seeds.seed}, {agent.brain.backend}{resumed}, {res['elapsed_s']:.1f} s) -> {out}")
+    if agent.touch_events == 0:
+        print(f"neurocausal train: warning: the agent learned nothing (0 touch events in {agent.attempts} "
+              f"attempts); {out} holds an untrained reach (exit {EXIT_NOTHING_LEARNED})", file=sys.stderr)
+        return EXIT_NOTHING_LEARNED
     return 0
 
 
 def _train_grasp(args) -> int:
     """Stage 2 (thesis §4.3): F5 perturbations of a saved stage-1 reach, random regime."""
-    from neurocausal.agentfile import file_kind, load_agent, load_learner
+    from neurocausal.agentfile import load_agent, load_learner
     from neurocausal.grasp import GraspLearner
     from neurocausal.training import train_grasp, touch_world
 
     attempts, out, ckpt = _learner_stage_args(
         args, "grasp", "a stage-1 agent (neurocausal train --stage touch) or a grasp learner to continue",
         "--attempts N")
-    if file_kind(args.from_path) == "grasp_learner":
+    if _check_from(args, "grasp") == "grasp_learner":
         learner = load_learner(args.from_path, backend=args.backend, codegen=args.codegen)
     else:
         agent = load_agent(args.from_path, backend=args.backend, codegen=args.codegen)

@@ -68,7 +68,7 @@ def test_bad_arguments():
     assert nc().returncode == 2                                         # no command
     assert nc("train", "--out", "x.npz").returncode == 2                # no --stage
     assert nc("train", "--stage", "reach", "--out", "x.npz").returncode == 2
-    assert_clean_error(nc("train", "--stage", "touch", "--backend", "rate", "--out", "x.npz"), 2, "--touch-events")
+    assert "default 200" in nc("train", "--help").stdout      # --touch-events: the thesis's 200
     assert_clean_error(nc("train", "--stage", "touch", "--backend", "rate", "--touch-events", "0", "--out", "x.npz"),
                        2, "--touch-events", "got 0")
 
