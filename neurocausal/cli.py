@@ -163,9 +163,9 @@ def _task_record(task, learner, per) -> tuple[dict, str]:
     """The task's own entries of the evaluation record, and the tail of its printed line."""
     if task == "touch":
         misses = [p["miss_distance_m"] for p in per if not p["success"] and p["miss_distance_m"] is not None]
-        mean = 100 * sum(misses) / len(misses) if misses else None
-        tail = "" if not misses else f"; misses {mean:.2f} cm from the target on average"
-        return {"miss_distance_cm_mean": mean}, tail
+        mean = sum(misses) / len(misses) if misses else None   # m, as per_placement's miss_distance_m
+        tail = "" if not misses else f"; misses {100 * mean:.2f} cm from the target on average"
+        return {"miss_distance_m_mean": mean}, tail
     if task == "grasp":
         outcomes = {o: sum(p["outcome"] == o for p in per) for o in GRASP_OUTCOMES}
         return ({"outcomes": outcomes},

@@ -37,10 +37,13 @@ def wilson_ci(successes: int, trials: int, confidence: float = 0.95) -> tuple[fl
     denom = 1 + z * z / trials
     centre = (p + z * z / (2 * trials)) / denom
     half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # at 0 and at n successes the bound is 0 (1) exactly; floats would give 1 - 1e-16
+    low = 0.0 if successes == 0 else max(0.0, centre - half)
+    high = 1.0 if successes == trials else min(1.0, centre + half)
+    return low, high
 
 
-def mean_ci(values, confidence: float = 0.95) -> dict:
+def mean_ci(values, confidence: float = 0.95, bounds=(None, None)) -> dict:
     """Mean, standard deviation and Student-t confidence interval of a sample.
 
     Parameters
@@ -49,6 +52,9 @@ def mean_ci(values, confidence: float = 0.95) -> dict:
         The sample (e.g. one rate per seed); non-finite values are refused.
     confidence : float
         Two-sided confidence level (default 0.95).
+    bounds : (low, high)
+        The range the quantity can take (None: unbounded): the interval is clipped to it,
+        so a rate's interval stays in [0, 1] and a count's above its least possible value.
 
     Returns
     -------
@@ -74,7 +80,12 @@ def mean_ci(values, confidence: float = 0.95) -> dict:
         return {"mean": m, "std": 0.0, "ci_low": m, "ci_high": m, "n": 1}
     s = float(x.std(ddof=1))
     h = float(t.ppf(0.5 + confidence / 2, x.size - 1)) * s / math.sqrt(x.size)
-    return {"mean": m, "std": s, "ci_low": m - h, "ci_high": m + h, "n": int(x.size)}
+    lo, hi = m - h, m + h
+    if bounds[0] is not None:
+        lo = max(lo, float(bounds[0]))
+    if bounds[1] is not None:
+        hi = min(hi, float(bounds[1]))
+    return {"mean": m, "std": s, "ci_low": lo, "ci_high": hi, "n": int(x.size)}
 
 
 def pooled_rate(successes, trials, confidence: float = 0.95) -> dict:
@@ -98,7 +109,7 @@ def pooled_rate(successes, trials, confidence: float = 0.95) -> dict:
     s = np.asarray(successes, dtype=int)
     n = np.asarray(trials, dtype=int)
     rates = s / n
-    out = mean_ci(rates, confidence)
+    out = mean_ci(rates, confidence, bounds=(0.0, 1.0))
     lo, hi = wilson_ci(int(s.sum()), int(n.sum()), confidence)
     out.update({"per_seed": rates.tolist(), "successes": int(s.sum()), "trials": int(n.sum()),
                 "wilson_low": lo, "wilson_high": hi})

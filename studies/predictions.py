@@ -256,7 +256,7 @@ def nearest_centroid_cv(X_, y, folds: int, repeats: int, rng: np.random.Generato
     acc = float(np.trace(conf) / conf.sum()) if conf.sum() else float("nan")
     k1 = int(round(np.mean(accs) * n))
     lo, hi = wilson_ci(k1, n)
-    return {"accuracy": acc, "accuracy_repeats": mean_ci(accs), "wilson_low": lo, "wilson_high": hi,
+    return {"accuracy": acc, "accuracy_repeats": mean_ci(accs, bounds=(0.0, 1.0)), "wilson_low": lo, "wilson_high": hi,
             "trials": n, "chance": 1.0 / len(classes), "classes": classes, "confusion": conf.tolist()}
 
 
@@ -269,7 +269,7 @@ def analyse(feats: list, cfg: dict, seed: int = 0) -> dict:
     rng = SeedTree(seed).rng("decoding")
     y = [f["action"] for f in feats]
     for a in AREAS:
-        out["rates"][a] = {act: mean_ci([f["mean"][a] for f in by[act]]) for act in ACTIONS}
+        out["rates"][a] = {act: mean_ci([f["mean"][a] for f in by[act]], bounds=(0.0, None)) for act in ACTIONS}
         out["differences"][a] = {f"{p}-{q}": welch_diff([f["mean"][a] for f in by[p]], [f["mean"][a] for f in by[q]])
                                  for p, q in (("squash", "grasp"), ("bend", "grasp"), ("squash", "bend"))}
         pattern = np.stack([f["pattern"][a] for f in feats])
@@ -408,7 +408,7 @@ def summarise_perturbation(per_seed: list) -> dict:
         tt = [x["t_touch"] for x in rows if x["touched"] and x["t_touch"] is not None]
         cl = [x["closest_m"] for x in rows if x.get("closest_m") is not None]
         out[cond] = {"touched": k, "trials": len(rows), "rate": k / len(rows), "wilson_low": lo, "wilson_high": hi,
-                     "time_to_touch_s": mean_ci(tt) if tt else None,
+                     "time_to_touch_s": mean_ci(tt, bounds=(0.0, None)) if tt else None,
                      "closest_cm_median": 100 * float(np.median(cl)) if cl else None,
                      "replanned": sum(bool(x.get("replans")) for x in rows)}
     return out

@@ -201,10 +201,11 @@ def summarise(per_seed: list) -> dict:
         "misses": len(misses),
         "touch_events": float(np.mean([r["touch_events"] for r in per_seed])),
         "attempts": float(np.mean([r["attempts"] for r in per_seed])),
-        "attempts_ci": mean_ci([r["attempts"] for r in per_seed]),
+        # a count: at least one attempt per touch event
+        "attempts_ci": mean_ci([r["attempts"] for r in per_seed], bounds=(min(r["touch_events"] for r in per_seed), None)),
         "physics_errors": int(sum(r["physics_errors_training"] + r["physics_errors_testing"] for r in per_seed)),
-        "final_test_error_cm": mean_ci([100 * r["curve"]["test_error_m"][-1] for r in per_seed]),
-        "train_s_per_seed": mean_ci([r["train_s"] for r in per_seed]),
+        "final_test_error_cm": mean_ci([100 * r["curve"]["test_error_m"][-1] for r in per_seed], bounds=(0.0, None)),
+        "train_s_per_seed": mean_ci([r["train_s"] for r in per_seed], bounds=(0.0, None)),
     }
 
 

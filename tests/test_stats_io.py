@@ -49,3 +49,16 @@ def test_episode_to_dict_is_json():
     d = ep.to_dict()
     json.dumps(d)
     assert d["timeline"][0]["area"] == "F2/F4" and ep.phases(area="F2/F4")[0].name == "plan_reach"
+
+
+def test_intervals_stay_within_what_the_quantity_can_be():
+    """A rate's intervals lie in [0, 1], exactly 1 (0) at n (0) successes; a count's above its
+    least possible value (issue 20: 'ci_high 1.385', 'attempts [t95 -432, 1296]')."""
+    from neurocausal.stats import mean_ci, pooled_rate, wilson_ci
+
+    assert wilson_ci(30, 30)[1] == 1.0 and wilson_ci(0, 30)[0] == 0.0
+    r = pooled_rate([10, 3], [10, 10])                  # per-seed 1.0 and 0.3: t95 runs past 1
+    assert 0.0 <= r["ci_low"] <= r["mean"] <= r["ci_high"] <= 1.0 and r["ci_high"] == 1.0
+    c = mean_ci([100, 1000], bounds=(40, None))
+    assert c["ci_low"] == 40 and c["ci_high"] > 1000
+    assert mean_ci([100, 1000])["ci_low"] < 0          # unbounded: the plain t-interval
