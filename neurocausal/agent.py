@@ -309,8 +309,8 @@ class Agent:
         ep.exploration = noise
         setpoint = self.brain.f1.start(goal)
         ep.executed_goal = setpoint
-        self.attempts += 1
-        return Plan(Reach(setpoint, ep.object_name, self.training.move, track_closest=not learn), self,
+        self.attempts += learn
+        return Plan(Reach(setpoint, ep.object_name, self.training.move, track_closest=not learn),
                     {"v1": v1, "centroid": centroid})
 
     def _explore(self, senses, prop, v1, centroid, conf: float, explore: bool):

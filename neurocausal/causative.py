@@ -233,16 +233,19 @@ class CausativeLearner:
                 mask = np.arange(len(PLANS)) == int(self.rng.integers(len(PLANS)))
             plan = self.dlpfc.select(values, explore=0.0, mask=mask).plan
             chosen_by = "dlPFC"
-        self.attempts += 1
+        self.attempts += learn
         memo = {"plan": plan, "values": values, "chosen_by": chosen_by, "feats": feats}
         if plan == "grasp":
-            inner = self.grasp.plan(senses, ep, explore=explore)
+            # stage 2 counts (and learns from) a grasp plan only while it goes on learning
+            inner = self.grasp.plan(senses, ep, explore=explore, learn=learn and p.learn_grasp)
+            inner.learning = learn and p.learn_grasp
         elif plan == "touch":
             inner = agent.plan(senses, ep, explore=explore, learn=False)
+            inner.learning = False
         else:
             inner = self._plan_causative(senses, ep, plan, v1, feats, explore)
         memo["inner"] = inner
-        return Plan(inner.movement, inner.owner, memo)
+        return Plan(inner.movement, memo)
 
     def assess(self, ep: Episode, plan, result, senses) -> None:
         """Touch and grasp plans are graded as in their own stages (AIP's reward: a touch
@@ -320,7 +323,7 @@ class CausativeLearner:
         ep.add_phase("plan_reach", "F2/F4", t_plan, 0.0, goal=np.nan_to_num(prop.goal).tolist(),
                      silent=bool(np.isnan(prop.goal).any()))
         if np.isnan(prop.goal).any():
-            return Plan(None, self, {})
+            return Plan(None)
         goal = prop.goal.copy()
         if explore and p.sigma_goal > 0:
             lim = brain.joint_limits
@@ -336,7 +339,7 @@ class CausativeLearner:
         ep.add_phase("plan_causative", "F5", t_plan, 0.0, action=plan, waypoints=w.tolist(), source=source,
                      drive=drive, expectation=expected, posture=posture,
                      elbow="up" if _elbow_sign(posture) < 0 else "down")
-        return Plan(self._movement(ep.object_name, cmap.branch_goal(goal, posture), deltas), self,
+        return Plan(self._movement(ep.object_name, cmap.branch_goal(goal, posture), deltas),
                     {"ctx": ctx, "ctx_in": ctx_in, "w": w, "posture": posture})
 
     def _waypoints(self, ctx, ctx_in, plan, explore):

@@ -228,9 +228,9 @@ class GraspLearner:
         ep.goal = prop.goal
         ep.add_phase("plan_reach", "F2/F4", t_plan, 0.0, goal=np.nan_to_num(prop.goal).tolist(),
                      silent=bool(np.isnan(prop.goal).any()))
-        self.attempts += 1
+        self.attempts += learn
         if np.isnan(prop.goal).any():
-            return Plan(None, self, {})   # nothing learned here: stay put (outcome NONE)
+            return Plan(None)   # nothing learned here: stay put (outcome NONE)
         u = (1.0 - float(np.clip(self.expectation(prop.goal), 0.0, 1.0))) ** 2
         goal = prop.goal.copy()
         if explore:
@@ -245,7 +245,7 @@ class GraspLearner:
                              "displacement": self.f5.displacement(goal, comps).tolist()}]
         ep.executed_goal = goal
         movement = self._movement(ep.object_name, goal, delta)
-        return Plan(movement, self, {"v1": v1, "goal": goal, "comps": comps})
+        return Plan(movement, {"v1": v1, "goal": goal, "comps": comps})
 
     def _perturbation(self, ep, goal, u, t_plan, explore, perturb, readout, components) -> np.ndarray:
         """F5's perturbation, in series (fig 4.8), with exploration around it; or a random
@@ -292,7 +292,7 @@ class GraspLearner:
         level = result.level
         ep.success = level == STABLE
         ep.reward = REWARD[level]
-        if level >= UNSTABLE:
+        if level >= UNSTABLE and plan.learning:
             self.grasps += 1
             self.stable_grasps += level == STABLE
 

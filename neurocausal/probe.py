@@ -240,7 +240,8 @@ def probe_attempt(agent, world, target: str, *, learn: bool = False, explore: bo
 
     Notes
     -----
-    The attempt is a real one: it advances the agent's attempt counter and random streams.
+    The attempt is a real one: it draws from the agent's random streams; with ``learn=False``
+    (the default) it changes no counter and no weight.
     Switching a spiking agent's codegen rebuilds its spiking map, whose run counter (and so
     its later spike seeds) restarts.
     """

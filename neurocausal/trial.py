@@ -11,8 +11,9 @@ A learner (`neurocausal.agent.Agent` for reach-to-touch, `neurocausal.grasp.Gras
 - ``finish(ep, plan)``: anything added to every episode, learned from or not.
 
 The trial owns the rest: the episode, the movement, the `PhysicsError` policy (an attempt
-whose physics blew up is recorded as ``PHYSICS_ERROR``, counted by the learner whose
-movement it was, and nothing is learned from it) and the graded outcome of the hand.
+whose physics blew up is recorded as ``PHYSICS_ERROR``, counted by a training learner, and
+nothing is learned from it) and the graded outcome of the hand. Test trials (``learn=False``)
+change no counter and no weight.
 Learners see the world only through `neurocausal.senses.Senses`.
 """
 from __future__ import annotations
@@ -39,13 +40,14 @@ class Plan:
 
     movement : a movement program of `neurocausal.movement` (``run(world, external)``), or
         None when there is nothing to execute (a silent map)
-    owner : the learner whose movement it is (it counts a physics error)
     memo : what the learner keeps for assessing and learning (its own keys)
+    learning : whether the attempt is a training attempt (the trial sets it): only training
+        attempts advance a learner's counters (attempts, grasps, physics errors)
     """
 
     movement: object
-    owner: object
     memo: dict = field(default_factory=dict)
+    learning: bool = True
 
 
 def run_trial(world, learner, target: str, *, learn: bool = True, explore: bool = True, stage: str | None = None,
@@ -78,12 +80,13 @@ def run_trial(world, learner, target: str, *, learn: bool = True, explore: bool 
     ep = Episode(stage or learner.stage, learner.attempts, target, obj.kind, tuple(world.placements[target]),
                  plan=learner.stage, backend=learner.brain.backend)
     plan = learner.plan(senses, ep, explore=explore, learn=learn, **options)
+    plan.learning = learn
     result = None
     if plan.movement is not None:
         try:
             result = plan.movement.run(world, external)
         except PhysicsError as err:
-            plan.owner.physics_errors += 1
+            learner.physics_errors += learn
             ep.outcome, ep.success = "PHYSICS_ERROR", False
             ep.add_phase("physics_error", "world", world.time, world.time, message=str(err))
             learner.finish(ep, plan)

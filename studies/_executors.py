@@ -297,7 +297,7 @@ class ScriptedExecutor:
         self.trial = trial = Trial(self.plan_name, self.verb, self.target, ep, executor="scripted")
         trial.f2f4, trial.f2f4_goal, trial.f2f4_activity = _perceive_and_plan(self.agent, senses, self.target, ep,
                                                                               self.spiking)
-        return Plan(ScriptedMovement(self.plan_name, self.target), self)
+        return Plan(ScriptedMovement(self.plan_name, self.target))
 
     def assess(self, ep, plan, result, senses) -> None:
         # the hand's phases are listed before the movement's, as the study records have them

@@ -121,3 +121,31 @@ def test_oracle_members_are_the_senses_list():
     readme = (ROOT / "README.md").read_text()
     missing = [n for n in used if n not in readme]
     assert not missing, f"oracle members not listed in the README: {missing}"
+
+
+def test_test_trials_change_no_counter_and_no_weight(touch_agent):
+    """Evaluation and probing are not training (issue 20): learn=False leaves every counter
+    and every weight of the learner as it was."""
+    agent, _ = touch_agent
+    learner = CausativeLearner(GraspLearner(agent), params=CausativeParams())
+
+    def state():
+        g = learner.grasp
+        counters = (agent.attempts, agent.touch_events, agent.physics_errors, g.attempts, g.grasps,
+                    g.stable_grasps, g.physics_errors, learner.attempts, learner.physics_errors)
+        weights = [agent.brain.f2f4.weights, *g.f5.maps, *[m for a in learner.cmap.actions for m in learner.cmap.maps[a]]]
+        return counters, [np.array(getattr(w, "weights", w)) for w in weights]
+
+    c0, w0 = state()
+    world = World(objects=("lever", "tube", "squashable"))
+    for k, plan in enumerate((None, "grasp", "touch", "bend")):
+        world.reset(seed=700 + k)
+        learner.attempt(world, "lever", plan=plan, learn=False, explore=False, stage="test")
+    tube = touch_world("tube")
+    tube.reset(seed=701)
+    learner.grasp.attempt_grasp(tube, "tube", learn=False, explore=False, stage="test")
+    tube.reset(seed=702)
+    agent.attempt_touch(tube, "tube", learn=False, explore=False, stage="test")
+    c1, w1 = state()
+    assert c1 == c0
+    assert all(np.array_equal(a, b) for a, b in zip(w0, w1))
