@@ -111,3 +111,15 @@ def test_bad_arguments_and_importing_worlds_needs_no_gymnasium():
         ReachEnv(objects=("tube",), target="lever")
     code = "import sys, neurocausal.worlds; assert 'gymnasium' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_the_env_id_works_from_a_fresh_interpreter():
+    """``gymnasium.make`` with the module-prefixed id, no import of ours first (README)."""
+    import subprocess
+    import sys
+
+    code = ("import gymnasium; env = gymnasium.make('neurocausal.worlds.gym:neurocausal/Reach-v0'); "
+            "obs, info = env.reset(seed=0); print(obs.shape, env.action_space.shape)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "(9,) (2,)" in out.stdout

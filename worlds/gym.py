@@ -8,7 +8,9 @@ reward is the world's graded outcome (§4.1.2, §4.3.4) or one causative event o
 agent attends to and acts on (the attention gate of §5.1.2).
 
 Needs ``gymnasium`` (``pip install neurocausal[gym]``); `neurocausal.worlds` itself does not
-import this module. Importing it registers ``"neurocausal/Reach-v0"``.
+import this module. Importing it registers ``"neurocausal/Reach-v0"``; without an import,
+``gymnasium.make("neurocausal.worlds.gym:neurocausal/Reach-v0")`` does both (Gymnasium 1.x
+has no plugin entry points: the module prefix is its way to name an unloaded module).
 
     >>> import gymnasium
     >>> from neurocausal.worlds.gym import ReachEnv
