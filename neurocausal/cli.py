@@ -226,12 +226,26 @@ def _evaluate(args) -> int:
 
 # -- workspace ----------------------------------------------------------------------------------
 def _workspace(args) -> int:
+    """The workspace's polygons, a figure of them, or ``--sample N`` valid placements."""
     import numpy as np
 
+    from neurocausal.evaluation import sample_placements
     from neurocausal.training import touch_world
 
+    if args.sample is not None and args.sample < 1:
+        raise CLIError(f"--sample must be >= 1 (got {args.sample})")
+    if args.plot:
+        check_output(args.plot, "--plot")
     world = touch_world()
     polys = {r: world.workspace(r) for r in ("full", "restricted")}
+    points = (sample_placements(args.sample, args.seed, region=args.region, kind=args.object)
+              if args.sample is not None else None)
+    if args.plot:
+        _plot_workspace(polys, points, args.plot)
+    if points is not None:
+        print(json.dumps(points) if args.json else "\n".join(f"{p['object']} x {p['x']:.3f} y {p['y']:.3f}"
+                                                             for p in points))
+        return 0
     if args.json:
         print(json.dumps({r: p.tolist() for r, p in polys.items()}))
         return 0
@@ -240,8 +254,33 @@ def _workspace(args) -> int:
         area = 0.5 * abs(float(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1))))
         print(f"{r:<10} {len(p)} vertices, x [{x.min():.3f}, {x.max():.3f}] m, y [{y.min():.3f}, {y.max():.3f}] m, "
               f"area {area:.4f} m^2")
-    print("(metres from the shoulder joint; --json for the polygons)")
+    print("(metres from the shoulder joint; --json for the polygons, --plot FILE.png for a figure)")
     return 0
+
+
+def _plot_workspace(polys, points, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from neurocausal.io import atomic_savefig
+
+    fig, ax = plt.subplots(figsize=(5, 5))
+    for r, colour in (("full", "#9ecae1"), ("restricted", "#fdae6b")):
+        p = polys[r]
+        ax.fill(p[:, 0], p[:, 1], color=colour, alpha=0.6, label=f"{r} workspace" if r == "full" else "restricted area")
+    ax.plot([0], [0], "ko")
+    ax.annotate("shoulder", (0, 0), textcoords="offset points", xytext=(6, 6), fontsize=8)
+    if points:
+        ax.plot([p["x"] for p in points], [p["y"] for p in points], "k+", label="sampled placements")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m, forward)")
+    ax.set_ylabel("y (m, up)")
+    ax.set_title("Where objects can be placed (m from the shoulder)", fontsize=9)
+    ax.legend(fontsize=7, loc="lower left")
+    atomic_savefig(fig, path)
+    plt.close(fig)
 
 
 # -- probe --------------------------------------------------------------------------------------

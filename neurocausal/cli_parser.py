@@ -61,7 +61,8 @@ def _add_train(sub, fmt, handlers, train_stages, eval_tasks) -> None:
                     "ends with the agent an uninterrupted run makes.",
         epilog="examples:\n  neurocausal train --stage touch --backend rate --touch-events 200 --out touch.npz\n"
                "  neurocausal train --stage grasp --from touch.npz --attempts 1500 --out grasp.npz\n"
-               "  neurocausal train --stage grasp --from touch.npz --attempts 1500 --out grasp.npz --resume")
+               "  neurocausal train --stage grasp --from touch.npz --attempts 1500 --out grasp.npz --resume"
+               "   # after an interruption")
     tr.add_argument("--stage", required=True, choices=tuple(train_stages),
                     help="stage to train (available now: "
                          + ", ".join(k for k, v in train_stages.items() if v is not None) + ")")
@@ -118,6 +119,7 @@ def _add_evaluate(sub, fmt, handlers, train_stages, eval_tasks) -> None:
                     "or are sampled: --trials N placements of a tube in --region, from --seed (the study's\n"
                     "test set of that seed).",
         epilog="examples:\n  neurocausal evaluate agent.npz --task touch --trials 30 --json touch.json\n"
+               "  neurocausal workspace --sample 10 --object tube --json > tubes.json\n"
                "  neurocausal evaluate grasp.npz --task grasp --placements tubes.json --json grasp.json")
     ev.add_argument("agent", metavar="AGENT.npz", help="a saved agent (neurocausal train --out)")
     ev.add_argument("--task", required=True, choices=tuple(eval_tasks),
@@ -141,10 +143,23 @@ def _add_evaluate(sub, fmt, handlers, train_stages, eval_tasks) -> None:
 
 def _add_workspace(sub, fmt, handlers, train_stages, eval_tasks) -> None:
     """``neurocausal workspace``: the workspace polygons."""
-    ws = sub.add_parser("workspace", help="the workspace and the restricted area as polygons", formatter_class=fmt,
-                        description="The full reachable workspace and the restricted area (thesis §5.1.6) as "
-                                    "polygons, metres from the shoulder joint.")
-    ws.add_argument("--json", action="store_true", help='print {"full": [[x, y], ...], "restricted": [[x, y], ...]}')
+    ws = sub.add_parser(
+        "workspace", help="the workspace and the restricted area; sample placements", formatter_class=fmt,
+        description="The full workspace is a ring sector in front of the shoulder: 0.34-0.47 m from the\n"
+                    "shoulder joint, from 50 deg below to 60 deg above the horizontal (x forward, y up, metres).\n"
+                    "The restricted area (thesis §5.1.6) is a fifth of it: 0.36-0.47 m, -3 to +23 deg. As\n"
+                    "polygons, as a figure (--plot), or as valid placements (--sample N, the placements format).",
+        epilog="examples:\n  neurocausal workspace --json\n  neurocausal workspace --plot workspace.png\n"
+               "  neurocausal workspace --sample 5 --object tube --region full --seed 0 --json > tubes.json")
+    ws.add_argument("--json", action="store_true",
+                    help='print {"full": [[x, y], ...], "restricted": [[x, y], ...]} (with --sample: the placements)')
+    ws.add_argument("--plot", default=None, metavar="FILE.png", help="draw both regions (and --sample's points)")
+    ws.add_argument("--sample", type=int, default=None, metavar="N", help="sample N valid placements")
+    ws.add_argument("--object", choices=("tube", "squashable", "lever"), default="tube",
+                    help="object of the sampled placements (default tube)")
+    ws.add_argument("--region", choices=("full", "restricted"), default="full",
+                    help="region of the sampled placements (default full)")
+    ws.add_argument("--seed", type=int, default=0, help="seed of the sampled placements (default 0)")
     ws.set_defaults(func=handlers["workspace"])
 
 
