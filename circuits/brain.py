@@ -71,6 +71,8 @@ class Brain:
         Area name -> `RateMap` or `SpikingMap` running that area's population map. Both read
         the same weight arrays, so switching realisation keeps what was learned.
     """
+    _state = ("f2f4", "vta", "f5", "realisation")   # persisted by neurocausal.agentfile
+    _state_optional = ("realisation",)
 
     def __init__(self, joint_limits, config: BrainConfig | None = None, seeds: SeedTree | None = None):
         self.config = c = config or BrainConfig()

@@ -51,6 +51,7 @@ class VTA:
     `neurocausal.reward.RewardPredictionError` (``"positive"`` or ``"signed"``). The core's
     tabular `Critic` serves discrete contexts (an object, a plan); V1 activity is continuous.
     """
+    _state = ("v",)   # persisted by neurocausal.agentfile
 
     area = "VTA"
     probeable = ("dopamine", "expectation")

@@ -109,6 +109,7 @@ class CIPSParams:
 
 class CIPS:
     """Caudal intraparietal sulcus: shape features as a population code (thesis §2.2.1, §5.1.4)."""
+    _state = ("low", "high", "axes", "sigma", "n")   # persisted by neurocausal.agentfile (the code's geometry)
 
     area = "cIPS"
     probeable = ("activity",)
@@ -175,6 +176,7 @@ class Affordances:
     >>> int(np.argmax(aip.bias(f))) == PLANS.index("grasp")
     True
     """
+    _state = ("cips", "weights", "n_updates")   # persisted by neurocausal.agentfile
 
     area = "AIP"
     probeable = ("bias", "weights")

@@ -159,6 +159,7 @@ class Selection:
     inputs : (n_plans,) array
         I_i (baseline + gain x bias + noise).
     """
+    _state = ("activity", "t", "inputs", "spikes")   # persisted by neurocausal.agentfile (while held)
 
     plan: str
     activity: np.ndarray
@@ -196,6 +197,8 @@ class ActionSelection:
     >>> sel.plan
     'grasp'
     """
+    _state = ("rng", "held")   # persisted by neurocausal.agentfile; held: the last selection, or None
+    _state_optional = ("held",)
 
     area = "dlPFC"
     probeable = ("activity",)

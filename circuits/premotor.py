@@ -113,6 +113,7 @@ class ReachMap:
     neuron's outgoing weights track the dopamine-weighted mean of the joint-space *patterns*
     seen with it: a mixture of bumps, so two arm solutions stay two bumps for the WTA.
     """
+    _state = ("map",)   # persisted by neurocausal.agentfile
 
     area = "F2/F4"
     probeable = ("activity", "goal", "drive")
@@ -178,6 +179,7 @@ class ConjunctiveCode:
     ----------
     codes : sequence of PopulationCode / GridCode
     """
+    _state = ("n",)   # persisted by neurocausal.agentfile (its codes are its owner's)
 
     def __init__(self, codes):
         self.codes = list(codes)
@@ -322,6 +324,7 @@ class PerturbationMap:
     ``p`` the code of the component that led to the grasp, ``D`` the grasp's dopamine
     (thesis §4.3.4: stable grasps weighted highest; see `neurocausal.grasp`).
     """
+    _state = ("maps", "parallel")   # persisted by neurocausal.agentfile
 
     area = "F5"
     probeable = ("activities", "components", "delta", "drive")
@@ -632,6 +635,8 @@ class CausativeMap:
     (`branch_goal`). On the other branch F1 first changes posture
     (`neurocausal.circuits.motor.posture_route`).
     """
+    _state = ("joint_limits", "goal_code", "component_code", "condition_code", "stage_input", "maps", "realisation")
+    _state_optional = ("realisation",)   # persisted by neurocausal.agentfile; realisation: per backend
 
     area = "F5"
     probeable = ("activities", "waypoints", "drive")

@@ -315,6 +315,7 @@ class ActionRecognition:
     >>> [(x["kind"], x["object"]) for x in r.recognised()]
     [('squash', 'squashable')]
     """
+    _state = ("seeds", "n_observations", "reference")   # persisted by neurocausal.agentfile
 
     area = "STS/PF/F5m"
     probeable = ("STS", "PF", "F5m")

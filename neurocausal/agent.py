@@ -176,6 +176,8 @@ class Agent:
     >>> ep.outcome                                              # doctest: +SKIP
     'NONE'
     """
+    _state = ("brain", "rng", "touch_events", "attempts", "physics_errors", "memory", "reaches", "history",
+              "stages")   # persisted by neurocausal.agentfile (format 1 names)
 
     def __init__(self, joint_limits, seed: int = 0, backend: str = "spiking", codegen: str = "cython",
                  brain_config=None, exploration: ExplorationParams | None = None,

@@ -147,6 +147,8 @@ class CausativeLearner:
     log : list of dict, one per learned plan (context, waypoints, effect, dopamine, the
         object the effect happened to, whether it was the attended one)
     """
+    _state = ("cmap", "critic", "aip", "dlpfc", "recognition", "rng", "log", "attempts", "physics_errors", "history")
+    _state_optional = ("history",)   # persisted by neurocausal.agentfile; history is set by training
 
     def __init__(self, grasp, object_names=("tube", "squashable", "lever"), params: CausativeParams | None = None,
                  map_params=None, recognition_params=None):

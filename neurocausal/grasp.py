@@ -206,6 +206,8 @@ class GraspLearner:
         The training data: goal, perturbation components, outcome, dopamine per grasp
         (figs 4.10-4.11 plot it).
     """
+    _state = ("critic", "rng", "log", "attempts", "stable_grasps", "grasps", "physics_errors", "_felt", "history")
+    _state_optional = ("_felt", "history")   # persisted by neurocausal.agentfile; history is set by training
 
     def __init__(self, agent, params: GraspParams | None = None, f5_params=None):
         from neurocausal.circuits.dopamine import VTA, VTAParams
@@ -496,6 +498,7 @@ class SharedSpikingMap:
     seed : int
         Seed of this view's runs.
     """
+    _state = ("shared", "seed", "n_runs")   # persisted by neurocausal.agentfile (its map is its owner's)
 
     realisation = "spiking"
 

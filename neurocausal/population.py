@@ -74,6 +74,7 @@ class PopulationCode:
     preferred : ndarray, shape (n,)
     spacing : float
     """
+    _state = ("n", "low", "high", "preferred", "spacing", "sigma")   # persisted by neurocausal.agentfile
 
     ndim = 1
 
@@ -173,6 +174,7 @@ class GridCode:
     spacing : ndarray, shape (2,)
     n : int
     """
+    _state = ("low", "high", "axes", "spacing", "sigma", "n", "preferred")   # persisted by neurocausal.agentfile
 
     ndim = 2
 

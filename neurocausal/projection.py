@@ -155,6 +155,7 @@ class PopulationMap:
     >>> m.weights.shape
     (1600, 400)
     """
+    _state = ("weights",)   # persisted by neurocausal.agentfile
 
     pre: object
     post: object

@@ -33,6 +33,7 @@ class SeedTree:
     >>> sub = tree.child("reach_map")        # a subtree for one circuit
     >>> s = sub.int_seed("brian2")           # an int for brian2.seed()
     """
+    _state = ("seed",)   # persisted by neurocausal.agentfile
 
     def __init__(self, seed: int, _path: tuple[int, ...] = ()):
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:

@@ -36,6 +36,7 @@ class RateMap:
     >>> round(code.decode(y), 2)
     0.3
     """
+    _state = ()   # nothing to persist: it reads its map's weights
 
     realisation = "rate"
 

@@ -193,6 +193,7 @@ class SpikingMap:
     >>> counts = spk.run(m.pre.encode([0.2, -0.4]))           # doctest: +SKIP
     >>> m.post.decode(counts)                                 # doctest: +SKIP
     """
+    _state = ("seed", "window", "n_runs")   # persisted by neurocausal.agentfile (its map is its owner's)
 
     realisation = "spiking"
 
