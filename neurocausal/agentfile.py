@@ -35,7 +35,6 @@ completely before it is returned, so a bad file never gives a half-loaded agent.
 """
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import io
 import json
@@ -45,7 +44,7 @@ import time
 import numpy as np
 
 from . import agentstate as _sections
-from .agentstate import jsonable_or_none as _jsonable_or_none
+from .agentstate import from_dict as _from_dict
 from .agentstate import to_jsonable as _to_jsonable
 from .errors import FileFormatError, ParameterError
 from .io import atomic_write_bytes
@@ -62,37 +61,6 @@ KINDS = ("agent", "grasp_learner", "causative_learner")
 
 
 # -- configuration <-> JSON -------------------------------------------------------------------
-def _from_dict(cls, data, where: str):
-    """Rebuild a frozen parameter dataclass from its JSON dict. The field's default tells
-    what it holds (annotations are strings under ``from __future__ import annotations``):
-    a nested dataclass is rebuilt recursively, a tuple default turns lists back to tuples.
-    Fields missing from the file take their defaults; unknown fields are refused."""
-    if not isinstance(data, dict):
-        raise FileFormatError(f"{where}: expected an object, got {type(data).__name__}")
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - set(fields))
-    if unknown:
-        raise FileFormatError(f"{where}: fields {unknown} unknown to {cls.__name__} in this version of neurocausal")
-    kwargs = {}
-    for name, value in data.items():
-        f = fields[name]
-        if f.default is not dataclasses.MISSING:
-            default = f.default
-        elif f.default_factory is not dataclasses.MISSING:
-            default = f.default_factory()
-        else:
-            default = None
-        if dataclasses.is_dataclass(default):
-            value = _from_dict(type(default), value, f"{where}.{name}")
-        elif isinstance(default, tuple) and isinstance(value, list):
-            value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
-        kwargs[name] = value
-    try:
-        return cls(**kwargs)
-    except (ParameterError, TypeError, ValueError) as err:
-        raise FileFormatError(f"{where}: invalid parameters ({err})") from None
-
-
 def agent_config(agent) -> dict:
     """What defines the agent before it learns anything: seed, joint limits and the parameter
     dataclasses, as a JSON-able dict (two agents with equal configs differ only in state)."""
@@ -139,14 +107,15 @@ def is_causative(obj) -> bool:
 
 
 def save_agent(agent, path, *, history=None, stages=None, compress: bool = True) -> pathlib.Path:
-    """Write an agent, or a stage-2 learner, to one ``.npz`` file, atomically (readers see the
-    old file or the whole new one, never a partial write).
+    """Write an agent, or a stage-2 or stage-3 learner, to one ``.npz`` file, atomically
+    (readers see the old file or the whole new one, never a partial write).
 
     Parameters
     ----------
-    agent : neurocausal.agent.Agent or neurocausal.grasp.GraspLearner
-        A learner is saved with its agent (``kind = "grasp_learner"``); `load_learner`
-        rebuilds it, `load_agent` its agent.
+    agent : neurocausal.agent.Agent, neurocausal.grasp.GraspLearner or neurocausal.causative.CausativeLearner
+        A learner is saved with its agent (``kind = "grasp_learner"``) and a causative
+        learner with its grasp learner (``"causative_learner"``); `load_learner` rebuilds
+        the grasp learner, `load_agent` the agent, `load_causative` the causative learner.
     path : str or path-like
     history : dict, optional
         Training history to keep with the agent (JSON-able); default ``agent.history`` if the
@@ -253,34 +222,6 @@ def read_agent_file(path) -> tuple[dict, dict]:
     return meta, arrays
 
 
-def _configs(meta: dict, path) -> dict:
-    from neurocausal.agent import ExplorationParams, TouchTraining
-    from neurocausal.circuits.brain import BrainConfig
-
-    try:
-        out = {
-            "seed": int(meta["seed"]),
-            "joint_limits": np.asarray(meta["joint_limits"], dtype=float),
-            "brain_config": _from_dict(BrainConfig, meta["brain_config"], f"{path}: brain_config"),
-            "exploration": _from_dict(ExplorationParams, meta["exploration"], f"{path}: exploration"),
-            "training": _from_dict(TouchTraining, meta["training"], f"{path}: training"),
-            "f5_params": None,
-        }
-        if meta.get("f5_params") is not None:
-            from neurocausal.circuits.premotor import PerturbationMapParams
-
-            out["f5_params"] = _from_dict(PerturbationMapParams, meta["f5_params"], f"{path}: f5_params")
-    except KeyError as err:
-        raise FileFormatError(f"{path}: metadata lacks {err}") from None
-    except (TypeError, ValueError) as err:
-        if isinstance(err, FileFormatError):
-            raise
-        raise FileFormatError(f"{path}: bad metadata ({err})") from None
-    if out["joint_limits"].shape != (2, 2):
-        raise FileFormatError(f"{path}: joint_limits has shape {out['joint_limits'].shape}, expected (2, 2)")
-    return out
-
-
 def load_agent(path, *, backend: str | None = None, codegen: str | None = None):
     """Rebuild a saved agent.
 
@@ -311,7 +252,7 @@ def load_agent(path, *, backend: str | None = None, codegen: str | None = None):
 def _build_agent(meta, arrays, path, backend, codegen):
     from neurocausal.agent import Agent
 
-    cfg = _configs(meta, path)
+    cfg = _sections.agent_configs(meta, path)
     bc = cfg["brain_config"]
     try:
         agent = Agent(cfg["joint_limits"], seed=cfg["seed"], backend=backend or bc.backend,
@@ -405,7 +346,7 @@ def load_learner(path, *, backend: str | None = None, codegen: str | None = None
 def _build_learner(meta, arrays, path, backend, codegen):
     from neurocausal.grasp import GraspLearner
 
-    cfg = _sections.grasp_configs(meta, path, _from_dict)
+    cfg = _sections.grasp_configs(meta, path)
     agent = _build_agent(meta, arrays, path, backend, codegen)
     learner = GraspLearner(agent, cfg["params"])
     if learner.f5 is not agent.brain.f5:        # pragma: no cover - GraspLearner must reuse the built F5
@@ -447,7 +388,7 @@ def restore_learner(learner, path) -> dict:
     meta, arrays = read_agent_file(path)
     if meta["kind"] != "grasp_learner":
         raise FileFormatError(f"{path}: a stage-1 agent, not a stage-2 checkpoint")
-    cfg = _sections.grasp_configs(meta, path, _from_dict)
+    cfg = _sections.grasp_configs(meta, path)
     if cfg["params"] != learner.params:
         raise FileFormatError(f"{path}: saved from a learner with other GraspParams; remove the file or use the "
                               "matching parameters")
@@ -540,7 +481,7 @@ def restore_causative(cl, path) -> dict:
     if c.get("params") != json.loads(json.dumps(_to_jsonable(cl.params))):
         raise FileFormatError(f"{path}: saved from a learner with other CausativeParams; remove the file or use the "
                               "matching parameters")
-    cfg = _sections.grasp_configs(meta, path, _from_dict)
+    cfg = _sections.grasp_configs(meta, path)
     if cfg["params"] != cl.grasp.params:
         raise FileFormatError(f"{path}: saved from a stage-2 learner with other GraspParams")
     _check_agent_config(cl.agent, meta, path)

@@ -1,8 +1,8 @@
 """The sections of an agent file, written and restored by walking each class's declared state.
 
-`neurocausal.agentfile` owns the file (format, checksum, atomic write, configuration); this
-module fills and reads its three sections from the ``_state`` declarations
-(`neurocausal.state`):
+`neurocausal.agentfile` owns the file (format, checksum, atomic write); this module reads
+the configuration back into parameter dataclasses, and fills and reads the file's three
+sections from the ``_state`` declarations (`neurocausal.state`):
 
 stage 1, `neurocausal.agent.Agent`
     Its declared attributes, under the names format 1 gave them: the brain's arrays
@@ -30,7 +30,7 @@ import re
 import numpy as np
 
 from . import state
-from .errors import FileFormatError
+from .errors import FileFormatError, ParameterError
 from .state import ARRAY, GENERATOR, NONE, NUMBER, RECORD, StateError
 
 # Agent's declared attributes that format 1 has a place for (`agent_payload`)
@@ -63,6 +63,67 @@ def jsonable_or_none(value):
     except (TypeError, ValueError):
         return None
     return json.loads(text)
+
+
+# -- configuration ----------------------------------------------------------------------------
+def from_dict(cls, data, where: str):
+    """Rebuild a frozen parameter dataclass from its JSON dict. The field's default tells
+    what it holds (annotations are strings under ``from __future__ import annotations``):
+    a nested dataclass is rebuilt recursively, a tuple default turns lists back to tuples.
+    Fields missing from the file take their defaults; unknown fields are refused."""
+    if not isinstance(data, dict):
+        raise FileFormatError(f"{where}: expected an object, got {type(data).__name__}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise FileFormatError(f"{where}: fields {unknown} unknown to {cls.__name__} in this version of neurocausal")
+    kwargs = {}
+    for name, value in data.items():
+        f = fields[name]
+        if f.default is not dataclasses.MISSING:
+            default = f.default
+        elif f.default_factory is not dataclasses.MISSING:
+            default = f.default_factory()
+        else:
+            default = None
+        if dataclasses.is_dataclass(default):
+            value = from_dict(type(default), value, f"{where}.{name}")
+        elif isinstance(default, tuple) and isinstance(value, list):
+            value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
+        kwargs[name] = value
+    try:
+        return cls(**kwargs)
+    except (ParameterError, TypeError, ValueError) as err:
+        raise FileFormatError(f"{where}: invalid parameters ({err})") from None
+
+
+def agent_configs(meta: dict, path) -> dict:
+    """The stage-1 configuration of a file: seed, joint limits, the parameter dataclasses."""
+    from neurocausal.agent import ExplorationParams, TouchTraining
+    from neurocausal.circuits.brain import BrainConfig
+
+    try:
+        out = {
+            "seed": int(meta["seed"]),
+            "joint_limits": np.asarray(meta["joint_limits"], dtype=float),
+            "brain_config": from_dict(BrainConfig, meta["brain_config"], f"{path}: brain_config"),
+            "exploration": from_dict(ExplorationParams, meta["exploration"], f"{path}: exploration"),
+            "training": from_dict(TouchTraining, meta["training"], f"{path}: training"),
+            "f5_params": None,
+        }
+        if meta.get("f5_params") is not None:
+            from neurocausal.circuits.premotor import PerturbationMapParams
+
+            out["f5_params"] = from_dict(PerturbationMapParams, meta["f5_params"], f"{path}: f5_params")
+    except KeyError as err:
+        raise FileFormatError(f"{path}: metadata lacks {err}") from None
+    except (TypeError, ValueError) as err:
+        if isinstance(err, FileFormatError):
+            raise
+        raise FileFormatError(f"{path}: bad metadata ({err})") from None
+    if out["joint_limits"].shape != (2, 2):
+        raise FileFormatError(f"{path}: joint_limits has shape {out['joint_limits'].shape}, expected (2, 2)")
+    return out
 
 
 def check_generator_state(st, path, what: str) -> None:
@@ -235,7 +296,7 @@ def grasp_payload(learner) -> tuple[dict, dict]:
     return section, arrays
 
 
-def grasp_configs(meta: dict, path, from_dict) -> dict:
+def grasp_configs(meta: dict, path) -> dict:
     """The stage-2 parameters of a file (``GraspParams``, the critic's ``VTAParams``, F1's
     removal distance), its generator states checked."""
     from neurocausal.circuits.dopamine import VTAParams
