@@ -242,3 +242,18 @@ def test_a_file_from_main_loads_and_saves_back_the_same(main_learner, tmp_path):
     for k in a1:
         if k not in ("meta", "checksum"):
             assert a0[k].dtype == a1[k].dtype and np.array_equal(a0[k], a1[k], equal_nan=True), k
+
+
+@pytest.mark.slow
+def test_realisation_run_counters_follow_the_backend(tmp_path):
+    """A spiking learner's run counters (its brian2 seed streams) come back on spiking, and
+    are ignored by a rate load, which has no spiking realisation to give them to."""
+    cl = load_causative(MAIN_FILE, backend="spiking", codegen="numpy")
+    for r in cl.cmap.realisation.values():
+        r.n_runs = 7
+    p = save_agent(cl, tmp_path / "spiking.npz")
+    assert "cmap.realisation.F5c_squash_0.n_runs" in read_agent_file(p)[0]["causative"]["counters"]
+    again = load_causative(p, backend="spiking", codegen="numpy")
+    assert all(r.n_runs == 7 for r in again.cmap.realisation.values())
+    rate = load_causative(p, backend="rate")
+    assert rate.cmap.backend == "rate" and rate.attempts == cl.attempts
