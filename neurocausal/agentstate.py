@@ -337,7 +337,9 @@ def check_grasp(learner, meta: dict, arrays: dict, path) -> tuple[dict, list, di
     kept = g.get("state") or {}
     if not isinstance(kept, dict):
         raise FileFormatError(f"{path}: grasp.state is not an object")
-    own = list(g.get("array_state") or [])
+    gone = state.retired(learner)
+    kept = {k: v for k, v in kept.items() if k not in gone}
+    own = [n for n in (g.get("array_state") or []) if n not in gone]
     gens = g.get("generators") or {}
     for name in [*kept, *own, *gens]:
         if name not in names or name in ("critic", "rng"):

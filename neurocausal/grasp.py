@@ -156,8 +156,9 @@ class GraspLearner:
         The training data: goal, perturbation components, outcome, dopamine per grasp
         (figs 4.10-4.11 plot it).
     """
-    _state = ("critic", "rng", "log", "attempts", "stable_grasps", "grasps", "physics_errors", "_felt", "history")
-    _state_optional = ("_felt", "history")   # persisted by neurocausal.agentfile; history is set by training
+    _state = ("critic", "rng", "log", "attempts", "stable_grasps", "grasps", "physics_errors", "history")
+    _state_optional = ("history",)   # persisted by neurocausal.agentfile; history is set by training
+    _state_retired = ("_felt",)      # saved by files before 2026-12-17 (the last touch's position); dropped
 
     def __init__(self, agent, params: GraspParams | None = None, f5_params=None):
         from neurocausal.circuits.dopamine import VTA, VTAParams

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["ARRAY", "GENERATOR", "NUMBER", "RECORD", "NONE", "Entry", "Walk", "StateError", "declared",
-           "optional", "is_stateful", "walk", "missing_declared"]
+           "optional", "retired", "is_stateful", "walk", "missing_declared"]
 
 ARRAY, GENERATOR, NUMBER, RECORD, NONE = "array", "generator", "number", "record", "none"
 _ARRAY_KINDS = "fiub"
@@ -97,6 +97,12 @@ def declared(obj) -> tuple:
         raise StateError(f"{type(obj).__module__}.{type(obj).__qualname__} declares no _state (a tuple of the "
                          "attribute names it persists; () for none)")
     return names
+
+
+def retired(obj) -> tuple:
+    """The ``_state_retired`` names of ``obj``'s class: state that older files carry and a
+    load drops (default none)."""
+    return tuple(getattr(type(obj), "_state_retired", ()))
 
 
 def optional(obj) -> tuple:

@@ -225,14 +225,16 @@ def test_restore_refuses_before_writing_anything(main_learner, tmp_path):
 def test_a_file_from_main_loads_and_saves_back_the_same(main_learner, tmp_path):
     """tests/data/main_causative.npz was written by main at 5524958 (before the declarations,
     `tests/data/make_main_fixtures.py`): it loads at every stage, and saving what it loads
-    gives the same arrays and metadata (but the time, versions and the dlPFC selection that
-    was held when it was saved: working state a loaded learner does not have)."""
+    gives the same arrays and metadata (but the time, versions, the dlPFC selection that
+    was held when it was saved, and the retired ``grasp._felt``, the last touch's position:
+    working state a loaded learner does not have)."""
     cl = main_learner
     assert cl.attempts == 3 and len(cl.log) > 0 and cl.grasp.attempts == 3 and cl.agent.touch_events == 1
     assert load_learner(MAIN_FILE).attempts == 3 and load_agent(MAIN_FILE).touch_events == 1
     m0, a0 = read_agent_file(MAIN_FILE)
     m1, a1 = read_agent_file(save_agent(cl, tmp_path / "again.npz"))
-    held = [k for k in a0 if k.startswith("causative.dlpfc.held.")]
+    held = [k for k in a0 if k.startswith("causative.dlpfc.held.")] + [k for k in a0 if k == "grasp.state._felt"]
+    m0["grasp"]["array_state"] = [n for n in m0["grasp"]["array_state"] if n != "_felt"]
     for m in (m0, m1):
         m.pop("saved_at"), m.pop("versions")
     for k in held:
