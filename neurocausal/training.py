@@ -17,10 +17,10 @@ lazily from `neurocausal.worlds` when none is given.
 from __future__ import annotations
 
 import pathlib
-import sys
 import time
 
 from .errors import ParameterError, check_int
+from .progress import progress_bar  # noqa: F401  (the loops' display)
 from .evaluation import evaluate_effects, evaluate_grasp, evaluate_touch, sample_placements  # noqa: F401
 from .seeding import SeedTree
 
@@ -34,29 +34,6 @@ GRASP_HISTORY_KEYS = ("attempt", "outcome", "reward", "stable_grasps")
 CAUSATIVE_HISTORY_KEYS = ("attempt", "kind", "plan", "outcome", "success", "afforded", "reward")
 # the object of each effect task (thesis table 5.1)
 EFFECT_OBJECTS = {"squash": "squashable", "bend": "lever", "grasp": "tube"}
-
-
-def progress_bar(total, desc: str, enabled: bool = True):
-    """A tqdm bar on stderr, shown only when stderr is a terminal (logs and CI stay clean).
-
-    Parameters
-    ----------
-    total : int
-        Steps to completion (touch events, attempts, trials).
-    desc : str
-        Label, e.g. ``"touch events (seed 0)"``.
-    enabled : bool
-        False: never shown.
-
-    Returns
-    -------
-    tqdm.tqdm
-        Disabled (a no-op) unless enabled and stderr is a TTY.
-    """
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=desc, disable=not (enabled and sys.stderr.isatty()), leave=False,
-                file=sys.stderr)
 
 
 def touch_world(kind: str = "tube"):
@@ -212,6 +189,7 @@ def train_touch(agent, *, touch_events: int, seed: int | None = None, world=None
         for key, value in (("attempt", k), ("touched", bool(ep.success)), ("score", float(ep.reward or 0.0)),
                            ("touch_events", agent.touch_events), ("outcome", ep.outcome)):
             history[key].append(value)
+        bar.set_postfix_str(f"{agent.attempts} attempts")
         bar.update(agent.touch_events - before)
         if on_touch is not None and agent.touch_events > before:
             on_touch(agent)
@@ -283,6 +261,7 @@ def train_grasp(learner, *, attempts: int, seed: int | None = None, world=None, 
         for key, value in (("attempt", k), ("outcome", ep.outcome), ("reward", float(ep.reward or 0.0)),
                            ("stable_grasps", int(learner.stable_grasps))):
             history[key].append(value)
+        bar.set_postfix_str(f"{learner.stable_grasps} stable grasps")
         bar.update(1)
 
     _run_stage(learner, step, lambda: learner.attempts >= attempts,
@@ -375,6 +354,7 @@ def train_causative_stage(learner, *, attempts: int, seed: int | None = None, re
                            ("success", bool(ep.success)), ("afforded", bool(ep.success and ep.plan == afforded)),
                            ("reward", float(ep.reward or 0.0))):
             history[key].append(value)
+        bar.set_postfix_str(f"{sum(history['afforded'])} afforded actions achieved")
         bar.update(1)
 
     _run_stage(learner, step, lambda: learner.attempts >= attempts,

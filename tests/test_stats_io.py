@@ -62,3 +62,21 @@ def test_intervals_stay_within_what_the_quantity_can_be():
     c = mean_ci([100, 1000], bounds=(40, None))
     assert c["ci_low"] == 40 and c["ci_high"] > 1000
     assert mean_ci([100, 1000])["ci_low"] < 0          # unbounded: the plain t-interval
+
+
+def test_progress_in_a_log_is_periodic_lines(capsys):
+    """Not a terminal: one line per interval and one at the end; -q (disabled): nothing."""
+    from neurocausal.progress import LogProgress, progress_bar
+
+    bar = LogProgress(4, "grasp attempts (seed 0)", every=0.0)
+    for k in range(4):
+        bar.set_postfix_str(f"{k} stable grasps")
+        bar.update(1)
+    bar.close()
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 5 and lines[-1].startswith("grasp attempts (seed 0): 4/4 (100 %), 3 stable grasps")
+    assert "done in" in lines[-1] and "ETA" in lines[0]
+    quiet = progress_bar(4, "x", enabled=False)
+    quiet.update(4)
+    quiet.close()
+    assert capsys.readouterr().err == ""
