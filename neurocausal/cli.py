@@ -63,9 +63,13 @@ def _demo(args) -> int:
     # neurocausal` alone must not load pymunk).
     from neurocausal.demo import run
 
+    full = args.full
     run(out_dir=args.out, seed=args.seed, animate=not args.no_animation, test_backend=args.backend,
+        codegen=args.codegen or ("cython" if full else "numpy"),
         touch_events=args.touch_events, grasp_attempts=args.grasp_attempts,
-        causative_attempts=args.causative_attempts, trials=args.trials, effect_trials=args.effect_trials)
+        causative_attempts=args.causative_attempts,
+        trials=args.trials if args.trials is not None else (30 if full else 20),
+        effect_trials=args.effect_trials if args.effect_trials is not None else (10 if full else 5))
     return 0
 
 

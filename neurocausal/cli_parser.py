@@ -25,20 +25,30 @@ def not_available(kind: str, name: str, available) -> CLIError:
 
 def _add_demo(sub, fmt, handlers, train_stages, eval_tasks) -> None:
     """``neurocausal demo``: the main job on the embedded defaults."""
-    demo = sub.add_parser("demo", help="run the main job on the embedded defaults", formatter_class=fmt,
-                          description="Run the main job on the embedded defaults.")
+    demo = sub.add_parser(
+        "demo", help="run the main job on the embedded defaults", formatter_class=fmt,
+        description="Run the main job on the embedded defaults: the whole curriculum (touch, grasp, causative\n"
+                    "actions) trained on the rate twin, every stage tested through the spiking realisation, GIFs,\n"
+                    "LF trees and demo.json. The default is sized to finish within about 3 minutes on 2 cores with\n"
+                    "nothing compiled (brian2's numpy target, fewer test trials); --full runs today's whole\n"
+                    "curriculum test (Cython target: compiles each network once, minutes, cached after).")
     demo.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
     demo.add_argument("--seed", type=int, default=0, help="root seed (default: 0)")
+    demo.add_argument("--full", action="store_true",
+                      help="the whole test: 30 / 30 / 10 per object test trials, Cython target")
     demo.add_argument("--no-animation", action="store_true", help="skip writing GIFs")
     demo.add_argument("--backend", choices=("spiking", "rate"), default="spiking",
                       help="realisation of the test trials (default spiking; training uses the rate twin)")
+    demo.add_argument("--codegen", choices=("cython", "numpy"), default=None,
+                      help="brian2 target of the spiking tests (default numpy; cython with --full)")
     demo.add_argument("--touch-events", type=int, default=200, help="touch events of stage-1 training (default 200)")
     demo.add_argument("--grasp-attempts", type=int, default=600, help="stage-2 grasp attempts (default 600)")
     demo.add_argument("--causative-attempts", type=int, default=1500,
                       help="stage-3 attempts on tube, squashable and lever (default 1500)")
-    demo.add_argument("--trials", type=int, default=30, help="test trials of stages 1 and 2 (default 30)")
-    demo.add_argument("--effect-trials", type=int, default=10,
-                      help="stage-3 test trials per object, restricted area (default 10)")
+    demo.add_argument("--trials", type=int, default=None,
+                      help="test trials of stages 1 and 2 (default 20; 30 with --full)")
+    demo.add_argument("--effect-trials", type=int, default=None,
+                      help="stage-3 test trials per object, restricted area (default 5; 10 with --full)")
     demo.set_defaults(func=handlers["demo"])
 
 

@@ -1,7 +1,8 @@
 """The README's main job: the whole curriculum -- touch, grasp, causative actions -- and what it means.
 
-``neurocausal demo`` (on the embedded defaults; about 7 minutes on 2 cores with a warm brian2
-cache, longer when the first spiking run compiles the networks):
+``neurocausal demo`` (on the embedded defaults; about 2 minutes on 2 cores, nothing to compile:
+the spiking tests use brian2's numpy target; ``--full`` tests 30 / 30 / 10 per object trials on
+the Cython target, about 7 minutes with a warm cache):
 
 1. stage 1 (thesis §4.2): motor babbling until 200 touch events;
 2. stage 2 (§4.3): reach-to-grasp by perturbing the learned reach (F5), random placements;
@@ -154,8 +155,9 @@ def _train_stages(out, seed, touch_events, grasp_attempts, causative_attempts, p
     t = time.perf_counter()
     _say(f"[3/6] stage 3: {causative_attempts} causative attempts on tube, squashable, lever (restricted area) ...")
     causative = CausativeLearner(grasp, KINDS)
-    train_causative_stage(causative, attempts=causative_attempts, seed=seed, region="restricted", progress=progress)
+    r = train_causative_stage(causative, attempts=causative_attempts, seed=seed, region="restricted", progress=progress)
     timing["stage3_train_s"] = round(time.perf_counter() - t, 1)
+    _say(f"      {r['afforded']} afforded actions achieved in {r['attempts']} attempts, {timing['stage3_train_s']:.0f} s")
     files["causative_agent"] = str(save_agent(causative, out / "causative.npz"))
     return agent, g, causative
 
@@ -168,7 +170,9 @@ def _test_stages(out, seed, causative, trials, effect_trials, test_backend, code
 
     t = time.perf_counter()
     if test_backend == "spiking":
-        _say("[4/6] test trials through the spiking realisation (brian2 compiles on first use: minutes once) ...")
+        from neurocausal.progress import spiking_notice
+
+        _say(f"[4/6] test trials through the spiking realisation: {spiking_notice(codegen)} ...")
     else:
         _say("[4/6] test trials (rate twin) ...")
     touch_tests = sample_placements(trials, seed)
@@ -248,4 +252,7 @@ def _print_summary(out, seed, summary, results, lfs, trials, effect_trials, test
         print(f"\n  LF of a learned {action}: {lf['bracketed']}\n  surface form: \"{lf['sentence']}\"")
     print(f"\n  one seed, {trials} / {trials} / {effect_trials} per object test trials; "
           f"studies/ has the multi-seed measurements")
-    print(f"  wrote {out}/ (demo.json, agent files, GIFs, LF trees) in {summary['elapsed_s']:.0f} s")
+    print(f"\n  outputs ({summary['elapsed_s']:.0f} s), in {out}/:")
+    print(f"    {out / 'demo.json'}  (the numbers above, seeds, versions, realisations)")
+    for key, path in summary["files"].items():
+        print(f"    {path}  ({key.replace('_', ' ')})")

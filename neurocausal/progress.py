@@ -103,3 +103,19 @@ def progress_bar(total, desc: str, enabled: bool = True, every: float = 30.0):
 
         return tqdm(total=total, desc=desc, leave=False, file=sys.stderr)
     return LogProgress(total, desc, every=every)
+
+
+def spiking_notice(codegen: str) -> str:
+    """What the first spiking run of this process will cost, said before it starts: the
+    Cython target compiles each network once (about a minute each on a loaded core; cached
+    per machine), the numpy target compiles nothing."""
+    if codegen != "cython":
+        return "spiking networks on brian2's numpy target (nothing to compile)"
+    try:
+        from brian2.codegen.runtime.cython_rt.extension_manager import get_cython_cache_dir
+
+        cache = get_cython_cache_dir()
+    except Exception:   # brian2 internals moved: say what we know
+        cache = "brian2's Cython cache"
+    return (f"compiling the spiking networks once if they are not cached yet (about a minute each; "
+            f"cached in {cache}; `neurocausal compile` does it ahead)")
