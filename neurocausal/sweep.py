@@ -221,14 +221,7 @@ def run_tasks(fn, tasks, *, jobs: int = 1, scheduler: str | None = None, warmup=
             None if seed_cache is None else str(seed_cache), host)
     try:
         if engine == "joblib":
-            from joblib import Parallel, delayed
-
-            n = min(jobs, len(tasks))
-            rec["workers"] = n
-            # loky keeps its workers for the next sweep (idle ones exit after 300 s); a reused
-            # worker takes the new sweep's cache folder on its first task of that sweep
-            with Parallel(n_jobs=n, backend="loky", prefer="processes") as par:
-                out = par(delayed(_run_one)(blob, t, *args) for t in tasks)
+            out, rec["workers"] = _run_joblib(jobs, blob, tasks, args)
         else:
             out, rec["workers"] = _run_dask(scheduler, blob, tasks, args)
     finally:
@@ -242,6 +235,16 @@ def run_tasks(fn, tasks, *, jobs: int = 1, scheduler: str | None = None, warmup=
     if info is not None:
         info.update(rec)
     return list(out)
+
+
+def _run_joblib(jobs, blob, tasks, args):
+    from joblib import Parallel, delayed
+
+    n = min(jobs, len(tasks))
+    # loky keeps its workers for the next sweep (idle ones exit after 300 s); a reused
+    # worker takes the new sweep's cache folder on its first task of that sweep
+    with Parallel(n_jobs=n, backend="loky", prefer="processes") as par:
+        return par(delayed(_run_one)(blob, t, *args) for t in tasks), n
 
 
 def _run_dask(scheduler, blob, tasks, args):
