@@ -423,13 +423,15 @@ def train_grid(learner: GraspLearner, world, seeds, placements, max_attempts: in
 
 
 def evaluate(learner: GraspLearner, world, placements, seed_base: int, perturb: str = "map",
-             readout: str = "serial", target: str = "tube") -> list:
+             readout: str = "serial", target: str = "tube", components=None) -> list:
     """Test trials (no exploration, no learning) at the given placements (``(x, y)`` m):
-    `neurocausal.evaluation.evaluate` in ``world``."""
+    `neurocausal.evaluation.evaluate` in ``world``; ``components`` imposes one perturbation
+    on every trial (a constant plan)."""
     from .evaluation import evaluate as _evaluate
 
     rows = _evaluate(learner, [{"object": target, "x": pl[0], "y": pl[1]} for pl in placements],
-                     seed_base=seed_base, worlds={target: world}, perturb=perturb, readout=readout)
+                     seed_base=seed_base, worlds={target: world}, perturb=perturb, readout=readout,
+                     components=components)
     return [{k: v for k, v in r.items() if k != "object"} for r in rows]
 
 

@@ -15,10 +15,25 @@ from neurocausal.io import atomic_write_json
 from neurocausal.versions import versions
 
 
+# The held-out protocol (issue 17): designs are tuned on the development seeds; reported
+# numbers come from the report seeds, whose world and placement streams no tuning looked at.
+DEVELOPMENT_SEEDS = tuple(range(0, 5))
+REPORT_SEEDS = tuple(range(100, 105))
+
+
+def seed_set(seeds) -> str:
+    """"development" (all in 0-4), "report" (all in 100-104) or "other"."""
+    s = set(int(x) for x in seeds)
+    return "development" if s <= set(DEVELOPMENT_SEEDS) else "report" if s <= set(REPORT_SEEDS) else "other"
+
+
 def parser(description: str, default_seeds: int = 5) -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seeds", type=int, default=default_seeds, help=f"number of seeds, 0..N-1 (default {default_seeds})")
-    ap.add_argument("--seed0", type=int, default=0, help="first seed (default 0)")
+    ap.add_argument("--seeds", type=int, default=default_seeds, help=f"number of seeds (default {default_seeds})")
+    ap.add_argument("--seed0", type=int, default=None,
+                    help="first seed (default 0, the development seeds; 100 with --report)")
+    ap.add_argument("--report", action="store_true",
+                    help="run on the report seeds 100-104, which no design choice was tuned on (issue 17)")
     ap.add_argument("--backend", choices=("spiking", "rate"), default="spiking", help="realisation (default spiking)")
     ap.add_argument("--codegen", choices=("cython", "numpy"), default="cython", help="brian2 codegen target for the spiking realisation")
     ap.add_argument("--quick", action="store_true", help="a CI-sized run (fewer trials; numbers are not the study's)")
@@ -37,6 +52,10 @@ def check_args(args) -> None:
     `run_seeds` uses it for the study that parsed it."""
     if args.seeds < 1:
         raise ParameterError("--seeds", args.seeds, ">= 1")
+    if args.seed0 is None:
+        args.seed0 = REPORT_SEEDS[0] if args.report else DEVELOPMENT_SEEDS[0]
+    elif args.report and args.seed0 != REPORT_SEEDS[0]:
+        raise ParameterError("--seed0", args.seed0, f"unset (or {REPORT_SEEDS[0]}) with --report")
     if args.jobs < 1:
         raise ParameterError("--jobs", args.jobs, ">= 1")
     scheduler = getattr(args, "scheduler", None)
@@ -83,14 +102,21 @@ class _SeedCall:
         return self.fn(seed, **self.kwargs)
 
 
+# Where each study's test placements come from, per seed (the placement streams).
+PLACEMENT_STREAMS = {"test": "SeedTree(seed).rng('test_placements')"}
+
+
 def write_result(out_dir, name: str, *, thesis: dict, measured: dict, config: dict, seeds: list,
-                 per_seed: list, elapsed_s: float, extra: dict | None = None) -> pathlib.Path:
+                 per_seed: list, elapsed_s: float, extra: dict | None = None,
+                 placement_streams: dict | None = None) -> pathlib.Path:
     record = {
         "study": name,
         "thesis": thesis,
         "measured": measured,
         "config": config,
         "seeds": seeds,
+        "seed_set": seed_set(seeds),
+        "placement_streams": placement_streams or PLACEMENT_STREAMS,
         "per_seed": per_seed,
         "versions": versions(),
         "elapsed_s": round(float(elapsed_s), 2),

@@ -65,6 +65,13 @@ THESIS = {
 }
 
 
+PLACEMENT_STREAMS = {"test": "SeedTree(seed).rng('test_placements')",
+                     "train_random": "SeedTree(seed).child('train_random')",
+                     "train_grid": "SeedTree(seed).child('train_grid') (order: .rng('grid_order'))",
+                     "stage1": "SeedTree(seed).child('train_world')",
+                     "fig412": "a fixed grid, world seeds 20000 + i"}
+
+
 def _config(quick: bool) -> dict:
     if quick:
         return {"touch_events": 60, "random_attempts": 300, "grid_spacing_m": 0.08, "grid_max_attempts": 10,
@@ -220,6 +227,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
                  "wta_local": float(code.decode(pr.activities[0])) if pr.activities[0].sum() > 0 else None,
                  "mean": float(code.decode(pr.activities[0], method="mean")) if pr.activities[0].sum() > 0 else None,
                  "goal": goal.tolist()}
+    _baselines(res, rand, world, test_p)
     out = {k + "_successes": sum(t["success"] for t in v) for k, v in res.items()}
     return {
         "seed": seed, "backend": backend, "realisation": rand.brain.info(),
@@ -239,6 +247,18 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     }
 
 
+def _baselines(res: dict, learner, world, test_p) -> None:
+    """The baselines of the learned grasp (issue 17), on the learned reach, the same
+    placements and world seeds, on the tests' realisation: a random perturbation per test
+    (``random_plan``), and one constant perturbation for all, the mean of the learned map's
+    own proposals on these placements (``constant_plan``). ``touch_only`` and ``untrained``
+    are tested above. Run last: the random plan draws from the learner's generator."""
+    learned = [t["components"] for t in res["random"] if t["components"] is not None]
+    mean = np.mean(learned, axis=0) if learned else np.zeros(2)
+    res["constant_plan"] = evaluate(learner, world, test_p, 10_000, components=mean)
+    res["random_plan"] = evaluate(learner, world, test_p, 10_000, perturb="random")
+
+
 def paired(per_seed: list, a: str, b: str) -> dict:
     """Tests that readout ``a`` grasped and ``b`` did not, and the reverse (same placements,
     same maps), with McNemar's exact two-sided p (a binomial test on the discordant pairs)."""
@@ -255,7 +275,7 @@ def summarise(per_seed: list) -> dict:
         return pooled_rate([r[key + "_successes"] for r in per_seed], [r["trials"] for r in per_seed])
 
     keys = ("random", "grid", "serial_rate", "averaging", "grid_serial_rate", "grid_averaging", "touch_only",
-            "untrained", "executed_serial_rate", "executed_averaging")
+            "untrained", "executed_serial_rate", "executed_averaging", "random_plan", "constant_plan")
     m = {k: pooled(k) for k in keys}
     sweep = {d: float(np.mean([r["removal_sweep"][d] for r in per_seed])) for d in per_seed[0]["removal_sweep"]}
     obj = {d: float(np.mean([r["removal_sweep_object_rule"][d] for r in per_seed]))
@@ -289,6 +309,8 @@ def summarise(per_seed: list) -> dict:
         "touch_only_success_rate": m["touch_only"]["mean"],
         "untrained_success_rate": m["untrained"]["mean"],
         "fig412_success_rate": f412["mean"],
+        # the learned random-regime map's baselines, same placements and realisation (issue 17)
+        "baselines": {k: m[k] for k in ("random_plan", "constant_plan", "touch_only", "untrained")},
         "removal_rule": per_seed[0]["removal_rule"],
         "removal_sweep_rate_twin": sweep, "best_removal_distance": float(best),
         "removal_sensitivity": float(max(sweep.values()) - min(sweep.values())),
@@ -403,7 +425,7 @@ def main(argv=None) -> dict:
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
-                                per_seed=per_seed, elapsed_s=elapsed)
+                                per_seed=per_seed, elapsed_s=elapsed, placement_streams=PLACEMENT_STREAMS)
     plot(result, args.out)
     d = measured["detail"]
     n = config["test_trials"]
@@ -423,8 +445,10 @@ def main(argv=None) -> dict:
          f"random {mm['random']['multimodal_bins']}/{mm['random']['bins']}, "
          f"grid {mm['grid']['multimodal_bins']}/{mm['grid']['bins']}, "
          f"executed-goal {mm['executed_goal']['multimodal_bins']}/{mm['executed_goal']['bins']} bins of 4 cm"),
-        ("touch-only reach (no perturbation)", "-", _common.fmt_rate(d["touch_only"])),
-        ("untrained F5", "-", _common.fmt_rate(d["untrained"])),
+        ("baseline: touch-only reach (no perturbation)", "-", _common.fmt_rate(d["touch_only"])),
+        ("baseline: untrained F5", "-", _common.fmt_rate(d["untrained"])),
+        ("baseline: random perturbation", "-", _common.fmt_rate(d["random_plan"])),
+        ("baseline: constant perturbation (mean of the learned)", "-", _common.fmt_rate(d["constant_plan"])),
         ("fig 4.12 grid (grid-regime agent)", "right and middle", _common.fmt_rate(d["fig412"])),
         (f"removal sweep, {measured['removal_rule']} rule (rate)", "fixed, arbitrary",
          " ".join(f"{100 * float(k):.0f}cm:{100 * v:.0f}%" for k, v in measured["removal_sweep_rate_twin"].items())),

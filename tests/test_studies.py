@@ -55,6 +55,10 @@ def test_reach_to_grasp_quick(tmp_path):
         assert 0.0 <= m[key] <= 1.0, key
     assert 0.0 <= m["executed_goal_serial_success_rate"] <= 1.0
     assert set(m["readout_paired"]) == {"random", "grid", "executed_goal"}
+    # issue 17: the learned map's baselines, same placements; the seed set and placement streams named
+    assert set(m["baselines"]) == {"random_plan", "constant_plan", "touch_only", "untrained"}
+    assert all(0.0 <= b["mean"] <= 1.0 and b["trials"] == m["detail"]["random"]["trials"] for b in m["baselines"].values())
+    assert rec["seed_set"] == "development" and "test" in rec["placement_streams"]
     assert rec["config"]["backend"] == "rate" and "versions" in rec
     assert list(tmp_path.glob("*.png"))
 
