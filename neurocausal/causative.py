@@ -196,7 +196,7 @@ class CausativeLearner:
     stage = "causative"
 
     def attempt(self, world, target: str, *, learn: bool = True, explore: bool = True, plan: str | None = None,
-                stage: str = "causative", external=None) -> Episode:
+                stage: str = "causative", external=None, **options) -> Episode:
         """One stage-3 attempt on a freshly reset world.
 
         Parameters
@@ -206,18 +206,26 @@ class CausativeLearner:
         external : callable, optional
             ``external(world, step)`` after every control step of a causative movement: the
             environment's own causes (the distractor of the attention ablation).
+        **options
+            Imposed plans (`plan`'s ``waypoints``, ``posture``, ``perturb``, ``components``).
         """
         from .trial import run_trial
 
         if plan is not None and plan not in PLANS:
             raise ParameterError("CausativeLearner.plan", plan, f"one of {PLANS}")
         return run_trial(world, self, target, learn=learn, explore=explore, stage=stage, external=external,
-                         plan=plan)
+                         plan=plan, **options)
 
-    def plan(self, senses, ep: Episode, *, explore: bool = True, learn: bool = True, plan: str | None = None):
+    def plan(self, senses, ep: Episode, *, explore: bool = True, learn: bool = True, plan: str | None = None,
+             waypoints=None, posture=None, perturb: str = "map", components=None):
         """Perceive the object; dlPFC selects a plan under AIP's bias (or ``plan`` is
         forced); touch and grasp plans are the earlier stages' own, a squash or bend plan
-        is the causative map's (`_plan_causative`)."""
+        is the causative map's (`_plan_causative`).
+
+        ``waypoints`` ((2, 2) components, or ``"random"``) and ``posture`` replace the
+        causative map's plan, and ``perturb`` / ``components`` F5's grasp perturbation (as in
+        `GraspLearner.attempt_grasp`): the baselines of the studies (a constant, a random
+        or no plan on the same placements)."""
         from .trial import Plan
 
         agent, p = self.agent, self.params
@@ -239,13 +247,14 @@ class CausativeLearner:
         memo = {"plan": plan, "values": values, "chosen_by": chosen_by, "feats": feats}
         if plan == "grasp":
             # stage 2 counts (and learns from) a grasp plan only while it goes on learning
-            inner = self.grasp.plan(senses, ep, explore=explore, learn=learn and p.learn_grasp)
+            inner = self.grasp.plan(senses, ep, explore=explore, learn=learn and p.learn_grasp, perturb=perturb,
+                                    components=components)
             inner.learning = learn and p.learn_grasp
         elif plan == "touch":
             inner = agent.plan(senses, ep, explore=explore, learn=False)
             inner.learning = False
         else:
-            inner = self._plan_causative(senses, ep, plan, v1, feats, explore)
+            inner = self._plan_causative(senses, ep, plan, v1, feats, explore, waypoints, posture)
         memo["inner"] = inner
         return Plan(inner.movement, memo)
 
@@ -308,7 +317,7 @@ class CausativeLearner:
         comps = np.zeros(2) if np.isnan(prop.components).any() else prop.components
         return np.asarray(goal, dtype=float) + f5.delta(goal, comps), comps
 
-    def _plan_causative(self, senses, ep, plan, v1, feats, explore):
+    def _plan_causative(self, senses, ep, plan, v1, feats, explore, given_w=None, given_posture=None):
         """A squash or bend plan: the reach goal, F5's grasp plan as the goal context, the
         causative map's posture and two waypoints (exploring: random plans, annealed by
         mPFC's expectation); run by a `neurocausal.movement.CausativeMovement`."""
@@ -335,6 +344,8 @@ class CausativeLearner:
         ep.add_phase("plan_perturbation", "F5", t_plan, 0.0, components=grasp_comps.tolist(), role="goal context")
         ctx_in = cmap.context_input(ctx)
         w, posture, source, expected, drive = self._waypoints(ctx, ctx_in, plan, explore)
+        if given_w is not None:
+            w, posture, source = self._given(given_w, given_posture, posture)
         deltas = cmap.deltas(goal, w, posture)
         ep.perturbations = [{"waypoint": k, "components": w[k].tolist(), "delta": deltas[k].tolist(),
                              "point": cmap.points(goal, w)[k].tolist(), "posture": posture} for k in range(2)]
@@ -368,6 +379,18 @@ class CausativeLearner:
                     posture = float(np.clip(posture + p.sigma_waypoint * self.rng.standard_normal(), -1.0, 1.0))
                 source = "map+noise"
         return w, posture, source, expected, cp.drive
+
+    def _given(self, w, posture, map_posture):
+        """Waypoints (and posture) imposed on the plan: ``"random"`` draws them uniformly."""
+        if isinstance(w, str):
+            if w != "random":
+                raise ParameterError("CausativeLearner.plan.waypoints", w, "(2, 2) components or 'random'")
+            w = self.rng.uniform(-1.0, 1.0, (2, 2))
+            if posture is None and self.cmap.params.posture:
+                posture = float(self.rng.uniform(-1.0, 1.0))
+            return w, map_posture if posture is None else float(posture), "random"
+        w = np.clip(np.asarray(w, dtype=float).reshape(2, 2), -1.0, 1.0)
+        return w, map_posture if posture is None else float(np.clip(posture, -1.0, 1.0)), "given"
 
     def _movement(self, target, home, deltas):
         """F1 runs the waypoints from the plan's branch goal ``home`` (§7.3.1)."""
@@ -467,11 +490,13 @@ def _reset(world, kind, seed, region, placement=None):
 
 
 def evaluate_causative(learner: CausativeLearner, worlds: dict, placements: dict, seed_base: int,
-                       forced: bool = False) -> dict:
+                       forced: bool = False, per_kind: dict | None = None, **options) -> dict:
     """Test trials (no exploration, no learning; thesis table 5.1): for each kind, the
     placements given (trial ``i`` of a kind reset with ``seed_base + i``); the agent chooses
     the plan from the shape (``forced``: the object's afforded plan is imposed, the execution
-    test). `neurocausal.evaluation.evaluate` per kind.
+    test). `neurocausal.evaluation.evaluate` per kind; ``options`` (and ``per_kind[kind]``,
+    for one kind) go to the plan (`CausativeLearner.plan`: imposed waypoints, posture, grasp
+    perturbation).
 
     Returns {kind: list of {"x", "y", "plan", "chosen_ok", "success", "outcome"}} where
     ``success`` is the afforded effect achieved (grasp: stable grasp).
@@ -480,7 +505,8 @@ def evaluate_causative(learner: CausativeLearner, worlds: dict, placements: dict
 
     out = {}
     for kind, pls in placements.items():
+        opts = {**options, **(per_kind or {}).get(kind, {})}
         rows = evaluate(learner, [{"object": kind, "x": pl[0], "y": pl[1]} for pl in pls], seed_base=seed_base,
-                        worlds={kind: worlds[kind]}, forced=forced)
+                        worlds={kind: worlds[kind]}, forced=forced, **opts)
         out[kind] = [{k: v for k, v in r.items() if k != "object"} for r in rows]
     return out

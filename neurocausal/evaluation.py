@@ -30,8 +30,15 @@ def _effect_row(ep, world, kind) -> dict:
     from .causative import AFFORDED
 
     ok_plan = ep.plan == AFFORDED[world.objects[kind].kind]
-    return {"plan": ep.plan, "chosen_ok": bool(ok_plan), "success": bool(ok_plan and ep.success),
-            "outcome": ep.outcome}
+    row = {"plan": ep.plan, "chosen_ok": bool(ok_plan), "success": bool(ok_plan and ep.success),
+           "outcome": ep.outcome}
+    if ep.perturbations:   # the plan run: F5's grasp components, or the causative waypoints and posture
+        if "waypoint" in ep.perturbations[0]:
+            row["waypoints"] = [q["components"] for q in ep.perturbations]
+            row["posture"] = ep.perturbations[0]["posture"]
+        else:
+            row["components"] = ep.perturbations[0]["components"]
+    return row
 
 
 ROWS = {"touch": _touch_row, "grasp": _grasp_row, "causative": _effect_row}

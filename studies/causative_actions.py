@@ -65,6 +65,12 @@ THESIS = {
 }
 
 
+PLACEMENT_STREAMS = {"test": "SeedTree(seed).rng('test_placements'): per region, per kind, in KINDS order",
+                     "stage2": "SeedTree(seed).child('grasp_<region>')",
+                     "stage3": "SeedTree(seed).child('stage3_<condition>')",
+                     "grasp_probe": "SeedTree(seed).rng('grasp_probe')"}
+
+
 def _config(quick: bool) -> dict:
     if quick:
         return {"touch_events": 40, "grasp_attempts": 60, "full_grasp_attempts": 60, "causative_attempts": 90,
@@ -152,6 +158,36 @@ def _summary(results: dict) -> dict:
     out["execution"] = execution
     out["trials"] = {ACTION[k]: len(v) for k, v in results.items()}
     return out
+
+
+def _baselines(learner, untrained, worlds, placements, seed_base: int) -> dict:
+    """Table 5.1's baselines (issue 17), each object's afforded plan forced, on the same
+    placements and world seeds, on the rate twin (the learned maps' weights): the learned
+    plans themselves (``learned_forced``); one constant plan per action, the mean of the
+    learned plans on these placements (``constant_plan``: F5's grasp components; the
+    causative waypoints and posture); a random plan per test (``random_plan``); the reach
+    alone (``touch_only``: no grasp perturbation, no waypoints); and maps that never learned
+    (``untrained``: a fresh F5, causative map and AIP on the same stage-1 reach). Run after
+    every other test: the random plan draws from the learner's generator."""
+    learner.set_backend("rate")
+    learned = evaluate_causative(learner, worlds, placements, seed_base, forced=True)
+    const = {}
+    for kind, rows in learned.items():
+        if ACTION[kind] == "grasp":
+            comps = [r["components"] for r in rows if r.get("components") is not None]
+            const[kind] = {"components": np.mean(comps, axis=0) if comps else np.zeros(2)}
+        else:
+            ws = [r["waypoints"] for r in rows if r.get("waypoints") is not None]
+            ps = [r["posture"] for r in rows if r.get("posture") is not None]
+            const[kind] = {"waypoints": np.mean(ws, axis=0) if ws else np.zeros((2, 2)),
+                           "posture": float(np.mean(ps)) if ps else None}
+    zero = {k: ({"perturb": "none"} if ACTION[k] == "grasp" else {"waypoints": np.zeros((2, 2))}) for k in placements}
+    rand = {k: ({"perturb": "random"} if ACTION[k] == "grasp" else {"waypoints": "random"}) for k in placements}
+    return {"learned_forced": learned,
+            "constant_plan": evaluate_causative(learner, worlds, placements, seed_base, forced=True, per_kind=const),
+            "touch_only": evaluate_causative(learner, worlds, placements, seed_base, forced=True, per_kind=zero),
+            "random_plan": evaluate_causative(learner, worlds, placements, seed_base, forced=True, per_kind=rand),
+            "untrained": evaluate_causative(untrained, worlds, placements, seed_base, forced=True)}
 
 
 def _curve(hist, window: int) -> dict:
@@ -281,6 +317,12 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     res = {"restricted": evaluate_causative(main, worlds, tests["restricted"], 10_000),
            "full": evaluate_causative(full, worlds, tests["full"], 20_000)}
     timing["tests_s"] = round(time.perf_counter() - t_rate, 1)
+    t_base = time.perf_counter()
+    untrained = CausativeLearner(GraspLearner(copy.deepcopy(stage1), STAGE2_PARAMS, f5_params=STAGE2_F5_PARAMS), KINDS,
+                                 CausativeParams())
+    baselines = {r: _baselines(L, untrained, worlds, tests[r], 10_000 if r == "restricted" else 20_000)
+                 for r, L in (("restricted", main), ("full", full))}
+    timing["baselines_s"] = round(time.perf_counter() - t_base, 1)
     # transition: what the agent got on tube presentations, stage 2 then stage 3
     tube3 = [h["afforded"] for h in hist_main if h["kind"] == "tube"]
     tube3g = [h["afforded"] for h in hist_going if h["kind"] == "tube"]
@@ -294,6 +336,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     return {
         "seed": seed,
         "table": {r: _summary(v) for r, v in res.items()},
+        "baselines": {r: {k: _summary(v) for k, v in b.items()} for r, b in baselines.items()},
         "rate_twin": {k: _summary(v) for k, v in rate_tests.items()},
         "curves": {"positive": _curve(hist_main, win), "signed": _curve(hist_signed, win),
                    "full": _curve(hist_full, win), "no_posture": _curve(hist_flat, win)},
@@ -435,6 +478,12 @@ def main(argv=None) -> int:
         d["execution"] = {a: _mean(per_seed, "table", reg, "execution", a) for a in ("grasp", "squash", "bend")}
         d["stats"] = {a: _rate_stat(per_seed, ("table", reg), a) for a in ("grasp", "squash", "bend")}
         measured[reg] = d
+    # issue 17: the learned plans beside their baselines, forced, same placements, rate twin
+    measured["baselines"] = {
+        reg: {k: {**{a: _mean(per_seed, "baselines", reg, k, a) for a in ("grasp", "squash", "bend")},
+                  "stats": {a: _rate_stat(per_seed, ("baselines", reg, k), a) for a in ("grasp", "squash", "bend")}}
+              for k in ("learned_forced", "random_plan", "constant_plan", "touch_only", "untrained")}
+        for reg in ("restricted", "full")}
     measured["dopamine"] = {mode: {**{a: _mean(per_seed, "rate_twin", mode, a) for a in ("grasp", "squash", "bend")},
                                    "choice_accuracy": _mean(per_seed, "rate_twin", mode, "choice_accuracy"),
                                    "final_training_success": _mean(per_seed, "final_training_success", mode)}
@@ -471,7 +520,7 @@ def main(argv=None) -> int:
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     out = pathlib.Path(args.out) / NAME
     _common.write_result(out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
-                         per_seed=per_seed, elapsed_s=elapsed)
+                         per_seed=per_seed, elapsed_s=elapsed, placement_streams=PLACEMENT_STREAMS)
     plot(result, out)
     n = len(seeds) * _config(args.quick)["test_trials"]
     rows = []
@@ -481,6 +530,11 @@ def main(argv=None) -> int:
             rows.append((f"{reg}: {a} ({n} tests)", t, _common.fmt_rate(measured[reg]["stats"][a])
                          + f"; execution given the right choice {100 * measured[reg]['execution'][a]:.1f}%"))
         rows.append((f"{reg}: choice accuracy", "-", f"{100 * measured[reg]['choice_accuracy']:.1f}%"))
+    for reg in ("restricted", "full"):
+        for k in ("learned_forced", "constant_plan", "random_plan", "touch_only", "untrained"):
+            d = measured["baselines"][reg][k]
+            rows.append((f"{reg}, forced plan: {k.replace('_', ' ')} (rate twin)", "-",
+                         f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% bend {100 * d['bend']:.1f}%"))
     for mode in ("positive", "signed"):
         d = measured["dopamine"][mode]
         rows.append((f"dopamine {mode} (rate twin)", "-", f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% "

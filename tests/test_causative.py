@@ -223,3 +223,28 @@ def test_study_quick(tmp_path):
     for k in ("thesis", "measured", "config", "seeds", "versions", "elapsed_s"):
         assert k in rec
     assert (tmp_path / "causative_actions" / "table5_1.png").exists()
+    # issue 17: baselines on the same placements, for both regions; the seed set named
+    for reg in ("restricted", "full"):
+        b = rec["measured"]["baselines"][reg]
+        assert {"random_plan", "constant_plan", "touch_only", "untrained"} <= set(b)
+        assert all(0.0 <= b[k][a] <= 1.0 for k in b for a in ("grasp", "squash", "bend"))
+    assert rec["seed_set"] == "development" and rec["placement_streams"]["test"]
+
+
+def test_imposed_plans_run_as_given():
+    """The baselines' imposed plans: given waypoints and posture are what F1 runs; "random"
+    draws them; a grasp plan takes F5's perturbation as given (plan options of the trial)."""
+    from neurocausal.worlds import World
+
+    world = World(objects=("squashable",))
+    agent = make_touch_agent(0, "rate", "numpy", joint_limits=world.geometry.limits)
+    train_touch(agent, touch_events=5, world=World(objects=("tube",)))
+    L = CausativeLearner(GraspLearner(agent), ("squashable",))
+    w = np.array([[0.1, 0.5], [0.0, -0.4]])
+    world.reset(seed=3)
+    ep = L.attempt(world, "squashable", plan="squash", learn=False, explore=False, waypoints=w, posture=-0.5)
+    assert np.allclose([q["components"] for q in ep.perturbations], w) and ep.perturbations[0]["posture"] == -0.5
+    assert [ph.detail.get("source") for ph in ep.timeline if ph.name == "plan_causative"] == ["given"]
+    with pytest.raises(ParameterError):
+        world.reset(seed=3)
+        L.attempt(world, "squashable", plan="squash", learn=False, explore=False, waypoints="constant")
