@@ -364,16 +364,26 @@ def _study(args) -> int:
     return 0
 
 
+def _compile(args) -> int:
+    from neurocausal.progress import spiking_notice
+    from neurocausal.warm import compile_networks
+
+    print(spiking_notice(args.codegen) + " ...", file=sys.stderr, flush=True)
+    res = compile_networks(args.codegen)
+    print(f"compile: {res['networks']} spiking networks ready ({args.codegen} target, {res['elapsed_s']:.0f} s)")
+    return 0
+
+
 # -- parser -------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     """The ``neurocausal`` argument parser: one sub-command per job (demo, train, evaluate,
-    workspace, probe, study), each with its own ``--help`` and examples
+    workspace, probe, study, compile), each with its own ``--help`` and examples
     (`neurocausal.cli_parser`)."""
     from neurocausal import __version__
     from neurocausal.cli_parser import build_parser as _build
 
     handlers = {"demo": _demo, "train": _train, "evaluate": _evaluate, "workspace": _workspace, "probe": _probe,
-                "study": _study}
+                "study": _study, "compile": _compile}
     return _build(_DESCRIPTION, _EPILOG, __version__, handlers, TRAIN_STAGES, EVAL_TASKS)
 
 

@@ -202,6 +202,18 @@ def _add_study(sub, fmt, handlers, train_stages, eval_tasks) -> None:
     st.set_defaults(func=handlers["study"])
 
 
+def _add_compile(sub, fmt, handlers, train_stages, eval_tasks) -> None:
+    """``neurocausal compile``: every spiking network built and cached ahead."""
+    cp = sub.add_parser("compile", help="compile every spiking network once, ahead of a study", formatter_class=fmt,
+                        description="Build and run once every spiking network of the curriculum (F2/F4, F5's\n"
+                                    "perturbation stages, the causative map, the recognition pathway) so that\n"
+                                    "brian2's Cython cache holds them: later runs start at once.",
+                        epilog="example:\n  neurocausal compile")
+    cp.add_argument("--codegen", choices=("cython", "numpy"), default="cython",
+                    help="brian2 target (default cython; numpy compiles nothing)")
+    cp.set_defaults(func=handlers["compile"])
+
+
 def build_parser(description: str, epilog: str, version: str, handlers: dict, train_stages: dict,
                  eval_tasks: dict) -> argparse.ArgumentParser:
     """The parser: ``handlers`` maps each command to the function that runs it."""
@@ -211,6 +223,6 @@ def build_parser(description: str, epilog: str, version: str, handlers: dict, tr
     ap = argparse.ArgumentParser(prog="neurocausal", description=description, epilog=epilog, formatter_class=fmt)
     ap.add_argument("--version", action="version", version=f"neurocausal {version}")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND", title="commands")
-    for add in (_add_demo, _add_train, _add_evaluate, _add_workspace, _add_probe, _add_study):
+    for add in (_add_demo, _add_train, _add_evaluate, _add_workspace, _add_probe, _add_study, _add_compile):
         add(sub, fmt, handlers, train_stages, eval_tasks)
     return ap
