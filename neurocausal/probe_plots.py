@@ -37,7 +37,21 @@ def _finish(fig, path):
     return fig
 
 
+# The retina's grid spans [-1, 1]^2 in normalised image coordinates (circuits/retina.py,
+# `Retina.code`); the probe stores its size only, so a square V1 is read as that grid.
+_RETINA_RANGE = (-1.0, 1.0)
+_LABEL_PT = 7   # phase-label font size, points
+
+
+def _time_range(probe: Probe) -> tuple:
+    """The one time axis of every probe panel: the probe's bins (planning window to the end
+    of the episode), s."""
+    return float(probe.bins[0]), float(probe.bins[-1])
+
+
 def _phase_markers(ax, probe: Probe, labels: bool = False):
+    """Shade the phases with a duration, dash the instants, draw movement onset (t = 0);
+    with ``labels``, name the phases in a strip above ``ax`` (`_phase_labels`)."""
     from .probe import _PHASE_COLOURS
 
     for p in probe.phases:
@@ -46,76 +60,239 @@ def _phase_markers(ax, probe: Probe, labels: bool = False):
             ax.axvspan(p["t_start"], p["t_end"], color=c, alpha=0.08, lw=0)
         else:
             ax.axvline(p["t_start"], color=c, ls="--", lw=1)
-        if labels:
-            ax.text(p["t_start"], 1.0, p["name"], transform=ax.get_xaxis_transform(), fontsize=7, color=c,
-                    rotation=90, va="top", ha="right", clip_on=True)
     ax.axvline(0.0, color="k", lw=0.8)
+    if labels:
+        _phase_labels(ax, probe)
+
+
+def _phase_levels(starts, widths) -> list:
+    """Greedy rows for labels that start at ``starts`` and are ``widths`` long (same units):
+    each label goes to the lowest row whose last label ended before it starts."""
+    ends, out = [], []
+    for s, w in zip(starts, widths):
+        for k, e in enumerate(ends):
+            if s > e:
+                ends[k] = s + w
+                out.append(k)
+                break
+        else:
+            ends.append(s + w)
+            out.append(len(ends) - 1)
+    return out
+
+
+def _phase_labels(ax, probe: Probe) -> int:
+    """Phase names above ``ax``, horizontal, each at its start time, stacked in rows so that
+    none overlaps another (phases that start together, such as ``perceive`` and
+    ``plan_reach`` at the start of the planning window, get a row each). Needs the x limits
+    set. Returns the number of rows."""
+    from matplotlib.transforms import blended_transform_factory
+
+    from .probe import _PHASE_COLOURS
+
+    lo, hi = ax.get_xlim()
+    fig = ax.get_figure()
+    w_in = fig.get_figwidth() * ax.get_position().width
+    h_in = fig.get_figheight() * ax.get_position().height
+    per_char = (hi - lo) * (0.62 * _LABEL_PT / 72.0) / max(w_in, 1e-3)   # data units per character
+    seen, items = set(), []
+    for p in sorted(probe.phases, key=lambda p: p["t_start"]):
+        key = (p["name"], round(p["t_start"], 4))
+        if key in seen or not lo <= p["t_start"] <= hi:
+            continue
+        seen.add(key)
+        items.append(p)
+    levels = _phase_levels([p["t_start"] for p in items], [(len(p["name"]) + 1) * per_char for p in items])
+    row = (1.35 * _LABEL_PT / 72.0) / max(h_in, 1e-3)   # one row, in axes fractions
+    tr = blended_transform_factory(ax.transData, ax.transAxes)
+    for p, k in zip(items, levels):
+        c = _PHASE_COLOURS.get(p["name"], "k")
+        ax.text(p["t_start"], 1.02 + k * row, p["name"], transform=tr, fontsize=_LABEL_PT, color=c,
+                ha="left", va="bottom", clip_on=False)
+    return max(levels, default=-1) + 1
+
+
+def _legend_outside(ax, **kw):
+    """A legend to the right of the axes (never over the data or the phase labels)."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, frameon=False, **kw)
+
+
+def _grid_of(probe: Probe, area: str):
+    """``(shape, low, high, axis names, unit)`` of the grid an area's neurons tile (neuron
+    ``k = i * n1 + j`` prefers ``(g0_i, g1_j)``, `neurocausal.population.GridCode`), or None."""
+    n = probe.n_neurons.get(area, 0)
+    if area == "F2/F4" and probe.grid_shape and int(np.prod(probe.grid_shape)) == n:
+        return (tuple(probe.grid_shape), np.asarray(probe.grid_low, float), np.asarray(probe.grid_high, float),
+                ("shoulder", "elbow"), "rad")
+    if area == "V1":
+        m = int(round(np.sqrt(n)))
+        if m >= 2 and m * m == n:
+            return ((m, m), np.full(2, _RETINA_RANGE[0]), np.full(2, _RETINA_RANGE[1]), ("retinal x", "retinal y"),
+                    "image units")
+    return None
+
+
+def _receptive_y(idx, grid):
+    """Neuron indices -> y of a raster ordered by preferred value: neuron ``(i, j)`` is drawn
+    at ``g0_i + spacing0 * (j / n1 - 1/2)``, i.e. rows by the first preferred coordinate
+    (at their true value), the second coordinate increasing within each row."""
+    (n0, n1), lo, hi, _, _ = grid
+    sp0 = (hi[0] - lo[0]) / (n0 - 1)
+    i, j = np.divmod(np.asarray(idx, np.int64), n1)
+    return lo[0] + sp0 * i + sp0 * (j / n1 - 0.5)
+
+
+def _raster_marks(ax, probe: Probe, area: str, grid) -> None:
+    """The value the area's activity should sit at: the decoded goal's shoulder for F2/F4,
+    the attended centroid's x for V1."""
+    if area == "F2/F4" and np.all(np.isfinite(probe.goal)):
+        ax.axhline(probe.goal[0], color="tab:red", lw=0.8, ls=":")
+        ax.text(1.0, probe.goal[0], f" goal\n {probe.goal[0]:.2f}", transform=ax.get_yaxis_transform(),
+                fontsize=6, color="tab:red", va="center", ha="left", clip_on=False)
+    if area == "V1":
+        for p in probe.phases:
+            c = (p.get("detail") or {}).get("centroid")
+            if p["name"] == "perceive" and c is not None and np.all(np.isfinite(c)):
+                ax.axhline(c[0], color="tab:red", lw=0.8, ls=":")
+                ax.text(1.0, c[0], f" target\n {c[0]:.2f}", transform=ax.get_yaxis_transform(), fontsize=6,
+                        color="tab:red", va="center", ha="left", clip_on=False)
+                break
 
 
 def plot_raster(probe: Probe, path=None, areas=None, t_range=None):
     """Spike raster per spiking area, with the episode's phases (shaded intervals, dashed
-    instants) and movement onset (``t = 0``). ``t_range`` defaults to the planning window
-    (the only time the spiking maps run in stage 1), or to the whole episode when a
-    recognition area is drawn."""
-    from .probe import RECOGNITION_AREAS
+    instants, named above the top panel) and movement onset (``t = 0``).
 
+    Neurons are ordered by what they prefer: F2/F4 by preferred posture (rows at their
+    preferred shoulder angle, rad, the elbow increasing within a row), V1 by preferred
+    retinal position (rows at their retinal x, the y within a row); the decoded goal and the
+    attended target are marked. Other areas (the inhibitory pool) keep their indices. Each
+    panel gives its spike count ("0 spikes" on a silent pool). ``t_range`` defaults to the
+    probe's whole time axis, the one `plot_rates` uses.
+    """
     areas = list(areas or probe.spikes)
     if not areas:
         raise ParameterError("plot_raster.areas", areas, "a probe with spike trains (a spiking realisation)")
-    fig = _figure(figsize=(7, 1.6 + 1.5 * len(areas)))
+    fig = _figure(figsize=(7.5, 1.8 + 1.6 * len(areas)), layout="constrained")
     axs = fig.subplots(len(areas), 1, sharex=True, squeeze=False)[:, 0]
-    lo = probe.bins[0]
-    if t_range is None and any(a in RECOGNITION_AREAS for a in areas):
-        t_range = (lo, probe.bins[-1])
-    t_range = t_range or (lo - 0.01, 0.02)
-    for k, (ax, a) in enumerate(zip(axs, areas)):
+    t_range = tuple(t_range) if t_range is not None else _time_range(probe)
+    for ax, a in zip(axs, areas):
         i, t = probe.spikes[a]
-        ax.plot(t, i, "|", ms=2, color="k")
-        ax.set_ylim(-0.5, probe.n_neurons[a] - 0.5)
-        ax.set_ylabel(f"{a}\nneuron")
-        _phase_markers(ax, probe, labels=(k == 0))
+        grid = _grid_of(probe, a)
+        n = probe.n_neurons[a]
+        if grid is not None:
+            (n0, _), lo, hi, names, unit = grid
+            sp0 = (hi[0] - lo[0]) / (n0 - 1)
+            ax.plot(t, _receptive_y(i, grid), "|", ms=2.5, color="k")
+            ax.set_ylim(lo[0] - 0.5 * sp0, hi[0] + 0.5 * sp0)
+            ax.set_ylabel(f"{a}: preferred\n{names[0]} ({unit})", fontsize=8)
+            _raster_marks(ax, probe, a, grid)
+        else:
+            ax.plot(t, i, "|", ms=2.5, color="k")
+            ax.set_ylim(-0.5, n - 0.5)
+            ax.set_ylabel(f"{a}\nneuron index", fontsize=8)
+        inside = int(np.sum((t >= t_range[0]) & (t <= t_range[1])))
+        ax.text(0.99, 0.95, f"{inside} spikes" if inside else "0 spikes (silent)", transform=ax.transAxes,
+                ha="right", va="top", fontsize=7, color="0.2" if inside else "tab:red",
+                bbox=dict(fc="white", ec="none", alpha=0.8, pad=1))
+        _phase_markers(ax, probe)
     axs[-1].set_xlim(*t_range)
+    _phase_labels(axs[0], probe)
     axs[-1].set_xlabel("episode time (s); movement onset at 0")
+    order = [f"{a}: {_grid_of(probe, a)[3][1]} within each row" for a in areas if _grid_of(probe, a) is not None]
     fig.suptitle(f"{probe.meta.get('target')}: {probe.meta.get('outcome')} "
-                 f"({probe.meta.get('codegen') or probe.meta.get('backend')})")
+                 f"({probe.meta.get('codegen') or probe.meta.get('backend')})"
+                 + (f"\nneurons ordered by preference ({'; '.join(order)})" if order else ""), fontsize=9)
     return _finish(fig, path)
+
+
+def _dopamine_events(probe: Probe) -> list:
+    """``(t, dopamine, expectation, reward)`` of each dopamine release: the ``dopamine``
+    phases of VTA, with the touch score of the ``touch`` phase at that time as the reward
+    (None if there is none)."""
+    touches = {round(p["t_start"], 6): (p.get("detail") or {}).get("score") for p in probe.phases if p["name"] == "touch"}
+    out = []
+    for p in probe.phases:
+        if p["name"] == "dopamine" and p.get("area", "VTA") == "VTA":
+            d = p.get("detail") or {}
+            out.append((float(p["t_start"]), float(d.get("dopamine", np.nan)), float(d.get("expectation", np.nan)),
+                        touches.get(round(p["t_start"], 6))))
+    return out
+
+
+def _plot_vta(ax, probe: Probe) -> None:
+    """Dopamine as a stem at the time it is released, with the expectation V it was
+    computed against (and the touch score r, the reward, when there is one): D = g (r - V)."""
+    ev = _dopamine_events(probe)
+    if not ev:
+        ax.text(0.5, 0.5, "no dopamine released in this attempt (a test trial, learn=False, releases none)",
+                transform=ax.transAxes, ha="center", va="center", fontsize=7, color="0.4")
+        ax.set_ylim(-0.05, 1.0)
+    for k, (t, da, ex, r) in enumerate(ev):
+        first = k == 0
+        ax.vlines(t, 0, da, color="tab:purple", lw=2)
+        ax.plot([t], [da], "o", color="tab:purple", ms=5, label="dopamine D" if first else None)
+        ax.plot([t], [ex], "_", color="tab:orange", ms=14, mew=2, label="expectation V" if first else None)
+        if r is not None:
+            ax.plot([t], [r], "v", color="tab:red", ms=5, label="reward r (touch score)" if first else None)
+        txt = f"D = {da:.2f}" + (f" (r {r:.2f} - V {ex:.2f})" if r is not None else f" (V {ex:.2f})")
+        ax.annotate(txt, (t, da), xytext=(-4, 2), textcoords="offset points", ha="right", va="bottom", fontsize=7,
+                    color="tab:purple")
+    if ev:
+        vals = [v for e in ev for v in e[1:] if v is not None and np.isfinite(v)]
+        ax.set_ylim(min(0.0, min(vals)) - 0.05, max(vals) * 1.35 + 0.05)
+    ax.axhline(0, color="0.6", lw=0.6)
+    ax.set_ylabel("VTA\n(reward units)", fontsize=8)
 
 
 def plot_rates(probe: Probe, path=None):
     """Population rates of the spiking areas and the rate-level signals of F1 and VTA over
-    the whole episode, with phase markers and the LF nodes' windows of a success."""
-    fig = _figure(figsize=(8, 7))
-    ax_r, ax_f1, ax_da, ax_lf = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2, 2, 2]})
+    the whole episode, with phase markers and the LF nodes' windows of a success.
+
+    One time axis for every panel (the probe's, as `plot_raster`); phase names above the
+    top panel; legends beside the panels. VTA's dopamine is drawn as a stem at the time it
+    is released, with the expectation and the reward it was computed from.
+    """
+    fig = _figure(figsize=(8.5, 7.5), layout="constrained")
+    nodes = [n for n in probe.lf_nodes if n["window"] is not None]
+    ax_r, ax_f1, ax_da, ax_lf = fig.subplots(4, 1, sharex=True,
+                                             gridspec_kw={"height_ratios": [3, 2, 2, max(1.5, 0.35 * len(nodes))]})
     x = probe.centres
     for a, r in probe.rates.items():
         ax_r.step(x, r, where="mid", label=a)
-    ax_r.set_ylabel("rate (Hz/neuron)")
-    ax_r.legend(fontsize=7, loc="upper right")
+    ax_r.set_ylabel("rate\n(Hz per neuron)", fontsize=8)
+    _legend_outside(ax_r)
     for s in ("F1.setpoint_shoulder", "F1.setpoint_elbow"):
-        ax_f1.step(x, probe.signals[s], where="mid", label=s.split(".", 1)[1])
-    ax_f1.set_ylabel("F1 (rad)")
-    ax_f1.legend(fontsize=7)
-    for s in ("VTA.dopamine", "VTA.expectation"):
-        ax_da.step(x, probe.signals[s], where="mid", label=s.split(".", 1)[1])
-    ax_da.set_ylabel("VTA")
-    ax_da.legend(fontsize=7)
-    nodes = _plot_lf_windows(ax_lf, probe)
-    ax_lf.set_ylabel("LF nodes" if nodes else "LF (no success)")
+        if s in probe.signals:
+            ax_f1.step(x, probe.signals[s], where="mid", label=s.split(".", 1)[1].replace("_", " "))
+    ax_f1.set_ylabel("F1 setpoint\n(rad)", fontsize=8)
+    _legend_outside(ax_f1)
+    _plot_vta(ax_da, probe)
+    _legend_outside(ax_da)
+    _plot_lf_windows(ax_lf, probe)
+    ax_lf.set_ylabel("LF nodes" if nodes else "LF (no success)", fontsize=8)
+    ax_lf.set_xlim(*_time_range(probe))
     for k, ax in enumerate((ax_r, ax_f1, ax_da, ax_lf)):
         _phase_markers(ax, probe, labels=(k == 0))
     ax_lf.set_xlabel("episode time (s); movement onset at 0")
+    fig.suptitle(f"{probe.meta.get('target')}: {probe.meta.get('outcome')}"
+                 + (f" \u2014 \u201c{probe.meta['sentence']}\u201d" if probe.meta.get("sentence") else ""), fontsize=9)
     return _finish(fig, path)
 
 
 def _plot_lf_windows(ax, probe: Probe) -> list:
-    """One bar per LF node with a time window (thesis §6.2), labelled with its category
-    and head; returns those nodes."""
+    """One bar per LF node with a time window (thesis §6.2), named on the y axis by its
+    category and head (top node first); returns those nodes."""
     nodes = [n for n in probe.lf_nodes if n["window"] is not None]
+    k_top = len(nodes) - 1
     for k, n in enumerate(nodes):
         w0, w1 = n["window"]
-        ax.plot([w0, max(w1, w0 + 1e-3)], [k, k], lw=4)
-        ax.text(w0, k + 0.2, f"{n['category']} {n['head']}", fontsize=6)
-    ax.set_yticks([])
+        ax.plot([w0, max(w1, w0 + 1e-3)], [k_top - k] * 2, lw=4, solid_capstyle="butt")
+    ax.set_yticks([k_top - k for k in range(len(nodes))],
+                  [f"{n['category']} {n['head']}" + (f" ({n['role']})" if n["category"] == "DP" and n.get("role") else "")
+                   for n in nodes], fontsize=6)
+    ax.set_ylim(-0.7, max(k_top, 0) + 0.7)
     return nodes
 
 
@@ -126,9 +303,10 @@ def plot_recognition(probe: Probe, path=None, min_rate: float = 0.5):
     areas = probe.recognition_areas
     if not areas:
         raise ParameterError("plot_recognition.probe", "no recognition areas", "a probe made with a recognition pathway")
-    fig = _figure(figsize=(8, 2.0 * len(areas) + 2.2))
+    fig = _figure(figsize=(8.5, 2.0 * len(areas) + 2.4), layout="constrained")
     axs = fig.subplots(len(areas) + 1, 1, sharex=True, squeeze=False,
                        gridspec_kw={"height_ratios": [3] * len(areas) + [2]})[:, 0]
+    axs[-1].set_xlim(*_time_range(probe))
     x = probe.centres
     reports = (probe.meta.get("recognition") or {}).get("reports", [])
     for k, (ax, a) in enumerate(zip(axs, areas)):
@@ -143,9 +321,8 @@ def plot_recognition(probe: Probe, path=None, min_rate: float = 0.5):
             t = rep["onset"] if a != "F5m" else rep.get("f5m_onset")
             if t is not None and a != "STS":
                 ax.axvline(t, color="tab:red" if rep["attended"] else "0.6", lw=0.8, ls=":")
-        ax.set_ylabel(f"{a}\n(Hz/neuron)")
-        if shown:
-            ax.legend(fontsize=6, loc="upper left")
+        ax.set_ylabel(f"{a}\n(Hz per neuron)", fontsize=8)
+        _legend_outside(ax)
         _phase_markers(ax, probe, labels=(k == 0))
     ax_lf = axs[-1]
     _plot_lf_windows(ax_lf, probe)
