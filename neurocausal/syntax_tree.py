@@ -257,7 +257,7 @@ def bracketed(node: XP, annotate: bool = False) -> str:
 
     The inflected verb is pronounced at I; the lower heads keep the semantic content the
     verb left behind when it raised (§6.1.3). ``annotate=True`` adds each head's circuits
-    and time window, e.g. ``[V CAUSE {F2/F4,F1 t=0.00-1.20s}]``.
+    and time window, e.g. ``[V CAUSE {F2/F4,F1 t = 0.00 to 1.20 s}]``.
     """
     if node.category == "DP":
         return f"[DP {node.words}]" + (f"_{node.index}" if node.index and not node.trace else "")
@@ -277,7 +277,13 @@ def bracketed(node: XP, annotate: bool = False) -> str:
 # The figure
 # --------------------------------------------------------------------------------------
 def _fmt_window(w) -> str:
-    return "t: ?" if w is None else (f"t={w[0]:.2f}s" if abs(w[1] - w[0]) < 5e-3 else f"t={w[0]:.2f}-{w[1]:.2f}s")
+    """An episode-time window for people: ``t = 1.10 s`` (an instant), ``t = -0.30 to -0.20 s``
+    (a span; "to", so that negative times read), ``t: ?`` when unknown."""
+    if w is None:
+        return "t: ?"
+    if abs(w[1] - w[0]) < 5e-3:
+        return f"t = {w[0]:.2f} s"
+    return f"t = {w[0]:.2f} to {w[1]:.2f} s"
 
 
 def _layout(node: XP):
@@ -359,7 +365,7 @@ def render_tree(lf: LogicalForm, path, *, title: str | None = None, readings: bo
             dx = 0.0 if not kids else 0.35   # beside a phrase, off its branches
             ax.text(x + dx, y - (0.3 if kids else 0.32), annot, ha="left" if kids else "center", va="top",
                     fontsize=6, color="#7a2a2a", zorder=2)
-    ax.set_xlim(-0.8, leaves[0] - 0.2)
+    ax.set_xlim(-0.8, leaves[0] + 0.3)   # room for the annotations right of the last phrase
     ax.set_ylim(-depth - 1.0, 0.6)
     ax.axis("off")
     ax.set_title(title or f"LF: \u201c{lf.sentence}\u201d  ({lf.kind}; planned: {lf.planned}, "
@@ -373,6 +379,7 @@ def render_tree(lf: LogicalForm, path, *, title: str | None = None, readings: bo
             lines.append(f"    reafferent feedback: {r.reafferent_feedback}   new context: {r.new_context}")
         fig.text(0.02, 0.01, "\n".join(lines), fontsize=6.5, va="bottom", ha="left", family="monospace")
     try:
-        return atomic_savefig(fig, path, dpi=120)
+        # "tight": no node label or annotation is cut at the figure's edge
+        return atomic_savefig(fig, path, dpi=120, bbox_inches="tight", pad_inches=0.15)
     finally:
         plt.close(fig)

@@ -203,8 +203,8 @@ def test_phase_roles():
 
 def test_annotated_bracketing():
     text = logical_form(KINDS["squash"]()).bracketed(annotate=True)
-    assert "[V CAUSE {F2/F4,F1,F5,dlPFC t=-0.10-1.50s}]" in text
-    assert "[V SQUASH {dlPFC t=1.10s}]" in text
+    assert "[V CAUSE {F2/F4,F1,F5,dlPFC t = -0.10 to 1.50 s}]" in text
+    assert "[V SQUASH {dlPFC t = 1.10 s}]" in text
 
 
 def test_past_tense():
