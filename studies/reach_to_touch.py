@@ -209,8 +209,95 @@ def summarise(per_seed: list) -> dict:
     }
 
 
+def _log_ticks(ax, values) -> None:
+    """Readable ticks for a log y axis: 1-2-5 steps labelled as plain numbers ("0.5", "2",
+    "10"), no minor labels."""
+    from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator
+
+    v = np.asarray([x for x in values if np.isfinite(x) and x > 0])
+    if not len(v):
+        return
+    lo, hi = v.min() / 1.3, v.max() * 1.3
+    ticks = [m * 10.0 ** e for e in range(-3, 4) for m in (1, 2, 5) if lo <= m * 10.0 ** e <= hi]
+    if len(ticks) < 3:   # a narrow range: add the 1-2-5 values just outside it
+        ticks = sorted(set(ticks) | {m * 10.0 ** e for e in range(-3, 4) for m in (1, 2, 5)
+                                     if lo / 2.5 <= m * 10.0 ** e <= hi * 2.5})
+    ax.set_ylim(min(lo, ticks[0] / 1.1), max(hi, ticks[-1] * 1.1))
+    ax.yaxis.set_major_locator(FixedLocator(ticks))
+    ax.set_yticks(ticks, [f"{t:g}" for t in ticks])
+    ax.yaxis.set_minor_locator(NullLocator())
+    ax.yaxis.set_minor_formatter(NullFormatter())
+
+
+def _mean_band(curves: list) -> tuple:
+    """Curves ``[(x, y), ...]`` (y > 0) sampled on a common x (touch events every
+    ``curve_every``) -> x, the geometric mean over the seeds that reached each x, and its
+    95 % Student-t interval, both computed on log y (what a log axis shows; the interval
+    stays positive). NaN where fewer than two seeds are finite."""
+    from neurocausal.stats import mean_ci
+
+    xs = sorted({x for c in curves for x in c[0]})
+    mean, lo, hi = [], [], []
+    for x in xs:
+        v = [y[list(cx).index(x)] for cx, y in curves if x in cx]
+        v = [float(e) for e in v if np.isfinite(e) and e > 0]
+        if len(v) >= 2:
+            m = mean_ci(np.log(v))
+            mean.append(np.exp(m["mean"])), lo.append(np.exp(m["ci_low"])), hi.append(np.exp(m["ci_high"]))
+        else:
+            mean.append(v[0] if v else np.nan), lo.append(np.nan), hi.append(np.nan)
+    return np.asarray(xs), np.asarray(mean), np.asarray(lo), np.asarray(hi)
+
+
+# What fig 4.5 measures, and why it rises (checked on seeds 0 and 1, rate, 120 touches: the
+# error on the first 10 touches, a fixed set, goes 0.8 -> 1.5-2.1 cm too; it is not an
+# artefact of the growing set alone).
+_FIG45_NOTE = ("training error: the touches in the replay memory at that moment (the last <= {w}).\n"
+               "It rises from memorisation to interference: a few touches each own their F2/F4\n"
+               "neighbourhood and are reproduced almost exactly; later touches with overlapping\n"
+               "receptive fields move the same weights, so earlier ones drift by ~1-2 cm (plateau),\n"
+               "while the held-out error (fig 4.4) falls.")
+
+
+def _fig_success_vs_attempts(result: dict, out: pathlib.Path, plt, atomic_savefig):
+    """The figure to look at first: training success (touches per attempt, between the
+    curve's samples every ``curve_every`` touch events) against attempts, every seed, each
+    seed's test success at its last attempt, and the thesis's 80 % as a line."""
+    per_seed = result["per_seed"]
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    for k, r in enumerate(per_seed):
+        c = r["curve"]
+        a, t = np.asarray(c["attempts"], float), np.asarray(c["touch_events"], float)
+        if len(a) < 2:
+            continue
+        da, dt = np.diff(a), np.diff(t)
+        col = f"C{k % 10}"
+        ax.stairs(dt / np.maximum(da, 1), a, color=col, lw=1.2, alpha=0.85, baseline=None,
+                  label=f"seed {r['seed']}")
+        if r.get("test"):
+            ax.plot([r["attempts"]], [r["test_successes"] / len(r["test"])], "D", color=col, ms=6, mec="k",
+                    label=f"test success, {len(r['test'])} trials (each seed)" if k == 0 else None)
+    th = result.get("thesis", THESIS)["test_success_rate"]
+    ax.axhline(th, color="k", ls="--", lw=1, label=f"thesis: {100 * th:.0f}% test success (table 4.1)")
+    ax.set_ylim(0, 1.02)
+    ax.set_xlim(left=0)
+    ax.set_xlabel("training attempts")
+    ax.set_ylabel("success rate")
+    ax.set_title(f"Reach-to-touch: success vs attempts ({result['config']['backend']}, {len(per_seed)} seeds)", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.text(0.01, 0.005, "training: exploration on (noisy goals), rate between samples every "
+             f"{result['config'].get('curve_every', 10)} touches; test: no exploration, no learning",
+             fontsize=6.5, color="0.3")
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    path = atomic_savefig(fig, out / "success_vs_attempts.png", dpi=120)
+    plt.close(fig)
+    return path
+
+
 def plot(result: dict, out_dir) -> list:
-    """Figures 4.4, 4.5 and 4.6; returns the paths written."""
+    """Figures 4.4, 4.5 and 4.6 and the success-vs-attempts overview; returns the paths
+    written (the overview first)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -220,20 +307,30 @@ def plot(result: dict, out_dir) -> list:
 
     out = pathlib.Path(out_dir)
     per_seed = result["per_seed"]
-    paths = []
+    paths = [_fig_success_vs_attempts(result, out, plt, atomic_savefig)]
+    window = result["config"].get("window", 50)
     for key, fig_name, title in (("test_error_m", "fig4_4_test_error.png", "Fig 4.4: held-out test error"),
                                  ("train_error_m", "fig4_5_train_error.png", "Fig 4.5: training error")):
-        fig, ax = plt.subplots(figsize=(5.5, 3.6))
-        for r in per_seed:
-            c = r["curve"]
-            ax.plot(c["touch_events"], 100 * np.asarray(c[key]), lw=1, alpha=0.8, label=f"seed {r['seed']}")
+        fig, ax = plt.subplots(figsize=(6.2, 4.4 if key == "train_error_m" else 3.8))
+        curves = [(list(r["curve"]["touch_events"]), 100 * np.asarray(r["curve"][key], float)) for r in per_seed]
+        for r, (x, y) in zip(per_seed, curves):
+            ax.plot(x, y, lw=0.8, alpha=0.45, label=f"seed {r['seed']}")
+        xs, mean, lo, hi = _mean_band(curves)
+        ax.plot(xs, mean, color="k", lw=2, label=f"geometric mean, {len(per_seed)} seeds")
+        if np.isfinite(lo).any():
+            ax.fill_between(xs, lo, hi, color="k", alpha=0.12, lw=0, label="95% t-interval (log scale)")
         ax.set_xlabel("touch events")
         ax.set_ylabel("median hand-position error (cm)")
-        ax.set_title(f"{title} ({result['config']['backend']})")
+        ax.set_title(f"{title} ({result['config']['backend']})", fontsize=10)
         ax.set_yscale("log")
+        _log_ticks(ax, np.concatenate([y for _, y in curves] + [lo[np.isfinite(lo)], hi[np.isfinite(hi)]]))
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+        if key == "train_error_m":
+            fig.text(0.01, 0.01, _FIG45_NOTE.format(w=window), fontsize=6.5, color="0.25", va="bottom")
+            fig.tight_layout(rect=(0, 0.2, 1, 1))
+        else:
+            fig.tight_layout()
         paths.append(atomic_savefig(fig, out / fig_name, dpi=120))
         plt.close(fig)
 
