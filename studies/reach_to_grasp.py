@@ -299,7 +299,62 @@ def summarise(per_seed: list) -> dict:
     }
 
 
+def _rolling(x, w: int) -> np.ndarray:
+    x = np.asarray(x, float)
+    w = max(1, min(w, len(x)))
+    return np.convolve(x, np.ones(w) / w, mode="valid") if len(x) else np.zeros(0)
+
+
+def _fig_success_vs_attempts(result: dict, out: pathlib.Path, plt, atomic_savefig):
+    """The figure to look at first: stable-grasp success over training, every seed, both
+    regimes, with the thesis's table 4.2 numbers as lines and each seed's test success.
+
+    The training logs (``train_log_random``, ``train_log_grid``) hold the attempts that
+    closed the hand on the tube (a grasp, stable or not), not the misses, so the x axis is
+    the grasp count and the curve is the stable fraction of the last grasps; the fraction
+    of *all* training attempts that ended stable (``random_training``) is marked apart.
+    """
+    per_seed = result["per_seed"]
+    thesis = result.get("thesis", THESIS)
+    fig, ax = plt.subplots(figsize=(8.4, 4.0))
+    for regime, key, col, test_key, th in (("random", "train_log_random", "C0", "random", thesis["random_success_rate"]),
+                                          ("grid", "train_log_grid", "C1", "grid", thesis["grid_success_rate"])):
+        for k, r in enumerate(per_seed):
+            ok = [e["outcome"] == "STABLE_GRASP" for e in r.get(key, [])]
+            if not ok:
+                continue
+            w = max(5, len(ok) // 10)
+            roll = _rolling(ok, w)
+            ax.plot(np.arange(w, len(ok) + 1), roll, color=col, lw=1, alpha=0.75,
+                    label=f"{regime} regime, training: stable / grasp (last {w} grasps)" if k == 0 else None)
+            n = r.get("trials") or len(r["tests"].get(test_key, [])) or 1
+            ax.plot([len(ok)], [r[test_key + "_successes"] / n], "D", color=col, mec="k", ms=6,
+                    label=f"{regime} regime: test success per seed ({n} trials)" if k == 0 else None)
+        ax.axhline(th, color=col, ls="--", lw=1, label=f"thesis, {regime}: {100 * th:.0f}% (table 4.2)")
+    rt_ = [r["random_training"] for r in per_seed if r.get("random_training", {}).get("attempts")]
+    if rt_:
+        f = [t["stable"] / t["attempts"] for t in rt_]
+        ax.plot([t["grasps"] for t in rt_], f, "o", mfc="none", color="C0", ms=6,
+                label="random regime: stable / all training attempts")
+    ax.set_ylim(0, 1.02)
+    ax.set_xlim(left=0)
+    ax.set_xlabel("grasps during training (attempts that closed the hand)")
+    ax.set_ylabel("stable-grasp success")
+    ax.set_title(f"Reach-to-grasp: stable grasps in training and test\n({result['config']['backend']} tests, "
+                 f"{len(per_seed)} seeds)", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.text(0.01, 0.005, "misses (no grasp) are not in the training logs: the x axis counts grasps, "
+             "not attempts", fontsize=6.5, color="0.3")
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    path = atomic_savefig(fig, out / "success_vs_attempts.png", dpi=120)
+    plt.close(fig)
+    return path
+
+
 def plot(result: dict, out_dir) -> list:
+    """Figures 4.7-4.12, the removal sweep and the success overview (first); returns the
+    paths written."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -312,7 +367,7 @@ def plot(result: dict, out_dir) -> list:
     out = pathlib.Path(out_dir)
     per_seed = result["per_seed"]
     poly = World(objects=("tube",)).workspace("full")
-    paths = []
+    paths = [_fig_success_vs_attempts(result, out, plt, atomic_savefig)]
     r0 = per_seed[0]
     if r0["fig49"]:
         f = r0["fig49"]
