@@ -331,7 +331,49 @@ def _rate_stat(per_seed, region_path, key) -> dict:
     return pooled_rate(succ, tri)
 
 
+def _fig_success_vs_attempts(result: dict, out: pathlib.Path, plt, atomic_savefig):
+    """The figure to look at first: per object, the rolling success of the afforded action
+    over stage-3 training attempts (``curves["positive"]``, the main agent, restricted
+    area), every seed, each seed's table-5.1 test success (restricted, ``table``) at its
+    last attempt, and the thesis's table 5.1 number as a line."""
+    per_seed = result["per_seed"]
+    thesis = result.get("thesis", THESIS)["restricted"]
+    fig, axs = plt.subplots(1, 3, figsize=(10.5, 3.6), sharey=True)
+    for ax, kind in zip(axs, KINDS):
+        act = ACTION[kind]
+        for k, r in enumerate(per_seed):
+            c = r["curves"]["positive"][kind]
+            col = f"C{k % 10}"
+            ax.plot(c["attempt"], c["success"], color=col, lw=1, alpha=0.8, label=f"seed {r['seed']}")
+            t = r["table"]["restricted"]
+            last = c["attempt"][-1] if c["attempt"] else 0
+            ax.plot([last], [t[act]], "D", color=col, mec="k", ms=6,
+                    label=f"test, {t['trials'][act]} trials (each seed)" if k == 0 else None)
+        ax.axhline(thesis[act], color="k", ls="--", lw=1, label="thesis (table 5.1, restricted)")
+        ax.text(0.01, thesis[act] + 0.01, f"thesis {100 * thesis[act]:.1f}%", transform=ax.get_yaxis_transform(),
+                fontsize=7, va="bottom")
+        ax.set_title(f"{kind}: {act}", fontsize=9)
+        ax.set_xlabel("stage-3 training attempt (all objects)")
+        ax.set_ylim(0, 1.08)
+        ax.set_xlim(left=0)
+        ax.grid(alpha=0.3)
+    axs[0].set_ylabel("success of the afforded action")
+    h, lab = axs[0].get_legend_handles_labels()
+    fig.legend(h, lab, fontsize=7, loc="lower center", ncol=min(len(lab), 6), frameon=False, bbox_to_anchor=(0.5, 0.04))
+    w = max(1, result["config"].get("window", 150) // 3)
+    fig.suptitle(f"Causative actions: success vs attempts (restricted area, {result['config']['backend']} tests, "
+                 f"{len(per_seed)} seeds)", fontsize=10)
+    fig.text(0.01, 0.005, f"training: rolling mean over the last {w} presentations of that object (the agent "
+             "chooses its plan); test: table 5.1's trials, no exploration", fontsize=6.5, color="0.3")
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    path = atomic_savefig(fig, out / "success_vs_attempts.png", dpi=120)
+    plt.close(fig)
+    return path
+
+
 def plot(result: dict, out) -> list:
+    """Table 5.1, the learning curves, the transition and the ablation, after the success
+    overview (first); returns the paths written."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -340,7 +382,7 @@ def plot(result: dict, out) -> list:
     from neurocausal.io import atomic_savefig
 
     out = pathlib.Path(out)
-    paths = []
+    paths = [_fig_success_vs_attempts(result, out, plt, atomic_savefig)]
     m = result["measured"]
     # table 5.1 bars
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
