@@ -412,20 +412,20 @@ def plot_wiring(brain_or_projections=None, path=None):
             ax.annotate("", xy=(x0 + 0.15, y0 + 0.2), xytext=(x0 - 0.15, y0 + 0.2),
                         arrowprops=dict(arrowstyle="->", color=col, lw=lw, ls=style.get(p.kind, "-"),
                                         connectionstyle="arc3,rad=-1.5"))
-            xm, ym = x0, y0 + 0.55
+            xm, ym = x0 + 0.45, y0 + 0.25   # beside the loop, clear of the title
         else:
             ax.annotate("", xy=(x1, y1), xytext=(x0, y0),
                         arrowprops=dict(arrowstyle="-|>", color=col, lw=lw, ls=style.get(p.kind, "-"),
                                         shrinkA=22, shrinkB=22, connectionstyle="arc3,rad=0.12"))
             xm, ym = (x0 + x1) / 2, (y0 + y1) / 2
         if p.plastic:
-            ax.text(xm, ym + 0.07, "plastic", color="tab:red", fontsize=7, ha="center", va="bottom")
+            ax.text(xm, ym + 0.07, "plastic", color="tab:red", fontsize=7, ha="center", va="bottom", clip_on=False)
     for n, (x, y) in pos.items():
         area = not n.islower() or n == "spinal PID"
-        ax.text(x, y, n, ha="center", va="center", fontsize=9,
+        ax.text(x, y, n, ha="center", va="center", fontsize=9, clip_on=False,
                 bbox=dict(boxstyle="round", fc="lightyellow" if area else "white", ec="k" if area else "0.6"))
     ax.set_xlim(-0.6, max(x for x, _ in pos.values()) + 0.6)
-    ax.set_ylim(-0.4, 3.8)
+    ax.set_ylim(min(y for _, y in pos.values()) - 0.4, max(y for _, y in pos.values()) + 0.75)
     ax.axis("off")
     ax.set_title("wiring (solid excitatory, dashed dopamine, dotted efference; red = plastic)", fontsize=9)
     return _finish(fig, path)
