@@ -48,10 +48,17 @@ def _fmt(d: dict) -> str:
 
 
 def _gif(world, out, name, title, files):
-    from neurocausal.worlds.render import write_gif
+    from neurocausal.worlds.render import ffmpeg_available, write_gif, write_mp4
 
     if world.snapshots:
-        files[f"{name}_gif"] = str(write_gif(world.snapshots, str(out / f"{name}.gif"), fps=16, title=title))
+        # 480 px wide with a 10 cm scale bar (readable on a screen); an MP4 too when ffmpeg is here
+        files[f"{name}_gif"] = str(write_gif(world.snapshots, str(out / f"{name}.gif"), fps=16, title=title,
+                                             width_px=480, scale_bar=0.1))
+        if ffmpeg_available():
+            mp4 = write_mp4(world.snapshots, str(out / f"{name}.mp4"), fps=16, title=title, width_px=480,
+                            scale_bar=0.1)
+            if mp4:
+                files[f"{name}_mp4"] = str(mp4)
 
 
 def run(out_dir="out/demo", seed: int = 0, *, touch_events: int = 200, grasp_attempts: int = 600,
