@@ -1,0 +1,490 @@
+"""F5: the perturbation map (thesis §3.4, §4.3) and the causative map (§5.1.3, §7.3.1).
+
+Both maps compute a plan component by component, in series (thesis fig 4.8): each component
+is a population of ``n`` neurons (40 in the thesis) over [-1, 1], read out by
+winner-take-all with local refinement (fig 4.9); a later stage sees the conjunctive
+(gain-field) code of the goal and of its parent stage's *decoded* output, so a stage never
+combines the components of two different solutions. `SerialStages` is that chain, written
+once; `PerturbationMap` (goal -> grasp perturbation) and `CausativeMap` (goal context and
+action -> posture and two waypoints) are its users.
+
+Learning, in every stage, is the three-factor outstar rule (`OutstarRule`),
+
+.. math:: \\Delta W_{ji} = \\eta\\, D\\, a_i\\,(p_j - W_{ji}),
+
+with ``a`` the stage's input, ``p`` the code of the component that led to the outcome and
+``D`` the outcome's dopamine (thesis §4.3.4, §5.1.6).
+
+The body schema of F5's object-centred frames is a two-link model of the arm
+(`body_forward`, `body_inverse`); a plan's hand displacement becomes a change of the goal
+motor state through its inverse on the goal's arm branch (`pulled_back_delta`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from neurocausal.errors import ParameterError, check_int, check_positive, check_range
+from neurocausal.plasticity import OutstarRule
+from neurocausal.population import GridCode, PopulationCode
+from neurocausal.projection import PopulationMap, WTAParams
+
+__all__ = [
+    "FRAMES", "READOUTS", "CAUSATIVE_ACTIONS", "POSTURE", "STAGE_OUTPUTS", "STAGE_PARENTS", "WAYPOINT_ORDER",
+    "WAYPOINT_PARENTS", "PULL_BACK", "body_forward", "body_inverse", "elbow_sign", "g_clip", "check_joint_limits",
+    "pulled_back_delta", "ConjunctiveCode", "SerialStages", "PerturbationMapParams", "PerturbationProposal",
+    "PerturbationMap", "CausativeMapParams", "CausativeProposal", "CausativeMap",
+]
+
+FRAMES = ("cartesian", "joint", "hand")
+READOUTS = ("serial", "averaging")
+CAUSATIVE_ACTIONS = ("squash", "bend")
+# The causative map's stages: first the posture (the arm branch the plan runs on), then the
+# waypoint components in the order (w1y, w1x, w2y, w2x); each later stage sees the goal
+# context and the decoded output of its parent (the recurrent copy of the SRN, unfolded): w1y
+# that of the posture, w1x and w2y that of w1y (above or below the object: the direction of
+# the push), w2x that of w1x.
+POSTURE = "posture"
+STAGE_OUTPUTS = (POSTURE, (0, 1), (0, 0), (1, 1), (1, 0))   # posture, then (waypoint, axis)
+STAGE_PARENTS = (None, 0, 1, 1, 2)
+# Without the posture stage (``CausativeMapParams.posture=False``: every plan on the reach
+# goal's branch, as in the thesis), the four waypoint stages.
+WAYPOINT_ORDER = ((0, 1), (0, 0), (1, 1), (1, 0))
+WAYPOINT_PARENTS = (None, 0, 0, 1)
+# Fractions of a displacement tried, in order, until the body schema can reach it.
+PULL_BACK = (1.0, 0.8, 0.6, 0.4, 0.2)
+
+
+# -- the body schema ---------------------------------------------------------------------------
+def body_forward(l1: float, l2: float, q) -> np.ndarray:
+    """Palm position (m, shoulder frame) of a two-link arm at joint angles ``q`` (rad).
+
+    .. math:: x = l_1 \\cos q_1 + l_2 \\cos(q_1 + q_2), \\quad
+              y = l_1 \\sin q_1 + l_2 \\sin(q_1 + q_2)
+    """
+    return np.array([l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]), l1 * np.sin(q[0]) + l2 * np.sin(q[0] + q[1])])
+
+
+def body_inverse(l1: float, l2: float, xy, elbow_sign: float):
+    """The body schema's inverse on one arm branch (the sign of q2 is ``elbow_sign``).
+
+    Returns
+    -------
+    (2,) ndarray or None
+        Joint angles (rad, q1 wrapped to [-pi, pi)) that put the palm at ``xy``; None out of
+        reach.
+    """
+    x, y = float(xy[0]), float(xy[1])
+    c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2 * l1 * l2)
+    if not -1.0 <= c2 <= 1.0:
+        return None
+    q2 = np.arccos(c2) * (1.0 if elbow_sign >= 0 else -1.0)
+    q1 = np.arctan2(y, x) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
+    return np.array([(q1 + np.pi) % (2 * np.pi) - np.pi, q2])
+
+
+def elbow_sign(posture: float) -> float:
+    """The arm branch a posture component codes: its sign is that of the elbow angle
+    (+1 elbow down, the reach's branch; -1 elbow up, the forearm reaching down over the
+    object)."""
+    return 1.0 if posture >= 0 else -1.0
+
+
+def g_clip(g, code) -> np.ndarray:
+    """``g`` clipped to the span of ``code`` (a goal outside the grid codes as its edge)."""
+    return np.clip(np.asarray(g, dtype=float), code.low, code.high)
+
+
+def check_joint_limits(joint_limits, where: str) -> np.ndarray:
+    """``joint_limits`` as a (2, 2) float array of finite (low, high) rows, rad.
+
+    Raises
+    ------
+    ParameterError
+        Any other shape, a non-finite value or a low not below its high.
+    """
+    lim = np.asarray(joint_limits, dtype=float)
+    if lim.shape != (2, 2) or not np.all(np.isfinite(lim)) or np.any(lim[:, 0] >= lim[:, 1]):
+        raise ParameterError(where, joint_limits, "a (2, 2) array of (low, high) rows")
+    return lim
+
+
+def pulled_back_delta(l1: float, l2: float, g, h, scale: float, c, limits) -> np.ndarray:
+    """The change of goal motor state ``g`` (rad) that moves the hand from ``h`` by
+    ``scale * c`` (m), on the goal's arm branch.
+
+    .. math:: \\Delta q = \\mathrm{clip}(IK(h + s\\, \\mathrm{scale}\\, c)) - g
+
+    with ``s`` the first of `PULL_BACK` for which the point is in reach (a point out of reach
+    is pulled back toward the hand; none in reach: no change); the joint limits clip.
+    """
+    dq = np.zeros(2)
+    for s in PULL_BACK:
+        q = body_inverse(l1, l2, h + s * scale * c, g[1])
+        if q is not None:
+            dq = q - g
+            break
+    q = np.clip(g + dq, limits[:, 0], limits[:, 1])
+    return q - g
+
+
+# -- the serial stages ---------------------------------------------------------------------------
+class ConjunctiveCode:
+    """The product (gain-field) code of several population codes: neuron ``(i, k)`` fires at
+    ``r_i(x) * s_k(y)``, so a stage that reads it learns the next component conditional on
+    both (an additive input would learn the component's marginal over all goals).
+
+    Parameters
+    ----------
+    codes : sequence of PopulationCode / GridCode
+    """
+
+    def __init__(self, codes):
+        self.codes = list(codes)
+        if len(self.codes) < 1:
+            raise ParameterError("ConjunctiveCode.codes", codes, "at least one code")
+        self.n = int(np.prod([c.n for c in self.codes]))
+
+    def encode(self, values) -> np.ndarray:
+        """``values[k]`` for ``codes[k]``; returns the flattened outer product, (n,)."""
+        out = np.ones(1)
+        for c, v in zip(self.codes, values):
+            out = np.multiply.outer(out, c.encode(v)).ravel()
+        return out
+
+
+def _run(realisation, a, rng, drive=None):
+    # drive: the map's (u, peak) for ``a`` when the caller computed it already (rate only)
+    if realisation.realisation == "rate":
+        return np.asarray(realisation.run(a, rng=rng, drive=drive), dtype=float)
+    return np.asarray(realisation.run(a), dtype=float)
+
+
+class SerialStages:
+    """A chain of population-coded stages computed in series (thesis fig 4.8, the unfolded
+    SRN of §5.1.3).
+
+    Stage ``k`` outputs one component ``c_k`` in [-1, 1] on ``component_code`` (``n``
+    neurons). Its input is the goal code ``g`` when it has no parent, else the conjunctive
+    code ``g x c(c_parent)`` of the goal and its parent's decoded output on the coarse
+    ``condition_code``. Each stage is read out by WTA with local refinement (fig 4.9).
+
+    Parameters
+    ----------
+    joint_limits : (2, 2) array, rad
+        Span of the goal code (`check_joint_limits`).
+    input_shape : (int, int)
+        Neurons of the goal code (shoulder, elbow); tuning width one grid spacing.
+    n, n_condition : int
+        Neurons of a component and of a parent's code in a conjunctive input.
+    parents : sequence of (int or None)
+        ``parents[k]``: the stage whose output stage ``k`` reads (None: the goal only).
+    radius : int
+        Neighbourhood of the winner in the WTA-local readout.
+
+    Attributes
+    ----------
+    goal_code, component_code, condition_code : the codes
+    stage_input : list, the input code of each stage (the goal code or one shared
+        `ConjunctiveCode`)
+
+    The stages' weights live in `PopulationMap` s that the users hold (`maps`); the chain
+    runs and teaches any list of them with these inputs.
+    """
+
+    def __init__(self, joint_limits, input_shape, n: int, n_condition: int, parents, radius: int = 2):
+        lim = np.asarray(joint_limits, dtype=float)
+        spacing = (lim[:, 1] - lim[:, 0]) / (np.array(input_shape) - 1)
+        self.goal_code = GridCode(input_shape, lim[:, 0], lim[:, 1], sigma=spacing)
+        self.component_code = PopulationCode(n, -1.0, 1.0)
+        self.condition_code = PopulationCode(n_condition, -1.0, 1.0)
+        self.parents = tuple(parents)
+        self.radius = int(radius)
+        conj = ConjunctiveCode([self.goal_code, self.condition_code])
+        self.stage_input = [self.goal_code if par is None else conj for par in self.parents]
+
+    def __len__(self) -> int:
+        return len(self.parents)
+
+    def maps(self, names, wta: WTAParams) -> list:
+        """Fresh (zero-weight) `PopulationMap` s of the stages, named ``names[k]``."""
+        return [PopulationMap(self.stage_input[k], self.component_code, wta=wta, name=names[k])
+                for k in range(len(self))]
+
+    def stage_input_of(self, g, decoded, k: int) -> np.ndarray:
+        """The input activity of stage ``k`` for goal ``g`` (clipped) and the components
+        ``decoded`` so far."""
+        par = self.parents[k]
+        if par is None:
+            return self.goal_code.encode(g)
+        return self.stage_input[k].encode([g, decoded[par]])
+
+    def decode(self, act) -> float:
+        """WTA-local readout of a stage's activity (0 when silent)."""
+        if act.sum() > 0:
+            return self.component_code.decode(act, method="wta_local", radius=self.radius)
+        return 0.0
+
+    def run(self, maps, realisations, g, rng=None, first=None) -> tuple[list, list]:
+        """Run the stages in series on goal ``g`` (clipped to the goal code).
+
+        Parameters
+        ----------
+        maps : list of PopulationMap, one per stage
+        realisations : list of `RateMap` / `SpikingMap` of ``maps``
+        rng : Generator for the rate realisation's noise
+        first : (u, peak), optional, ``maps[0].drive`` of stage 0's input, if known
+
+        Returns
+        -------
+        (decoded, activities) : the components (floats) and each stage's activity
+        """
+        decoded, acts = [], []
+        n = self.component_code.n
+        for k, m in enumerate(maps):
+            a = self.stage_input_of(g, decoded, k)
+            u, d = first if k == 0 and first is not None and self.parents[0] is None else m.drive(a)
+            act = _run(realisations[k], a, rng, (u, d)) if d > 0 else np.zeros(n)
+            decoded.append(float(self.decode(act)))
+            acts.append(act)
+        return decoded, acts
+
+    def learn(self, maps, rule: OutstarRule, g, components, dopamine: float) -> float:
+        """Teach every stage its component of a successful plan (outstar rule, thesis
+        §4.3.4): stage ``k`` associates its input with ``component_code.encode(c_k)``.
+        Returns the size of the change, sum |dW|."""
+        n = 0.0
+        for k, m in enumerate(maps):
+            a = self.stage_input_of(g, components, k)
+            n += rule.update(m.weights, a, self.component_code.encode(components[k]), dopamine)
+        return n
+
+
+
+# -- the perturbation map (thesis §4.3) -------------------------------------------------------
+@dataclass(frozen=True)
+class PerturbationMapParams:
+    """F5 perturbation map parameters (thesis §4.3.3-4.3.4).
+
+    input_shape : (int, int)
+        Neurons of the goal-motor-state code (shoulder, elbow) over the joint limits.
+    n : int
+        Neurons per perturbation component, preferred values evenly over [-1, 1] (thesis: 40).
+    n_condition : int
+        Neurons of the coarse code of an earlier component in the conjunctive input of a
+        later stage.
+    frame : "hand" | "cartesian" | "joint"
+        ``"cartesian"``: a component pair is an object-centred displacement (dx, dy) of the
+        perceived target, ``scale`` m per unit (thesis §4.3.1: "a small change to the
+        location that the model perceives the object to be in"; §7.3.1: object centred),
+        turned into a change of the goal through the body schema's inverse on the goal's arm
+        branch. ``"joint"``: (dq1, dq2), ``scale`` rad per unit (the joint-space delta of
+        §4.3.2). ``"hand"``: object-centred too, in the axes of the hand at the goal
+        (§7.3.1): component 0 along the goal posture's forearm (negative: back from the
+        object, the approach axis), component 1 across it, so the same displacement means
+        the same approach everywhere in the workspace.
+    scale : float
+        m (hand, cartesian) or rad (joint) per unit of a component. 0.12 m is the scale the
+        causative stage was measured with; `studies/reach_to_grasp.py` uses 0.16 (its
+        ``F5_PARAMS``).
+    learning_rate : float
+        eta of the outstar three-factor rule, per unit dopamine.
+    learn_threshold : float
+        Inputs less active than this do not learn (bounds the reach of one experience).
+    wta_threshold : float
+        Lateral inhibition in each component population.
+    radius : int
+        Neighbourhood of the winner in the WTA-local readout (fig 4.9).
+    upper_length, fore_length : float
+        m, the body schema (shoulder-elbow, elbow-palm) of the object-centred frames.
+
+    Notes
+    -----
+    The measurements behind these defaults are in
+    ``docs/notes/2026-12-17-f5-and-backends.md``.
+    """
+
+    input_shape: tuple = (32, 32)
+    n: int = 40
+    n_condition: int = 8
+    frame: str = "hand"
+    scale: float = 0.12
+    learning_rate: float = 0.3
+    learn_threshold: float = 0.1
+    wta_threshold: float = 0.5
+    radius: int = 2
+    upper_length: float = 0.30
+    fore_length: float = 0.25
+
+    def __post_init__(self):
+        if len(tuple(self.input_shape)) != 2:
+            raise ParameterError("PerturbationMapParams.input_shape", self.input_shape, "a pair of integers")
+        for d, s in enumerate(self.input_shape):
+            check_int(f"PerturbationMapParams.input_shape[{d}]", s, low=3)
+        check_int("PerturbationMapParams.n", self.n, low=5)
+        check_int("PerturbationMapParams.n_condition", self.n_condition, low=2)
+        if self.frame not in FRAMES:
+            raise ParameterError("PerturbationMapParams.frame", self.frame, f"one of {FRAMES}")
+        check_positive("PerturbationMapParams.scale", self.scale)
+        check_range("PerturbationMapParams.learning_rate", self.learning_rate, 1e-6, 1.0)
+        check_range("PerturbationMapParams.learn_threshold", self.learn_threshold, 0.0, 0.99)
+        check_range("PerturbationMapParams.wta_threshold", self.wta_threshold, 0.0, 0.99)
+        check_int("PerturbationMapParams.radius", self.radius, low=1)
+        check_positive("PerturbationMapParams.upper_length", self.upper_length)
+        check_positive("PerturbationMapParams.fore_length", self.fore_length)
+
+
+@dataclass
+class PerturbationProposal:
+    """What F5 proposes for one goal.
+
+    components : (2,) in [-1, 1] (NaN when the map is silent: nothing learned here)
+    delta : (2,) the change of the goal motor state, rad (zeros when silent)
+    activities : list of (n,) activity of each component population
+    drive : float, peak raw drive of the first stage (how much the map knows here)
+    """
+
+    components: np.ndarray
+    delta: np.ndarray
+    activities: list
+    drive: float
+
+
+class PerturbationMap:
+    """F5: goal motor state -> a perturbation of the goal (thesis §4.3.3, fig 4.8).
+
+    Parameters
+    ----------
+    joint_limits : array_like (2, 2), rad
+        Span of the goal code.
+    params : PerturbationMapParams
+
+    Notes
+    -----
+    Two components computed in series by `SerialStages` (fig 4.8): stage 0 maps the goal
+    code ``g`` to the first component; stage 1 maps the conjunctive code ``g x c(x_0)`` of
+    the goal and the *decoded* first component to the second. Stage 1 sees which mode stage
+    0 chose, so the components of two different solutions are never combined.
+
+    For the comparison of fig 4.7 the map also holds the *parallel* network the thesis
+    started with: one map per component from the goal alone, trained on the same data, read
+    out by the average over the whole population (``readout="averaging"``), the mean field
+    of a network without lateral inhibition.
+
+    Learning: the outstar rule, :math:`\\Delta W_{ji} = \\eta D a_i (p_j - W_{ji})`, ``p`` the
+    code of the component that led to the grasp, ``D`` the grasp's dopamine (thesis §4.3.4:
+    stable grasps weighted highest; see `neurocausal.grasp`).
+    """
+
+    area = "F5"
+    probeable = ("activities", "components", "delta", "drive")
+
+    def __init__(self, joint_limits, params: PerturbationMapParams | None = None):
+        self.params = p = params or PerturbationMapParams()
+        self.joint_limits = check_joint_limits(joint_limits, "PerturbationMap.joint_limits")
+        chain = SerialStages(self.joint_limits, p.input_shape, p.n, p.n_condition, (None, 0), p.radius)
+        self.goal_code, self.component_code = chain.goal_code, chain.component_code
+        self.condition_code, self.stage_input = chain.condition_code, chain.stage_input
+        wta = WTAParams(threshold=p.wta_threshold)
+        self.maps = chain.maps(("F5_0", "F5_1"), wta)
+        # fig 4.7: the parallel network (component 1 from the goal alone), same data
+        self.parallel = PopulationMap(self.goal_code, self.component_code, wta=wta, name="F5_1par")
+        self.rule = OutstarRule(learning_rate=p.learning_rate, pre_threshold=p.learn_threshold)
+        self._chain = chain
+
+    # -- frame ------------------------------------------------------------------------------
+    def forward(self, q) -> np.ndarray:
+        """Body schema: palm position for joint angles ``q`` (m, shoulder frame)."""
+        return body_forward(self.params.upper_length, self.params.fore_length, q)
+
+    def inverse(self, xy, elbow_sign: float):
+        """Body schema IK on one branch (``elbow_sign`` of q2); None when out of reach."""
+        return body_inverse(self.params.upper_length, self.params.fore_length, xy, elbow_sign)
+
+    def delta(self, goal, components) -> np.ndarray:
+        """The change of the goal motor state (rad) for perturbation ``components``.
+
+        Joint frame: ``scale * c``. Cartesian and hand frames: ``IK(FK(goal) + scale * c) -
+        goal`` on the goal's branch, ``c`` first turned into the hand's axes (hand frame); a
+        target out of reach is pulled back toward the goal (`pulled_back_delta`). Joint
+        limits clip.
+        """
+        p = self.params
+        g = np.asarray(goal, dtype=float)
+        c = np.clip(np.asarray(components, dtype=float), -1.0, 1.0)
+        if p.frame == "joint":
+            q = np.clip(g + p.scale * c, self.joint_limits[:, 0], self.joint_limits[:, 1])
+            return q - g
+        h = self.forward(g)
+        if p.frame == "hand":
+            th = g[0] + g[1]
+            c = np.array([c[0] * np.cos(th) - c[1] * np.sin(th), c[0] * np.sin(th) + c[1] * np.cos(th)])
+        return pulled_back_delta(p.upper_length, p.fore_length, g, h, p.scale, c, self.joint_limits)
+
+    def displacement(self, goal, components) -> np.ndarray:
+        """The perturbation as a hand displacement, m (for figs 4.10-4.11)."""
+        g = np.asarray(goal, dtype=float)
+        return self.forward(g + self.delta(g, components)) - self.forward(g)
+
+    # -- running ----------------------------------------------------------------------------
+    def goal_input(self, goal) -> np.ndarray:
+        """The goal code's activity for ``goal`` (clipped to the code's span)."""
+        return self.goal_code.encode(g_clip(goal, self.goal_code))
+
+    def confidence(self, goal) -> float:
+        """Peak drive of stage 0 per unit input, in [0, 1]: how much F5 knows at this goal."""
+        a = self.goal_input(goal)
+        _, drive = self.maps[0].drive(a)
+        s = float(a.sum())
+        return float(np.clip(drive / s, 0.0, 1.0)) if s > 0 else 0.0
+
+    def propose(self, goal, realisations, readout: str = "serial", rng=None) -> PerturbationProposal:
+        """Run the stages in series and read the perturbation out.
+
+        Parameters
+        ----------
+        goal : (2,) rad, the reach map's goal motor state
+        realisations : sequence of two realisations (`RateMap` / `SpikingMap`) of ``maps``
+        readout : "serial" (fig 4.8, WTA-local) or "averaging" (fig 4.7: parallel maps, the
+            population average of the drive)
+        rng : Generator of the rate realisation's noise
+        """
+        if readout not in READOUTS:
+            raise ParameterError("PerturbationMap.readout", readout, f"one of {READOUTS}")
+        g = np.asarray(goal, dtype=float)
+        a0 = self.goal_input(g)
+        u0, drive = self.maps[0].drive(a0)
+        if drive <= 0.0:
+            return PerturbationProposal(np.full(2, np.nan), np.zeros(2), [np.zeros(self.params.n)] * 2, 0.0)
+        if readout == "averaging":
+            code = self.component_code
+            u1, d1 = self.parallel.drive(a0)
+            acts = [u0, u1]
+            comps = np.array([code.decode(u0, method="mean"), code.decode(u1, method="mean") if d1 > 0 else 0.0])
+        else:
+            decoded, acts = self._chain.run(self.maps, realisations, g_clip(g, self.goal_code), rng, (u0, drive))
+            comps = np.array(decoded, dtype=float)
+        return PerturbationProposal(comps, self.delta(g, comps), acts, float(drive))
+
+    def learn(self, goal, components, dopamine: float) -> float:
+        """Associate goal with the perturbation components that led to a grasp (thesis
+        §4.3.4), in every stage (serial and parallel alike: the same data). Returns sum |dW|."""
+        g = g_clip(goal, self.goal_code)
+        c = np.clip(np.asarray(components, dtype=float), -1.0, 1.0)
+        n = self._chain.learn(self.maps, self.rule, g, [c[0], c[1]], dopamine)
+        n += self.rule.update(self.parallel.weights, self.goal_code.encode(g), self.component_code.encode(c[1]),
+                              dopamine)
+        return n
+
+
+_CAUSATIVE_NAMES = ("CausativeMap", "CausativeMapParams", "CausativeProposal")
+
+
+def __getattr__(name):
+    # the causative map lives in `neurocausal.circuits.f5_causative` (it imports this module)
+    if name in _CAUSATIVE_NAMES:
+        from . import f5_causative
+
+        return getattr(f5_causative, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,324 @@
+"""F5 causative map: goal context and action -> the posture and two waypoints of a plan
+(thesis §5.1.3, fig 5.1, an unfolded simple recurrent network; waypoints §7.3.1).
+
+One `SerialStages` chain per action (`neurocausal.circuits.f5`); the stage outputs and their
+parents are `STAGE_OUTPUTS` / `STAGE_PARENTS` (or `WAYPOINT_ORDER` / `WAYPOINT_PARENTS`
+without the posture stage).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from neurocausal.errors import ParameterError, check_int, check_positive, check_range
+from neurocausal.plasticity import OutstarRule
+from neurocausal.projection import WTAParams
+
+from .f5 import (
+    CAUSATIVE_ACTIONS,
+    POSTURE,
+    STAGE_OUTPUTS,
+    STAGE_PARENTS,
+    WAYPOINT_ORDER,
+    WAYPOINT_PARENTS,
+    SerialStages,
+    body_forward,
+    body_inverse,
+    check_joint_limits,
+    elbow_sign,
+    g_clip,
+    pulled_back_delta,
+)
+
+__all__ = ["CausativeMapParams", "CausativeProposal", "CausativeMap"]
+
+_SHARED_SPIKING: dict = {}   # (n_pre, n_post, codegen) -> SpikingMap shared by the causative stages
+
+
+@dataclass(frozen=True)
+class CausativeMapParams:
+    """F5 causative map parameters (thesis §5.1.3-5.1.4, §7.3.1).
+
+    input_shape : (int, int)
+        Neurons of the goal-context code (shoulder, elbow) over the joint limits. The goal
+        context is the grasp plan of the object: the reach goal plus the F5 grasp
+        perturbation (§5.1.6: "this perturbation is used as input to the new networks").
+    n : int
+        Neurons per waypoint component, preferred values evenly over [-1, 1] (thesis: 40,
+        as the perturbation map's).
+    n_condition : int
+        Neurons of the coarse code of a parent stage's output in a later stage's
+        conjunctive input.
+    scale : float
+        m per unit of a component. A waypoint ``c`` (two components) is the point
+        ``FK(goal) + scale * c``: object-centred, the displacement from where the reach
+        goal puts the hand, i.e. from the perceived object (§7.3.1: "all calculated in an
+        object centered reference frame"); it becomes a change of the goal motor state
+        through the body schema's inverse on the goal's arm branch.
+    learning_rate, learn_threshold, wta_threshold, radius : as `PerturbationMapParams`.
+    reach_distance : m, F1 removes a waypoint when the hand (body schema: FK of the actual
+        joint angles) is this close to it (§7.3.1: removed "when the arm reached the
+        perturbed goal arm state"), then applies the next.
+    posture : bool
+        The map's first stage chooses the arm branch the plan runs on (a component whose
+        sign is the elbow's, `elbow_sign`), and the waypoint stages are conditioned on it.
+        Not in the thesis, whose plans all stay on the reach goal's branch (a squash from
+        above needs the elbow up, as the scripted squash does). False: the four waypoint
+        stages on the goal's branch (the first version of the map).
+    actions : the causative actions (effects) the map has outputs for.
+    upper_length, fore_length : m, the body schema.
+
+    Notes
+    -----
+    The measurements behind these defaults are in
+    ``docs/notes/2026-12-17-f5-and-backends.md``.
+    """
+
+    input_shape: tuple = (32, 32)
+    n: int = 40
+    n_condition: int = 8
+    scale: float = 0.2
+    learning_rate: float = 0.3
+    learn_threshold: float = 0.4
+    wta_threshold: float = 0.5
+    radius: int = 2
+    reach_distance: float = 0.03
+    posture: bool = True
+    actions: tuple = CAUSATIVE_ACTIONS
+    upper_length: float = 0.30
+    fore_length: float = 0.25
+
+    def __post_init__(self):
+        if len(tuple(self.input_shape)) != 2:
+            raise ParameterError("CausativeMapParams.input_shape", self.input_shape, "a pair of integers")
+        for d, s in enumerate(self.input_shape):
+            check_int(f"CausativeMapParams.input_shape[{d}]", s, low=3)
+        check_int("CausativeMapParams.n", self.n, low=5)
+        check_int("CausativeMapParams.n_condition", self.n_condition, low=2)
+        check_positive("CausativeMapParams.scale", self.scale)
+        check_range("CausativeMapParams.learning_rate", self.learning_rate, 1e-6, 1.0)
+        check_range("CausativeMapParams.learn_threshold", self.learn_threshold, 0.0, 0.99)
+        check_range("CausativeMapParams.wta_threshold", self.wta_threshold, 0.0, 0.99)
+        check_int("CausativeMapParams.radius", self.radius, low=1)
+        check_positive("CausativeMapParams.reach_distance", self.reach_distance)
+        if not isinstance(self.posture, bool):
+            raise ParameterError("CausativeMapParams.posture", self.posture, "True or False")
+        acts = tuple(self.actions)
+        if not acts or len(set(acts)) != len(acts) or not all(isinstance(a, str) and a for a in acts):
+            raise ParameterError("CausativeMapParams.actions", self.actions, "distinct non-empty action names")
+        check_positive("CausativeMapParams.upper_length", self.upper_length)
+        check_positive("CausativeMapParams.fore_length", self.fore_length)
+
+
+@dataclass
+class CausativeProposal:
+    """What the causative map proposes for one goal context and action.
+
+    action : str
+    waypoints : (2, 2) components in [-1, 1], rows (first, second) waypoint, columns (x, y);
+        NaN when the map is silent (nothing learned for this action here)
+    activities : list of (n,) activity of each stage, in stage order (`CausativeMap.stages`)
+    drive : float, peak raw drive of the first stage
+    posture : float, the posture component in [-1, 1] (its sign is the elbow's); NaN when
+        the map is silent or has no posture stage (the plan runs on the goal's branch)
+    """
+
+    action: str
+    waypoints: np.ndarray
+    activities: list
+    drive: float
+    posture: float = float("nan")
+
+    @property
+    def silent(self) -> bool:
+        return bool(np.isnan(self.waypoints).any())
+
+
+class CausativeMap:
+    """F5 causative map: goal context and action -> two waypoint perturbations (thesis §5.1.3,
+    fig 5.1, an unfolded simple recurrent network).
+
+    Parameters
+    ----------
+    joint_limits : array_like (2, 2), rad
+        Span of the goal-context code.
+    params : CausativeMapParams
+
+    Notes
+    -----
+    For each action (the effect the plan is to cause: squash, bend) five serial stages,
+    each a population of ``n`` neurons over [-1, 1] read out by WTA with local refinement
+    (fig 4.9), compute the plan's posture (the arm branch, `elbow_sign`) and the components
+    of two waypoints in the order of `STAGE_OUTPUTS`; a later stage sees the conjunctive code
+    of the goal context and its parent stage's decoded output (`STAGE_PARENTS`): the
+    unfolded recurrence, which keeps the two modes of a bend (from above with the elbow up,
+    then down; from below, then up) from being averaged. With ``params.posture=False`` the
+    four waypoint stages only (`WAYPOINT_ORDER`, `WAYPOINT_PARENTS`), on the goal's branch.
+
+    The selected action gates which set of stages runs (the dlPFC plan, held through the
+    movement): a conjunction of the plan units with the goal context, written as one weight
+    block per action.
+
+    Learning is the three-factor outstar rule of the perturbation map,
+    :math:`\\Delta W_{ji} = \\eta D a_i (p_j - W_{ji})`, with ``p`` the code of the component
+    of a plan that *caused* the effect and ``D`` the dopamine of the recognised effect
+    (thesis §5.1.4, §5.1.6): the plan is stored under the effect it caused, whatever action
+    was selected when it was tried. No action is defined by its movement.
+
+    Execution (§7.3.1): F1 applies waypoint 1, removes it when the hand reaches it
+    (`reach_distance`), then waypoint 2, then returns to the reach goal's hand position
+    (`branch_goal`). On the other branch F1 first changes posture
+    (`neurocausal.circuits.motor.posture_route`).
+    """
+
+    area = "F5"
+    probeable = ("activities", "waypoints", "drive")
+
+    def __init__(self, joint_limits, params: CausativeMapParams | None = None):
+        self.params = p = params or CausativeMapParams()
+        self.joint_limits = check_joint_limits(joint_limits, "CausativeMap.joint_limits")
+        stages, parents = (STAGE_OUTPUTS, STAGE_PARENTS) if p.posture else (WAYPOINT_ORDER, WAYPOINT_PARENTS)
+        chain = SerialStages(self.joint_limits, p.input_shape, p.n, p.n_condition, parents, p.radius)
+        self.goal_code, self.component_code = chain.goal_code, chain.component_code
+        self.condition_code = chain.condition_code
+        self.stages, self.parents = stages, parents
+        self.stage_input = chain.stage_input
+        wta = WTAParams(threshold=p.wta_threshold)
+        self.actions = tuple(p.actions)
+        self.maps = {a: chain.maps([f"F5c_{a}_{k}" for k in range(len(stages))], wta) for a in self.actions}
+        self.rule = OutstarRule(learning_rate=p.learning_rate, pre_threshold=p.learn_threshold)
+        self.realisation: dict = {}
+        self.backend = None
+        self._chain = chain
+        self.set_backend("rate")
+
+    # -- realisations -----------------------------------------------------------------------
+    def set_backend(self, backend: str, codegen: str = "cython", seeds=None) -> None:
+        """Run the stages as rates (`RateMap`) or spiking networks (`SpikingMap`); both read
+        the same weight arrays (as `Brain.set_backend`). ``seeds``: a `SeedTree` for the
+        spiking networks (one stream per stage)."""
+        from neurocausal.backends.rate import RateMap
+
+        if backend not in ("rate", "spiking"):
+            raise ParameterError("CausativeMap.backend", backend, "'rate' or 'spiking'")
+        if backend == "rate":
+            self.realisation = {k: RateMap(m) for k, m in self._named_maps().items()}
+        else:
+            # one spiking network per stage structure in this process (two: the first stage
+            # and the conjunctive ones), shared by every stage, action and learner through
+            # views that write their own weights before each run (`SharedSpikingMap`):
+            # brian2 compiles per network, about a minute each on a loaded core
+            from neurocausal.backends.spiking import SpikingMap
+            from neurocausal.grasp import SharedSpikingMap
+            from neurocausal.seeding import SeedTree
+
+            seeds = seeds or SeedTree(0)
+            self.realisation = {}
+            for k, m in self._named_maps().items():
+                key = (m.n_pre, m.n_post, codegen)
+                net = _SHARED_SPIKING.get(key)
+                if net is None:
+                    net = _SHARED_SPIKING[key] = SpikingMap(m, seed=seeds.int_seed(f"F5c_{m.n_pre}"), codegen=codegen)
+                self.realisation[k] = SharedSpikingMap(net, m)
+        self.backend = backend
+
+    def _named_maps(self) -> dict:
+        return {m.name: m for a in self.actions for m in self.maps[a]}
+
+    def _check_action(self, action) -> str:
+        if action not in self.actions:
+            raise ParameterError("CausativeMap.action", action, f"one of {self.actions}")
+        return action
+
+    # -- frame ------------------------------------------------------------------------------
+    def forward(self, q) -> np.ndarray:
+        """Body schema: palm position for joint angles ``q`` (m, shoulder frame)."""
+        return body_forward(self.params.upper_length, self.params.fore_length, q)
+
+    def _inverse(self, xy, elbow_sign: float):
+        """Body schema IK on one branch; None when out of reach."""
+        return body_inverse(self.params.upper_length, self.params.fore_length, xy, elbow_sign)
+
+    def points(self, goal, waypoints) -> np.ndarray:
+        """The waypoints as hand positions, (2, 2) m: ``FK(goal) + scale * c`` (object-centred)."""
+        w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)
+        return self.forward(np.asarray(goal, dtype=float)) + self.params.scale * w
+
+    def branch_goal(self, goal, posture=None) -> np.ndarray:
+        """The reach goal on the plan's arm branch (rad): ``goal`` itself when ``posture`` is
+        None or NaN or codes the goal's own branch, else the joint angles that put the hand
+        at the same place with the elbow the other way (body-schema inverse, joint limits
+        clip)."""
+        g = np.asarray(goal, dtype=float)
+        if posture is None or not np.isfinite(posture) or elbow_sign(posture) == elbow_sign(g[1]):
+            return g.copy()
+        q = self._inverse(self.forward(g), elbow_sign(posture))
+        if q is None:   # the schema's own FK is always reachable; kept for safety
+            return g.copy()
+        return np.clip(q, self.joint_limits[:, 0], self.joint_limits[:, 1])
+
+    def deltas(self, goal, waypoints, posture=None) -> list:
+        """The waypoints as changes (rad), one (2,) per waypoint, of the goal motor state on
+        the plan's branch (`branch_goal`: with ``posture`` None, the goal's own branch); a
+        point out of reach is pulled back toward the object until it is reachable
+        (`pulled_back_delta`), and joint limits clip."""
+        p = self.params
+        g = self.branch_goal(goal, posture)
+        h = self.forward(g)
+        w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)
+        return [pulled_back_delta(p.upper_length, p.fore_length, g, h, p.scale, c, self.joint_limits) for c in w]
+
+    def distance(self, q, setpoint) -> float:
+        """Body-schema distance of the hand at joint angles ``q`` from where ``setpoint`` puts
+        it, m: what F1 compares with `reach_distance` to remove a waypoint."""
+        return float(np.linalg.norm(self.forward(np.asarray(q, dtype=float)) - self.forward(np.asarray(setpoint, dtype=float))))
+
+    # -- running ----------------------------------------------------------------------------
+    def context_input(self, context) -> np.ndarray:
+        """The goal-context code's activity for ``context`` (clipped to the code's span)."""
+        return self.goal_code.encode(g_clip(context, self.goal_code))
+
+    def confidence(self, context, action) -> float:
+        """Peak drive of the first stage per unit input, in [0, 1]."""
+        a = self.context_input(context)
+        _, drive = self.maps[self._check_action(action)][0].drive(a)
+        s = float(a.sum())
+        return float(np.clip(drive / s, 0.0, 1.0)) if s > 0 else 0.0
+
+    def propose(self, context, action, rng=None) -> CausativeProposal:
+        """Run the stages of ``action`` in series on the goal context and read the posture
+        and the two waypoints out (WTA-local readout of each stage's realisation)."""
+        self._check_action(action)
+        g = g_clip(context, self.goal_code)
+        maps = self.maps[action]
+        first = maps[0].drive(self.goal_code.encode(g))
+        drive = first[1]
+        if drive <= 0.0:
+            return CausativeProposal(action, np.full((2, 2), np.nan), [np.zeros(self.params.n)] * len(maps), 0.0)
+        decoded, acts = self._chain.run(maps, [self.realisation[m.name] for m in maps], g, rng, first)
+        w, posture = np.zeros((2, 2)), float("nan")
+        for st, c in zip(self.stages, decoded):
+            if st == POSTURE:
+                posture = c
+            else:
+                w[st[0], st[1]] = c
+        return CausativeProposal(action, w, acts, float(drive), posture)
+
+    def default_posture(self, context) -> float:
+        """The posture component of the context's own branch (+-0.5), what a plan without a
+        posture choice runs on."""
+        return 0.5 * elbow_sign(float(np.asarray(context, dtype=float)[1]))
+
+    def learn(self, context, action, waypoints, dopamine: float, posture=None) -> float:
+        """Store the plan (posture and two waypoints) that caused the effect ``action`` at
+        this goal context, at rate ``dopamine`` (thesis §5.1.6); ``posture`` None or NaN:
+        the context's own branch (`default_posture`). Returns sum |dW|."""
+        self._check_action(action)
+        g = g_clip(context, self.goal_code)
+        w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)
+        if posture is None or not np.isfinite(posture):
+            posture = self.default_posture(context)
+        comps = [float(np.clip(posture, -1.0, 1.0)) if st == POSTURE else float(w[st[0], st[1]])
+                 for st in self.stages]
+        return self._chain.learn(self.maps[action], self.rule, g, comps, dopamine)
