@@ -177,10 +177,9 @@ class Brain:
 
         self.backend = backend
         codegen = codegen or self.config.codegen
-        if self.recognition is not None:
-            self.recognition.backend = backend
-        if self.dlpfc is not None:
-            self.dlpfc.backend, self.dlpfc.held = backend, None
+        for area in (self.recognition, self.dlpfc):   # every area with a realisation of its own
+            if area is not None:
+                area.set_backend(backend)
         maps = {"F2/F4": self.f2f4.map}
         if self.f5 is not None:
             maps.update({"F5.0": self.f5.maps[0], "F5.1": self.f5.maps[1]})

@@ -34,7 +34,7 @@ __all__ = [
     "FRAMES", "READOUTS", "CAUSATIVE_ACTIONS", "POSTURE", "STAGE_OUTPUTS", "STAGE_PARENTS", "WAYPOINT_ORDER",
     "WAYPOINT_PARENTS", "PULL_BACK", "body_forward", "body_inverse", "elbow_sign", "g_clip", "check_joint_limits",
     "pulled_back_delta", "ConjunctiveCode", "SerialStages", "PerturbationMapParams", "PerturbationProposal",
-    "PerturbationMap", "CausativeMapParams", "CausativeProposal", "CausativeMap",
+    "PerturbationMap",
 ]
 
 FRAMES = ("cartesian", "joint", "hand")

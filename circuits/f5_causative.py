@@ -33,9 +33,6 @@ from .f5 import (
 
 __all__ = ["CausativeMapParams", "CausativeProposal", "CausativeMap"]
 
-_SHARED_SPIKING: dict = {}   # (n_pre, n_post, codegen) -> SpikingMap shared by the causative stages
-
-
 @dataclass(frozen=True)
 class CausativeMapParams:
     """F5 causative map parameters (thesis §5.1.3-5.1.4, §7.3.1).
@@ -209,17 +206,14 @@ class CausativeMap:
             # and the conjunctive ones), shared by every stage, action and learner through
             # views that write their own weights before each run (`SharedSpikingMap`):
             # brian2 compiles per network, about a minute each on a loaded core
-            from neurocausal.backends.spiking import SpikingMap
-            from neurocausal.grasp import SharedSpikingMap
+            from neurocausal.backends.shared import SharedSpikingMap, shared_network
             from neurocausal.seeding import SeedTree
 
             seeds = seeds or SeedTree(0)
             self.realisation = {}
             for k, m in self._named_maps().items():
-                key = (m.n_pre, m.n_post, codegen)
-                net = _SHARED_SPIKING.get(key)
-                if net is None:
-                    net = _SHARED_SPIKING[key] = SpikingMap(m, seed=seeds.int_seed(f"F5c_{m.n_pre}"), codegen=codegen)
+                net = shared_network("causative_map", (m.n_pre, m.n_post, codegen), m, seeds.int_seed(f"F5c_{m.n_pre}"),
+                                     codegen)
                 self.realisation[k] = SharedSpikingMap(net, m)
         self.backend = backend
 

@@ -107,11 +107,9 @@ class SpikingSelectionParams:
     After the input phase (``SelectionParams.duration``) the input is removed for
     ``commit`` s: the attractor settles on one pool (ties resolve there), which then holds
     itself. The winner is the pool with most spikes in the commit window; activity is the
-    pool rate over ``rate_ref`` (clipped to [0, 1]) in ``bin`` s bins.
-
-    Measured (cython, inputs (0.3, 0.9, 0.4, 0.3), (0.3 x 4), (0.3, 0.35, 0.3, 0.3),
-    (1.3, 0.3, 1.2, 0.3), 2 seeds each): the winner fires 110-180 Hz, every other pool 0 Hz
-    0.3 s after the input is removed; in the two ties a single (random) pool won.
+    pool rate over ``rate_ref`` (clipped to [0, 1]) in ``bin`` s bins. The network is built
+    by `neurocausal.backends.networks.SpikingDLPFC` (measurements of its attractor:
+    ``docs/notes/2026-12-17-f5-and-backends.md``).
     """
 
     n_inh: int = 10
@@ -186,7 +184,7 @@ class ActionSelection:
     backend : {"rate", "spiking"}
         Rate: the equations above, integrated in numpy. Spiking: LIF pools in brian2
         (`SpikingSelectionParams`); one network per structure and constants, built once per
-        process and reused.
+        process by the `Simulator` (`neurocausal.backends.networks.SpikingDLPFC`) and reused.
     spiking : SpikingSelectionParams
     codegen : {"cython", "numpy"}
 
@@ -231,9 +229,8 @@ class ActionSelection:
     def _integrate(self, u: np.ndarray, inputs: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
         p = self.params
         a, se, inh = p.dt / p.tau, p.self_excitation, p.inhibition
-        # Python floats, not numpy: with a handful of plan units the ufunc dispatch of
-        # np.clip dominated stage 3 (measured 14 % of a causative attempt); the arithmetic
-        # is the same, in the same order, so the result is bit-identical.
+        # Python floats, not numpy (with a handful of plan units the ufunc dispatch of
+        # np.clip dominated): the same arithmetic in the same order, bit-identical.
         uu, xs = [float(v) for v in u], [float(v) for v in inputs]
         out = np.empty((steps, u.size))
         for k in range(steps):
@@ -298,18 +295,29 @@ class ActionSelection:
         """End of the episode: the held plan is dropped."""
         self.held, self._u = None, None
 
+    def set_backend(self, backend: str, codegen: str | None = None) -> None:
+        """Choose the realisation (``codegen`` None: keep the current one); a held plan is
+        dropped (its state belongs to the other realisation)."""
+        if backend not in ("rate", "spiking"):
+            raise ParameterError("ActionSelection.backend", backend, "'rate' or 'spiking'")
+        if codegen is not None and codegen not in ("cython", "numpy"):
+            raise ParameterError("ActionSelection.codegen", codegen, "'cython' or 'numpy'")
+        self.backend, self.held = backend, None
+        self.codegen = codegen or self.codegen
+
     def neurons(self, activity) -> np.ndarray:
         """Per-neuron rates of pool activity ((..., n_plans) -> (..., n_plans * n_per_plan))."""
         return np.repeat(np.asarray(activity, dtype=float), self.params.n_per_plan, axis=-1)
 
     # -- spiking realisation ---------------------------------------------------------------
-    def _network(self) -> "_SpikingDLPFC":
+    def _network(self):
+        """The process's spiking dlPFC of this structure and these constants
+        (`neurocausal.backends.networks.SpikingDLPFC`, owned by the `Simulator`)."""
+        from neurocausal.backends.simulator import simulator
+
         sp, n = self.spiking, self.params.n_per_plan
-        key = (len(self.plans), n, sp, self.codegen)
-        net = _NETS.get(key)
-        if net is None:
-            net = _NETS[key] = _SpikingDLPFC(len(self.plans), n, sp, self.codegen, uid=f"dlpfc{len(_NETS) or ''}")
-        return net
+        return simulator().network("dlpfc", (len(self.plans), n, sp, self.codegen), len(self.plans), n, sp,
+                                   self.codegen)
 
     def _select_spiking(self, inputs: np.ndarray) -> Selection:
         p, sp = self.params, self.spiking
@@ -327,120 +335,6 @@ class ActionSelection:
         decided_at = float(t[np.argmax(decided)]) if decided.any() else float("nan")
         spikes = (np.concatenate([spk_in[0], spk_c[0]]), np.concatenate([spk_in[1], spk_c[1] + p.duration]))
         return Selection(self.plans[win], act, float(act[-1, win]), t, decided_at, inputs, self.plans, spikes)
-
-
-_NETS: dict = {}
-
-_EXC = """
-dv/dt = (-v + ge - gi) / tau_m : 1 (unless refractory)
-dge/dt = -ge / tau_e : 1
-dgi/dt = -gi / tau_inh : 1
-"""
-
-
-class _SpikingDLPFC:
-    """brian2 objects of the spiking dlPFC (see `SpikingSelectionParams`). Stable names so
-    the Cython cache hits; the state of the last owner is saved so that interleaved
-    selections of two `ActionSelection` sharing this network do not disturb each other's
-    held plan."""
-
-    def __init__(self, n_plans: int, n: int, sp: SpikingSelectionParams, codegen: str, uid: str):
-        import brian2 as b2
-
-        self.b2, self.codegen, self.sp, self.n, self.n_plans = b2, codegen, sp, n, n_plans
-        dt = sp.dt * b2.second
-        N = n_plans * n
-        prev = b2.prefs.codegen.target
-        b2.prefs.codegen.target = codegen
-        try:
-            self.inp = b2.PoissonGroup(N, np.zeros(N) * b2.Hz, dt=dt, name=f"inp_{uid}")
-            self.exc = b2.NeuronGroup(N, _EXC, threshold="v > 1", reset="v = 0", refractory="t_ref",
-                                      method="exact", dt=dt, name=f"exc_{uid}")
-            self.inh = b2.NeuronGroup(sp.n_inh, "dv/dt = -v / tau_m : 1 (unless refractory)", threshold="v > 1",
-                                      reset="v = 0", refractory="t_ref", method="exact", dt=dt, name=f"inh_{uid}")
-            s_in = b2.Synapses(self.inp, self.exc, on_pre="v_post += j_in", dt=dt, name=f"in_{uid}")
-            s_in.connect(j="i")
-            pool = np.arange(N) // n
-            struct = np.random.default_rng(np.random.SeedSequence([n_plans, n, int(sp.p_connect * 1e6)]))
-            i, j = np.nonzero((pool[:, None] == pool[None, :]) & (struct.random((N, N)) < sp.p_connect)
-                              & ~np.eye(N, dtype=bool))
-            s_ee = b2.Synapses(self.exc, self.exc, on_pre="ge_post += j_ee", dt=dt, name=f"ee_{uid}")
-            s_ee.connect(i=i, j=j)
-            s_ei = b2.Synapses(self.exc, self.inh, on_pre="v_post += j_ei", dt=dt, name=f"ei_{uid}")
-            s_ei.connect()
-            s_ie = b2.Synapses(self.inh, self.exc, on_pre="gi_post += j_ie", dt=dt, name=f"ie_{uid}")
-            s_ie.connect()
-            self.mon = b2.SpikeMonitor(self.exc, name=f"mon_{uid}")
-            self.net = b2.Network(self.inp, self.exc, self.inh, s_in, s_ee, s_ei, s_ie, self.mon, name=f"net_{uid}")
-        finally:
-            b2.prefs.codegen.target = prev
-        self.ns = {"tau_m": sp.tau_m * b2.second, "tau_e": sp.tau_e * b2.second, "tau_inh": sp.tau_inh * b2.second,
-                   "t_ref": sp.refractory * b2.second, "j_in": sp.j_in, "j_ee": sp.j_ee, "j_ei": sp.j_ei,
-                   "j_ie": sp.j_ie}
-        self.owner, self.saved = None, None
-
-    def _state(self) -> dict:
-        return {"v": self.exc.v_[:].copy(), "ge": self.exc.ge_[:].copy(), "gi": self.exc.gi_[:].copy(),
-                "vi": self.inh.v_[:].copy(), "t": float(self.net.t_)}
-
-    def run(self, inputs, duration: float, owner, reset: bool, seed: int | None = None):
-        """Run with pool inputs I for ``duration`` s; returns (activity (T, n_plans),
-        spikes (i, t from the start of this run), spike counts per pool)."""
-        import gc
-
-        import brian2.core.network as netmod
-
-        b2, sp = self.b2, self.sp
-        if reset:
-            self.exc.v_[:] = 0.0
-            self.exc.ge_[:] = 0.0
-            self.exc.gi_[:] = 0.0
-            self.inh.v_[:] = 0.0
-            for g in (self.exc, self.inh):   # no refractoriness carried over from an earlier run
-                g.lastspike_[:] = -1e9
-                g.not_refractory_[:] = True
-        elif self.owner is not owner and getattr(owner, "_dlpfc_state", None) is not None:
-            st = owner._dlpfc_state
-            self.exc.v_[:], self.exc.ge_[:], self.exc.gi_[:], self.inh.v_[:] = st["v"], st["ge"], st["gi"], st["vi"]
-        if seed is None:
-            seed = int(owner.rng.integers(2 ** 31 - 1))
-        self.inp.rates_[:] = np.repeat(np.clip(np.asarray(inputs, dtype=float), 0.0, None), self.n) * sp.in_rate
-        self.mon.resize(0)
-        self.mon.variables["N"].set_value(0)
-        t0 = float(self.net.t_)
-        prev = b2.prefs.codegen.target
-        b2.prefs.codegen.target = self.codegen
-        try:
-            b2.seed(seed)
-            netmod.gc = _QuickGC()
-            self.net.run(duration * b2.second, namespace=self.ns)
-        finally:
-            netmod.gc = gc
-            b2.prefs.codegen.target = prev
-        owner._dlpfc_state, self.owner = self._state(), owner
-        i = np.asarray(self.mon.i[:], dtype=np.int64)
-        t = np.asarray(self.mon.t_[:], dtype=float) - t0
-        nb = max(1, int(round(duration / sp.bin)))
-        counts = np.zeros((nb, self.n_plans))
-        np.add.at(counts, (np.minimum((t / sp.bin).astype(int), nb - 1), i // self.n), 1.0)
-        act = np.clip(counts / (self.n * sp.bin * sp.rate_ref), 0.0, 1.0)
-        return act, (i, t), counts.sum(axis=0)
-
-
-class _QuickGC:
-    """Collect only the youngest generation inside brian2's ``Network.run`` (as
-    `neurocausal.backends.spiking` does)."""
-
-    @staticmethod
-    def collect(generation: int = 2) -> int:
-        import gc
-
-        return gc.collect(0)
-
-    def __getattr__(self, name):
-        import gc
-
-        return getattr(gc, name)
 
 
 class ExpectedEffect:

@@ -24,9 +24,9 @@ Rate realisation (numpy): each pool is a mean-field LIF population — the membr
 its drive, :math:`\\tau_m \\dot\\mu = -\\mu + \\tau_m J \\sum r_{in}`, and fires at
 :math:`\\phi(\\mu) = [t_{ref} + \\tau_m \\ln(\\mu / (\\mu - 1))]^{-1}` for :math:`\\mu > 1`.
 Spiking realisation (brian2): STS spikes are Poisson (generated in numpy from the same rate,
-seeded) in a ``SpikeGeneratorGroup``; PF and F5m are LIF groups with the same constants. One
-``brian2.Network`` per structure is built once per process and reused by every
-`ActionRecognition` with that structure.
+seeded) in a ``SpikeGeneratorGroup``; PF and F5m are LIF groups with the same constants. The
+network (`neurocausal.backends.networks.SpikingPathway`) is built by the process's `Simulator`
+once per structure and constants, and reused by every `ActionRecognition` with them.
 
 A *report* is an event recognised in PF: its pool rate crosses ``threshold`` x the pathway's
 response to a full attended event. Its ``strength`` (in [0, 1]) is the pool's peak over that
@@ -35,8 +35,7 @@ the mPFC expectation (`neurocausal.reward.RewardPredictionError`).
 """
 from __future__ import annotations
 
-import gc
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.signal import lfilter
@@ -44,10 +43,11 @@ from scipy.signal import lfilter
 from neurocausal.errors import ParameterError, check_int, check_positive, check_range
 from neurocausal.seeding import SeedTree
 
+from .recognition_reports import RECOGNISED_KINDS, AttentionGate, Recognition  # noqa: F401 (AttentionGate: re-export)
+
 __all__ = ["RECOGNISED_KINDS", "RecognitionParams", "ActionRecognition", "Recognition", "AttentionGate",
            "BACKENDS", "AREAS"]
 
-RECOGNISED_KINDS = ("touch", "grasp", "squash", "bend")
 BACKENDS = ("rate", "spiking")
 AREAS = ("STS", "PF", "F5m")
 _CODEGEN = ("cython", "numpy")
@@ -187,109 +187,6 @@ def amplitude(event: dict, touch_floor: float = 0.5) -> float:
             return 0.0
         return float(touch_floor + (1.0 - touch_floor) * np.clip(event["value"], 0.0, 1.0))
     return 1.0
-
-
-@dataclass
-class Recognition:
-    """The pathway's response to one observation.
-
-    Attributes
-    ----------
-    t : (T,) array
-        Bin centres, s (episode time).
-    rates : dict
-        Area -> (T, n) array of per-neuron rates, Hz (binned). Neuron order: STS and PF
-        pools (kind-major, then object), F5m pools by kind; see `labels`.
-    spikes : dict
-        Spiking realisation: area -> (i, t) arrays (neuron index, spike time in s); rate: {}.
-    reports : list of dict
-        ``{"kind", "object", "onset", "attended", "strength", "event_time", "value",
-        "f5m_onset"}``; ``onset`` (s) is when the PF pool crossed the threshold.
-    labels : dict
-        Area -> list of (kind, object) per neuron (object None for F5m).
-    attended, gate, backend, t_end : the conditions of the observation.
-    events : list of dict
-        The recognised-kind events that were observed.
-    """
-
-    t: np.ndarray
-    rates: dict
-    spikes: dict
-    reports: list
-    labels: dict
-    attended: str | None
-    gate: bool
-    backend: str
-    t_end: float
-    events: list = field(default_factory=list)
-    pool_rates: dict = field(default_factory=dict)
-
-    def recognised(self, kind: str | None = None, object: str | None = None, attended_only: bool = True) -> list:
-        """The reports of ``kind`` on ``object`` (None: any); only attended ones by default."""
-        return [r for r in self.reports if (kind is None or r["kind"] == kind)
-                and (object is None or r["object"] == object) and (r["attended"] or not attended_only)]
-
-    def to_dict(self, rates: bool = False) -> dict:
-        """A JSON-able summary: conditions, reports and phases (``rates=True`` adds the
-        binned pool rates, Hz, per area as lists)."""
-        d = {"attended": self.attended, "gate": self.gate, "backend": self.backend, "t_end": self.t_end,
-             "reports": [dict(r) for r in self.reports],
-             "phases": [[n, a, t0, t1, det] for n, a, t0, t1, det in self.phases()]}
-        if rates:
-            d["t"] = self.t.tolist()
-            d["pool_rates"] = {k: v.tolist() for k, v in self.pool_rates.items()}
-        return d
-
-    def phases(self) -> list:
-        """``[(name, area, t_start, t_end, detail)]`` to add to an `Episode`
-        (``episode.add_phase(name, area, t0, t1, **detail)``): "recognise" in STS, PF and F5m
-        for each report, and "attention_gate" at the PF onset."""
-        out = []
-        for r in self.reports:
-            t_sts = r["event_time"]
-            detail = {"kind": r["kind"], "object": r["object"]}
-            out.append(("recognise", "STS", t_sts, r["onset"], dict(detail)))
-            out.append(("recognise", "PF", r["onset"], r["end"], dict(detail, strength=r["strength"])))
-            if r["f5m_onset"] is not None:
-                out.append(("recognise", "F5m", r["f5m_onset"], r["end"], dict(detail)))
-            out.append(("attention_gate", "PF", r["onset"], r["onset"],
-                        dict(detail, attended=r["attended"], gate=self.gate, passed=bool(r["attended"] or not self.gate))))
-        return sorted(out, key=lambda p: p[2])
-
-
-class AttentionGate:
-    """The deictic attention gate on the recognition reward (thesis §5.1.2, ch. 6).
-
-    Parameters
-    ----------
-    enabled : bool
-        True (the thesis): only a recognised event on the attended object rewards. False
-        (the ablation): every recognised event rewards, whichever object it happened to —
-        observe with ``gate=False`` too, so that PF is not attenuated either.
-    """
-
-    def __init__(self, enabled: bool = True):
-        if not isinstance(enabled, (bool, np.bool_)):
-            raise ParameterError("AttentionGate.enabled", enabled, "True or False")
-        self.enabled = bool(enabled)
-
-    def reward(self, recognition: Recognition, attended: str | None = None, effect: str | None = None) -> float:
-        """Recognition reward in [0, 1]: the strongest recognised report (of kind ``effect``
-        if given) on the ``attended`` object (default: the one attended during the
-        observation); 0 if there is none. With the gate disabled, any object counts."""
-        if not isinstance(recognition, Recognition):
-            raise ParameterError("AttentionGate.reward.recognition", recognition, "a Recognition")
-        if effect is not None and effect not in RECOGNISED_KINDS:
-            raise ParameterError("AttentionGate.reward.effect", effect, f"None or one of {RECOGNISED_KINDS}")
-        target = recognition.attended if attended is None else attended
-        best = 0.0
-        for r in recognition.reports:
-            if effect is not None and r["kind"] != effect:
-                continue
-            if self.enabled and (target is None or r["object"] != target):
-                continue
-            best = max(best, float(r["strength"]))
-        return float(np.clip(best, 0.0, 1.0))
 
 
 class ActionRecognition:
@@ -524,6 +421,16 @@ class ActionRecognition:
             pools[area] = counts / (size * p.dt)
         return pools, spikes
 
+    def set_backend(self, backend: str, codegen: str | None = None) -> None:
+        """Choose the realisation of the pathway (``codegen`` None: keep the current one); the
+        observations made so far (and so the seeds of the next ones) carry over."""
+        if backend not in BACKENDS:
+            raise ParameterError("ActionRecognition.backend", backend, f"one of {BACKENDS}")
+        if codegen is not None and codegen not in _CODEGEN:
+            raise ParameterError("ActionRecognition.codegen", codegen, f"one of {_CODEGEN}")
+        self.backend = backend
+        self.codegen = codegen or self.codegen
+
     def info(self) -> dict:
         """What realisation made a result."""
         from neurocausal.versions import versions
@@ -535,127 +442,12 @@ class ActionRecognition:
 
 
 # -- one brian2 network per structure, built once per process --------------------------------
-_NETS: dict = {}
+def _pathway(n_sts: int, nk: int, no: int, p: RecognitionParams, codegen: str):
+    """The process's spiking pathway of this structure and these constants
+    (`neurocausal.backends.networks.SpikingPathway`, owned by the `Simulator`)."""
+    from neurocausal.backends.simulator import simulator
 
-
-def _pathway(n_sts: int, nk: int, no: int, p: RecognitionParams, codegen: str) -> "_SpikingPathway":
     # Everything the kept code objects depend on is in the key (namespace constants included).
     key = (n_sts, nk, no, p.n_sts, p.n_pf, p.n_f5m, p.p_connect, p.dt, p.tau_m, p.refractory, p.j_sts_pf,
            p.j_pf_f5m, codegen)
-    net = _NETS.get(key)
-    if net is None:
-        net = _NETS[key] = _SpikingPathway(nk, no, p, codegen, uid="recog" if not _NETS else f"recog{len(_NETS)}")
-    return net
-
-
-_LIF = """
-dv/dt = -v / tau_m : 1 (unless refractory)
-gain : 1
-"""
-
-
-class _SpikingPathway:
-    """brian2 objects of the pathway: STS generator -> PF LIF -> F5m LIF (see module doc).
-
-    Stable names (``recog``, ``recog1``, ...) so that the Cython cache hits across
-    processes; membranes are reset in place at each run; spike monitors are emptied in place
-    before each run (none grows across runs).
-    """
-
-    reuse_code = True
-
-    def __init__(self, nk: int, no: int, p: RecognitionParams, codegen: str, uid: str):
-        import brian2 as b2
-
-        self.b2, self.codegen, self._frozen = b2, codegen, False
-        dt = p.dt * b2.second
-        n_sts, n_pf, n_f5 = nk * no * p.n_sts, nk * no * p.n_pf, nk * p.n_f5m
-        prev = b2.prefs.codegen.target
-        b2.prefs.codegen.target = codegen
-        try:
-            self.sts = b2.SpikeGeneratorGroup(n_sts, np.zeros(0, dtype=int), np.zeros(0) * b2.second, dt=dt,
-                                              name=f"sts_{uid}")
-            self.pf = b2.NeuronGroup(n_pf, _LIF, threshold="v > 1", reset="v = 0", refractory="t_ref",
-                                     method="exact", dt=dt, name=f"pf_{uid}")
-            self.f5 = b2.NeuronGroup(n_f5, "dv/dt = -v / tau_m : 1 (unless refractory)", threshold="v > 1",
-                                     reset="v = 0", refractory="t_ref", method="exact", dt=dt, name=f"f5m_{uid}")
-            # STS pool (k, o) -> PF pool (k, o), all to all
-            pool_sts, pool_pf = np.arange(n_sts) // p.n_sts, np.arange(n_pf) // p.n_pf
-            # fixed structure: seeded by the sizes only (same network in every process)
-            struct = np.random.default_rng(np.random.SeedSequence([n_sts, n_pf, n_f5, int(p.p_connect * 1e6)]))
-            i, j = np.nonzero((pool_sts[:, None] == pool_pf[None, :])
-                              & (struct.random((n_sts, n_pf)) < p.p_connect))
-            self.s1 = b2.Synapses(self.sts, self.pf, on_pre="v_post += j_sts_pf * gain_post", dt=dt,
-                                  name=f"stspf_{uid}")
-            self.s1.connect(i=i, j=j)
-            kind_pf, kind_f5 = pool_pf // no, np.arange(n_f5) // p.n_f5m
-            i, j = np.nonzero((kind_pf[:, None] == kind_f5[None, :]) & (struct.random((n_pf, n_f5)) < p.p_connect))
-            self.s2 = b2.Synapses(self.pf, self.f5, on_pre="v_post += j_pf_f5m", dt=dt, name=f"pff5m_{uid}")
-            self.s2.connect(i=i, j=j)
-            self.m_pf = b2.SpikeMonitor(self.pf, name=f"monpf_{uid}")
-            self.m_f5 = b2.SpikeMonitor(self.f5, name=f"monf5m_{uid}")
-            self.net = b2.Network(self.sts, self.pf, self.f5, self.s1, self.s2, self.m_pf, self.m_f5,
-                                  name=f"net_{uid}")
-        finally:
-            b2.prefs.codegen.target = prev
-
-    @staticmethod
-    def _empty(mon) -> None:
-        mon.resize(0)
-        mon.variables["N"].set_value(0)
-
-    def run(self, idx, step_i, gain, steps: int, p: RecognitionParams) -> dict:
-        b2 = self.b2
-        import brian2.core.network as netmod
-
-        t0 = float(self.net.t_)
-        s0 = int(round(t0 / p.dt))
-        self.sts.set_spikes(np.asarray(idx, dtype=int), (s0 + np.asarray(step_i)) * p.dt * b2.second)
-        self.pf.v_[:] = 0.0
-        self.pf.gain_[:] = gain
-        self.f5.v_[:] = 0.0
-        for g in (self.pf, self.f5):   # no refractoriness carried over from an earlier run
-            g.lastspike_[:] = -1e9
-            g.not_refractory_[:] = True
-        for m in (self.m_pf, self.m_f5):
-            self._empty(m)
-        ns = {"tau_m": p.tau_m * b2.second, "t_ref": p.refractory * b2.second,
-              "j_sts_pf": p.j_sts_pf / p.p_connect, "j_pf_f5m": p.j_pf_f5m / p.p_connect}
-        prev = b2.prefs.codegen.target
-        b2.prefs.codegen.target = self.codegen
-        try:
-            netmod.gc = _QuickGC()
-            self.net.run(steps * p.dt * b2.second, namespace=ns)
-        finally:
-            netmod.gc = gc
-            b2.prefs.codegen.target = prev
-        if self.reuse_code and not self._frozen:
-            # As neurocausal.backends.spiking: nothing the code objects depend on changes
-            # between runs (structure, namespace constants of one parameter set, arrays
-            # written in place), so keep them from the first run (tests check identical spikes).
-            # The spike generator and the monitors change their arrays' sizes: they regenerate.
-            for obj in (self.pf, self.f5, self.s1, self.s2):
-                for sub in [obj] + list(obj.contained_objects):
-                    if hasattr(sub, "create_code_objects"):
-                        sub.create_code_objects = _keep_code_objects
-            self._frozen = True
-        out = {}
-        for area, m in (("PF", self.m_pf), ("F5m", self.m_f5)):
-            out[area] = (np.asarray(m.i[:], dtype=np.int64), np.asarray(m.t_[:], dtype=float) - t0)
-        return out
-
-
-def _keep_code_objects(run_namespace) -> None:
-    """Replaces ``create_code_objects`` once an object's code objects exist."""
-
-
-class _QuickGC:
-    """brian2's ``Network.run`` calls ``gc.collect()`` on every run; collect only the youngest
-    generation during our runs (as `neurocausal.backends.spiking` does)."""
-
-    @staticmethod
-    def collect(generation: int = 2) -> int:
-        return gc.collect(0)
-
-    def __getattr__(self, name):
-        return getattr(gc, name)
+    return simulator().network("recognition", key, nk, no, p, codegen)

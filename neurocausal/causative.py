@@ -186,9 +186,9 @@ class CausativeLearner:
 
         codegen = codegen or self.brain.config.codegen
         if backend == "spiking":
-            from .grasp import share_spiking
+            from .backends.shared import share_spiking
 
-            share_spiking(self.brain, codegen)   # one compiled network per map structure
+            share_spiking(self.brain, codegen)   # one compiled network per map structure (`Simulator`)
         elif self.brain.backend != backend:
             self.brain.set_backend(backend, codegen)
         self.cmap.set_backend(backend, codegen, self.agent.seeds.child("causative_map"))

@@ -179,7 +179,7 @@ def test_events_of_a_scripted_squash_in_the_world_are_recognised_on_the_attended
 
 
 def test_spiking_networks_are_shared_per_structure_and_constants():
-    import neurocausal.circuits.recognition as R
+    from neurocausal.backends.simulator import simulator
 
     evs = [SQUASH]
     a = ActionRecognition(OBJECTS, backend="spiking", seeds=SeedTree(5), codegen="numpy")
@@ -190,7 +190,7 @@ def test_spiking_networks_are_shared_per_structure_and_constants():
     rb = b.observe(evs, attended="squashable", t_end=1.0)
     np.testing.assert_array_equal(ra.spikes["STS"][0], rb.spikes["STS"][0])          # same input spikes
     assert rb.spikes["PF"][0].size > 1.3 * ra.spikes["PF"][0].size                   # stronger drive
-    keys = [k for k in R._NETS if k[-1] == "numpy"]
+    keys = [k for k in simulator().networks["recognition"] if k[-1] == "numpy"]
     assert len(keys) >= 2
 
 

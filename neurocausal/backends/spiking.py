@@ -9,9 +9,10 @@ built once and reused across trials; explicit namespace; no ``from brian2 import
 weights written in place (``syn.w_[:] = ...``) only when ``m.weights`` changed; state reset
 in place instead of store/restore (restore would revert the weights); spike counts kept in a
 neuron variable (no monitor that grows); brian2's per-run full ``gc.collect()`` replaced by
-a youngest-generation collection during our runs (no process-wide ``gc.freeze``, which would
-keep every later garbage cycle alive); code objects kept from the first run (see
-``reuse_code``).
+a youngest-generation collection during our runs (`neurocausal.backends.simulator.quick_gc`,
+the one gc policy of every network); code objects kept from the first run (see
+``reuse_code``). Maps shared by several learners are cached by the process's `Simulator`
+(`neurocausal.backends.shared`).
 """
 from __future__ import annotations
 
@@ -21,12 +22,12 @@ import gc
 import numpy as np
 
 import brian2 as b2
-import brian2.core.network as _netmod
 
 from ..errors import ParameterError, check_positive
 from ..plasticity import RewardModulatedSTDP
 from ..projection import PopulationMap
 from ..versions import versions
+from .simulator import keep_code_objects, quick_gc, simulator
 
 __all__ = ["SpikingMap", "poisson_trains", "plastic_synapses", "catch_up_synapses", "deliver_dopamine", "CODEGEN_TARGETS"]
 
@@ -37,29 +38,6 @@ dv/dt = (-v - gi) / tau_m : 1 (unless refractory)
 dgi/dt = -gi / tau_inh : 1
 nspk : 1
 """
-
-
-class _QuickGC:
-    """Stand-in for the ``gc`` module inside brian2's ``Network.run``.
-
-    ``Network.run`` calls ``gc.collect()`` on every run only to warn about objects left out
-    of a network; a full collection costs tens of ms per run in a process holding a large
-    model, so during our own runs it collects the youngest generation only.
-    """
-
-    @staticmethod
-    def collect(generation: int = 2) -> int:
-        return gc.collect(0)
-
-    def __getattr__(self, name):
-        return getattr(gc, name)
-
-
-_INSTANCES = {"n": 0}
-
-
-def _keep_code_objects(run_namespace) -> None:
-    """Replaces ``create_code_objects`` once an object's code objects exist."""
 
 
 def _run_seed(seed: int, k: int) -> int:
@@ -226,8 +204,7 @@ class SpikingMap:
         # Stable names: brian2 writes object names into the generated code, so names that
         # depend only on the instance count in this process (not on id() or the map's name)
         # let the Cython cache hit across processes and across maps of the same structure.
-        k = _INSTANCES["n"]
-        _INSTANCES["n"] = k + 1
+        k = simulator().next_index("popmap")
         uid = "popmap" if k == 0 else f"popmap{k}"
         self.namespace = {
             "tau_m": p.tau_m * b2.second,
@@ -323,10 +300,9 @@ class SpikingMap:
         mons = self._add_monitors() if record else None
         t0 = self.t
         try:
-            _netmod.gc = _QuickGC()
-            self.net.run(dur * b2.second, namespace=self.namespace)
+            with quick_gc():
+                self.net.run(dur * b2.second, namespace=self.namespace)
         finally:
-            _netmod.gc = gc
             b2.prefs.codegen.target = prev
             if mons is not None:
                 rec = self._remove_monitors(mons, t0, dur, a)
@@ -420,7 +396,7 @@ class SpikingMap:
         # objects hold stay the ones `set_spikes` writes into.
         for obj in self.net.sorted_objects:
             if hasattr(obj, "create_code_objects"):
-                obj.create_code_objects = _keep_code_objects
+                obj.create_code_objects = keep_code_objects
         self._code_frozen = True
 
     def _read_back(self) -> None:
