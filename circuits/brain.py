@@ -173,8 +173,9 @@ class Brain:
         """Choose the realisation; weights are shared, so learning carries over."""
         if backend not in BACKENDS:
             raise ParameterError("backend", backend, f"one of {BACKENDS}")
-        from neurocausal.backends.rate import RateMap
+        from neurocausal.backends.simulator import simulator
 
+        sim = simulator()
         self.backend = backend
         codegen = codegen or self.config.codegen
         for area in (self.recognition, self.dlpfc):   # every area with a realisation of its own
@@ -183,18 +184,17 @@ class Brain:
         maps = {"F2/F4": self.f2f4.map}
         if self.f5 is not None:
             maps.update({"F5.0": self.f5.maps[0], "F5.1": self.f5.maps[1]})
-        self._rate = {k: RateMap(m) for k, m in maps.items()}
+        self._rate = {k: sim.build("population_map", m, realisation="rate") for k, m in maps.items()}
         if backend == "rate":
             self.realisation = dict(self._rate)
         else:
-            from neurocausal.backends.spiking import SpikingMap  # brian2 only when asked for
-
             old = self.realisation
             self.realisation = {}
             for k, m in maps.items():
                 r = old.get(k)
                 if r is None or getattr(r, "realisation", "") != "spiking" or r.map is not m or r.codegen != codegen:
-                    r = SpikingMap(m, seed=self.seeds.int_seed(k.replace("/", "").replace(".", "_")), codegen=codegen)
+                    r = sim.build("population_map", m, seed=self.seeds.int_seed(k.replace("/", "").replace(".", "_")),
+                                  codegen=codegen)
                 self.realisation[k] = r
 
     def rate_twin(self, area: str):

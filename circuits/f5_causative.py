@@ -195,12 +195,14 @@ class CausativeMap:
         """Run the stages as rates (`RateMap`) or spiking networks (`SpikingMap`); both read
         the same weight arrays (as `Brain.set_backend`). ``seeds``: a `SeedTree` for the
         spiking networks (one stream per stage)."""
-        from neurocausal.backends.rate import RateMap
+        from neurocausal.backends.simulator import simulator
 
         if backend not in ("rate", "spiking"):
             raise ParameterError("CausativeMap.backend", backend, "'rate' or 'spiking'")
         if backend == "rate":
-            self.realisation = {k: RateMap(m) for k, m in self._named_maps().items()}
+            sim = simulator()
+            self.realisation = {k: sim.build("population_map", m, realisation="rate")
+                                for k, m in self._named_maps().items()}
         else:
             # one spiking network per stage structure in this process (two: the first stage
             # and the conjunctive ones), shared by every stage, action and learner through

@@ -24,6 +24,7 @@ def test_one_cache_per_kind_and_key_with_stable_indices():
     sim.clear("_test_kind")
     assert "_test_kind" not in sim.networks
     assert [sim.next_index("k"), sim.next_index("k"), sim.next_index("other")] == [0, 1, 0]
+    assert sim.build("_test_kind", 3) == {"x": 3, "index": None} and "_test_kind" not in sim.networks
 
 
 def test_unknown_kind_is_a_parameter_error():
@@ -34,7 +35,19 @@ def test_unknown_kind_is_a_parameter_error():
 def test_every_area_kind_has_a_builder():
     sim = simulator()
     sim._builder("recognition")        # imports the builder modules
-    assert {"recognition", "dlpfc", "shared_map", "causative_map"} <= set(Simulator.builders)
+    want = {("population_map", "rate"), ("population_map", "spiking"), ("recognition", "spiking"),
+            ("dlpfc", "spiking"), ("shared_map", "spiking"), ("causative_map", "spiking")}
+    assert want <= set(Simulator.builders)
+
+
+def test_the_maps_rate_builder_is_the_rate_twin():
+    from neurocausal.backends.rate import RateMap
+    from neurocausal.population import PopulationCode
+    from neurocausal.projection import PopulationMap
+
+    code = PopulationCode(10)
+    r = simulator().build("population_map", PopulationMap(code, code), realisation="rate")
+    assert isinstance(r, RateMap)
 
 
 def test_gc_policy_and_codegen_are_restored():

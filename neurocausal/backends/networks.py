@@ -201,13 +201,22 @@ def _build_dlpfc(n_plans: int, n: int, sp, codegen: str, *, index: int) -> Spiki
     return SpikingDLPFC(n_plans, n, sp, codegen, uid=f"dlpfc{index or ''}")
 
 
-def _build_map(m, seed: int, codegen: str, *, index: int):
+def _build_map(m, seed: int = 0, codegen: str = "cython", *, index=None):
     from .spiking import SpikingMap
 
     return SpikingMap(m, seed=seed, codegen=codegen)
 
 
-# F2/F4 and F5 maps shared by the learners of a process (`share_spiking`), and the causative
-# map's stages (`CausativeMap.set_backend`): two caches, as before the Simulator
+@Simulator.register("population_map", "rate")
+def _build_rate_map(m, *, index=None):
+    from .rate import RateMap
+
+    return RateMap(m)
+
+
+# a brain's own maps (`Brain.set_backend`, through `Simulator.build`); F2/F4 and F5 maps
+# shared by the learners of a process (`share_spiking`); the causative map's stages
+# (`CausativeMap.set_backend`): three uses of one builder, two caches, as before the Simulator
+Simulator.register("population_map")(_build_map)
 Simulator.register("shared_map")(_build_map)
 Simulator.register("causative_map")(_build_map)

@@ -13,7 +13,8 @@ key share one compiled network (brian2 compiles per network: about a minute cold
 core). One cache (`Simulator.networks`) and one garbage-collection policy (`quick_gc`) serve
 every kind. brian2 is imported only when a network is built or run.
 
-Kinds registered by `neurocausal.backends.networks`: ``"recognition"`` (STS -> PF -> F5m),
+Kinds registered by `neurocausal.backends.networks`: ``"population_map"`` (a `PopulationMap`,
+rate and spiking: `RateMap`, `SpikingMap`), ``"recognition"`` (STS -> PF -> F5m),
 ``"dlpfc"`` (the plan competition), ``"shared_map"`` (F2/F4 and F5 maps shared by the
 learners of a process, `neurocausal.backends.shared.share_spiking`) and
 ``"causative_map"`` (the causative map's stages).
@@ -84,7 +85,7 @@ def keep_code_objects(run_namespace) -> None:
 
 class Simulator:
     """Owns every brian2 network of the process: one cache, one gc policy, one builder per
-    network kind.
+    area kind and realisation.
 
     Attributes
     ----------
@@ -99,30 +100,36 @@ class Simulator:
         self._counters: dict = {}
 
     @classmethod
-    def register(cls, kind: str):
-        """Decorator: ``builder(*args, index=i, **kw)`` builds the ``i``-th network of
-        ``kind`` (``index`` lets it give its brian2 objects stable names)."""
+    def register(cls, kind: str, realisation: str = "spiking"):
+        """Decorator: ``builder(*args, index=i, **kw)`` builds the ``realisation`` of an area
+        of ``kind``; ``index`` is the position of a cached network in its kind's cache (None
+        for one built by `build`), so that it can give its brian2 objects stable names."""
         def deco(builder):
-            cls.builders[kind] = builder
+            cls.builders[(kind, realisation)] = builder
             return builder
         return deco
 
-    def _builder(self, kind: str):
-        if kind not in self.builders:
+    def _builder(self, kind: str, realisation: str = "spiking"):
+        if (kind, realisation) not in self.builders:
             for mod in _BUILDER_MODULES:
                 importlib.import_module(mod)
-        if kind not in self.builders:
-            raise ParameterError("Simulator.kind", kind, f"one of {tuple(sorted(self.builders))}")
-        return self.builders[kind]
+        if (kind, realisation) not in self.builders:
+            raise ParameterError("Simulator.kind", (kind, realisation), f"one of {tuple(sorted(self.builders))}")
+        return self.builders[(kind, realisation)]
 
     def network(self, kind: str, key, *args, **kw):
-        """The network of ``kind`` for ``key``, built by the kind's builder with ``args``
-        on first use."""
+        """The spiking network of ``kind`` for ``key``, built by the kind's builder with
+        ``args`` on first use and shared by every later caller with that key."""
         cache = self.networks.setdefault(kind, {})
         net = cache.get(key)
         if net is None:
             net = cache[key] = self._builder(kind)(*args, index=len(cache), **kw)
         return net
+
+    def build(self, kind: str, *args, realisation: str = "spiking", **kw):
+        """A private (not cached) ``realisation`` of an area of ``kind``, e.g. a brain's own
+        `SpikingMap` or `RateMap` of a population map."""
+        return self._builder(kind, realisation)(*args, index=None, **kw)
 
     def next_index(self, kind: str) -> int:
         """A counter per kind for networks that are not shared (e.g. a brain's private
