@@ -404,22 +404,9 @@ class ActionRecognition:
 
     # -- spiking realisation ---------------------------------------------------------------
     def _run_spiking(self, sts: np.ndarray, g: np.ndarray) -> tuple[dict, dict]:
-        p = self.params
-        steps, nk, no = sts.shape
-        rng = self.seeds.rng(f"sts{self.n_observations}")
-        neuron_rate = np.repeat(sts.reshape(steps, nk * no), p.n_sts, axis=1)   # (steps, n_sts_total)
-        fired = rng.random(neuron_rate.shape) < neuron_rate * p.dt
-        step_i, idx = np.nonzero(fired)
-        net = _pathway(self.n["STS"], nk, no, p, self.codegen)
-        spikes = net.run(idx, step_i, np.repeat(g, p.n_pf)[None, :].repeat(nk, 0).ravel(), steps, p)
-        spikes["STS"] = (idx.astype(np.int64), (step_i + 0.5) * p.dt)
-        pools = {"STS": sts.reshape(steps, nk * no)}
-        for area, size in (("PF", p.n_pf), ("F5m", p.n_f5m)):
-            i, ts = spikes[area]
-            counts = np.zeros((steps, self.n[area] // size))
-            np.add.at(counts, (np.minimum((ts / p.dt).astype(int), steps - 1), i // size), 1.0)
-            pools[area] = counts / (size * p.dt)
-        return pools, spikes
+        # the network and its run live in `neurocausal.backends.networks.SpikingPathway`
+        net = _pathway(self.n["STS"], sts.shape[1], sts.shape[2], self.params, self.codegen)
+        return net.observe(sts, g, self.seeds.rng(f"sts{self.n_observations}"), self.params, self.n)
 
     def set_backend(self, backend: str, codegen: str | None = None) -> None:
         """Choose the realisation of the pathway (``codegen`` None: keep the current one); the

@@ -72,6 +72,24 @@ class SpikingPathway:
         mon.resize(0)
         mon.variables["N"].set_value(0)
 
+    def observe(self, sts: np.ndarray, g: np.ndarray, rng, p, sizes: dict) -> tuple[dict, dict]:
+        """One observation: Poisson STS spikes drawn with ``rng`` from the pool rates ``sts``
+        (steps, kinds, objects), attention gains ``g`` per object; returns the pool rates
+        (area -> (steps, pools), Hz) and the spikes (area -> (i, t))."""
+        steps, nk, no = sts.shape
+        neuron_rate = np.repeat(sts.reshape(steps, nk * no), p.n_sts, axis=1)   # (steps, n_sts_total)
+        fired = rng.random(neuron_rate.shape) < neuron_rate * p.dt
+        step_i, idx = np.nonzero(fired)
+        spikes = self.run(idx, step_i, np.repeat(g, p.n_pf)[None, :].repeat(nk, 0).ravel(), steps, p)
+        spikes["STS"] = (idx.astype(np.int64), (step_i + 0.5) * p.dt)
+        pools = {"STS": sts.reshape(steps, nk * no)}
+        for area, size in (("PF", p.n_pf), ("F5m", p.n_f5m)):
+            i, ts = spikes[area]
+            counts = np.zeros((steps, sizes[area] // size))
+            np.add.at(counts, (np.minimum((ts / p.dt).astype(int), steps - 1), i // size), 1.0)
+            pools[area] = counts / (size * p.dt)
+        return pools, spikes
+
     def run(self, idx, step_i, gain, steps: int, p) -> dict:
         b2 = self.b2
         t0 = float(self.net.t_)
