@@ -29,6 +29,12 @@ from ..projection import PopulationMap
 from ..versions import versions
 from .simulator import keep_code_objects, quick_gc, simulator
 
+# A realisation that is replaced before it ever ran (a brain switched to shared networks, an
+# agent loaded onto another backend) leaves brian2 objects that were never in a network:
+# brian2 warns about each when it is collected. Expected here, and only this warning is
+# silenced (issue 20: 24 such lines after a probe).
+b2.BrianLogger.suppress_name("unused_brian_object")
+
 __all__ = ["SpikingMap", "poisson_trains", "plastic_synapses", "catch_up_synapses", "deliver_dopamine", "CODEGEN_TARGETS"]
 
 CODEGEN_TARGETS = ("cython", "numpy")
