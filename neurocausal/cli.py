@@ -163,6 +163,14 @@ def _task_placements(args, obj):
     return placements
 
 
+def _say_spiking(learner, args) -> None:
+    """Before the first spiking run: what it will cost (compilation) and where it is cached."""
+    if learner.brain.backend == "spiking" and not getattr(args, "quiet", False):
+        from neurocausal.progress import spiking_notice
+
+        print(spiking_notice(args.codegen or learner.brain.config.codegen), file=sys.stderr, flush=True)
+
+
 def _task_record(task, learner, per) -> tuple[dict, str]:
     """The task's own entries of the evaluation record, and the tail of its printed line."""
     if task == "touch":
@@ -206,6 +214,7 @@ def _evaluate(args) -> int:
     placements = _task_placements(args, obj)   # checked before the (slower) agent load
     learner = getattr(agentfile, spec["load"])(args.agent, backend=args.backend, codegen=args.codegen)
     agent = getattr(learner, "agent", learner)
+    _say_spiking(learner, args)
     seed = agent.seeds.seed if args.seed is None else args.seed
     if placements is None:
         placements = sample_placements(args.trials or 30, seed, region=args.region, kind=obj or "tube")

@@ -166,6 +166,10 @@ def _train_touch(args) -> int:
                                  args.codegen or "cython", joint_limits=world.geometry.limits,
                                  training=_given(args.training, "online"), window=_given(args.window, 50),
                                  rpe=_given(args.rpe, "positive"), annealing=_given(args.annealing, "confidence"))
+    if agent.brain.backend == "spiking" and not args.quiet:
+        from neurocausal.progress import spiking_notice
+
+        print(spiking_notice(agent.brain.config.codegen), file=sys.stderr, flush=True)
     res = train_touch(agent, touch_events=args.touch_events, seed=args.seed if args.from_path else None,
                       world=world, max_attempts=args.max_attempts, checkpoint=ckpt, every=max(1, args.checkpoint_every),
                       progress=not args.quiet)
