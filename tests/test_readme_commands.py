@@ -1,6 +1,7 @@
 """Every command in the README's command-line block and in every ``--help`` runs as written
 (issue 20), with the training and test sizes shrunk so that the suite stays short: touch
-events to 3, attempts to 4, trials and samples to 2, seeds to 1. Commands run in order in one folder,
+events to 3, attempts to 4, trials and samples to 2, seeds to 1; ``compile`` on the numpy
+target. Commands run in order in one folder,
 each ``--out`` fresh (an example stands for a new run). The README's study commands name
 existing scripts and options those scripts accept."""
 from __future__ import annotations
@@ -29,7 +30,7 @@ def readme_commands() -> list:
 def help_examples() -> list:
     out = []
     helps = [_nc("--help").stdout] + [_nc(c, "--help").stdout for c in
-                                      ("demo", "train", "evaluate", "workspace", "probe", "study")]
+                                      ("demo", "train", "evaluate", "workspace", "probe", "study", "compile")]
     for h in helps:
         if "examples:" in h or "example:" in h:
             tail = h[h.index("example"):]
@@ -48,6 +49,8 @@ def shrink(cmd: str, tmp: pathlib.Path) -> str:
             words[i + 1] = str(tmp / "study_out")
     if words[1] == "evaluate" and "--trials" not in words and "--placements" not in words:
         words += ["--trials", "2"]
+    if words[1] == "compile" and "--codegen" not in words:
+        words += ["--codegen", "numpy"]     # a Cython compile of every network takes minutes
     if words[1] == "study" and "--out" not in words:
         words += ["--out", str(tmp / "study_out")]
     redirect = ""
