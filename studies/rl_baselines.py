@@ -26,8 +26,8 @@ target by the hand, not an arm link) and ``grasp`` (a *stable* grasp of the tube
 task "outcome", the graded reward touch 0.25 < unstable 0.5 < stable 1.0 of thesis §4.1.2 /
 §4.3.4, success = the lift test's stable grasp).
 
-At every checkpoint of a 1-2-5 grid of attempts (50, 100, 200, 500, ... up to the budget;
-the x axis is logarithmic), each method is tested on the seed's held-out placements
+At every checkpoint of a grid of attempts (50, 70, 100, 150, 200, 300, 500, 700, 1000, ... up
+to the budget; the x axis is logarithmic), each method is tested on the seed's held-out placements
 (`neurocausal.training.sample_placements`: no exploration, no learning, deterministic
 policy); a seed stops at the first checkpoint with >= 95 % (the issue's "or until 95 %"),
 its last test then standing for the later checkpoints. Success rates are pooled over seeds
@@ -97,11 +97,14 @@ VARIANTS = {
     },
 }
 # The variant each baseline runs with under --hyper tuned, chosen by the tuning pass on
-# development seeds (see docs/notes/2026-12-17-rl-baselines.md for the numbers).
-TUNED = {"sac_goal": "defaults", "ppo_goal": "n256", "sac_closed": "defaults", "ppo_closed": "n256"}
+# development seeds (touch; docs/results/rl_baselines/tuning_*/, numbers in
+# docs/notes/2026-12-17-rl-baselines.md): the best final held-out success, ties broken by the
+# mean over checkpoints. sac_closed was not tuned on its own (about 1.5 s per episode here:
+# a pass that could tell variants apart did not fit); it carries sac_goal's winner.
+TUNED = {"sac_goal": "ent0.01", "ppo_goal": "n256_lr1e-3", "sac_closed": "ent0.01", "ppo_closed": "n256"}
 
 
-def _config(quick: bool, budget: int | None, budget_closed: int | None) -> dict:
+def _config(quick: bool, budget: int | None, budget_closed: int | None, budget_of: dict | None = None) -> dict:
     if quick:
         cfg = {"budget": 100, "budget_closed": 10, "first_checkpoint": 50, "test_trials": 5,
                "nc_touch_attempts": 100, "nc_stage1_touches": 20, "nc_grasp_attempts": 100}
@@ -116,16 +119,21 @@ def _config(quick: bool, budget: int | None, budget_closed: int | None) -> dict:
         cfg["budget_closed"] = int(budget_closed)
     elif budget is not None:
         cfg["budget_closed"] = int(budget)
+    cfg["budget_of"] = dict(budget_of or {})
     cfg["goal_control_steps"] = GOAL_CONTROL_STEPS
     return cfg
 
 
+GRID = (1, 1.5, 2, 3, 5, 7)  # checkpoints per decade of attempts
+
+
 def checkpoints(budget: int, first: int = 50) -> list:
-    """The 1-2-5 grid of attempt counts from ``first`` up to ``budget`` (which always ends it)."""
+    """The grid of attempt counts (`GRID` per decade: 50, 70, 100, 150, 200, 300, 500, ...)
+    from ``first`` up to ``budget`` (which always ends it)."""
     out, dec = [], 10 ** int(math.floor(math.log10(max(first, 1))))
     while True:
-        for m in (1, 2, 5):
-            c = m * dec
+        for m in GRID:
+            c = int(round(m * dec))
             if first <= c < budget:
                 out.append(c)
         if dec * 10 >= budget:
@@ -144,7 +152,9 @@ def _gym_wrappers():
         """A physics blow-up ends the attempt as a failure (reward 0) instead of crashing the
         learner; counted in ``physics_errors``."""
 
-        physics_errors = 0
+        def __init__(self, env):
+            super().__init__(env)
+            self.physics_errors = 0
 
         def reset(self, **kw):
             obs, info = self.env.reset(**kw)
@@ -155,7 +165,7 @@ def _gym_wrappers():
             try:
                 obs, r, te, tr, info = self.env.step(action)
             except PhysicsError:
-                SafeStep.physics_errors += 1
+                self.physics_errors += 1
                 return self._last, 0.0, True, False, {"is_success": False, "physics_error": True}
             self._last = obs
             return obs, r, te, tr, info
@@ -238,13 +248,15 @@ def run_neurocausal(seed: int, task: str, cfg: dict, placements: list) -> dict:
     counters = ("attempts", "grasps", "stable_grasps", "physics_errors", "touch_events")
 
     def tested(learner, evaluate):
-        # test trials advance the learners' counters: keep the training's
-        saved = [(o, {k: getattr(o, k) for k in counters if hasattr(o, k)}) for o in {id(learner): learner,
-                                                                                     id(agent): agent}.values()]
+        # test trials advance the learners' counters and draw from their generators: keep the
+        # training's, so that testing leaves the training run exactly as it was
+        saved = [(o, {k: getattr(o, k) for k in counters if hasattr(o, k)}, copy.deepcopy(o.rng.bit_generator.state))
+                 for o in {id(learner): learner, id(agent): agent}.values()]
         rows = evaluate(learner, placements, seed_base=TEST_SEED_BASE)
-        for o, d in saved:
+        for o, d, state in saved:
             for k, v in d.items():
                 setattr(o, k, v)
+            o.rng.bit_generator.state = state
         return sum(r["success"] for r in rows)
 
     n = len(placements)
@@ -257,7 +269,8 @@ def run_neurocausal(seed: int, task: str, cfg: dict, placements: list) -> dict:
             _curve_point(curve, agent.attempts, agent.attempts, s, n, t_train)
             if s / n >= TARGET:
                 break
-        extra = {"touch_events": agent.touch_events}
+        extra = {"touch_events": agent.touch_events,
+                 "training_successes_first_100": int(sum(agent.history["touched"][:100]))}
     else:
         from neurocausal.grasp import GraspLearner
         import reach_to_grasp as rg
@@ -302,7 +315,7 @@ def run_baseline(seed: int, task: str, method: str, cfg: dict, placements: list,
     torch.set_num_threads(1)
     family, formulation = method.split("_")
     variant, kwargs = sb3_kwargs(method, hyper)
-    budget = cfg["budget"] if formulation == "goal" else cfg["budget_closed"]
+    budget = cfg.get("budget_of", {}).get(method) or (cfg["budget"] if formulation == "goal" else cfg["budget_closed"])
     grid = checkpoints(budget, cfg["first_checkpoint"])
     env, test_env = make_env(task, formulation), make_env(task, formulation)
     sb3_seed = SeedTree(seed).child("rl_baselines").child(task).int_seed(method)
@@ -315,9 +328,14 @@ def run_baseline(seed: int, task: str, method: str, cfg: dict, placements: list,
         def __init__(self):
             super().__init__()
             self.episodes, self.k, self.eval_s, self.t0 = 0, 0, 0.0, time.perf_counter()
+            self.successes, self.first100 = 0, None   # training episodes that succeeded
 
         def _on_step(self) -> bool:
-            self.episodes += int(np.sum(self.locals["dones"]))
+            dones = self.locals["dones"]
+            self.episodes += int(np.sum(dones))
+            self.successes += sum(bool(i.get("is_success")) for d, i in zip(dones, self.locals["infos"]) if d)
+            if self.episodes == 100 and self.first100 is None:
+                self.first100 = self.successes
             if self.episodes < grid[self.k]:
                 return True
             t = time.perf_counter()
@@ -332,15 +350,18 @@ def run_baseline(seed: int, task: str, method: str, cfg: dict, placements: list,
     model.learn(total_timesteps=budget * (1 if formulation == "goal" else 40) + 10, callback=cb)
     wall = curve["wall_s"][-1] if curve["wall_s"] else 0.0
     return {"curve": curve, "wall_s": wall, "eval_s": round(cb.eval_s, 2), "variant": variant, "sb3_kwargs": kwargs,
-            "sb3_seed": int(sb3_seed)}
+            "sb3_seed": int(sb3_seed), "training_episodes": cb.episodes, "training_successes": cb.successes,
+            "training_successes_first_100": cb.first100,
+            "physics_errors": int(env.get_wrapper_attr("physics_errors") + test_env.get_wrapper_attr("physics_errors"))}
 
 
 def run(seed: int, quick: bool = False, tasks=TASKS, methods=METHODS, hyper: str = "tuned",
-        budget: int | None = None, budget_closed: int | None = None, log=print) -> dict:
+        budget: int | None = None, budget_closed: int | None = None, budget_of: dict | None = None,
+        log=print) -> dict:
     """Every method on every task for one seed. Returns a JSON-able dict."""
     from neurocausal.training import sample_placements
 
-    cfg = _config(quick, budget, budget_closed)
+    cfg = _config(quick, budget, budget_closed, budget_of)
     out = {"seed": seed, "tasks": {}}
     for task in tasks:
         placements = sample_placements(cfg["test_trials"], seed)
@@ -472,7 +493,7 @@ def tune(seeds, tasks, methods, cfg_args: dict, out_dir, log=print) -> dict:
     for s in seeds:
         if s not in DEV_SEEDS:
             raise ParameterError("--seed0/--seeds", list(seeds), "development seeds within 0-4 for --tune")
-    cfg = _config(cfg_args["quick"], cfg_args["budget"], cfg_args["budget_closed"])
+    cfg = _config(cfg_args["quick"], cfg_args["budget"], cfg_args["budget_closed"], cfg_args.get("budget_of"))
     res: dict = {}
     t_all = time.perf_counter()
     for task in tasks:
@@ -505,6 +526,50 @@ def tune(seeds, tasks, methods, cfg_args: dict, out_dir, log=print) -> dict:
     return res
 
 
+def merge(paths, out_dir) -> dict:
+    """One record from runs of the same configuration on other seeds (run one seed per
+    process, pool them afterwards): per-seed records concatenated, the summary and figures
+    recomputed, the elapsed times added."""
+    import json
+
+    recs = [json.loads(pathlib.Path(p).read_text()) for p in paths]
+    keep = ("quick", "tasks", "methods", "hyper", "budget", "budget_closed", "budget_of", "test_trials")
+    for r in recs[1:]:
+        diff = [k for k in keep if r["config"].get(k) != recs[0]["config"].get(k)]
+        if diff:
+            raise ParameterError("--merge", paths, f"records with the same configuration (differ in {diff})")
+    per_seed = [ps for r in recs for ps in r["per_seed"]]
+    seeds = [ps["seed"] for ps in per_seed]
+    if len(set(seeds)) != len(seeds):
+        raise ParameterError("--merge", seeds, "records of distinct seeds")
+    cfg = recs[0]["config"]
+    measured = summarise(per_seed, cfg["tasks"], cfg["methods"])
+    elapsed = sum(r["elapsed_s"] for r in recs)
+    result = {"thesis": THESIS, "measured": measured, "config": cfg, "seeds": seeds, "per_seed": per_seed}
+    _common.write_result(out_dir, NAME, thesis=THESIS, measured=measured, config=cfg, seeds=seeds,
+                         per_seed=per_seed, elapsed_s=elapsed, extra={"merged_from": [str(p) for p in paths]})
+    plot(result, out_dir)
+    _print(measured, cfg["tasks"], cfg["methods"], seeds, elapsed, pathlib.Path(out_dir) / f"{NAME}.json")
+    return result
+
+
+def _print(measured, tasks, methods, seeds, elapsed, path) -> None:
+    rows = []
+    for task in tasks:
+        for m in methods:
+            d = measured[task][m]
+            if not d["attempts"]:
+                rows.append((f"{task} {m}", "", "no pooled checkpoint"))
+                continue
+            a95 = "not reached" if d["attempts_to_95"] is None else \
+                f"{d['attempts_to_95']} attempts ({d['steps_to_95']:.0f} steps)"
+            rows.append((f"{task} {m}", f"{100 * THESIS[task]['success_rate']:.0f}%",
+                         f"{100 * d['final_success_rate']:.1f}% [{100 * d['wilson_low'][-1]:.1f}, "
+                         f"{100 * d['wilson_high'][-1]:.1f}] at {d['final_attempts']} attempts; to 95 %: {a95}; "
+                         f"train {d['wall_s']:.0f} s/seed"))
+    _common.print_table(rows, f"RL baselines ({len(seeds)} seeds {seeds}, {elapsed:.0f} s) -> {path}")
+
+
 # ---------------------------------------------------------------------------- command line
 def _parse_list(value: str, allowed, flag: str) -> tuple:
     items = tuple(v.strip() for v in value.split(",") if v.strip())
@@ -521,16 +586,27 @@ def main(argv=None) -> dict:
                     help="baseline budget, attempts (episodes) per seed (default 50000; --quick 100)")
     ap.add_argument("--budget-closed", type=int, default=None,
                     help="closed-loop baselines' budget in episodes (default: --budget)")
+    ap.add_argument("--budget-of", default="", metavar="METHOD=N,...",
+                    help="per-baseline budgets overriding --budget/--budget-closed, e.g. sac_goal=2000,sac_closed=100")
     ap.add_argument("--tasks", default=",".join(TASKS), help=f"comma-separated subset of {list(TASKS)}")
     ap.add_argument("--methods", default=",".join(METHODS), help=f"comma-separated subset of {list(METHODS)}")
     ap.add_argument("--hyper", default="tuned",
                     help="baselines' hyper-parameters: 'tuned' (TUNED, default), 'defaults' (SB3's) or a variant name")
+    ap.add_argument("--merge", nargs="+", default=None, metavar="JSON",
+                    help="pool the per-seed records of earlier runs (rl_baselines.json files with the same "
+                         "configuration but other seeds) into one record in --out, instead of running")
     ap.add_argument("--tune", action="store_true",
                     help="run the tuning pass (every variant) on development seeds 0-4 instead of the study")
     args = ap.parse_args(argv)
     _common.check_args(args)
     tasks = _parse_list(args.tasks, TASKS, "--tasks")
     methods = _parse_list(args.methods, METHODS, "--methods")
+    budget_of = {}
+    for item in (x.strip() for x in args.budget_of.split(",") if x.strip()):
+        m, _, v = item.partition("=")
+        if m not in BASELINES or not v.isdigit() or int(v) < 1:
+            raise ParameterError("--budget-of", item, f"METHOD=N with METHOD in {list(BASELINES)} and N >= 1")
+        budget_of[m] = int(v)
     for flag, v in (("--budget", args.budget), ("--budget-closed", args.budget_closed)):
         if v is not None and v < 1:
             raise ParameterError(flag, v, ">= 1")
@@ -543,22 +619,29 @@ def main(argv=None) -> dict:
 
     torch.set_num_threads(1)
     pathlib.Path(args.out).mkdir(parents=True, exist_ok=True)
+    if args.merge:
+        return merge(args.merge, args.out)
     if args.tune:
         return tune(seeds, tasks, methods, {"quick": args.quick, "budget": args.budget,
-                                            "budget_closed": args.budget_closed}, args.out)
+                                            "budget_closed": args.budget_closed, "budget_of": budget_of}, args.out)
     if not args.quick and any(s in DEV_SEEDS for s in seeds):
         print(f"note: seeds {seeds} include development seeds 0-4 (the report seeds are 100-104)", file=sys.stderr)
     t0 = time.perf_counter()
-    per_seed = [run(s, args.quick, tasks, methods, args.hyper, args.budget, args.budget_closed) for s in seeds]
+    per_seed = [run(s, args.quick, tasks, methods, args.hyper, args.budget, args.budget_closed, budget_of)
+                for s in seeds]
     measured = summarise(per_seed, tasks, methods)
-    cfg = _config(args.quick, args.budget, args.budget_closed)
+    cfg = _config(args.quick, args.budget, args.budget_closed, budget_of)
     import stable_baselines3
 
     config = {"neurocausal_backend": "rate", "neurocausal_note": "rate realisation (numpy twin of the spiking "
               "circuits, same weights) for speed", "hyper": args.hyper, "tuned": TUNED if args.hyper == "tuned" else None,
               "quick": args.quick, "tasks": list(tasks), "methods": list(methods), "threads": 1, "processes": 1,
-              "target": TARGET, "checkpoints_goal": checkpoints(cfg["budget"], cfg["first_checkpoint"]),
-              "checkpoints_closed": checkpoints(cfg["budget_closed"], cfg["first_checkpoint"]),
+              "target": TARGET,
+              "checkpoints": {m: checkpoints(cfg["budget_of"].get(m) or (cfg["budget"] if m.endswith("goal") else
+                                                                        cfg["budget_closed"]), cfg["first_checkpoint"])
+                              for m in methods if m != "neurocausal"},
+              "variants": {m: dict(zip(("name", "sb3_kwargs"), sb3_kwargs(m, args.hyper))) for m in methods
+                           if m != "neurocausal"},
               "closed_loop_env": {"control_steps": 5, "max_steps": 40}, "action_rescale": "[-1, 1]",
               "stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__, **cfg}
     elapsed = time.perf_counter() - t0
@@ -566,19 +649,7 @@ def main(argv=None) -> dict:
     path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
                                 per_seed=per_seed, elapsed_s=elapsed)
     plot(result, args.out)
-    rows = []
-    for task in tasks:
-        for m in methods:
-            d = measured[task][m]
-            if not d["attempts"]:
-                rows.append((f"{task} {m}", "", "no pooled checkpoint"))
-                continue
-            a95 = "not reached" if d["attempts_to_95"] is None else f"{d['attempts_to_95']} attempts ({d['steps_to_95']:.0f} steps)"
-            rows.append((f"{task} {m}", f"{100 * THESIS[task]['success_rate']:.0f}%",
-                         f"{100 * d['final_success_rate']:.1f}% [{100 * d['wilson_low'][-1]:.1f}, "
-                         f"{100 * d['wilson_high'][-1]:.1f}] at {d['final_attempts']} attempts; to 95 %: {a95}; "
-                         f"train {d['wall_s']:.0f} s/seed"))
-    _common.print_table(rows, f"RL baselines ({len(seeds)} seeds {seeds[0]}-{seeds[-1]}, {elapsed:.0f} s) -> {path}")
+    _print(measured, tasks, methods, seeds, elapsed, path)
     return result
 
 

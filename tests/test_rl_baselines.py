@@ -23,9 +23,10 @@ def test_study_module_does_not_import_sb3():
     assert out.stdout.split() == ["False", "False"]
 
 
-def test_checkpoints_are_a_1_2_5_grid_ending_at_the_budget():
-    assert rl.checkpoints(50_000) == [50, 100, 200, 500, 1000, 2000, 5000, 10_000, 20_000, 50_000]
-    assert rl.checkpoints(3000) == [50, 100, 200, 500, 1000, 2000, 3000]
+def test_checkpoints_are_a_log_grid_ending_at_the_budget():
+    assert rl.checkpoints(50_000)[:8] == [50, 70, 100, 150, 200, 300, 500, 700]
+    assert rl.checkpoints(50_000)[-3:] == [20_000, 30_000, 50_000]
+    assert rl.checkpoints(2500) == [50, 70, 100, 150, 200, 300, 500, 700, 1000, 1500, 2000, 2500]
     assert rl.checkpoints(10) == [10]
 
 
