@@ -99,9 +99,8 @@ VARIANTS = {
 # The variant each baseline runs with under --hyper tuned, chosen by the tuning pass on
 # development seeds (touch; docs/results/rl_baselines/tuning_*/, numbers in
 # docs/notes/2026-12-17-rl-baselines.md): the best final held-out success, ties broken by the
-# mean over checkpoints. sac_closed was not tuned on its own (about 1.5 s per episode here:
-# a pass that could tell variants apart did not fit); it carries sac_goal's winner.
-TUNED = {"sac_goal": "ent0.01", "ppo_goal": "n256_lr1e-3", "sac_closed": "ent0.01", "ppo_closed": "n256"}
+# mean over checkpoints.
+TUNED = {"sac_goal": "ent0.01", "ppo_goal": "n256_lr1e-3", "sac_closed": "ent0.01", "ppo_closed": "n256_ent0.01"}
 
 
 def _config(quick: bool, budget: int | None, budget_closed: int | None, budget_of: dict | None = None) -> dict:
