@@ -379,40 +379,45 @@ def run(seed: int, quick: bool = False, tasks=TASKS, methods=METHODS, hyper: str
 
 # ---------------------------------------------------------------------------- summary
 def pooled_curve(curves: list) -> dict:
-    """Pool per-seed curves over seeds at each checkpoint index. A seed that stopped at the
-    target stands at its last test for later checkpoints; the pooled curve ends where a seed
-    that did not reach the target ran out of budget."""
-    L = max(len(c["attempts"]) for c in curves)
-    longest = max(curves, key=lambda c: len(c["attempts"]))
+    """Pool per-seed curves over seeds at every attempt count any seed was tested at: each
+    seed contributes its latest test at or before that count (a seed that stopped at the
+    target stands at its last test afterwards). The pooled curve starts where every seed has
+    a test and ends where a seed that did not reach the target ran out of budget. ``steps``
+    is the mean of the environment steps the seeds had taken by their contributing tests."""
     out = _new_curve()
     out.pop("wall_s")
-    for i in range(L):
+    for a in sorted({x for c in curves for x in c["attempts"]}):
         s = n = 0
         steps = []
         for c in curves:
-            if i < len(c["attempts"]):
-                j = i
-            elif c["success_rate"][-1] >= TARGET:
-                j = len(c["attempts"]) - 1
-            else:
-                j = None
-            if j is None:
-                break
+            js = [j for j, x in enumerate(c["attempts"]) if x <= a]
+            if not js:
+                break                      # this seed has no test yet: not a pooled point
+            j = js[-1]
+            if a > c["attempts"][-1] and c["success_rate"][-1] < TARGET:
+                return out                 # out of budget below the target: the curve ends
             s += c["successes"][j]
             n += c["trials"][j]
             steps.append(c["steps"][j])
         else:
             lo, hi = wilson_ci(s, n)
-            out["attempts"].append(longest["attempts"][i])
+            out["attempts"].append(int(a))
             out["steps"].append(float(np.mean(steps)))
             out["successes"].append(s)
             out["trials"].append(n)
             out["success_rate"].append(s / n)
             out["wilson_low"].append(lo)
             out["wilson_high"].append(hi)
-            continue
-        break
     return out
+
+
+def final_pooled(curves: list) -> dict:
+    """Each seed's last test (at its own budget, or where it reached the target), pooled."""
+    s = sum(c["successes"][-1] for c in curves)
+    n = sum(c["trials"][-1] for c in curves)
+    lo, hi = wilson_ci(s, n)
+    return {"success_rate": s / n, "successes": s, "trials": n, "wilson_low": lo, "wilson_high": hi,
+            "attempts": [c["attempts"][-1] for c in curves], "steps": [c["steps"][-1] for c in curves]}
 
 
 def summarise(per_seed: list, tasks, methods) -> dict:
@@ -437,6 +442,7 @@ def summarise(per_seed: list, tasks, methods) -> dict:
                 "attempts_to_95_per_seed": per95,
                 "final_success_rate": pc["success_rate"][-1] if pc["success_rate"] else None,
                 "final_attempts": pc["attempts"][-1] if pc["attempts"] else None,
+                "final_per_seed": final_pooled([x["curve"] for x in runs]),
                 "wall_s": float(np.mean([x["wall_s"] for x in runs])),
                 "wall_s_per_seed": [x["wall_s"] for x in runs],
                 **({"variant": runs[0]["variant"], "sb3_kwargs": runs[0]["sb3_kwargs"]} if m != "neurocausal" else {}),
@@ -562,10 +568,11 @@ def _print(measured, tasks, methods, seeds, elapsed, path) -> None:
                 continue
             a95 = "not reached" if d["attempts_to_95"] is None else \
                 f"{d['attempts_to_95']} attempts ({d['steps_to_95']:.0f} steps)"
+            f = d["final_per_seed"]
             rows.append((f"{task} {m}", f"{100 * THESIS[task]['success_rate']:.0f}%",
-                         f"{100 * d['final_success_rate']:.1f}% [{100 * d['wilson_low'][-1]:.1f}, "
-                         f"{100 * d['wilson_high'][-1]:.1f}] at {d['final_attempts']} attempts; to 95 %: {a95}; "
-                         f"train {d['wall_s']:.0f} s/seed"))
+                         f"{100 * f['success_rate']:.1f}% [{100 * f['wilson_low']:.1f}, {100 * f['wilson_high']:.1f}] "
+                         f"({f['successes']}/{f['trials']}) at {'/'.join(map(str, f['attempts']))} attempts; "
+                         f"to 95 %: {a95}; train {d['wall_s']:.0f} s/seed"))
     _common.print_table(rows, f"RL baselines ({len(seeds)} seeds {seeds}, {elapsed:.0f} s) -> {path}")
 
 

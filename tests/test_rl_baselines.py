@@ -127,3 +127,17 @@ def test_quick_smoke_run(tmp_path):
                 assert key in d, (task, m, key)
             assert len(d["attempts"]) == len(d["success_rate"]) >= 1
             assert all(lo <= p <= hi for lo, p, hi in zip(d["wilson_low"], d["success_rate"], d["wilson_high"]))
+
+
+def test_pooled_curve_pools_by_attempt_count_when_the_seeds_grids_differ():
+    # neurocausal grasp: each seed's grid starts where its stage 1 ended
+    a, b = rl._new_curve(), rl._new_curve()
+    for x, p in ((664, 0.2), (1000, 0.7), (2164, 0.9)):
+        rl._curve_point(a, x, x, int(10 * p), 10, 0.0)
+    for x, p in ((900, 0.1), (2000, 0.8), (2400, 0.9)):
+        rl._curve_point(b, x, x, int(10 * p), 10, 0.0)
+    pc = rl.pooled_curve([a, b])
+    assert pc["attempts"] == [900, 1000, 2000, 2164]   # starts when both have a test, ends at a's budget
+    assert pc["successes"] == [2 + 1, 7 + 1, 7 + 8, 9 + 8]
+    f = rl.final_pooled([a, b])
+    assert f["successes"] == 18 and f["trials"] == 20 and f["attempts"] == [2164, 2400]
