@@ -40,8 +40,12 @@ Report seeds are 100-104 (the default ``--seed0``). Everything runs in one proce
 thread (``torch.set_num_threads(1)``).
 
     python studies/rl_baselines.py --quick --out /tmp/q          # smoke run, < 2 minutes
-    python studies/rl_baselines.py --seeds 5 --budget 50000      # the issue's full study
+    python studies/rl_baselines.py --seeds 5 --budget 50000      # the issue's study (hours here)
     python studies/rl_baselines.py --tune --seed0 0 --seeds 2 --budget 1000 --tasks touch
+    # what docs/results/rl_baselines/ holds: one seed per process, then pooled
+    python studies/rl_baselines.py --seed0 100 --seeds 1 --out /tmp/s100 \
+        --budget-of sac_goal=2000,ppo_goal=30000,sac_closed=100,ppo_closed=1000
+    python studies/rl_baselines.py --merge /tmp/s100/rl_baselines.json /tmp/s101/rl_baselines.json --out OUT
 
 Needs the ``[baselines]`` extra (stable-baselines3 and a CPU torch); the package does not.
 """
@@ -479,7 +483,7 @@ def plot(result: dict, out_dir) -> list:
         ax.axhline(100 * TARGET, color="0.6", ls=":", lw=1, label="95 % target")
         ax.set_xscale("log")
         ax.set_ylim(-2, 102)
-        ax.set_xlabel("attempts (episodes; stage 1 included for neurocausal grasp)")
+        ax.set_xlabel("attempts (episodes)" + ("; neurocausal: stage 1 included" if task == "grasp" else ""))
         ax.set_ylabel("held-out success (%)")
         crit = "touch" if task == "touch" else "stable grasp"
         ax.set_title(f"{crit}: pooled over {n_seeds} seed(s), Wilson 95 % bands")
@@ -619,6 +623,8 @@ def main(argv=None) -> dict:
     if args.quick and args.seeds == 5 and "--seeds" not in (argv if argv is not None else sys.argv[1:]):
         args.seeds = 1
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
+    if args.jobs != 1 or args.scheduler:
+        print("note: this study runs in one process (--jobs and --scheduler are ignored)", file=sys.stderr)
     if args.backend != "rate":
         print("note: the neurocausal agent runs on the rate realisation in this study", file=sys.stderr)
     import torch
