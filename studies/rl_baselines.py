@@ -479,6 +479,14 @@ def plot(result: dict, out_dir) -> list:
             ax.plot(x, 100 * np.asarray(d["success_rate"]), "-o", ms=3, color=COLORS.get(m), label=m)
             ax.fill_between(x, 100 * np.asarray(d["wilson_low"]), 100 * np.asarray(d["wilson_high"]),
                             color=COLORS.get(m), alpha=0.15, lw=0)
+            f = d.get("final_per_seed")
+            if f and (max(f["attempts"]) > x[-1] or abs(f["success_rate"] - d["success_rate"][-1]) > 1e-9):
+                # each seed's last test at its own budget, pooled (the seeds' grids differ)
+                xf = float(np.mean(f["attempts"]))
+                ax.errorbar([xf], [100 * f["success_rate"]], yerr=[[100 * (f["success_rate"] - f["wilson_low"])],
+                                                                   [100 * (f["wilson_high"] - f["success_rate"])]],
+                            fmt="*", ms=10, color=COLORS.get(m), capsize=3,
+                            label=f"{m}: each seed at its own budget (mean {xf:.0f})")
         ax.axhline(100 * THESIS[task]["success_rate"], color="0.4", ls="--", lw=1, label=THESIS[task]["label"])
         ax.axhline(100 * TARGET, color="0.6", ls=":", lw=1, label="95 % target")
         ax.set_xscale("log")
