@@ -316,6 +316,7 @@ class PerturbationMapParams:
     learn_threshold: float = 0.1
     wta_threshold: float = 0.5
     radius: int = 2
+    # oracle_link_lengths: the body schema is the world arm's own (given, not learned: issue 17)
     upper_length: float = 0.30
     fore_length: float = 0.25
 

@@ -83,6 +83,7 @@ class CausativeMapParams:
     reach_distance: float = 0.03
     posture: bool = True
     actions: tuple = CAUSATIVE_ACTIONS
+    # oracle_link_lengths: the body schema is the world arm's own (given, not learned: issue 17)
     upper_length: float = 0.30
     fore_length: float = 0.25
 

@@ -96,6 +96,7 @@ UP_SHOULDER = 1.45
 UP_ELBOW = 0.3
 
 
+# oracle_posture_route: a fixed fold-swing-unfold copied from the scripted plans (given: issue 17)
 def posture_route(q_now, q_target) -> list:
     """F1's posture change (a motor synergy, not learned): the via postures, each with the
     time (s) to ramp to it, that take the arm from ``q_now`` onto the branch of ``q_target``

@@ -112,6 +112,7 @@ class AttentionGate:
         for r in recognition.reports:
             if effect is not None and r["kind"] != effect:
                 continue
+            # oracle_object_name: the gate compares names, not where the object is (issue 18)
             if self.enabled and (target is None or r["object"] != target):
                 continue
             best = max(best, float(r["strength"]))

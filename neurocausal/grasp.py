@@ -106,7 +106,7 @@ class GraspParams:
     refine_floor: float = 0.0
     refine_gain: float = 1.0
     refine_target: str = "palm"
-    grasp_offset: float = 0.025
+    grasp_offset: float = 0.025   # oracle_object_size: the tube's radius plus the palm (given: issue 17)
     hold: float = 0.6
     lift_height: float = 0.06
     lift_duration: float = 0.6
