@@ -6,6 +6,7 @@ each ``--out`` fresh (an example stands for a new run). The README's study comma
 existing scripts and options those scripts accept."""
 from __future__ import annotations
 
+import os
 import pathlib
 import re
 import shlex
@@ -13,6 +14,9 @@ import subprocess
 import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+# `neurocausal study` finds studies/ in a source checkout; an installed (non-editable) package,
+# as in CI, is told where they are (the README says so for that case)
+ENV = {**os.environ, "NEUROCAUSAL_STUDIES": str(ROOT / "studies")}
 SHRINK = {"--touch-events": "3", "--attempts": "4", "--trials": "2", "--sample": "2", "--seeds": "1"}
 
 
@@ -69,7 +73,7 @@ def test_readme_and_help_commands_run(tmp_path):
         if line in seen:
             continue
         seen.add(line)
-        out = subprocess.run(line, shell=True, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+        out = subprocess.run(line, shell=True, cwd=tmp_path, capture_output=True, text=True, timeout=600, env=ENV)
         assert out.returncode == 0, f"{cmd}\n{out.stderr[-2000:]}"
 
 
