@@ -76,6 +76,8 @@ def run_trial(world, learner, target: str, *, learn: bool = True, explore: bool 
     Episode
     """
     senses = Senses(world)
+    # the experimenter's record of what was presented where (the episode's labels); learners
+    # only ever get `senses`
     obj = world.objects[target]
     ep = Episode(stage or learner.stage, learner.attempts, target, obj.kind, tuple(world.placements[target]),
                  plan=learner.stage, backend=learner.brain.backend)
