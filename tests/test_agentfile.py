@@ -7,10 +7,11 @@ import json
 import pathlib
 import sys
 
+
 import numpy as np
 import pytest
 
-from neurocausal.agentfile import (FORMAT_VERSION, _checksum, _text_array, agent_config, file_kind, load,
+from neurocausal.agentfile import (FORMAT_VERSION, agent_config, file_kind, load,
                                    load_agent, load_learner, read_agent_file, restore_agent, save_agent)
 from neurocausal.errors import FileFormatError
 from neurocausal.seeding import SeedTree
@@ -34,14 +35,8 @@ def trained(world, tmp_path_factory):
     return agent, path
 
 
-def _rewrite(src, dst, edit):
-    """Copy an agent file through ``edit(meta, arrays)``, with a fresh checksum."""
-    meta, arrays = read_agent_file(src)
-    edit(meta, arrays)
-    arrays["meta"] = _text_array(json.dumps(meta))
-    arrays["checksum"] = _text_array(_checksum(arrays))
-    np.savez(dst, **arrays)
-    return dst
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from _agentfiles import rewrite as _rewrite  # noqa: E402  (shared with the other agent-file tests)
 
 
 def test_round_trip_state(trained):

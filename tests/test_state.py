@@ -6,12 +6,14 @@ place) is refused; a file written by main before the declarations (tests/data) s
 and saves back to the same file."""
 import json
 import pathlib
+import sys
+
 
 import numpy as np
 import pytest
 
 from neurocausal import state
-from neurocausal.agentfile import (_checksum, _text_array, is_causative, is_learner, load_agent, load_causative,
+from neurocausal.agentfile import (is_causative, is_learner, load_agent, load_causative,
                                    load_learner, read_agent_file, restore_causative, save_agent)
 from neurocausal.errors import FileFormatError
 
@@ -166,13 +168,8 @@ def test_round_trip_of_each_stage_restores_the_declared_state(main_learner, tmp_
     assert (b_agent.attempts, b_agent.touch_events, b_agent.stages) == (a.attempts, a.touch_events, ["touch", "grasp", "causative"])
 
 
-def _rewrite(src, dst, edit):
-    meta, arrays = read_agent_file(src)
-    edit(meta, arrays)
-    arrays["meta"] = _text_array(json.dumps(meta))
-    arrays["checksum"] = _text_array(_checksum(arrays))
-    np.savez(dst, **arrays)
-    return dst
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from _agentfiles import rewrite as _rewrite  # noqa: E402  (shared with the other agent-file tests)
 
 
 def _drop_array(name):
