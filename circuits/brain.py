@@ -15,6 +15,7 @@ import numpy as np
 from neurocausal.errors import ParameterError
 from neurocausal.seeding import SeedTree
 
+from .body_schema import BodySchema, BodySchemaParams
 from .dopamine import VTA, VTAParams
 from .motor import MotorCortex, MotorParams
 from .premotor import PerturbationMap, PerturbationMapParams, ReachMap, ReachMapParams
@@ -43,6 +44,7 @@ class BrainConfig:
     reach: ReachMapParams = field(default_factory=ReachMapParams)
     motor: MotorParams = field(default_factory=MotorParams)
     vta: VTAParams = field(default_factory=VTAParams)
+    body_schema: BodySchemaParams = field(default_factory=BodySchemaParams)
     backend: str = "spiking"
     codegen: str = "cython"
 
@@ -71,8 +73,8 @@ class Brain:
         Area name -> `RateMap` or `SpikingMap` running that area's population map. Both read
         the same weight arrays, so switching realisation keeps what was learned.
     """
-    _state = ("f2f4", "vta", "f5", "realisation")   # persisted by neurocausal.agentfile
-    _state_optional = ("realisation",)
+    _state = ("f2f4", "vta", "f5", "body_schema", "realisation")   # persisted by neurocausal.agentfile
+    _state_optional = ("realisation", "body_schema")   # body_schema: files before 2026-12-17 have none
 
     def __init__(self, joint_limits, config: BrainConfig | None = None, seeds: SeedTree | None = None):
         self.config = c = config or BrainConfig()
@@ -82,6 +84,8 @@ class Brain:
         self.f2f4 = ReachMap(self.v1.code, self.joint_limits, c.reach)
         self.f1 = MotorCortex(c.motor)
         self.vta = VTA(self.v1.code.n, c.vta)
+        # the forward model learned from watching the hand (stage 1): F5's frames
+        self.body_schema = BodySchema(self.joint_limits, c.body_schema)
         self.f5 = None  # the F5 perturbation map of stage 2, built by add_f5()
         self.recognition = None  # stage 3: STS -> PF -> F5m, built by add_recognition()
         self.aip = self.dlpfc = self.mpfc = None  # stage 3: built by add_selection()
@@ -91,7 +95,7 @@ class Brain:
 
     @property
     def areas(self) -> dict:
-        a = {"V1": self.v1, "F2/F4": self.f2f4, "F1": self.f1, "VTA": self.vta}
+        a = {"V1": self.v1, "F2/F4": self.f2f4, "F1": self.f1, "VTA": self.vta, "PPC": self.body_schema}
         if self.f5 is not None:
             a["F5"] = self.f5
         if self.recognition is not None:
@@ -134,7 +138,7 @@ class Brain:
         called again without new parameters."""
         if self.f5 is not None and (params is None or params == self.f5.params):
             return self.f5
-        self.f5 = PerturbationMap(self.joint_limits, params)
+        self.f5 = PerturbationMap(self.joint_limits, params, body=self.body_schema)
         self.set_backend(self.backend)
         return self.f5
 
@@ -147,6 +151,8 @@ class Brain:
             Projection("F2/F4", "F1", note="goal motor state (WTA-local readout)"),
             Projection("F1", "spinal PID", note="setpoint"),
             Projection("proprioception", "F2/F4", kind="efference", note="teaching pattern at touch"),
+            Projection("proprioception", "PPC", plastic=True, note="body schema: posture -> the palm seen"),
+            Projection("retina", "PPC", kind="efference", note="the palm seen: the body schema's teacher"),
             Projection("touch", "VTA", note="touch score = reward"),
             Projection("V1", "VTA", plastic=True, note="critic: expected reward per context"),
             Projection("VTA", "F2/F4", kind="modulatory", note="dopamine gates plasticity"),

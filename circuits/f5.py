@@ -15,9 +15,10 @@ Learning, in every stage, is the three-factor outstar rule (`OutstarRule`),
 with ``a`` the stage's input, ``p`` the code of the component that led to the outcome and
 ``D`` the outcome's dopamine (thesis §4.3.4, §5.1.6).
 
-The body schema of F5's object-centred frames is a two-link model of the arm
-(`body_forward`, `body_inverse`); a plan's hand displacement becomes a change of the goal
-motor state through its inverse on the goal's arm branch (`pulled_back_delta`).
+F5's object-centred frames are in retinal units; a plan's hand displacement becomes a change
+of the goal motor state through the inverse of the body schema the agent learned from
+watching its hand (`neurocausal.circuits.body_schema`), on the goal's arm branch
+(`pulled_back_delta`).
 """
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ from neurocausal.projection import PopulationMap, WTAParams
 
 __all__ = [
     "FRAMES", "READOUTS", "CAUSATIVE_ACTIONS", "POSTURE", "STAGE_OUTPUTS", "STAGE_PARENTS", "WAYPOINT_ORDER",
-    "WAYPOINT_PARENTS", "PULL_BACK", "body_forward", "body_inverse", "elbow_sign", "g_clip", "check_joint_limits",
+    "WAYPOINT_PARENTS", "PULL_BACK", "elbow_sign", "g_clip", "check_joint_limits",
     "pulled_back_delta", "ConjunctiveCode", "SerialStages", "PerturbationMapParams", "PerturbationProposal",
     "PerturbationMap",
 ]
@@ -57,33 +58,8 @@ PULL_BACK = (1.0, 0.8, 0.6, 0.4, 0.2)
 
 
 # -- the body schema ---------------------------------------------------------------------------
-def body_forward(l1: float, l2: float, q) -> np.ndarray:
-    """Palm position (m, shoulder frame) of a two-link arm at joint angles ``q`` (rad).
-
-    .. math:: x = l_1 \\cos q_1 + l_2 \\cos(q_1 + q_2), \\quad
-              y = l_1 \\sin q_1 + l_2 \\sin(q_1 + q_2)
-    """
-    return np.array([l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]), l1 * np.sin(q[0]) + l2 * np.sin(q[0] + q[1])])
-
-
-def body_inverse(l1: float, l2: float, xy, elbow_sign: float):
-    """The body schema's inverse on one arm branch (the sign of q2 is ``elbow_sign``).
-
-    Returns
-    -------
-    (2,) ndarray or None
-        Joint angles (rad, q1 wrapped to [-pi, pi)) that put the palm at ``xy``; None out of
-        reach.
-    """
-    x, y = float(xy[0]), float(xy[1])
-    c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2 * l1 * l2)
-    if not -1.0 <= c2 <= 1.0:
-        return None
-    q2 = np.arccos(c2) * (1.0 if elbow_sign >= 0 else -1.0)
-    q1 = np.arctan2(y, x) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
-    return np.array([(q1 + np.pi) % (2 * np.pi) - np.pi, q2])
-
-
+# F5's object-centred frames go through the agent's learned body schema
+# (`neurocausal.circuits.body_schema.BodySchema`: joint angles -> the palm on the retina).
 def elbow_sign(posture: float) -> float:
     """The arm branch a posture component codes: its sign is that of the elbow angle
     (+1 elbow down, the reach's branch; -1 elbow up, the forearm reaching down over the
@@ -110,18 +86,19 @@ def check_joint_limits(joint_limits, where: str) -> np.ndarray:
     return lim
 
 
-def pulled_back_delta(l1: float, l2: float, g, h, scale: float, c, limits) -> np.ndarray:
+def pulled_back_delta(body, g, h, scale: float, c, limits) -> np.ndarray:
     """The change of goal motor state ``g`` (rad) that moves the hand from ``h`` by
-    ``scale * c`` (m), on the goal's arm branch.
+    ``scale * c`` (retinal units), on the goal's arm branch, through the learned body
+    schema ``body`` (`BodySchema.inverse` from ``g``).
 
-    .. math:: \\Delta q = \\mathrm{clip}(IK(h + s\\, \\mathrm{scale}\\, c)) - g
+    .. math:: \\Delta q = \\mathrm{clip}(\\hat h^{-1}(h + s\\, \\mathrm{scale}\\, c)) - g
 
     with ``s`` the first of `PULL_BACK` for which the point is in reach (a point out of reach
     is pulled back toward the hand; none in reach: no change); the joint limits clip.
     """
     dq = np.zeros(2)
     for s in PULL_BACK:
-        q = body_inverse(l1, l2, h + s * scale * c, g[1])
+        q = body.inverse(h + s * scale * np.asarray(c, dtype=float), g)
         if q is not None:
             dq = q - g
             break
@@ -278,7 +255,7 @@ class PerturbationMapParams:
         later stage.
     frame : "hand" | "cartesian" | "joint"
         ``"cartesian"``: a component pair is an object-centred displacement (dx, dy) of the
-        perceived target, ``scale`` m per unit (thesis §4.3.1: "a small change to the
+        perceived target, ``scale`` retinal units per unit (thesis §4.3.1: "a small change to the
         location that the model perceives the object to be in"; §7.3.1: object centred),
         turned into a change of the goal through the body schema's inverse on the goal's arm
         branch. ``"joint"``: (dq1, dq2), ``scale`` rad per unit (the joint-space delta of
@@ -287,9 +264,10 @@ class PerturbationMapParams:
         object, the approach axis), component 1 across it, so the same displacement means
         the same approach everywhere in the workspace.
     scale : float
-        m (hand, cartesian) or rad (joint) per unit of a component. 0.12 m is the scale the
-        causative stage was measured with; `studies/reach_to_grasp.py` uses 0.16 (its
-        ``F5_PARAMS``).
+        retinal units (hand, cartesian; the visual field spans [-1, 1], about 0.94 m of
+        this world) or rad (joint) per unit of a component. 0.25 (about 12 cm) is the scale
+        the causative stage was measured with; `studies/reach_to_grasp.py` uses 0.34 (about
+        16 cm, its ``F5_PARAMS``).
     learning_rate : float
         eta of the outstar three-factor rule, per unit dopamine.
     learn_threshold : float
@@ -298,9 +276,6 @@ class PerturbationMapParams:
         Lateral inhibition in each component population.
     radius : int
         Neighbourhood of the winner in the WTA-local readout (fig 4.9).
-    upper_length, fore_length : float
-        m, the body schema (shoulder-elbow, elbow-palm) of the object-centred frames.
-
     Notes
     -----
     The measurements behind these defaults are in
@@ -311,14 +286,13 @@ class PerturbationMapParams:
     n: int = 40
     n_condition: int = 8
     frame: str = "hand"
-    scale: float = 0.12
+    scale: float = 0.25
     learning_rate: float = 0.3
     learn_threshold: float = 0.1
     wta_threshold: float = 0.5
     radius: int = 2
-    # oracle_link_lengths: the body schema is the world arm's own (given, not learned: issue 17)
-    upper_length: float = 0.30
-    fore_length: float = 0.25
+
+    _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17
 
     def __post_init__(self):
         if len(tuple(self.input_shape)) != 2:
@@ -334,8 +308,6 @@ class PerturbationMapParams:
         check_range("PerturbationMapParams.learn_threshold", self.learn_threshold, 0.0, 0.99)
         check_range("PerturbationMapParams.wta_threshold", self.wta_threshold, 0.0, 0.99)
         check_int("PerturbationMapParams.radius", self.radius, low=1)
-        check_positive("PerturbationMapParams.upper_length", self.upper_length)
-        check_positive("PerturbationMapParams.fore_length", self.fore_length)
 
 
 @dataclass
@@ -362,6 +334,9 @@ class PerturbationMap:
     joint_limits : array_like (2, 2), rad
         Span of the goal code.
     params : PerturbationMapParams
+    body : BodySchema, optional
+        The learned body schema of the object-centred frames (the brain's); needed by the
+        hand and cartesian frames only.
 
     Notes
     -----
@@ -385,8 +360,9 @@ class PerturbationMap:
     area = "F5"
     probeable = ("activities", "components", "delta", "drive")
 
-    def __init__(self, joint_limits, params: PerturbationMapParams | None = None):
+    def __init__(self, joint_limits, params: PerturbationMapParams | None = None, body=None):
         self.params = p = params or PerturbationMapParams()
+        self.body = body
         self.joint_limits = check_joint_limits(joint_limits, "PerturbationMap.joint_limits")
         chain = SerialStages(self.joint_limits, p.input_shape, p.n, p.n_condition, (None, 0), p.radius)
         self.goal_code, self.component_code = chain.goal_code, chain.component_code
@@ -399,19 +375,21 @@ class PerturbationMap:
         self._chain = chain
 
     # -- frame ------------------------------------------------------------------------------
-    def forward(self, q) -> np.ndarray:
-        """Body schema: palm position for joint angles ``q`` (m, shoulder frame)."""
-        return body_forward(self.params.upper_length, self.params.fore_length, q)
+    def _body(self):
+        if self.body is None:
+            raise ParameterError("PerturbationMap.body", None, "a BodySchema for the hand and cartesian frames")
+        return self.body
 
-    def inverse(self, xy, elbow_sign: float):
-        """Body schema IK on one branch (``elbow_sign`` of q2); None when out of reach."""
-        return body_inverse(self.params.upper_length, self.params.fore_length, xy, elbow_sign)
+    def forward(self, q) -> np.ndarray:
+        """Body schema: where the palm appears for joint angles ``q`` (retinal units)."""
+        return self._body().forward(q)
 
     def delta(self, goal, components) -> np.ndarray:
         """The change of the goal motor state (rad) for perturbation ``components``.
 
-        Joint frame: ``scale * c``. Cartesian and hand frames: ``IK(FK(goal) + scale * c) -
-        goal`` on the goal's branch, ``c`` first turned into the hand's axes (hand frame); a
+        Joint frame: ``scale * c``. Cartesian and hand frames: ``h^-1(h(goal) + scale * c) -
+        goal`` with ``h`` the learned body schema, on the goal's branch, ``c`` first turned
+        into the hand's axes (hand frame: `BodySchema.hand_axis`); a
         target out of reach is pulled back toward the goal (`pulled_back_delta`). Joint
         limits clip.
         """
@@ -421,14 +399,15 @@ class PerturbationMap:
         if p.frame == "joint":
             q = np.clip(g + p.scale * c, self.joint_limits[:, 0], self.joint_limits[:, 1])
             return q - g
-        h = self.forward(g)
+        body = self._body()
+        h = body.forward(g)
         if p.frame == "hand":
-            th = g[0] + g[1]
-            c = np.array([c[0] * np.cos(th) - c[1] * np.sin(th), c[0] * np.sin(th) + c[1] * np.cos(th)])
-        return pulled_back_delta(p.upper_length, p.fore_length, g, h, p.scale, c, self.joint_limits)
+            u = body.hand_axis(g)
+            c = c[0] * u + c[1] * np.array([-u[1], u[0]])
+        return pulled_back_delta(body, g, h, p.scale, c, self.joint_limits)
 
     def displacement(self, goal, components) -> np.ndarray:
-        """The perturbation as a hand displacement, m (for figs 4.10-4.11)."""
+        """The perturbation as a hand displacement, retinal units (for figs 4.10-4.11)."""
         g = np.asarray(goal, dtype=float)
         return self.forward(g + self.delta(g, components)) - self.forward(g)
 

@@ -23,8 +23,6 @@ from .f5 import (
     WAYPOINT_ORDER,
     WAYPOINT_PARENTS,
     SerialStages,
-    body_forward,
-    body_inverse,
     check_joint_limits,
     elbow_sign,
     g_clip,
@@ -48,14 +46,15 @@ class CausativeMapParams:
         Neurons of the coarse code of a parent stage's output in a later stage's
         conjunctive input.
     scale : float
-        m per unit of a component. A waypoint ``c`` (two components) is the point
-        ``FK(goal) + scale * c``: object-centred, the displacement from where the reach
-        goal puts the hand, i.e. from the perceived object (§7.3.1: "all calculated in an
-        object centered reference frame"); it becomes a change of the goal motor state
-        through the body schema's inverse on the goal's arm branch.
+        retinal units per unit of a component (0.43: about 20 cm in this world). A waypoint
+        ``c`` (two components) is the point ``h(goal) + scale * c``, ``h`` the learned body
+        schema: object-centred, the displacement from where the reach goal puts the hand,
+        i.e. from the perceived object (§7.3.1: "all calculated in an object centered
+        reference frame"); it becomes a change of the goal motor state through the body
+        schema's inverse on the goal's arm branch.
     learning_rate, learn_threshold, wta_threshold, radius : as `PerturbationMapParams`.
-    reach_distance : m, F1 removes a waypoint when the hand (body schema: FK of the actual
-        joint angles) is this close to it (§7.3.1: removed "when the arm reached the
+    reach_distance : retinal units (0.064: about 3 cm), F1 removes a waypoint when the hand
+        (the body schema's estimate from the actual joint angles) is this close to it (§7.3.1: removed "when the arm reached the
         perturbed goal arm state"), then applies the next.
     posture : bool
         The map's first stage chooses the arm branch the plan runs on (a component whose
@@ -64,7 +63,6 @@ class CausativeMapParams:
         above needs the elbow up, as the scripted squash does). False: the four waypoint
         stages on the goal's branch (the first version of the map).
     actions : the causative actions (effects) the map has outputs for.
-    upper_length, fore_length : m, the body schema.
 
     Notes
     -----
@@ -75,17 +73,16 @@ class CausativeMapParams:
     input_shape: tuple = (32, 32)
     n: int = 40
     n_condition: int = 8
-    scale: float = 0.2
+    scale: float = 0.43
     learning_rate: float = 0.3
     learn_threshold: float = 0.4
     wta_threshold: float = 0.5
     radius: int = 2
-    reach_distance: float = 0.03
+    reach_distance: float = 0.064
     posture: bool = True
     actions: tuple = CAUSATIVE_ACTIONS
-    # oracle_link_lengths: the body schema is the world arm's own (given, not learned: issue 17)
-    upper_length: float = 0.30
-    fore_length: float = 0.25
+
+    _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17
 
     def __post_init__(self):
         if len(tuple(self.input_shape)) != 2:
@@ -105,8 +102,6 @@ class CausativeMapParams:
         acts = tuple(self.actions)
         if not acts or len(set(acts)) != len(acts) or not all(isinstance(a, str) and a for a in acts):
             raise ParameterError("CausativeMapParams.actions", self.actions, "distinct non-empty action names")
-        check_positive("CausativeMapParams.upper_length", self.upper_length)
-        check_positive("CausativeMapParams.fore_length", self.fore_length)
 
 
 @dataclass
@@ -142,6 +137,8 @@ class CausativeMap:
     joint_limits : array_like (2, 2), rad
         Span of the goal-context code.
     params : CausativeMapParams
+    body : BodySchema
+        The agent's learned body schema (the brain's): the waypoints' frame.
 
     Notes
     -----
@@ -176,8 +173,9 @@ class CausativeMap:
     area = "F5"
     probeable = ("activities", "waypoints", "drive")
 
-    def __init__(self, joint_limits, params: CausativeMapParams | None = None):
+    def __init__(self, joint_limits, params: CausativeMapParams | None = None, body=None):
         self.params = p = params or CausativeMapParams()
+        self.body = body
         self.joint_limits = check_joint_limits(joint_limits, "CausativeMap.joint_limits")
         stages, parents = (STAGE_OUTPUTS, STAGE_PARENTS) if p.posture else (WAYPOINT_ORDER, WAYPOINT_PARENTS)
         chain = SerialStages(self.joint_limits, p.input_shape, p.n, p.n_condition, parents, p.radius)
@@ -232,29 +230,31 @@ class CausativeMap:
         return action
 
     # -- frame ------------------------------------------------------------------------------
-    def forward(self, q) -> np.ndarray:
-        """Body schema: palm position for joint angles ``q`` (m, shoulder frame)."""
-        return body_forward(self.params.upper_length, self.params.fore_length, q)
+    def _body(self):
+        if self.body is None:
+            raise ParameterError("CausativeMap.body", None, "a BodySchema (the waypoints' frame)")
+        return self.body
 
-    def _inverse(self, xy, elbow_sign: float):
-        """Body schema IK on one branch; None when out of reach."""
-        return body_inverse(self.params.upper_length, self.params.fore_length, xy, elbow_sign)
+    def forward(self, q) -> np.ndarray:
+        """Body schema: where the palm appears for joint angles ``q`` (retinal units)."""
+        return self._body().forward(q)
 
     def points(self, goal, waypoints) -> np.ndarray:
-        """The waypoints as hand positions, (2, 2) m: ``FK(goal) + scale * c`` (object-centred)."""
+        """The waypoints as hand positions, (2, 2) retinal units: ``h(goal) + scale * c``
+        (object-centred)."""
         w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)
         return self.forward(np.asarray(goal, dtype=float)) + self.params.scale * w
 
     def branch_goal(self, goal, posture=None) -> np.ndarray:
         """The reach goal on the plan's arm branch (rad): ``goal`` itself when ``posture`` is
         None or NaN or codes the goal's own branch, else the joint angles that put the hand
-        at the same place with the elbow the other way (body-schema inverse, joint limits
-        clip)."""
+        at the same place with the elbow the other way (the learned body schema's inverse,
+        `BodySchema.other_branch`; joint limits clip)."""
         g = np.asarray(goal, dtype=float)
         if posture is None or not np.isfinite(posture) or elbow_sign(posture) == elbow_sign(g[1]):
             return g.copy()
-        q = self._inverse(self.forward(g), elbow_sign(posture))
-        if q is None:   # the schema's own FK is always reachable; kept for safety
+        q = self._body().other_branch(g)
+        if q is None:   # the learned schema found no posture there on the other branch
             return g.copy()
         return np.clip(q, self.joint_limits[:, 0], self.joint_limits[:, 1])
 
@@ -265,14 +265,16 @@ class CausativeMap:
         (`pulled_back_delta`), and joint limits clip."""
         p = self.params
         g = self.branch_goal(goal, posture)
-        h = self.forward(g)
+        body = self._body()
+        h = body.forward(g)
         w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)
-        return [pulled_back_delta(p.upper_length, p.fore_length, g, h, p.scale, c, self.joint_limits) for c in w]
+        return [pulled_back_delta(body, g, h, p.scale, c, self.joint_limits) for c in w]
 
     def distance(self, q, setpoint) -> float:
         """Body-schema distance of the hand at joint angles ``q`` from where ``setpoint`` puts
-        it, m: what F1 compares with `reach_distance` to remove a waypoint."""
-        return float(np.linalg.norm(self.forward(np.asarray(q, dtype=float)) - self.forward(np.asarray(setpoint, dtype=float))))
+        it, retinal units: what F1 compares with `reach_distance` to remove a waypoint."""
+        body = self._body()
+        return float(np.linalg.norm(body.forward(np.asarray(q, dtype=float)) - body.forward(np.asarray(setpoint, dtype=float))))
 
     # -- running ----------------------------------------------------------------------------
     def context_input(self, context) -> np.ndarray:

@@ -33,8 +33,6 @@ from .f5 import (  # noqa: F401  (F5, re-exported: older code imports it from he
     PerturbationProposal,
     SerialStages,
     _run,
-    body_forward,
-    body_inverse,
     elbow_sign,
     g_clip,
 )

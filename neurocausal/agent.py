@@ -97,15 +97,27 @@ class TouchTraining:
     window : int
     min_score : float
         Touches scoring at or below this are not experiences (the outer side of a finger).
+    watch_hand : int
+        During a learning reach the eye looks at the hand every this many control steps:
+        the body schema's data (`neurocausal.circuits.body_schema`; 0: never).
+    babble : int
+        The first this many exploring attempts are body babbling: goals drawn uniformly over
+        the joint range, watched by the eye to learn the body schema only (F2/F4 learns
+        nothing from them and a touch is not counted), so the eye sees the hand in postures
+        of both arm branches.
     """
 
     replay: bool = False
     window: int = 50
     min_score: float = 0.0
     move: MoveParams = field(default_factory=MoveParams)
+    watch_hand: int = 2
+    babble: int = 100
 
     def __post_init__(self):
+        check_int("TouchTraining.babble", self.babble, low=0)
         check_int("TouchTraining.window", self.window, low=1)
+        check_int("TouchTraining.watch_hand", self.watch_hand, low=0)
         check_range("TouchTraining.min_score", self.min_score, 0.0, 1.0)
 
 
@@ -296,7 +308,8 @@ class Agent:
         ep.percept = feats
         ep.add_phase("perceive", "V1", t_plan, t_plan, centroid=feats["centroid"])
         conf = self.confidence(v1)
-        if conf >= self.exploration.silent_confidence:
+        babble = explore and self.attempts < self.training.babble
+        if conf >= self.exploration.silent_confidence and not babble:
             prop = self.plan_reach(v1)
         else:
             # Too little learned drive for F2/F4 to respond (the spiking map emits no spike
@@ -307,13 +320,17 @@ class Agent:
         ep.goal = prop.goal
         ep.add_phase("plan_reach", "F2/F4", t_plan, 0.0, goal=np.nan_to_num(prop.goal).tolist(),
                      confidence=conf, silent=bool(np.isnan(prop.goal).any()))
-        goal, noise = self._explore(senses, prop, v1, centroid, conf, explore)
+        if babble:
+            goal, noise = uniform_goal(self.brain.joint_limits, self.rng), np.zeros(2)   # body babbling
+        else:
+            goal, noise = self._explore(senses, prop, v1, centroid, conf, explore)
         ep.exploration = noise
         setpoint = self.brain.f1.start(goal)
         ep.executed_goal = setpoint
         self.attempts += learn
-        return Plan(Reach(setpoint, ep.object_name, self.training.move, track_closest=not learn),
-                    {"v1": v1, "centroid": centroid})
+        return Plan(Reach(setpoint, ep.object_name, self.training.move, track_closest=not learn,
+                          watch_hand=self.training.watch_hand if learn else 0),
+                    {"v1": v1, "centroid": centroid, "babble": babble})
 
     def _explore(self, senses, prop, v1, centroid, conf: float, explore: bool):
         """The goal to execute and the exploratory noise added to F2/F4's proposal."""
@@ -346,8 +363,14 @@ class Agent:
 
     def learn(self, ep: Episode, plan, result, senses) -> None:
         """Stage 1's learning from one attempt (`_learn_touch`); nothing without a movement."""
-        if result is not None:
-            self._learn_touch(senses, ep, plan.memo["v1"], plan.memo["centroid"], result.movement, result.t_end)
+        if result is None:
+            return
+        mv = result.movement
+        if "seen_q" in mv.trajectory:
+            # every reach, touch or not, shows the eye where the hand goes (the body schema)
+            self.brain.body_schema.observe(mv.trajectory["seen_q"], mv.trajectory["seen_hand"])
+        if not plan.memo.get("babble"):
+            self._learn_touch(senses, ep, plan.memo["v1"], plan.memo["centroid"], mv, result.t_end)
 
     def finish(self, ep: Episode, plan) -> None:
         """Nothing is added to a touch episode."""

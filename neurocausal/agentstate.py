@@ -70,10 +70,13 @@ def from_dict(cls, data, where: str):
     """Rebuild a frozen parameter dataclass from its JSON dict. The field's default tells
     what it holds (annotations are strings under ``from __future__ import annotations``):
     a nested dataclass is rebuilt recursively, a tuple default turns lists back to tuples.
-    Fields missing from the file take their defaults; unknown fields are refused."""
+    Fields missing from the file take their defaults; unknown fields are refused, except
+    the class's ``_retired_fields``, which are dropped."""
     if not isinstance(data, dict):
         raise FileFormatError(f"{where}: expected an object, got {type(data).__name__}")
     fields = {f.name: f for f in dataclasses.fields(cls)}
+    # fields an older version had and this one retired (given world facts, issue 17): dropped
+    data = {k: v for k, v in data.items() if k not in getattr(cls, "_retired_fields", ())}
     unknown = sorted(set(data) - set(fields))
     if unknown:
         raise FileFormatError(f"{where}: fields {unknown} unknown to {cls.__name__} in this version of neurocausal")

@@ -156,7 +156,7 @@ class CausativeLearner:
         self.agent = grasp.agent
         self.params = p = params or CausativeParams()
         brain = self.agent.brain
-        self.cmap = CausativeMap(brain.joint_limits, map_params)
+        self.cmap = CausativeMap(brain.joint_limits, map_params, body=brain.body_schema)
         self.critic = {e: VTA(self.cmap.goal_code.n, VTAParams(mode=p.rpe, critic_rate=p.critic_rate))
                        for e in self.cmap.actions}
         self.aip = Affordances(AffordanceParams(learning_rate=p.aip_rate), PLANS)

@@ -19,17 +19,20 @@ perturbation map (`neurocausal.circuits.premotor.PerturbationMap`). One attempt:
    prediction of §4.1.1), stable ones teach until they are reliable;
 6. a stable grasp also refines the reach map (thesis §3.3: grasping feeds back into
    reaching): V1 is associated, at the same dopamine, with the executed goal that grasped
-   (``refine_target="goal"``) or with the power-grasp posture, the object where the hand
-   first felt it held against the palm (``"palm"``, the default; its history is in
-   docs/notes/2026-12-17-stage-histories.md).
+   (``refine_target="goal"``), the posture when the reflex closed (``"posture"``), or the
+   power-grasp posture (``"palm"``, the default): the posture that puts the object, where
+   the eye saw it when the hand first touched it, where the agent has learned a held object
+   sits in its hand (`GraspLearner.grip`: the mean of what the eye saw of object and palm in
+   the stable grasps the palm felt), found through the learned body schema.
 
 Two training regimes (table 4.2): `train_random` (trial 1: objects at random placements)
 and `train_grid` (trial 2: a grid of placements presented at random, up to 30 attempts
 each, until a stable grasp).
 
 This module is core: it knows no pymunk. The learner reads the world only through the
-trial's `neurocausal.senses.Senses` (the palm refinement and F1's removal use its
-``oracle_*`` members, listed in the README).
+trial's `neurocausal.senses.Senses`: F1's removal measures the hand's distance through the
+learned body schema (proprioception) or the eye, the refinement through proprioception,
+the palm's contact sensor and the retina.
 """
 from __future__ import annotations
 
@@ -51,10 +54,13 @@ from .trial import GRASP_REWARD as REWARD  # noqa: E402  (the ladder lives with 
 class GraspParams:
     """How stage 2 acts and learns (thesis §4.3.2-4.3.4).
 
-    removal_distance : m, F1 removes the perturbation when the hand is this close to its
-        target (§4.3.2; §7.3.1 calls it arbitrary: the study sweeps it).
-    removal : "object" | "via", that target (`MotorParams.removal`): the object's surface
-        (thesis §4.3.2) or the via point the perturbation sends the hand to.
+    removal_distance : retinal units (0.043: about 2 cm in this world), F1 removes the
+        perturbation when the hand is this close to its target (§4.3.2; §7.3.1 calls it
+        arbitrary: the study sweeps it).
+    removal : "object" | "via", that target (`MotorParams.removal`): the object (thesis
+        §4.3.2; the distance between the palm and the object's centroid as the eye sees
+        them) or the via point the perturbation sends the hand to (the body schema's
+        estimate of the hand from proprioception against the via point).
     p_random_max, p_random_min : probability of a uniformly random perturbation (rather
         than F5's proposal plus noise) where the grasp critic expects nothing / everything.
     sigma_component : std of the noise added to F5's proposal, component units.
@@ -79,20 +85,16 @@ class GraspParams:
         stable grasps instead of following the last few (F5 and the critic are indexed by
         the goal, so a reach goal that wanders leaves what they learned behind).
     refine_target : "goal" (the executed goal, exploration included, that led to the stable
-        grasp: commanding it again reproduces the grasp), "posture" (the joint angles at
-        the grasp, as stage 1 learns the posture at a touch) or "palm" (the posture that
-        puts the object, where the hand first felt it, ``grasp_offset`` in front of the palm
-        centre along the forearm: the power-grasp posture, found with F5's body schema on
-        the goal's arm branch).
-    grasp_offset : m, for ``refine_target="palm"``: where a held object's centre sits in
-        front of the palm centre (the tube: its 2 cm radius plus about the palm plate's
-        0.8 cm half-thickness; the study's value 2.5 cm).
+        grasp: commanding it again reproduces the grasp), "posture" (the joint angles when
+        the reflex closed, as stage 1 learns the posture at a touch) or "palm" (the posture
+        that puts the object, as the eye saw it at the first touch, at the learned grip
+        offset in front of the palm: `GraspLearner.grip`, through the body schema).
     hold : s after the touch to let the reflex close and the grasp settle.
     lift_height, lift_duration : the lift test (m, s).
     move : MoveParams of the reach.
     """
 
-    removal_distance: float = 0.02
+    removal_distance: float = 0.043
     removal: str = "via"
     p_random_max: float = 1.0
     p_random_min: float = 0.2
@@ -106,7 +108,8 @@ class GraspParams:
     refine_floor: float = 0.0
     refine_gain: float = 1.0
     refine_target: str = "palm"
-    grasp_offset: float = 0.025   # oracle_object_size: the tube's radius plus the palm (given: issue 17)
+
+    _retired_fields = ("grasp_offset",)   # the given object size of files before 2026-12-17
     hold: float = 0.6
     lift_height: float = 0.06
     lift_duration: float = 0.6
@@ -129,7 +132,6 @@ class GraspParams:
         check_range("GraspParams.refine_gain", self.refine_gain, 0.0, 1.0)
         if self.refine_target not in REFINE_TARGETS:
             raise ParameterError("GraspParams.refine_target", self.refine_target, f"one of {REFINE_TARGETS}")
-        check_range("GraspParams.grasp_offset", self.grasp_offset, 0.0, 0.1)
         check_positive("GraspParams.hold", self.hold)
         check_positive("GraspParams.lift_height", self.lift_height)
         check_positive("GraspParams.lift_duration", self.lift_duration)
@@ -155,9 +157,15 @@ class GraspLearner:
     log : list of dict
         The training data: goal, perturbation components, outcome, dopamine per grasp
         (figs 4.10-4.11 plot it).
+    grip, grip_n : (2,) retinal units and a count: where a held object sits relative to the
+        palm, in the hand's axes (along the forearm, across it), the mean over the stable
+        grasps in which the palm's contact sensor felt the object (what the eye saw of the
+        object and of the palm then): the agent's own measure of its power grasp.
     """
-    _state = ("critic", "rng", "log", "attempts", "stable_grasps", "grasps", "physics_errors", "history")
-    _state_optional = ("history",)   # persisted by neurocausal.agentfile; history is set by training
+    _state = ("critic", "rng", "log", "attempts", "stable_grasps", "grasps", "physics_errors", "grip", "grip_n",
+              "history")
+    # persisted by neurocausal.agentfile; history is set by training; grip: files before 2026-12-17 have none
+    _state_optional = ("history", "grip", "grip_n")
     _state_retired = ("_felt",)      # saved by files before 2026-12-17 (the last touch's position); dropped
 
     def __init__(self, agent, params: GraspParams | None = None, f5_params=None):
@@ -176,6 +184,8 @@ class GraspLearner:
         self.stable_grasps = 0
         self.grasps = 0
         self.physics_errors = 0
+        self.grip = np.zeros(2)
+        self.grip_n = 0
 
     @property
     def brain(self):
@@ -280,15 +290,14 @@ class GraspLearner:
 
         p, f1 = self.params, self.brain.f1
         setpoint = f1.start(goal, [delta] if np.any(delta != 0) else [])
+        body = self.brain.body_schema
         if f1.params.removal == "via":
-            via = self.f5.forward(goal + delta)   # the hand position the perturbation aims at
-            dist = (lambda s: float(np.hypot(*(s.oracle_hand_position() - via))))
+            via = body.forward(goal + delta)   # where the body schema puts the hand at the via goal
+            dist = (lambda s: float(np.hypot(*(body.forward(s.joint_angles()) - via))))
         else:
-            dist = (lambda s: s.oracle_hand_distance(target))
-        # where the hand first touched the object (touch and proprioception localise it there;
-        # the grasp may push it on): the "palm" refinement's target
-        feel = (lambda s: s.oracle_object_position(target))
-        return ReachGraspLift(f1, setpoint, target, p.move, dist, p.hold, p.lift_height, p.lift_duration, feel)
+            # the thesis's rule: the hand near the object, as the eye sees both
+            dist = (lambda s: float(np.hypot(*(s.hand_percept() - np.asarray(s.percept(target).centroid)))))
+        return ReachGraspLift(f1, setpoint, target, p.move, dist, p.hold, p.lift_height, p.lift_duration, _held)
 
     def assess(self, ep: Episode, plan, result, senses) -> None:
         """The lift test grades the grasp (§4.3.4): stable 1, unstable 0.5, a touch 0.25."""
@@ -340,29 +349,53 @@ Unstable grasps (0.5) teach F5 only while ``V < 0.5``.
             self.f5.learn(goal, comps, da)
             ep.learned = True
             ep.add_phase("learn", "F5", t, t, dopamine=da)
+        if level == STABLE:
+            self._learn_grip(felt)
         d_reach = self.params.refine_gain * max(da, self.params.refine_floor)
         if level == STABLE and self.params.refine_reach and d_reach > 0:
-            q = self._refine_posture(senses, ep, goal, felt)
-            if q is not None:
-                # V1 as seen at planning (the lift has moved the tube since), taught the
-                # posture at the grasp with the grasp's dopamine (§3.3)
-                self.brain.f2f4.learn(v1, q, d_reach)
+            taught = self._refine_posture(senses, ep, goal, felt)
+            if taught is not None:
+                # V1 as seen at planning (the lift has moved the tube since), unless the
+                # target names another, taught the posture with the grasp's dopamine (§3.3)
+                q, v1_held = taught
+                self.brain.f2f4.learn(v1 if v1_held is None else v1_held, q, d_reach)
                 ep.add_phase("learn", "F2/F4", t, t, dopamine=d_reach)
 
+    def _learn_grip(self, felt) -> None:
+        """A stable grasp the palm felt: where the eye saw the object relative to the palm, in
+        the hand's axes, joins the running mean `grip`."""
+        if felt is None or not felt["palm"]:
+            return
+        off = felt["seen"] - felt["hand"]
+        if not np.all(np.isfinite(off)):
+            return
+        u = self.brain.body_schema.hand_axis(felt["q"])
+        local = np.array([off @ u, off @ np.array([-u[1], u[0]])])
+        self.grip_n += 1
+        self.grip = self.grip + (local - self.grip) / self.grip_n
+
     def _refine_posture(self, senses, ep, goal, felt=None):
-        """The posture a stable grasp teaches F2/F4 (`GraspParams.refine_target`); ``felt``
-        is where the hand first touched the object (m; None: no touch)."""
+        """The posture a stable grasp teaches F2/F4 (`GraspParams.refine_target`), with the V1
+        activity to pair it with (None: V1 at planning); ``felt`` is what the hand and the
+        eye sensed (`_held`; None: no grasp). None: nothing to teach."""
         tgt = self.params.refine_target
         if tgt == "goal":
-            return goal
+            return goal, None
         if tgt == "posture":
-            return _grasp_posture(senses, ep.object_name)
-        if felt is None:
+            q = _grasp_posture(senses, ep.object_name)
+            return None if q is None else (q, None)
+        if felt is None or self.grip_n == 0 or not np.all(np.isfinite(felt["touched_at"])):
             return None
-        from neurocausal.circuits.premotor import body_inverse
-
-        f = self.f5.params
-        return body_inverse(f.upper_length, f.fore_length + self.params.grasp_offset, felt, goal[1])
+        # the palm where the learned grip puts it for the object as seen at the first touch;
+        # the hand's axes depend on the posture sought: two passes settle them
+        body, q = self.brain.body_schema, np.asarray(goal, dtype=float)
+        for _ in range(2):
+            u = body.hand_axis(q)
+            palm = felt["touched_at"] - self.grip[0] * u - self.grip[1] * np.array([-u[1], u[0]])
+            q = body.inverse(palm, goal)
+            if q is None:
+                return None
+        return np.clip(q, self.brain.joint_limits[:, 0], self.brain.joint_limits[:, 1]), None
 
 
 def _reflect(x, low: float = -1.0, high: float = 1.0) -> np.ndarray:
@@ -370,6 +403,16 @@ def _reflect(x, low: float = -1.0, high: float = 1.0) -> np.ndarray:
     span = high - low
     y = np.mod(np.asarray(x, dtype=float) - low, 2.0 * span)
     return low + np.where(y > span, 2.0 * span - y, y)
+
+
+def _held(senses, target, touched_at) -> dict:
+    """What the agent senses once the reflex has closed, before the lift: the posture
+    (proprioception), whether the palm's contact sensor feels ``target``, where the eye sees
+    it and the palm (retinal), with ``touched_at``, where the eye saw it at the first touch."""
+    palm = any(obj == target and part == "palm" for obj, part in senses.contacts())
+    return {"q": senses.joint_angles().copy(), "palm": bool(palm),
+            "seen": np.asarray(senses.percept(target).centroid, dtype=float), "hand": senses.hand_percept(),
+            "touched_at": np.asarray(touched_at, dtype=float)}
 
 
 def _grasp_posture(senses, name):

@@ -37,6 +37,8 @@ class World(Protocol):
         """How much of the hand's inner surface touches ``name`` (the best object when None), in [0, 1]."""
     def percept(self, name):
         """The visual routine's percept of ``name``: retinal centroid, area, elongation, orientation."""
+    def hand_percept(self) -> np.ndarray:
+        """Where the eye sees the palm, retinal coordinates (NaN out of view)."""
 
 
 @dataclass(frozen=True)

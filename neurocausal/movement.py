@@ -23,8 +23,13 @@ from .loop import MoveParams, Movement
 from .senses import Senses
 
 
+# rad/s: the eye takes in the hand only when it moves slower than this (a fast hand is a blur,
+# and proprioception and vision of it disagree while the joints are loaded)
+WATCH_SPEED = 1.0
+
+
 def move_until_touch(world, setpoint, target: str, params: MoveParams, motor=None,
-                     distance=None, track_closest: bool = False) -> Movement:
+                     distance=None, track_closest: bool = False, watch_hand: int = 0) -> Movement:
     """Drive the arm toward ``setpoint`` until the hand touches ``target``, the arm settles,
     or the timeout.
 
@@ -43,6 +48,11 @@ def move_until_touch(world, setpoint, target: str, params: MoveParams, motor=Non
         Also record the hand's closest approach to the target over the movement
         (``Movement.closest``, m): the experimenter's measure of a miss (table 4.1), not
         something the agent uses.
+    watch_hand : int
+        Every this many control steps the eye also looks at the hand: the trajectory gains
+        ``seen_q`` (proprioception) and ``seen_hand`` (the palm on the retina), the body
+        schema's data, taken while the joints move slower than `WATCH_SPEED` (0: not
+        watched).
     """
     senses = Senses(world)
     sp = np.asarray(setpoint, dtype=float)
@@ -50,7 +60,7 @@ def move_until_touch(world, setpoint, target: str, params: MoveParams, motor=Non
     n0 = senses.n_events()
     n_steps = max(1, int(round(params.timeout / senses.control_dt)))
     t0 = world.time
-    ts, qs, hs = [], [], []
+    ts, qs, hs, views = [], [], [], []
     touched, t_touch, q_touch, score, part = False, float("nan"), None, 0.0, ""
     seen = n0
     closest = float("inf") if track_closest else None
@@ -60,6 +70,8 @@ def move_until_touch(world, setpoint, target: str, params: MoveParams, motor=Non
         ts.append(world.time)
         qs.append(q)
         hs.append(world.hand_pose())   # recorded for the episode's trajectory, not used
+        if watch_hand and len(ts) % watch_hand == 0 and np.max(np.abs(senses.joint_velocities())) < WATCH_SPEED:
+            views.append((q.copy(), senses.hand_percept()))
         n_now = senses.n_events()
         for e in senses.hand_reports(seen):
             # A touch of the hand (not an arm link hitting the object); the world finds its
@@ -86,6 +98,9 @@ def move_until_touch(world, setpoint, target: str, params: MoveParams, motor=Non
                 and np.max(np.abs(q - goal)) < params.settle_error):
             break
     traj = {"t": np.array(ts), "q": np.array(qs).reshape(-1, 2), "hand": np.array(hs).reshape(-1, 3)}
+    if watch_hand:
+        traj["seen_q"] = np.array([a for a, _ in views]).reshape(-1, 2)
+        traj["seen_hand"] = np.array([b for _, b in views]).reshape(-1, 2)
     return Movement(touched, t_touch, q_touch, score, part, traj, list(world.events[n0:]),
                     0.0 if touched else (closest if closest is not None else float("nan")))
 
@@ -131,9 +146,11 @@ class Reach:
     target: str
     params: MoveParams
     track_closest: bool = False
+    watch_hand: int = 0       # look at the hand every this many steps (the body schema's data)
 
     def run(self, world, external=None) -> MovementResult:
-        mv = move_until_touch(world, self.setpoint, self.target, self.params, track_closest=self.track_closest)
+        mv = move_until_touch(world, self.setpoint, self.target, self.params, track_closest=self.track_closest,
+                              watch_hand=self.watch_hand)
         t_end = float(mv.trajectory["t"][-1]) if len(mv.trajectory["t"]) else 0.0
         # the experimenter's measure of a miss (table 4.1): the closest approach during the
         # movement (an object knocked away by the arm is not "far"), else the gap at the end
@@ -157,14 +174,15 @@ class ReachGraspLift:
     hold: float
     lift_height: float
     lift_duration: float
-    feel: object = None       # senses -> what the learner keeps of the first touch
+    feel: object = None       # (senses, target, seen at the touch) -> what the learner keeps of the grasp
 
     def run(self, world, external=None) -> MovementResult:
         senses, f1, target = Senses(world), self.f1, self.target
         mv = move_until_touch(world, self.setpoint, target, self.params, motor=f1, distance=self.distance)
         t_touch = world.time
-        felt = self.feel(senses) if mv.touched and self.feel is not None else None
+        felt = None
         if mv.touched:
+            touched_at = np.asarray(senses.percept(target).centroid, dtype=float)   # the eye, at the touch
             f1.active = len(f1.perturbations)
             world.set_goal(f1.setpoint())
             n = max(1, int(round(self.hold / senses.control_dt)))
@@ -173,6 +191,8 @@ class ReachGraspLift:
                 if senses.grasped() == target:
                     break
             if senses.grasped() == target:
+                if self.feel is not None:
+                    felt = self.feel(senses, target, touched_at)
                 world.lift_test(height=self.lift_height, duration=self.lift_duration)
         level = senses.lift_outcome(target)
         return MovementResult(level, t_touch, {"setpoint": np.asarray(self.setpoint).tolist(),

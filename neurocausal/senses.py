@@ -60,6 +60,11 @@ class Senses:
         ``elongation``, ``orientation``."""
         return self._world.percept(name)
 
+    def hand_percept(self) -> np.ndarray:
+        """Where the eye sees the palm, retinal coordinates in [-1, 1] (NaN out of view): what
+        the body schema learns from (`neurocausal.circuits.body_schema`)."""
+        return np.asarray(self._world.hand_percept(), dtype=float)
+
     # -- proprioception -------------------------------------------------------------------
     def joint_angles(self) -> np.ndarray:
         """(shoulder, elbow) angles, rad."""

@@ -99,7 +99,7 @@ def _worlds(distractor: bool = False) -> dict:
 # the power-grasp posture (GraspParams.refine_target="palm"). Chosen by measurement:
 # see docs/notes/2026-12-17-docstring-history.md.
 STAGE2_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0, refine_target="palm")
-STAGE2_F5_PARAMS = PerturbationMapParams(scale=0.16)
+STAGE2_F5_PARAMS = PerturbationMapParams(scale=0.34)   # retinal units, about 16 cm
 
 
 def _stage2(stage1, seed: int, region: str, attempts: int, probe=None):

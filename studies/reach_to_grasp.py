@@ -16,7 +16,7 @@ grasp. Reproduced side by side with the thesis:
 - fig 4.9: the population activity of a perturbation component and its readout;
 - figs 4.10, 4.11: the perturbations of the training grasps as vectors over the workspace;
 - fig 4.12: grasp success over a uniform grid spanning the workspace (grid-regime agent);
-- the removal distance swept at test time (the map trained at the default 0.05 m).
+- the removal distance swept at test time (retinal units, the body schema's; the map trained at 0.043, about 2 cm).
 
 Training (stage 1 and stage 2) runs on the rate realisation; the tests run on ``--backend``
 (default spiking: V1 -> F2/F4 and both F5 stages as brian2 networks reading the same weights).
@@ -44,7 +44,7 @@ from neurocausal.stats import pooled_rate  # noqa: E402
 NAME = "reach_to_grasp"
 # F5 of this study: a 16 cm perturbation range (PerturbationMapParams.scale; the package
 # default is 0.12; chosen by measurement: see docs/notes/2026-12-17-docstring-history.md)
-F5_PARAMS = PerturbationMapParams(scale=0.16)
+F5_PARAMS = PerturbationMapParams(scale=0.34)   # retinal units, about 16 cm
 # Stage 2's learning in this study (the package's GraspParams defaults too, which keep F5's
 # 12 cm range): exploration noise reflected at the code's edge, a dopamine dip for failures
 # the critic expected to succeed (GraspParams.failure_dip), and a stable grasp teaching F2/F4
@@ -75,15 +75,17 @@ PLACEMENT_STREAMS = {"test": "SeedTree(seed).rng('test_placements')",
 def _config(quick: bool) -> dict:
     if quick:
         return {"touch_events": 60, "random_attempts": 300, "grid_spacing_m": 0.08, "grid_max_attempts": 10,
-                "grid_rounds": 2, "test_trials": 10, "fig412_spacing_m": 0.08, "removal_distances": [0.01, 0.02, 0.04],
-                "object_removal_distances": [0.05]}
+                "grid_rounds": 2, "test_trials": 10, "fig412_spacing_m": 0.08, "removal_distances": [0.02, 0.043, 0.085],
+                "object_removal_distances": [0.15]}
     # grid_rounds: passes over the grid (thesis: one, up to 30 attempts per place, until a
     # stable grasp). One pass is ~330 attempts, a fifth of the random regime's (passes
     # chosen by measurement: see docs/notes/2026-12-17-docstring-history.md).
     # test_trials: 60 per seed (the issue asks at least 30), 300 over 5 seeds.
     return {"touch_events": 200, "random_attempts": 1500, "grid_spacing_m": 0.04, "grid_max_attempts": 30,
             "grid_rounds": 6, "test_trials": 60, "fig412_spacing_m": 0.05,
-            "removal_distances": [0.01, 0.02, 0.03, 0.05, 0.08], "object_removal_distances": [0.03, 0.05, 0.08]}
+            # removal distances in retinal units (the body schema's; 0.043 is about 2 cm); the
+            # object rule measures palm to the object's centroid as seen (the tube's radius more)
+            "removal_distances": [0.02, 0.043, 0.064, 0.106, 0.17], "object_removal_distances": [0.1, 0.15, 0.2]}
 
 
 def train_stage1(world, seed: int, touches: int):
@@ -102,6 +104,7 @@ def _clone(world, agent, seed):
     a = rt.make_agent(world, seed, "rate", "cython")
     a.brain.f2f4.map.weights[...] = agent.brain.f2f4.weights
     a.brain.vta.v[...] = agent.brain.vta.v
+    a.brain.body_schema.load_state(agent.brain.body_schema)
     a.touch_events = agent.touch_events
     return a
 
@@ -134,7 +137,7 @@ def warmup(backend: str, codegen: str) -> None:
         m.map.weights[...] = 0.0
 
 
-def multimodality(log, f5, cell: float = 0.04, min_samples: int = 6, gap: float = 0.2) -> dict:
+def multimodality(log, f5, cell: float = 0.085, min_samples: int = 6, gap: float = 0.2) -> dict:
     """Are the successful perturbations at one place multimodal (thesis §4.3.3, fig 4.7)?
 
     The stable grasps of a training log are binned by the hand position of their goal

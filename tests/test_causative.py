@@ -19,8 +19,14 @@ from neurocausal.training import make_touch_agent, train_touch
 LIMITS = np.array([[-2.2, 2.0], [-2.6, 2.6]])
 
 
+def _body():
+    from _body import trained_schema
+
+    return trained_schema(LIMITS)
+
+
 def test_causative_map_learns_waypoints_and_frame():
-    m = CausativeMap(LIMITS)
+    m = CausativeMap(LIMITS, body=_body())
     ctx = np.array([0.3, 1.2])
     assert m.propose(ctx, "squash").silent          # nothing learned yet
     w = np.array([[0.2, 0.8], [0.1, -0.6]])
@@ -30,12 +36,14 @@ def test_causative_map_learns_waypoints_and_frame():
     # WTA-local readout of a 40-neuron code over [-1, 1]: within a tenth of the spacing
     np.testing.assert_allclose(got, w, atol=0.02)
     assert m.propose(ctx, "bend").silent             # one block of stages per action
-    # object-centred frame: the waypoint is FK(goal) + scale * c, reached through the body
-    # schema (a goal with the hand 0.38 m from the shoulder: both points within reach)
+    # object-centred frame: the waypoint is h(goal) + scale * c, reached through the learned
+    # body schema (a goal with the hand 0.38 m from the shoulder: both points within reach)
     g = np.array([-0.3, 1.6])
     w2 = np.array([[0.2, 0.5], [0.1, -0.5]])
     for d, p in zip(m.deltas(g, w2), m.points(g, w2)):
-        np.testing.assert_allclose(m.forward(g + d), p, atol=1e-9)
+        assert np.linalg.norm(m.forward(g + d) - p) < m.body.params.tolerance
+    with pytest.raises(ParameterError, match="CausativeMap.body"):
+        CausativeMap(LIMITS).deltas(g, w2)
     with pytest.raises(ParameterError):
         m.propose(ctx, "throw")
     with pytest.raises(ParameterError):
@@ -47,7 +55,7 @@ def test_causative_map_learns_waypoints_and_frame():
 def test_causative_map_learns_the_posture_of_a_plan():
     """The first stage stores the arm branch of the plan that caused the effect; the
     waypoints are conditioned on it, and run through the body schema on that branch."""
-    m = CausativeMap(LIMITS)
+    m = CausativeMap(LIMITS, body=_body())
     up, down = np.array([[0.0, 0.6], [0.0, -0.6]]), np.array([[-0.5, -0.2], [0.4, 0.3]])
     ctx_a, ctx_b = np.array([0.3, 1.2]), np.array([-0.6, 1.6])
     for _ in range(3):
@@ -60,11 +68,11 @@ def test_causative_map_learns_the_posture_of_a_plan():
     # elbow up: the same hand positions, reached with the elbow angle of the other sign
     g = np.array([-0.3, 1.6])
     home = m.branch_goal(g, -0.6)
-    assert home[1] < 0 and np.allclose(m.forward(home), m.forward(g), atol=1e-9)
+    assert home[1] < 0 and np.linalg.norm(m.forward(home) - m.forward(g)) < m.body.params.tolerance
     np.testing.assert_allclose(m.branch_goal(g, 0.3), g)
     for d, p in zip(m.deltas(g, up * 0.5, -0.6), m.points(g, up * 0.5)):
         assert (home + d)[1] < 0
-        np.testing.assert_allclose(m.forward(home + d), p, atol=1e-9)
+        assert np.linalg.norm(m.forward(home + d) - p) < m.body.params.tolerance
     # without the posture stage: four stages, every plan on the goal's branch
     m4 = CausativeMap(LIMITS, CausativeMapParams(posture=False))
     assert len(m4.maps["squash"]) == 4 and len(m.maps["squash"]) == 5
@@ -86,7 +94,7 @@ def test_posture_change_folds_the_arm_first():
 
 def test_waypoints_removed_in_order_when_reached():
     """§7.3.1: F1 applies waypoint 1, removes it when the hand reaches it, then waypoint 2."""
-    m = CausativeMap(LIMITS)
+    m = CausativeMap(LIMITS, body=_body())
     goal = np.array([0.3, 1.2])
     deltas = m.deltas(goal, np.array([[0.0, 0.9], [0.0, -0.9]]))
     f1 = MotorCortex(MotorParams(removal_distance=m.params.reach_distance))
@@ -185,7 +193,9 @@ def test_unattended_event_gives_no_dopamine():
     recognised by STS but passes PF only when the gate is off."""
     from neurocausal.worlds import World
 
-    agent = make_touch_agent(0, "rate")
+    from _body import give_body
+
+    agent = give_body(make_touch_agent(0, "rate"))
     gl = GraspLearner(agent)
     world = World(objects=("squashable", "lever"))
     poke = lambda w, k: w.poke("lever") if k == 1 else None  # noqa: E731

@@ -8,8 +8,6 @@ from neurocausal.circuits.f5 import (
     CausativeMap,
     PerturbationMap,
     SerialStages,
-    body_forward,
-    body_inverse,
     check_joint_limits,
     pulled_back_delta,
 )
@@ -17,13 +15,15 @@ from neurocausal.errors import ParameterError
 from neurocausal.plasticity import OutstarRule
 from neurocausal.projection import WTAParams
 
+from _body import CENTRE, HALF, trained_schema
+
 LIM = np.array([[-1.5, 2.5], [0.1, 2.8]])
 
 
 def test_old_imports_still_work():
     from neurocausal.circuits import premotor
 
-    for name in ("PerturbationMap", "CausativeMap", "CausativeMapParams", "ConjunctiveCode", "body_forward",
+    for name in ("PerturbationMap", "CausativeMap", "CausativeMapParams", "ConjunctiveCode",
                  "elbow_sign", "g_clip", "STAGE_OUTPUTS", "STAGE_PARENTS", "POSTURE"):
         assert hasattr(premotor, name), name
     assert premotor.CausativeMap is CausativeMap and premotor.PerturbationMap is PerturbationMap
@@ -58,15 +58,17 @@ def test_a_later_stage_follows_the_mode_its_parent_chose():
 
 
 def test_pull_back_reaches_in_reach_and_clips_limits():
-    l1, l2 = 0.30, 0.25
+    # through the learned body schema (retinal units), on the goal's branch
+    body = trained_schema([[-2.2, 2.0], [-2.6, 2.6]])
     g = np.array([0.4, 1.0])
-    h = body_forward(l1, l2, g)
-    dq = pulled_back_delta(l1, l2, g, h, 0.05, np.array([1.0, 0.0]), LIM)
-    assert np.allclose(body_forward(l1, l2, g + dq), h + [0.05, 0.0])
-    # out of reach along the radius: pulled back to the first reachable fraction (0.2 here)
-    out = h / np.linalg.norm(h)
-    far = pulled_back_delta(l1, l2, g, h, 0.2, out, LIM)
-    s = next(s for s in PULL_BACK if body_inverse(l1, l2, h + s * 0.2 * out, g[1]) is not None)
-    assert s < 1.0 and np.allclose(body_forward(l1, l2, g + far), h + s * 0.2 * out)
+    h = body.forward(g)
+    dq = pulled_back_delta(body, g, h, 0.1, np.array([1.0, 0.0]), LIM)
+    assert np.linalg.norm(body.forward(g + dq) - (h + [0.1, 0.0])) < body.params.tolerance
+    # out of reach along the radius from the shoulder: pulled back to the first reachable fraction
+    shoulder = -CENTRE / HALF   # where the eye sees the shoulder
+    out = (h - shoulder) / np.linalg.norm(h - shoulder)
+    far = pulled_back_delta(body, g, h, 0.4, out, LIM)
+    s = next(s for s in PULL_BACK if body.inverse(h + s * 0.4 * out, g) is not None)
+    assert s < 1.0 and np.linalg.norm(body.forward(g + far) - (h + s * 0.4 * out)) < body.params.tolerance
     # nothing in reach: no change
-    assert np.array_equal(pulled_back_delta(l1, l2, g, h, 2.0, out, LIM), np.zeros(2))
+    assert np.array_equal(pulled_back_delta(body, g, h, 4.0, out, LIM), np.zeros(2))

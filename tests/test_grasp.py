@@ -79,8 +79,8 @@ def test_grasp_params_validated():
         GraspParams(failure_dip=-1.0)
     with pytest.raises(ParameterError, match="refine_gain"):
         GraspParams(refine_gain=1.5)
-    with pytest.raises(ParameterError, match="grasp_offset"):
-        GraspParams(grasp_offset=-0.01)
+    with pytest.raises(TypeError):
+        GraspParams(grasp_offset=0.025)   # retired: the object's size is not the agent's to know
     from neurocausal.circuits.motor import MotorParams
 
     with pytest.raises(ParameterError, match="MotorParams.removal"):
@@ -102,7 +102,9 @@ def test_a_failure_the_critic_did_not_expect_depresses_f5():
     import reach_to_touch as rt
 
     world = rt.make_world()
-    L = GraspLearner(rt.make_agent(world, 0, "rate", "numpy"), GraspParams(failure_dip=1.0))
+    from _body import give_body
+
+    L = GraspLearner(give_body(rt.make_agent(world, 0, "rate", "numpy")), GraspParams(failure_dip=1.0))
     g, c = np.array([-0.6, 1.6]), np.array([-0.5, 0.3])
     L.f5.learn(g, c, 1.0)
     L.critic.v[...] = 0.8                       # the critic expects a stable-ish grasp here
@@ -116,20 +118,33 @@ def test_a_failure_the_critic_did_not_expect_depresses_f5():
     assert any(ph.area == "F5" and ph.detail["dopamine"] < 0 for ph in ep.timeline if ph.name == "learn")
 
 
-def test_palm_refinement_teaches_the_power_grasp_posture():
-    # refine_target="palm": the posture F2/F4 is taught puts the felt object grasp_offset in
-    # front of the palm centre along the forearm (F5's body schema), on the goal's branch
+def test_palm_refinement_puts_the_seen_object_at_the_learned_grip():
+    # refine_target="palm": the grip (object relative to the palm, hand axes) is learned from
+    # what the eye saw in stable grasps the palm felt; the taught posture puts the object, as
+    # seen at the first touch, at that grip, through the body schema, on the goal's branch
     import reach_to_touch as rt
+    from _body import give_body
 
     world = rt.make_world()
-    L = GraspLearner(rt.make_agent(world, 0, "rate", "numpy"), GraspParams(refine_target="palm", grasp_offset=0.025))
-    felt = np.array([0.38, -0.12])
+    L = GraspLearner(give_body(rt.make_agent(world, 0, "rate", "numpy")), GraspParams(refine_target="palm"))
+    body = L.brain.body_schema
     goal = np.array([-1.0, 1.7])
-    q = L._refine_posture(None, None, goal, felt)
-    th = q[0] + q[1]
-    point = L.f5.forward(q) + 0.025 * np.array([np.cos(th), np.sin(th)])
-    assert np.allclose(point, felt, atol=1e-9) and q[1] > 0
-    assert L._refine_posture(None, None, goal, None) is None   # no touch: nothing to teach
+    assert L._refine_posture(None, None, goal, {"touched_at": np.zeros(2)}) is None   # no grip learned yet
+    q_hold = np.array([-0.9, 1.6])
+    u = body.hand_axis(q_hold)
+    seen = body.forward(q_hold) + 0.06 * u                     # the object 0.06 out along the forearm
+    held = {"q": q_hold, "palm": True, "seen": seen, "hand": body.forward(q_hold), "touched_at": seen}
+    L._learn_grip(dict(held, palm=False))                      # fingertips only: not a power grasp
+    assert L.grip_n == 0
+    L._learn_grip(held)
+    assert L.grip_n == 1 and np.allclose(L.grip, [0.06, 0.0], atol=1e-6)
+    target = body.forward(goal) + np.array([0.02, -0.03])
+    q, v1 = L._refine_posture(None, None, goal, dict(held, touched_at=target))
+    assert v1 is None and q[1] > 0
+    assert np.linalg.norm(body.forward(q) + 0.06 * body.hand_axis(q) - target) < 2 * body.params.tolerance
+    q, v1 = GraspLearner(give_body(rt.make_agent(world, 0, "rate", "numpy")),
+                         GraspParams(refine_target="goal"))._refine_posture(None, None, goal, held)
+    assert np.array_equal(q, goal) and v1 is None
 
 
 def test_forced_components_and_the_via_point(trained):
@@ -162,8 +177,10 @@ def test_learners_share_one_spiking_network_per_map():
     from neurocausal.grasp import SharedSpikingMap, share_spiking
 
     world = rt.make_world()
-    a = GraspLearner(rt.make_agent(world, 0, "rate", "numpy"))
-    b = GraspLearner(rt.make_agent(world, 1, "rate", "numpy"))
+    from _body import give_body
+
+    a = GraspLearner(give_body(rt.make_agent(world, 0, "rate", "numpy")))
+    b = GraspLearner(give_body(rt.make_agent(world, 1, "rate", "numpy")))
     g = np.array([-0.6, 1.6])
     a.f5.learn(g, [-0.8, 0.3], 1.0)
     b.f5.learn(g, [0.5, -0.5], 1.0)

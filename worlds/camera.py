@@ -134,6 +134,15 @@ class Camera:
         # a sub-sample is 1 / k^2 of its pixel: the weights sum to the covered pixel count
         return np.full(int(inside.sum()), 1.0 / (k * k)), X[inside], Y[inside]
 
+    def locate(self, shapes) -> np.ndarray:
+        """The foveal centroid of ``shapes`` in retinal coordinates (NaN out of view): where
+        the eye sees a small thing such as the palm (`coverage`, ``config.fovea`` sub-samples
+        per pixel side)."""
+        wts, x, y = self.coverage(shapes, self.config.fovea)
+        if wts.size == 0:
+            return np.array([np.nan, np.nan])
+        return self.to_retina((x.mean(), y.mean()))
+
     def percept(self, shapes) -> VisualPercept:
         """The visual routine: the centroid of the retina's mask (V1) and the moment features
         of the foveal image (cIPS; `coverage`, ``config.fovea`` sub-samples per pixel side)."""

@@ -983,6 +983,11 @@ class World:
         self._check_name(name)
         return self.camera.percept(self.objects[name].shapes)
 
+    def hand_percept(self) -> np.ndarray:
+        """Where the eye sees the palm, retinal coordinates (NaN out of view): what the body
+        schema learns from (the hand is seen, its position is not told)."""
+        return self.camera.locate([self.arm.palm])
+
     def retina_image(self, name: str | None = None) -> np.ndarray:
         """The retina image of one object, or of all objects."""
         shapes = self.objects[name].shapes if name is not None else [s for o in self.objects.values() for s in o.shapes]
