@@ -112,7 +112,7 @@ class TouchTraining:
     min_score: float = 0.0
     move: MoveParams = field(default_factory=MoveParams)
     watch_hand: int = 2
-    babble: int = 100
+    babble: int = 0
 
     def __post_init__(self):
         check_int("TouchTraining.babble", self.babble, low=0)
