@@ -293,7 +293,8 @@ class ActionRecognition:
         return sts, used
 
     # -- observing -------------------------------------------------------------------------
-    def observe(self, events, attended: str | None = None, t_end: float = 2.0, gate: bool = True) -> Recognition:
+    def observe(self, events, attended: str | None = None, t_end: float = 2.0, gate: bool = True,
+                advance: bool = True) -> Recognition:
         """Run the pathway on the events of one episode.
 
         Parameters
@@ -308,6 +309,12 @@ class ActionRecognition:
         gate : bool
             Attention gates PF (gain ``unattended_gain`` off the attended object); False
             gives every object gain 1 (the ablation).
+        advance : bool
+            Count this observation (the next one draws new STS spikes). False: a look during
+            the episode (a causative movement watching for its effect): it draws the spikes
+            of the episode's own observation to come, so that its STS input up to ``t_end``
+            is that observation's, and leaves the seeds of the observations that follow as
+            they were.
         """
         t_end = check_positive("ActionRecognition.observe.t_end", t_end)
         if t_end > 600:
@@ -324,7 +331,7 @@ class ActionRecognition:
             pools, spikes = self._run_rate(sts, g), {}
         else:
             pools, spikes = self._run_spiking(sts, g)
-        self.n_observations += 1
+        self.n_observations += bool(advance)
         reports = self._reports(pools, used, attended, t_end)
         # bin per-neuron rates
         nb = max(1, int(round(p.bin / p.dt)))

@@ -99,21 +99,29 @@ class AttentionGate:
             raise ParameterError("AttentionGate.enabled", enabled, "True or False")
         self.enabled = bool(enabled)
 
-    def reward(self, recognition: Recognition, attended: str | None = None, effect: str | None = None) -> float:
-        """Recognition reward in [0, 1]: the strongest recognised report (of kind ``effect``
-        if given) on the ``attended`` object (default: the one attended during the
-        observation); 0 if there is none. With the gate disabled, any object counts."""
+    def passed(self, recognition: Recognition, attended: str | None = None, effect: str | None = None) -> list:
+        """The recognised reports (of kind ``effect`` if given) that pass the gate: those on
+        the ``attended`` object (default: the one attended during the observation); with the
+        gate disabled, every report."""
         if not isinstance(recognition, Recognition):
             raise ParameterError("AttentionGate.reward.recognition", recognition, "a Recognition")
         if effect is not None and effect not in RECOGNISED_KINDS:
             raise ParameterError("AttentionGate.reward.effect", effect, f"None or one of {RECOGNISED_KINDS}")
         target = recognition.attended if attended is None else attended
-        best = 0.0
+        out = []
         for r in recognition.reports:
             if effect is not None and r["kind"] != effect:
                 continue
             # oracle_object_name: the gate compares names, not where the object is (issue 18)
             if self.enabled and (target is None or r["object"] != target):
                 continue
-            best = max(best, float(r["strength"]))
+            out.append(r)
+        return out
+
+    def reward(self, recognition: Recognition, attended: str | None = None, effect: str | None = None) -> float:
+        """Recognition reward in [0, 1]: the strongest recognised report (of kind ``effect``
+        if given) on the ``attended`` object (default: the one attended during the
+        observation); 0 if there is none. With the gate disabled, any object counts
+        (`passed`)."""
+        best = max([float(r["strength"]) for r in self.passed(recognition, attended, effect)], default=0.0)
         return float(np.clip(best, 0.0, 1.0))

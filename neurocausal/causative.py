@@ -27,7 +27,8 @@ mPFC expectation. One attempt (§5.1.6):
    shape. No action is ever defined by its movement.
 
 Core module: it knows no pymunk; the learner reads the world only through the trial's
-`neurocausal.senses.Senses` (a causative movement ends on ``oracle_effect_on``).
+`neurocausal.senses.Senses`. A causative movement ends on the agent's own recognition: the
+pathway of step 5 watches the event reports as they come (`_effect_watch`).
 """
 from __future__ import annotations
 
@@ -393,7 +394,8 @@ class CausativeLearner:
         return w, map_posture if posture is None else float(np.clip(posture, -1.0, 1.0)), "given"
 
     def _movement(self, target, home, deltas):
-        """F1 runs the waypoints from the plan's branch goal ``home`` (§7.3.1)."""
+        """F1 runs the waypoints from the plan's branch goal ``home`` (§7.3.1); the movement
+        ends on the recognition pathway's report of an effect (`_effect_watch`)."""
         from neurocausal.circuits.motor import MotorCortex, MotorParams
 
         from .movement import CausativeMovement
@@ -402,7 +404,37 @@ class CausativeLearner:
         f1 = MotorCortex(MotorParams(removal_distance=cmap.params.reach_distance))
         setpoint = f1.start(home, deltas)
         return CausativeMovement(f1, setpoint, target, cmap.distance, p.timeout, p.waypoint_timeout,
-                                 p.after_effect)
+                                 p.after_effect, recognised=self._effect_watch(target))
+
+    def _effect_watch(self, target):
+        """What tells a causative movement that its effect came: ``recognised(senses)`` ->
+        the time (s) at which the recognition pathway reports an effect (squash or bend)
+        that passes the attention gate on ``target``, or None.
+
+        The decision is `_recognise`'s (``gate.reward(rec, attended=target, effect=e) > 0``
+        for some effect), made on the event reports so far. The pathway runs only when a
+        new report has come (most control steps cost nothing); it is run 0.3 s past the
+        present, as `_recognise` runs past the episode's end, so that PF's response to the
+        reports already received (latency about 0.1 s) is known, and the report's onset is
+        the time returned: the movement acts on it only when its clock reaches that onset.
+        The look draws the STS spikes of the episode's own observation (``advance=False``):
+        the spiking realisation's seeds are the ones the attempt's recognition has anyway.
+        """
+        seen = {"n": -1, "t": None}
+
+        def recognised(senses):
+            n = senses.n_events()
+            if n == seen["n"] or seen["t"] is not None:
+                return seen["t"]
+            seen["n"] = n
+            rec = self.recognition.observe(senses.event_reports(), attended=target,
+                                           t_end=max(senses.time, 0.1) + 0.3, gate=self.gate.enabled,
+                                           advance=False)
+            onsets = [r["onset"] for e in EFFECTS if self.gate.reward(rec, attended=target, effect=e) > 0
+                      for r in self.gate.passed(rec, attended=target, effect=e)]
+            seen["t"] = min(onsets) if onsets else None
+            return seen["t"]
+        return recognised
 
     def _recognise(self, ep: Episode, memo: dict, senses) -> None:
         """STS -> PF observes the episode's events, gated by attention on the target; the

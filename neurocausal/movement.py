@@ -11,7 +11,7 @@ and decides when to stop from the agent's senses (`neurocausal.senses.Senses`) o
 - `ReachGraspLift`: the reach with F5's perturbation removed by F1, then the palmar reflex
   and the lift test (stage 2, §4.3.4);
 - `CausativeMovement`: F1's posture change, then two waypoints each removed when the hand
-  reaches it, until the effect (stage 3, §7.3.1).
+  reaches it, until the agent's recognition pathway reports the effect (stage 3, §7.3.1).
 """
 from __future__ import annotations
 
@@ -183,11 +183,17 @@ class ReachGraspLift:
 @dataclass
 class CausativeMovement:
     """Stage 3's movement (thesis §7.3.1): F1's posture change when the plan is on the
-    other arm branch (`posture_route`), then the waypoints, each removed when the hand
-    reaches it (body-schema distance under ``removal_distance``) or after
-    ``waypoint_timeout``; the movement ends ``after_effect`` s after an effect on the
-    attended object, or at ``timeout`` after the posture change. ``external(world, step)``
-    runs after every control step: the environment's own causes (a distractor's poke)."""
+    other arm branch (`neurocausal.circuits.motor.posture_route`),
+    then the waypoints, each removed when the hand reaches it (body-schema distance under
+    ``removal_distance``) or after ``waypoint_timeout``; the movement ends ``after_effect``
+    s after the agent recognises an effect on the attended object, or at ``timeout`` after
+    the posture change. ``external(world, step)`` runs after every control step: the
+    environment's own causes (a distractor's poke).
+
+    ``recognised(senses)`` is the learner's recognition pathway watching the event reports
+    (`neurocausal.causative.CausativeLearner._effect_watch`): the time (s) of its report of
+    an effect that passes the attention gate, or None; it is asked only on the steps when
+    new event reports came. None (no pathway): the movement runs to its timeout."""
 
     f1: object
     setpoint: np.ndarray
@@ -196,14 +202,14 @@ class CausativeMovement:
     timeout: float
     waypoint_timeout: float
     after_effect: float
+    recognised: object = None     # senses -> onset (s) of a recognised effect, or None
 
     def run(self, world, external=None) -> MovementResult:
         from neurocausal.circuits.motor import posture_route
 
         senses, f1 = Senses(world), self.f1
         dt = senses.control_dt
-        n0 = senses.n_events()
-        removed_at, k = [], 0
+        removed_at, k, seen = [], 0, senses.n_events()
         for via, duration in posture_route(senses.joint_angles(), self.setpoint):
             g0 = senses.motor_goal().copy()
             n = max(1, int(round(duration / dt)))
@@ -220,8 +226,10 @@ class CausativeMovement:
             if external is not None:
                 external(world, k)
             k += 1
-            if t_effect is None and senses.oracle_effect_on(self.target, n0):
-                t_effect = world.time
+            n_now = senses.n_events()
+            if t_effect is None and self.recognised is not None and n_now != seen:
+                seen = n_now
+                t_effect = self.recognised(senses)
             if t_effect is not None and world.time - t_effect >= self.after_effect:
                 break
             if f1.active < len(f1.perturbations):
@@ -235,5 +243,6 @@ class CausativeMovement:
         touched = any(e.kind == "touch" and e.object == self.target and e.part != "arm"
                       for e in senses.hand_reports())
         return MovementResult(int(touched), world.time, {"setpoint": np.asarray(self.setpoint).tolist(),
-                                                         "waypoints_removed": removed_at},
+                                                         "waypoints_removed": removed_at,
+                                                         "effect_recognised_at": t_effect},
                               _event_dicts(senses.event_reports()))

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import numpy as np
 
-EFFECT_KINDS = ("squash", "bend")
 HAND_PARTS = ("palm", "inner_finger", "finger")
 
 
@@ -107,11 +106,13 @@ class Senses:
     def event_reports(self) -> list:
         """Every event report of the world so far: the input of STS (the event-recognition
         oracle the thesis grants, §5.1.5). Learners read effects only through the
-        recognition pathway that observes these."""
+        recognition pathway that observes these (a causative movement ends on its report,
+        `neurocausal.causative.CausativeLearner._effect_watch`)."""
         return self._world.events
 
     def n_events(self) -> int:
-        """How many event reports there are so far (a bookmark for `hand_reports`)."""
+        """How many event reports there are so far (a bookmark for `hand_reports`, and what
+        tells a watcher that new reports came)."""
         return len(self._world.events)
 
     # -- what is given, not sensed (defects: issue 17) -----------------------------------
@@ -130,9 +131,3 @@ class Senses:
         """ORACLE. The true gap between the hand and the surface of ``name`` (m): F1's
         removal near the object in stage 2 (``removal="object"``, the thesis's rule)."""
         return float(self._world.hand_distance(name))
-
-    def oracle_effect_on(self, name: str, since: int = 0) -> bool:
-        """ORACLE. Whether the world's event list holds an effect (squash, bend) on ``name``
-        from the ``since``-th event on: a causative movement ends on it, not on the
-        recognition pathway's report (`neurocausal.movement.CausativeMovement`)."""
-        return any(e.kind in EFFECT_KINDS and e.object == name for e in self._world.events[since:])
