@@ -87,25 +87,38 @@ class MotorCortex:
         return False
 
 
-# Joint-space via postures of a change of arm branch (rad): fold the forearm onto the upper
-# arm, swing the folded arm up past the face, unfold it pointing up (the route of the scripted
-# elbow-up plans, `neurocausal.worlds.plans`). Folded, the hand stays within about 0.21 m of
-# the shoulder, inside the workspace's inner edge, so the change sweeps through no object.
-FOLD_ELBOW = 2.4
-UP_SHOULDER = 1.45
-UP_ELBOW = 0.3
+# F1's branch-change synergy: how far toward the elbow's stop the arm folds (a fraction of
+# the way from straight to the limit on its branch) and how fast the ramps between the via
+# postures go. Generic motor constants of the arm's own range, not of any object's place.
+FOLD_FRACTION = 0.9
+RAMP_SPEED = 4.5      # rad/s, the largest joint's change per second along a ramp
+RAMP_MIN = 0.2        # s, the shortest ramp
 
 
-# oracle_posture_route: a fixed fold-swing-unfold copied from the scripted plans (given: issue 17)
-def posture_route(q_now, q_target) -> list:
-    """F1's posture change (a motor synergy, not learned): the via postures, each with the
-    time (s) to ramp to it, that take the arm from ``q_now`` onto the branch of ``q_target``
-    (the sign of the elbow angle) without sweeping the workspace; empty when both are on
-    one branch.
+def posture_route(q_now, q_target, joint_limits, fold: float = FOLD_FRACTION, speed: float = RAMP_SPEED,
+                  min_duration: float = RAMP_MIN) -> list:
+    """F1's posture change (an innate, generic motor synergy, not learned): the via
+    postures, each with the time (s) to ramp to it, that take the arm from ``q_now`` onto
+    the branch of ``q_target`` (the sign of the elbow angle); empty when both are on one
+    branch.
+
+    The route is made of the current posture, the target posture and the joint limits
+    (proprioception's range) only: (1) fold the elbow to ``fold`` of the way to its stop on
+    the current branch, at the current shoulder angle (folded, the hand is close to the
+    shoulder and sweeps little of the workspace); (2) rotate the shoulder, folded, to the
+    target's shoulder angle; (3) unfold the elbow through the straight arm (the only way
+    between the branches within an elbow range that does not reach +-pi) onto the other
+    branch, to the target's elbow angle. Each ramp lasts its largest joint change over
+    ``speed``, at least ``min_duration``: ramped, not jumped (a saturated swing of the
+    folded arm overshoots).
 
     Parameters
     ----------
     q_now, q_target : array_like (2,), rad (shoulder, elbow)
+    joint_limits : array_like (2, 2), rad
+        Rows (shoulder, elbow), columns (low, high); the elbow's range must hold both signs.
+    fold : float in (0, 1]
+    speed : float > 0, rad/s; min_duration : float >= 0, s
 
     Returns
     -------
@@ -114,11 +127,24 @@ def posture_route(q_now, q_target) -> list:
     a, b = np.asarray(q_now, dtype=float), np.asarray(q_target, dtype=float)
     if a.shape != (2,) or b.shape != (2,) or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
         raise ParameterError("posture_route.q", (q_now, q_target), "two finite (shoulder, elbow) pairs in rad")
+    lim = np.asarray(joint_limits, dtype=float)
+    if lim.shape != (2, 2) or not np.all(np.isfinite(lim)) or np.any(lim[:, 0] >= lim[:, 1]) \
+            or not lim[1, 0] < 0.0 < lim[1, 1]:
+        raise ParameterError("posture_route.joint_limits", joint_limits,
+                             "a (2, 2) array of (low, high) rows, the elbow's holding both signs")
+    if not 0.0 < fold <= 1.0:
+        raise ParameterError("posture_route.fold", fold, "in (0, 1]")
+    check_positive("posture_route.speed", speed)
+    check_positive("posture_route.min_duration", min_duration, allow_zero=True)
     s_now = 1.0 if a[1] >= 0 else -1.0
     s_target = 1.0 if b[1] >= 0 else -1.0
     if s_now == s_target:
         return []
-    # ramped, not jumped: a saturated swing of the folded arm overshoots into the workspace
-    return [(np.array([a[0], s_now * FOLD_ELBOW]), 0.2),
-            (np.array([UP_SHOULDER, s_now * FOLD_ELBOW]), 0.6),
-            (np.array([UP_SHOULDER, s_target * UP_ELBOW]), 0.4)]
+    a, b = np.clip(a, lim[:, 0], lim[:, 1]), np.clip(b, lim[:, 0], lim[:, 1])
+    folded = fold * (lim[1, 1] if s_now > 0 else lim[1, 0])
+    vias = [np.array([a[0], folded]), np.array([b[0], folded]), b.copy()]
+    route, prev = [], a
+    for v in vias:
+        route.append((v, float(max(min_duration, np.max(np.abs(v - prev)) / speed))))
+        prev = v
+    return route

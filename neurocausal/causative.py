@@ -404,7 +404,8 @@ class CausativeLearner:
         f1 = MotorCortex(MotorParams(removal_distance=cmap.params.reach_distance))
         setpoint = f1.start(home, deltas)
         return CausativeMovement(f1, setpoint, target, cmap.distance, p.timeout, p.waypoint_timeout,
-                                 p.after_effect, recognised=self._effect_watch(target))
+                                 p.after_effect, recognised=self._effect_watch(target),
+                                 joint_limits=self.brain.joint_limits)
 
     def _effect_watch(self, target):
         """What tells a causative movement that its effect came: ``recognised(senses)`` ->

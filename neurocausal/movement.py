@@ -183,7 +183,7 @@ class ReachGraspLift:
 @dataclass
 class CausativeMovement:
     """Stage 3's movement (thesis §7.3.1): F1's posture change when the plan is on the
-    other arm branch (`neurocausal.circuits.motor.posture_route`),
+    other arm branch (`neurocausal.circuits.motor.posture_route`, within ``joint_limits``),
     then the waypoints, each removed when the hand reaches it (body-schema distance under
     ``removal_distance``) or after ``waypoint_timeout``; the movement ends ``after_effect``
     s after the agent recognises an effect on the attended object, or at ``timeout`` after
@@ -203,6 +203,7 @@ class CausativeMovement:
     waypoint_timeout: float
     after_effect: float
     recognised: object = None     # senses -> onset (s) of a recognised effect, or None
+    joint_limits: object = None   # (2, 2) rad, proprioception's range (posture_route)
 
     def run(self, world, external=None) -> MovementResult:
         from neurocausal.circuits.motor import posture_route
@@ -210,7 +211,7 @@ class CausativeMovement:
         senses, f1 = Senses(world), self.f1
         dt = senses.control_dt
         removed_at, k, seen = [], 0, senses.n_events()
-        for via, duration in posture_route(senses.joint_angles(), self.setpoint):
+        for via, duration in posture_route(senses.joint_angles(), self.setpoint, self.joint_limits):
             g0 = senses.motor_goal().copy()
             n = max(1, int(round(duration / dt)))
             for i in range(1, n + 1):

@@ -19,7 +19,11 @@ effect on the attended object is the reward that labels and teaches the plan. Re
   wrongly learns (plans stored under effects on the distractor, the wrong affordances);
 - positive-only vs signed dopamine error: learning curves and final success;
 - the posture stage (not in the thesis): the causative map without it, every plan on the
-  reach goal's arm branch (the thesis's map), on the same stage-2 learner;
+  reach goal's arm branch (the thesis's map), on the same stage-2 learner. This is also the
+  ablation of F1's innate branch-change synergy (`neurocausal.circuits.motor.posture_route`,
+  generic: made of the current and target postures and the joint limits only): without the
+  posture stage no plan changes branch, so the synergy never runs (issue 17 item 4);
+  ``measured.ablations.no_branch_change`` puts it beside the learned result;
 - the transition grasp -> causative (§7.3.2): grasp success on the tube over stage 2 and
   stage 3 training (what the agent did when it saw a tube, and a fixed forced-grasp test),
   with stage 2 consolidated (the main agent, `CausativeParams.learn_grasp` off) and with
@@ -288,7 +292,8 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     # signed dopamine
     signed = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(rpe="signed"))
     hist_signed = train_causative(signed, worlds, seeds.child("stage3_restricted_signed"), n3, "restricted")
-    # the thesis's map: no posture stage, every plan on the reach goal's arm branch
+    # the thesis's map: no posture stage, every plan on the reach goal's arm branch; the
+    # ablation of F1's branch-change synergy (measured.ablations.no_branch_change)
     flat = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(),
                             map_params=CausativeMapParams(posture=False))
     hist_flat = train_causative(flat, worlds, seeds.child("stage3_restricted_no_posture"), n3, "restricted")
@@ -536,6 +541,24 @@ def main(argv=None) -> int:
         "squash_plans_elbow_up": _mean(per_seed, "posture", "squash_plans_elbow_up"),
         "bend_plans_elbow_up": _mean(per_seed, "posture", "bend_plans_elbow_up"),
     }
+    # issue 17 item 4: F1's branch change is an innate synergy (generic: current posture,
+    # target posture, joint limits); its ablation is the map without the posture stage, every
+    # plan on the reach goal's branch, beside the learned result, both on the rate twin
+    measured["ablations"] = {"no_branch_change": {
+        "what": "the causative map without its posture stage (CausativeMapParams(posture=False)): every plan "
+                "runs on the reach goal's arm branch, F1's branch-change synergy (posture_route) never runs; "
+                "the same stage-2 learner, attempts and test placements as 'learned' (rate twin)",
+        "learned": {**{a: _mean(per_seed, "rate_twin", "positive", a) for a in ("grasp", "squash", "bend")},
+                    "choice_accuracy": _mean(per_seed, "rate_twin", "positive", "choice_accuracy"),
+                    "final_training_success": _mean(per_seed, "final_training_success", "positive"),
+                    "stats": {a: _rate_stat(per_seed, ("rate_twin", "positive"), a) for a in ("grasp", "squash", "bend")}},
+        "without_synergy": {**{a: _mean(per_seed, "rate_twin", "no_posture", a) for a in ("grasp", "squash", "bend")},
+                            "choice_accuracy": _mean(per_seed, "rate_twin", "no_posture", "choice_accuracy"),
+                            "final_training_success": _mean(per_seed, "final_training_success", "no_posture"),
+                            "stats": {a: _rate_stat(per_seed, ("rate_twin", "no_posture"), a)
+                                      for a in ("grasp", "squash", "bend")}},
+        "learned_plans_elbow_up": {"squash": _mean(per_seed, "posture", "squash_plans_elbow_up"),
+                                   "bend": _mean(per_seed, "posture", "bend_plans_elbow_up")}}}
     measured["ablation"] = {g: {**{a: _mean(per_seed, "ablation", g, "test", a) for a in ("grasp", "squash", "bend")},
                                 "choice_accuracy": _mean(per_seed, "ablation", g, "test", "choice_accuracy"),
                                 "fraction_learned_from_unattended": _mean(per_seed, "ablation", g, "learned",
@@ -581,8 +604,8 @@ def main(argv=None) -> int:
         d = measured["dopamine"][mode]
         rows.append((f"dopamine {mode} (rate twin)", "-", f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% "
                      f"bend {100 * d['bend']:.1f}% choice {100 * d['choice_accuracy']:.1f}%"))
-    d = measured["posture"]["no_posture_stage"]
-    rows.append(("no posture stage, the thesis's map (rate twin)", "-",
+    d = measured["ablations"]["no_branch_change"]["without_synergy"]
+    rows.append(("ablation no branch change: no posture stage, no synergy (rate twin)", "-",
                  f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% bend {100 * d['bend']:.1f}% "
                  f"choice {100 * d['choice_accuracy']:.1f}%; the posture agent's stored plans elbow-up: squash "
                  f"{100 * measured['posture']['squash_plans_elbow_up']:.0f}%, bend "

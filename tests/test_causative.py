@@ -73,15 +73,79 @@ def test_causative_map_learns_the_posture_of_a_plan():
 
 
 def test_posture_change_folds_the_arm_first():
-    """F1's posture route: none on one branch; to the other, fold, swing up, unfold."""
+    """F1's posture route (a generic synergy of the current posture, the target posture and
+    the joint limits): none on one branch; to the other, fold toward the elbow's stop on the
+    current branch, rotate the shoulder folded to the target's, unfold onto the target."""
     from neurocausal.circuits.motor import posture_route
 
-    assert posture_route([-1.4, 2.4], [0.2, 1.0]) == []
-    route = posture_route([-1.4, 2.4], [0.2, -1.0])
-    assert [v[1] > 0 for v, _ in route] == [True, True, False]
-    assert all(t > 0 for _, t in route)
+    assert posture_route([-1.4, 2.4], [0.2, 1.0], LIMITS) == []
+    for a, b in (([-1.4, 2.4], [0.2, -1.0]), ([-1.4, 2.4], [0.9, -1.7]), ([0.3, -1.2], [-0.5, 1.5])):
+        route = posture_route(a, b, LIMITS)
+        vias = [v for v, _ in route]
+        assert [np.sign(v[1]) for v in vias] == [np.sign(a[1])] * 2 + [np.sign(b[1])]
+        np.testing.assert_allclose(vias[-1], b)                     # ends on the target, its branch
+        assert vias[0][0] == a[0] and vias[1][0] == b[0]            # the shoulder moves only folded
+        assert abs(vias[0][1]) > 2.0 and vias[0][1] == vias[1][1]   # folded near the elbow's stop
+        assert all(np.all(v >= LIMITS[:, 0]) and np.all(v <= LIMITS[:, 1]) for v in vias)
+        assert all(t > 0 for _, t in route)
+    # no fixed posture: other targets, other routes; other limits, another fold
+    r1, r2 = posture_route([-1.4, 2.4], [0.2, -1.0], LIMITS), posture_route([-1.4, 2.4], [0.8, -0.6], LIMITS)
+    assert not np.allclose(r1[1][0], r2[1][0]) and not np.allclose(r1[2][0], r2[2][0])
+    narrow = np.array([[-2.2, 2.0], [-2.0, 2.0]])
+    r3 = posture_route([-1.4, 1.9], [0.2, -1.0], narrow)
+    assert abs(r3[0][0][1]) < abs(r1[0][0][1]) and abs(r3[0][0][1]) <= 2.0
+    # a longer swing ramps for longer (a saturated swing overshoots)
+    assert r2[1][1] > r1[1][1]
     with pytest.raises(ParameterError):
-        posture_route([0.0, np.nan], [0.0, 1.0])
+        posture_route([0.0, np.nan], [0.0, 1.0], LIMITS)
+    with pytest.raises(ParameterError):
+        posture_route([0.0, 1.0], [0.0, -1.0], None)
+    with pytest.raises(ParameterError):
+        posture_route([0.0, 1.0], [0.0, -1.0], [[-2.2, 2.0], [0.1, 2.6]])   # one branch only
+
+
+def _still_movement(world, recognised, timeout=2.0):
+    """A causative movement that holds the arm where it is (no posture change, no waypoints)."""
+    from neurocausal.movement import CausativeMovement
+
+    f1 = MotorCortex(MotorParams())
+    sp = f1.start(world.joint_angles(), [])
+    return CausativeMovement(f1, sp, "squashable", lambda q, s: 1.0, timeout, 1.2, 0.2, recognised=recognised,
+                             joint_limits=world.geometry.limits)
+
+
+def test_causative_movement_ends_on_the_recognition_pathway():
+    """A causative movement ends ``after_effect`` s after the learner's recognition pathway
+    reports an effect on the attended object (after its latency), not on the world's event
+    list: without a report it runs to its timeout; the pathway runs only when reports came."""
+    from neurocausal.worlds import World
+
+    world = World(objects=("squashable", "lever"))
+    agent = make_touch_agent(0, "rate", "numpy", joint_limits=world.geometry.limits)
+    poke = {n: (lambda w, k, n=n: w.poke(n) if k == 3 else None) for n in ("squashable", "lever")}
+    # recognition that never reports: the effect happens, the movement goes on to the timeout
+    asked = []
+    world.reset(seed=2)
+    r = _still_movement(world, lambda senses: asked.append(senses.n_events()) or None).run(world, poke["squashable"])
+    assert any(e["kind"] == "squash" for e in r.events) and r.t_end >= 2.0 - 1e-9
+    assert 0 < len(asked) == len(set(asked)) < 20                 # asked only when reports came
+    world.reset(seed=2)
+    assert _still_movement(world, None).run(world, poke["squashable"]).t_end >= 2.0 - 1e-9
+    # the learner's own pathway: stops after its report, which comes after the event
+    for gate in (True, False):
+        L = CausativeLearner(GraspLearner(agent), ("squashable", "lever"), CausativeParams(gate=gate))
+        for target_poked in ("squashable", "lever"):
+            world.reset(seed=2)
+            n_obs = L.recognition.n_observations
+            r = _still_movement(world, L._effect_watch("squashable")).run(world, poke[target_poked])
+            assert L.recognition.n_observations == n_obs          # a look, not the attempt's observation
+            t_event = next(e["time"] for e in r.events if e["kind"] in ("squash", "bend"))
+            t_rec = r.phase["effect_recognised_at"]
+            if target_poked == "lever" and gate:                  # unattended: the gate keeps it out
+                assert t_rec is None and r.t_end >= 2.0 - 1e-9
+            else:
+                assert t_event < t_rec < t_event + 0.3
+                assert t_rec + 0.2 - 1e-9 <= r.t_end < t_rec + 0.2 + 0.03
 
 
 def test_waypoints_removed_in_order_when_reached():
@@ -229,6 +293,10 @@ def test_study_quick(tmp_path):
         assert {"random_plan", "constant_plan", "touch_only", "untrained"} <= set(b)
         assert all(0.0 <= b[k][a] <= 1.0 for k in b for a in ("grasp", "squash", "bend"))
     assert rec["seed_set"] == "development" and rec["placement_streams"]["test"]
+    # issue 17 item 4: the branch-change synergy's ablation beside the learned result
+    nb = rec["measured"]["ablations"]["no_branch_change"]
+    for k in ("learned", "without_synergy"):
+        assert all(0.0 <= nb[k][a] <= 1.0 for a in ("grasp", "squash", "bend")) and nb[k]["stats"]["squash"]
 
 
 def test_imposed_plans_run_as_given():
