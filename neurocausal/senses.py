@@ -4,7 +4,8 @@ A learner never holds the world. The trial (`neurocausal.trial.run_trial`) hands
 `Senses` view, which carries what the thesis lets an agent know:
 
 - the retina: the visual routine's percept of an object (retinal centroid, area,
-  elongation, orientation), V1's and cIPS's input;
+  elongation, orientation), V1's and cIPS's input, and where it sees the palm (the body
+  schema's teacher);
 - proprioception: joint angles and velocities, and the goal motor state F1 last sent to
   the spinal PID (the agent's own command);
 - the hand's contact sensors: the touch score, which parts touch what, the touch and
@@ -14,9 +15,10 @@ A learner never holds the world. The trial (`neurocausal.trial.run_trial`) hands
 - the world's event reports, the input of STS (the thesis's own oracle for event
   recognition, §5.1.5).
 
-Everything else a learner reads today is world truth it is *given* rather than senses:
-each goes through one member named ``oracle_*``, so that ``grep -rn oracle_`` lists them.
-They are defects to remove (issue 17), listed in the README.
+Nothing else: no member gives world truth (object positions or sizes, the hand's true
+position, link lengths). A shortcut that ever becomes unavoidable goes through a member
+named ``oracle_*`` and is listed in the README; there is none (one remains outside this
+class: the attention gate's object-name comparison, tagged ``oracle_object_name``).
 """
 from __future__ import annotations
 
@@ -119,20 +121,3 @@ class Senses:
         """How many event reports there are so far (a bookmark for `hand_reports`, and what
         tells a watcher that new reports came)."""
         return len(self._world.events)
-
-    # -- what is given, not sensed (defects: issue 17) -----------------------------------
-    def oracle_object_position(self, name: str) -> np.ndarray:
-        """ORACLE. The object's true position (m, shoulder frame): the palm refinement of
-        stage 2 teaches F2/F4 a posture onto it (`GraspLearner`, ``refine_target="palm"``)."""
-        return np.asarray(self._world.objects[name].position(), dtype=float)
-
-    def oracle_hand_position(self) -> np.ndarray:
-        """ORACLE. The palm centre's true position (m, shoulder frame): F1's via-point
-        removal in stage 2 compares it with the via point (`GraspLearner`,
-        ``removal="via"``)."""
-        return np.asarray(self._world.hand_pose()[:2], dtype=float)
-
-    def oracle_hand_distance(self, name: str) -> float:
-        """ORACLE. The true gap between the hand and the surface of ``name`` (m): F1's
-        removal near the object in stage 2 (``removal="object"``, the thesis's rule)."""
-        return float(self._world.hand_distance(name))

@@ -42,14 +42,16 @@ from neurocausal.seeding import SeedTree  # noqa: E402
 from neurocausal.stats import pooled_rate  # noqa: E402
 
 NAME = "reach_to_grasp"
-# F5 of this study: a 16 cm perturbation range (PerturbationMapParams.scale; the package
-# default is 0.12; chosen by measurement: see docs/notes/2026-12-17-docstring-history.md)
+# F5 of this study: a 16 cm perturbation range (PerturbationMapParams.scale in the body
+# schema's retinal units; the package default 0.25 is about 12 cm; chosen by measurement:
+# see docs/notes/2026-12-17-docstring-history.md)
 F5_PARAMS = PerturbationMapParams(scale=0.34)   # retinal units, about 16 cm
 # Stage 2's learning in this study (the package's GraspParams defaults too, which keep F5's
 # 12 cm range): exploration noise reflected at the code's edge, a dopamine dip for failures
 # the critic expected to succeed (GraspParams.failure_dip), and a stable grasp teaching F2/F4
-# the posture that holds the object 2.5 cm in front of the palm (refine_target="palm": an
-# oracle, see the README). Chosen by measurement: see docs/notes/2026-12-17-docstring-history.md.
+# the power-grasp posture: the object, as seen at the first touch, where the agent learned a
+# held object sits in front of its palm (refine_target="palm", the learned grip). Chosen by
+# measurement: see docs/notes/2026-12-17-docstring-history.md and -learned-not-given.md.
 GRASP_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0, refine_target="palm")
 # Fig 4.7's case: the same grid-regime learning with the reach refined to the executed goal
 # of each stable grasp (the refinement before the palm one). Its goals lie 1-9 cm off the
