@@ -57,7 +57,7 @@ class BodySchemaParams:
 
     units: int = 8
     ridge: float = 1e-6
-    min_samples: int = 50
+    min_samples: int = 20
     tolerance: float = 0.004
     iterations: int = 30
     edge: float = 0.93

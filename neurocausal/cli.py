@@ -411,6 +411,7 @@ def main(argv=None) -> int:
         parameters or files (one line on stderr, no traceback), 3 a stage or task not
         available yet, 130 interrupted.
     """
+    from neurocausal.circuits.body_schema import UntrainedBodySchema
     from neurocausal.errors import FileFormatError, ParameterError
 
     from neurocausal.sweep import one_blas_thread
@@ -422,8 +423,8 @@ def main(argv=None) -> int:
     except CLIError as err:
         print(f"neurocausal {args.command}: error: {err}", file=sys.stderr)
         return err.code
-    except (ParameterError, FileFormatError, FileNotFoundError) as err:
-        # Bad input, not a bug: one line, no traceback.
+    except (ParameterError, FileFormatError, FileNotFoundError, UntrainedBodySchema) as err:
+        # Bad input, not a bug (an agent file that never saw its hand included): one line.
         print(f"neurocausal {args.command}: error: {err}", file=sys.stderr)
         return EXIT_USAGE
     except BrokenPipeError:

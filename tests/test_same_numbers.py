@@ -1,5 +1,7 @@
 """Same seeds, same numbers: a small seeded curriculum (rate twin) pinned to the values the code
-gave before the one-trial refactor (main at 5524958, measured on this machine).
+gave before the one-trial refactor (main at 5524958, measured on this machine); stages 2 and 3
+re-pinned when the learned body schema and the learned grip replaced the given ones (issue 17:
+stage 1 is unchanged).
 
 A change that alters what any stage does on a given seed fails here: the counters must match
 exactly, the weight sums and miss distances to 1e-6 (float reductions only: the summation
@@ -46,12 +48,12 @@ def test_stage1_same_numbers(curriculum):
 
 def test_stage2_same_numbers(curriculum):
     _, _, (attempts, grasps, stable, f5sum, f2sum), _ = curriculum
-    assert (attempts, grasps, stable) == (40, 10, 7)
-    assert f5sum == pytest.approx(28.644048, abs=1e-6) and f2sum == pytest.approx(189.678093, abs=1e-6)
+    assert (attempts, grasps, stable) == (40, 9, 7)
+    assert f5sum == pytest.approx(27.942159, abs=1e-6) and f2sum == pytest.approx(172.986703, abs=1e-6)
 
 
 def test_stage3_same_numbers(curriculum):
     _, _, _, (attempts, afforded, plans, csum) = curriculum
-    assert (attempts, afforded) == (40, 5)
-    assert plans == ["bend", "touch", "squash", "squash", "touch", "squash", "squash", "touch", "squash", "grasp"]
-    assert csum == pytest.approx(132.523784, abs=1e-6)
+    assert (attempts, afforded) == (40, 8)
+    assert plans == ["squash", "grasp", "grasp", "grasp", "grasp", "touch", "squash", "bend", "grasp", "squash"]
+    assert csum == pytest.approx(157.565911, abs=1e-6)
