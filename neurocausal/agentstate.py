@@ -211,7 +211,9 @@ def check_agent(agent, meta: dict, arrays: dict, path) -> None:
     brain = agent.brain
     n_mem, n_reach = len(arrays.get("memory.score", ())), len(arrays.get("reaches.q", ()))
     n_post, n_pre = brain.f2f4.weights.shape
-    expected = {name: e.value.shape for name, e in _brain_arrays(brain).items()}
+    # an optional entry a file predates (the body schema of files before 2026-12-17) stays fresh
+    expected = {name: e.value.shape for name, e in _brain_arrays(brain).items()
+                if not (e.optional and name not in arrays)}
     expected.update({"memory.pre": (n_mem, n_pre), "memory.post": (n_mem, n_post), "memory.score": (n_mem,),
                      "memory.q": (n_mem, 2), "memory.centroid": (n_mem, 2), "reaches.centroid": (n_reach, 2),
                      "reaches.q": (n_reach, 2)})
@@ -241,7 +243,8 @@ def apply_agent(agent, meta: dict, arrays: dict, path) -> None:
     for p, e in walked.items():
         m = _RUNS.fullmatch(p)
         if e.kind == ARRAY:
-            e.value[...] = arrays[brain_name(p)]
+            if brain_name(p) in arrays:      # (check_agent: only optional entries may be absent)
+                e.value[...] = arrays[brain_name(p)]
         elif e.kind == NUMBER and m and m.group(1) in runs:
             e.put(int(runs[m.group(1)]))
     agent.rng.bit_generator.state = meta["rng_state"]

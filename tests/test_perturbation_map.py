@@ -11,7 +11,9 @@ LIMITS = np.array([[-2.2, 2.0], [-2.6, 2.6]])
 
 
 def _f5(**kw):
-    f = PerturbationMap(LIMITS, PerturbationMapParams(**kw))
+    from _body import trained_schema
+
+    f = PerturbationMap(LIMITS, PerturbationMapParams(**kw), body=trained_schema(LIMITS))
     return f, [RateMap(m) for m in f.maps]
 
 

@@ -110,14 +110,15 @@ def test_causative_learner_senses_only(touch_agent):
 
 
 def test_oracle_members_are_the_senses_list():
-    """``grep oracle_`` in the package names only members `Senses` defines (the README's list)."""
+    """`Senses` has no ``oracle_*`` member, and the package calls none."""
     defined = {n for n in dir(Senses) if n.startswith("oracle_")}
     used = set()
     for path in [*(ROOT / "neurocausal").rglob("*.py"), *(ROOT / "circuits").rglob("*.py")]:
         if path.name == "senses.py":
             continue
         used |= set(re.findall(r"\.(oracle_\w+)\(", path.read_text()))
-    assert used and used <= defined, used - defined
+    assert not defined, defined          # issue 17: the agent is given nothing through Senses
+    assert used <= defined, used - defined
     readme = (ROOT / "README.md").read_text()
     missing = [n for n in used if n not in readme]
     assert not missing, f"oracle members not listed in the README: {missing}"
