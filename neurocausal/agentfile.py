@@ -274,6 +274,15 @@ def _check_agent_config(agent, meta: dict, path, hint: str = "") -> None:
     ``hint`` is appended to the message."""
     mine = json.loads(json.dumps(agent_config(agent)))
     theirs = {k: meta.get(k) for k in mine}
+    try:
+        # the file's parameters as this version reads them: fields it predates take their
+        # defaults, retired ones are dropped (`agentstate.from_dict`)
+        cfg = _sections.agent_configs(meta, path)
+        for k in ("brain_config", "exploration", "training", "f5_params"):
+            if k in theirs and theirs[k] is not None:
+                theirs[k] = json.loads(json.dumps(_to_jsonable(cfg[k])))
+    except FileFormatError:
+        pass   # compared as saved: the difference is reported below
     if mine != theirs:
         diff = sorted(k for k in mine if mine[k] != theirs[k])
         raise FileFormatError(f"{path}: saved from an agent with another configuration (differs in {diff}){hint}")

@@ -236,10 +236,25 @@ def test_a_file_from_main_loads_and_saves_back_the_same(main_learner, tmp_path):
         m.pop("saved_at"), m.pop("versions")
     for k in held:
         m0["arrays"].pop(k)
+    # issue 17: the given link lengths and object size are retired (dropped on load), the
+    # learned body schema and grip are new (fresh in a file that predates them)
+    for sec, keys in (("f5_params", ("upper_length", "fore_length")), ("causative.map_params", ("upper_length", "fore_length")),
+                      ("grasp.params", ("grasp_offset",))):
+        d = m0
+        for part in sec.split("."):
+            d = d[part]
+        for k in keys:
+            d.pop(k)
+    new = ["body_schema.gram", "body_schema.moment", "grasp.state.grip"]
+    m1["brain_config"].pop("body_schema"), m1["training"].pop("watch_hand"), m1["training"].pop("babble")
+    m1["grasp"]["state"].pop("grip_n")
+    m1["grasp"]["array_state"] = [n for n in m1["grasp"]["array_state"] if n != "grip"]
+    for k in new:
+        m1["arrays"].pop(k)
     assert json.dumps(m0) == json.dumps(m1)                    # same content, same order
-    assert [k for k in a0 if k not in held] == list(a1)
+    assert [k for k in a0 if k not in held] == [k for k in a1 if k not in new]
     for k in a1:
-        if k not in ("meta", "checksum"):
+        if k not in ("meta", "checksum", *new):
             assert a0[k].dtype == a1[k].dtype and np.array_equal(a0[k], a1[k], equal_nan=True), k
 
 
