@@ -437,12 +437,12 @@ def plot(result: dict, out_dir) -> list:
     plt.close(fig)
     sw = result["measured"]["removal_sweep_rate_twin"]
     fig, ax = plt.subplots(figsize=(4.5, 3.2))
-    ax.plot([100 * float(k) for k in sw], [100 * v for v in sw.values()], "o-",
+    ax.plot([float(k) for k in sw], [100 * v for v in sw.values()], "o-",
             label=f"to the {result['measured']['removal_rule']} point (trained)")
     so = result["measured"]["removal_sweep_object_rule_rate_twin"]
-    ax.plot([100 * float(k) for k in so], [100 * v for v in so.values()], "s--", label="to the object (thesis)")
+    ax.plot([float(k) for k in so], [100 * v for v in so.values()], "s--", label="to the object (thesis)")
     ax.legend(fontsize=7)
-    ax.set_xlabel("removal distance (cm)")
+    ax.set_xlabel("removal distance (retinal units; 0.043 is about 2 cm)")
     ax.set_ylabel("stable grasps (%)")
     ax.set_title("Removal distance sweep (§4.3.2, §7.3.1)")
     fig.tight_layout()
@@ -504,16 +504,16 @@ def main(argv=None) -> dict:
         ("multimodal places (mean in a gap > 0.2)", "'very variable'",
          f"random {mm['random']['multimodal_bins']}/{mm['random']['bins']}, "
          f"grid {mm['grid']['multimodal_bins']}/{mm['grid']['bins']}, "
-         f"executed-goal {mm['executed_goal']['multimodal_bins']}/{mm['executed_goal']['bins']} bins of 4 cm"),
+         f"executed-goal {mm['executed_goal']['multimodal_bins']}/{mm['executed_goal']['bins']} bins of 0.085 (about 4 cm)"),
         ("baseline: touch-only reach (no perturbation)", "-", _common.fmt_rate(d["touch_only"])),
         ("baseline: untrained F5", "-", _common.fmt_rate(d["untrained"])),
         ("baseline: random perturbation", "-", _common.fmt_rate(d["random_plan"])),
         ("baseline: constant perturbation (mean of the learned)", "-", _common.fmt_rate(d["constant_plan"])),
         ("fig 4.12 grid (grid-regime agent)", "right and middle", _common.fmt_rate(d["fig412"])),
-        (f"removal sweep, {measured['removal_rule']} rule (rate)", "fixed, arbitrary",
-         " ".join(f"{100 * float(k):.0f}cm:{100 * v:.0f}%" for k, v in measured["removal_sweep_rate_twin"].items())),
+        (f"removal sweep (retinal units), {measured['removal_rule']} rule (rate)", "fixed, arbitrary",
+         " ".join(f"{float(k):.3g}:{100 * v:.0f}%" for k, v in measured["removal_sweep_rate_twin"].items())),
         ("removal near the object (thesis rule, rate)", "-",
-         " ".join(f"{100 * float(k):.0f}cm:{100 * v:.0f}%"
+         " ".join(f"{float(k):.3g}:{100 * v:.0f}%"
                   for k, v in measured["removal_sweep_object_rule_rate_twin"].items())),
     ], f"Reach-to-grasp ({args.backend}, {len(seeds)} seeds, {elapsed:.0f} s) -> {path}")
     return result
