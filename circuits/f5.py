@@ -34,7 +34,7 @@ from neurocausal.projection import PopulationMap, WTAParams
 __all__ = [
     "FRAMES", "READOUTS", "CAUSATIVE_ACTIONS", "POSTURE", "STAGE_OUTPUTS", "STAGE_PARENTS", "WAYPOINT_ORDER",
     "WAYPOINT_PARENTS", "PULL_BACK", "elbow_sign", "g_clip", "check_joint_limits",
-    "pulled_back_delta", "ConjunctiveCode", "SerialStages", "PerturbationMapParams", "PerturbationProposal",
+    "pulled_back_delta", "BodyFrame", "ConjunctiveCode", "SerialStages", "PerturbationMapParams", "PerturbationProposal",
     "PerturbationMap",
 ]
 
@@ -104,6 +104,22 @@ def pulled_back_delta(body, g, h, scale: float, c, limits) -> np.ndarray:
             break
     q = np.clip(g + dq, limits[:, 0], limits[:, 1])
     return q - g
+
+
+class BodyFrame:
+    """What an F5 map with object-centred frames shares: the learned body schema it was given
+    (``self.body``), checked on use; a subclass names itself and what it needs it for."""
+
+    _body_needed = "a BodySchema"
+
+    def _body(self):
+        if self.body is None:
+            raise ParameterError(f"{type(self).__name__}.body", None, self._body_needed)
+        return self.body
+
+    def forward(self, q) -> np.ndarray:
+        """Body schema: where the palm appears for joint angles ``q`` (retinal units)."""
+        return self._body().forward(q)
 
 
 # -- the serial stages ---------------------------------------------------------------------------
@@ -326,7 +342,7 @@ class PerturbationProposal:
     drive: float
 
 
-class PerturbationMap:
+class PerturbationMap(BodyFrame):
     """F5: goal motor state -> a perturbation of the goal (thesis §4.3.3, fig 4.8).
 
     Parameters
@@ -375,14 +391,7 @@ class PerturbationMap:
         self._chain = chain
 
     # -- frame ------------------------------------------------------------------------------
-    def _body(self):
-        if self.body is None:
-            raise ParameterError("PerturbationMap.body", None, "a BodySchema for the hand and cartesian frames")
-        return self.body
-
-    def forward(self, q) -> np.ndarray:
-        """Body schema: where the palm appears for joint angles ``q`` (retinal units)."""
-        return self._body().forward(q)
+    _body_needed = "a BodySchema for the hand and cartesian frames"
 
     def delta(self, goal, components) -> np.ndarray:
         """The change of the goal motor state (rad) for perturbation ``components``.

@@ -22,6 +22,7 @@ from .f5 import (
     STAGE_PARENTS,
     WAYPOINT_ORDER,
     WAYPOINT_PARENTS,
+    BodyFrame,
     SerialStages,
     check_joint_limits,
     elbow_sign,
@@ -128,7 +129,7 @@ class CausativeProposal:
         return bool(np.isnan(self.waypoints).any())
 
 
-class CausativeMap:
+class CausativeMap(BodyFrame):
     """F5 causative map: goal context and action -> two waypoint perturbations (thesis §5.1.3,
     fig 5.1, an unfolded simple recurrent network).
 
@@ -230,14 +231,7 @@ class CausativeMap:
         return action
 
     # -- frame ------------------------------------------------------------------------------
-    def _body(self):
-        if self.body is None:
-            raise ParameterError("CausativeMap.body", None, "a BodySchema (the waypoints' frame)")
-        return self.body
-
-    def forward(self, q) -> np.ndarray:
-        """Body schema: where the palm appears for joint angles ``q`` (retinal units)."""
-        return self._body().forward(q)
+    _body_needed = "a BodySchema (the waypoints' frame)"
 
     def points(self, goal, waypoints) -> np.ndarray:
         """The waypoints as hand positions, (2, 2) retinal units: ``h(goal) + scale * c``
