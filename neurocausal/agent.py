@@ -186,7 +186,7 @@ class Agent:
     >>> ep.outcome                                              # doctest: +SKIP
     'NONE'
     """
-    _state = ("brain", "rng", "touch_events", "attempts", "physics_errors", "memory", "reaches", "history",
+    _state = ("brain", "rng", "touch_events", "attempts", "physics_errors", "memory", "reaches", "history", "world_config",
               "stages")   # persisted by neurocausal.agentfile (format 1 names)
 
     def __init__(self, joint_limits, seed: int = 0, backend: str = "spiking", codegen: str = "cython",
@@ -211,6 +211,9 @@ class Agent:
         self.reaches: list = []  # (retinal centroid, posture) of every learned touch
         self.history = None   # training history kept with a saved agent (neurocausal.agentfile)
         self.stages: list = []  # stages trained so far ("touch", "grasp", ...)
+        # The world-file dict of the world it is trained in (None: the default world); a
+        # record for files and for building its training and test worlds, never a sense.
+        self.world_config: dict | None = None
 
     # -- perception and planning -------------------------------------------------------------
     def perceive(self, senses, target: str) -> tuple[np.ndarray, np.ndarray, dict]:

@@ -34,7 +34,8 @@ from .errors import FileFormatError, ParameterError
 from .state import ARRAY, GENERATOR, NONE, NUMBER, RECORD, StateError
 
 # Agent's declared attributes that format 1 has a place for (`agent_payload`)
-AGENT_LAYOUT = ("brain", "rng", "touch_events", "attempts", "physics_errors", "memory", "reaches", "history", "stages")
+AGENT_LAYOUT = ("brain", "rng", "touch_events", "attempts", "physics_errors", "memory", "reaches", "history", "stages",
+                "world_config")
 COUNTERS = ("attempts", "touch_events", "physics_errors")
 _RUNS = re.compile(r"realisation\.([^.]+)\.n_runs")
 _F5 = re.compile(r"(f5\.(?:maps\.\d+|parallel))\.weights")
@@ -147,6 +148,18 @@ def _check_float_array(path, name: str, a, shape, hint: str = "the configuration
 
 
 # -- stage 1: Agent ---------------------------------------------------------------------------
+def _world_config(d, path):
+    """A saved world record, checked (a file written before worlds were recorded has none:
+    the default world)."""
+    if d is None:
+        return None
+    from neurocausal.worlds.worldfile import world_from_dict, world_to_dict
+
+    try:
+        return world_to_dict(world_from_dict(d, where="world_config"))
+    except ParameterError as err:
+        raise FileFormatError(f"{path}: its world record is not a world ({err})") from None
+
 def _check_layout(agent) -> None:
     extra = [n for n in state.declared(agent) if n not in AGENT_LAYOUT]
     if extra:
@@ -201,6 +214,8 @@ def agent_payload(agent, history, stages) -> tuple[dict, dict]:
                          if e.kind == NUMBER and (m := _RUNS.fullmatch(p))},
         "stages": list(stages),
         "history": to_jsonable(history),
+        # the world it was trained in (the world file's dict; None: the default world)
+        "world_config": to_jsonable(getattr(agent, "world_config", None)),
     }
     return meta, arrays
 
@@ -260,6 +275,7 @@ def apply_agent(agent, meta: dict, arrays: dict, path) -> None:
     agent.reaches = [(c.copy(), q.copy()) for c, q in zip(arrays["reaches.centroid"], arrays["reaches.q"])]
     agent.history = meta.get("history")
     agent.stages = list(meta.get("stages") or [])
+    agent.world_config = _world_config(meta.get("world_config"), path)
 
 
 # -- stage 2: GraspLearner --------------------------------------------------------------------

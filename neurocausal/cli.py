@@ -8,6 +8,7 @@
     neurocausal evaluate grasp.npz --task grasp [--placements FILE.json] [--json out.json]
     neurocausal evaluate causative.npz --task squash|bend [--placements FILE.json] [--json out.json]
     neurocausal workspace --json
+    neurocausal world --json
     neurocausal probe agent.npz --out DIR [--x X --y Y]
     neurocausal study NAME [ARGS...]
 
@@ -212,13 +213,20 @@ def _evaluate(args) -> int:
     if args.json:
         check_output(args.json, "--json")
     placements = _task_placements(args, obj)   # checked before the (slower) agent load
+    given_world = read_world_arg(args.world)
     learner = getattr(agentfile, spec["load"])(args.agent, backend=args.backend, codegen=args.codegen)
     agent = getattr(learner, "agent", learner)
     _say_spiking(learner, args)
+    from neurocausal.training import touch_world, world_config
+    from neurocausal.worlds.worldfile import world_to_dict
+
+    wcfg = given_world if given_world is not None else world_config(agent.world_config)
     seed = agent.seeds.seed if args.seed is None else args.seed
     if placements is None:
-        placements = sample_placements(args.trials or 30, seed, region=args.region, kind=obj or "tube")
-    per = evaluate(learner, placements, progress=not args.quiet,
+        placements = sample_placements(args.trials or 30, seed, region=args.region, kind=obj or "tube",
+                                       world_config=wcfg)
+    worlds = {k: touch_world(k, wcfg) for k in {p["object"] for p in placements}}
+    per = evaluate(learner, placements, worlds=worlds, progress=not args.quiet,
                    desc="grasp test trials" if task == "grasp" else "test trials")
     n, k = len(per), sum(p["success"] for p in per)
     lo, hi = wilson_ci(k, n)
@@ -228,6 +236,7 @@ def _evaluate(args) -> int:
               **({"success": spec["success"]} if spec["success"] else {}), **extra, "per_placement": per,
               "agent": str(args.agent), "backend": learner.brain.backend,
               "placements": str(args.placements) if args.placements else sampled,
+              "world": world_to_dict(wcfg), "trained_world": world_to_dict(world_config(agent.world_config)),
               **_trained_counts(task, learner), "versions": versions()}
     if args.json:
         atomic_write_json(args.json, record)
@@ -249,9 +258,10 @@ def _workspace(args) -> int:
         raise CLIError(f"--sample must be >= 1 (got {args.sample})")
     if args.plot:
         check_output(args.plot, "--plot")
-    world = touch_world()
+    wcfg = read_world_arg(args.world)
+    world = touch_world(config=wcfg)
     polys = {r: world.workspace(r) for r in ("full", "restricted")}
-    points = (sample_placements(args.sample, args.seed, region=args.region, kind=args.object)
+    points = (sample_placements(args.sample, args.seed, region=args.region, kind=args.object, world_config=wcfg)
               if args.sample is not None else None)
     if args.plot:
         _plot_workspace(polys, points, args.plot)
@@ -294,6 +304,39 @@ def _plot_workspace(polys, points, path) -> None:
     ax.legend(fontsize=7, loc="lower left")
     atomic_savefig(fig, path)
     plt.close(fig)
+
+
+# -- world --------------------------------------------------------------------------------------
+def read_world_arg(path):
+    """``--world FILE.json`` as a `WorldConfig` (None when not given); a bad file or key is
+    a ParameterError naming it (exit 2, one line)."""
+    if path is None:
+        return None
+    from neurocausal.worlds.worldfile import read_world
+
+    return read_world(path)
+
+
+def _world(args) -> int:
+    """The world's configuration (`neurocausal.worlds.worldfile`), as JSON or as a table."""
+    from neurocausal.worlds.worldfile import world_to_dict
+
+    d = world_to_dict(read_world_arg(args.world))
+    if args.json:
+        print(json.dumps(d, indent=1))
+        return 0
+    units = {"limits": "rad", "angle": "rad", "mass": "kg", "stiffness": "N/m"}
+    for section, keys in d.items():
+        for key, v in keys.items():
+            unit = next((u for k, u in units.items() if key.endswith(k)), "m")
+            if section == "variation":
+                unit = "rad" if key.endswith("angle") else "(relative half-range)"
+            if section == "lever" and key == "stiffness":
+                unit = "N m/rad"
+            shown = f"[{v[0]:.4g}, {v[1]:.4g}]" if isinstance(v, list) else f"{v:.4g}"
+            print(f"{section + '.' + key:<30} {shown:>18} {unit}")
+    print("(neurocausal world --json for the --world FILE.json format)")
+    return 0
 
 
 # -- probe --------------------------------------------------------------------------------------
@@ -391,8 +434,8 @@ def build_parser() -> argparse.ArgumentParser:
     from neurocausal import __version__
     from neurocausal.cli_parser import build_parser as _build
 
-    handlers = {"demo": _demo, "train": _train, "evaluate": _evaluate, "workspace": _workspace, "probe": _probe,
-                "study": _study, "compile": _compile}
+    handlers = {"demo": _demo, "train": _train, "evaluate": _evaluate, "workspace": _workspace, "world": _world,
+                "probe": _probe, "study": _study, "compile": _compile}
     return _build(_DESCRIPTION, _EPILOG, __version__, handlers, TRAIN_STAGES, EVAL_TASKS)
 
 

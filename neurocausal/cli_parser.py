@@ -113,6 +113,9 @@ def _add_train(sub, fmt, handlers, train_stages, eval_tasks) -> None:
                    help="dopamine error: positive-only (thesis blocking, default) or signed")
     g.add_argument("--annealing", choices=("confidence", "global"), default=None,
                    help="exploration noise shrinks with the map's local confidence (default) or globally")
+    tr.add_argument("--world", default=None, metavar="FILE.json",
+                    help="the world to train in, a JSON file of keys to override (neurocausal world --json lists "
+                         "them); saved with the agent; with --from, default the agent's own")
     tr.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(func=handlers["train"])
 
@@ -146,6 +149,8 @@ def _add_evaluate(sub, fmt, handlers, train_stages, eval_tasks) -> None:
     ev.add_argument("--codegen", choices=("cython", "numpy"), default=None, help="brian2 code generation target")
     ev.add_argument("--json", default=None, metavar="OUT.json",
                     help='write {"task", "trials", "success_rate", "per_placement": [...], ...}')
+    ev.add_argument("--world", default=None, metavar="FILE.json",
+                    help="test in this world (default: the one the agent was trained in, saved in its file)")
     ev.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     ev.set_defaults(func=handlers["evaluate"])
 
@@ -170,7 +175,29 @@ def _add_workspace(sub, fmt, handlers, train_stages, eval_tasks) -> None:
     ws.add_argument("--region", choices=("full", "restricted"), default="full",
                     help="region of the sampled placements (default full)")
     ws.add_argument("--seed", type=int, default=0, help="seed of the sampled placements (default 0)")
+    ws.add_argument("--world", default=None, metavar="FILE.json",
+                    help="the world whose objects are placed (default: the default world)")
     ws.set_defaults(func=handlers["workspace"])
+
+
+def _add_world(sub, fmt, handlers, train_stages, eval_tasks) -> None:
+    """``neurocausal world``: the world's configuration, the format of ``--world``."""
+    wo = sub.add_parser(
+        "world", help="the world's configuration (arm, objects, their variation), the --world format",
+        formatter_class=fmt,
+        description="The world's configuration: the arm's links and joint limits, the objects' sizes and the\n"
+                    "per-placement variation of sizes and poses (metres, radians, kg, N/m). --json prints it as the\n"
+                    "JSON that train, evaluate and workspace read with --world FILE.json; a file may give any\n"
+                    "subset of the keys (the others keep their defaults), e.g.\n"
+                    '  {"arm": {"upper_length": 0.345, "fore_length": 0.2875}}\n'
+                    "'variation' gives half-ranges drawn per placement: relative for sizes (0.3: +-30 %), rad\n"
+                    "for lever_rest_angle.",
+        epilog="examples:\n  neurocausal world --json > world.json\n"
+               "  neurocausal world --world long_arm.json          # the defaults with that file's keys\n"
+               "  neurocausal train --stage touch --world long_arm.json --out long.npz")
+    wo.add_argument("--json", action="store_true", help="print the configuration as JSON (the --world format)")
+    wo.add_argument("--world", default=None, metavar="FILE.json", help="show this world (default: the default world)")
+    wo.set_defaults(func=handlers["world"])
 
 
 
@@ -223,6 +250,6 @@ def build_parser(description: str, epilog: str, version: str, handlers: dict, tr
     ap = argparse.ArgumentParser(prog="neurocausal", description=description, epilog=epilog, formatter_class=fmt)
     ap.add_argument("--version", action="version", version=f"neurocausal {version}")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND", title="commands")
-    for add in (_add_demo, _add_train, _add_evaluate, _add_workspace, _add_probe, _add_study, _add_compile):
+    for add in (_add_demo, _add_train, _add_evaluate, _add_workspace, _add_world, _add_probe, _add_study, _add_compile):
         add(sub, fmt, handlers, train_stages, eval_tasks)
     return ap

@@ -128,6 +128,25 @@ def _learner_stage_args(args, stage: str, needs: str, takes: str):
     return attempts, out, _checkpoint_for(args, out)
 
 
+def _world_for(args, agent=None):
+    """The world of this run: ``--world`` for a new agent (None: the default world); for an
+    agent given with ``--from``, the world it was trained in, and a ``--world`` that differs
+    from it is refused (a file trained in two worlds would record only one)."""
+    from neurocausal.cli import read_world_arg
+    from neurocausal.worlds.worldfile import world_differences, world_to_dict
+
+    given = read_world_arg(args.world)
+    if agent is None:
+        return given
+    if given is not None:
+        diff = world_differences(agent.world_config, world_to_dict(given))
+        if diff:
+            raise CLIError(f"--world {args.world} differs from the world {args.from_path} was trained in "
+                           f"({', '.join(diff[:4])}{', ...' if len(diff) > 4 else ''}); train a new agent in it, "
+                           "or test this one there with evaluate --world")
+    return agent.world_config
+
+
 def _save_trained(trained, ckpt, out: pathlib.Path, res: dict) -> str:
     """Save the trained agent or learner to ``out``, drop its checkpoint, and return the
     ``", resumed at attempt K"`` note of the summary line (empty when it did not resume)."""
@@ -154,18 +173,21 @@ def _train_touch(args) -> int:
                   "--annealing": args.annealing}
     out = _check_outputs(args)
     ckpt = _checkpoint_for(args, out)        # before the (slower) agent build
-    world = touch_world()
     if args.from_path:
         _check_from(args, "touch")
         given = [k for k, v in fresh_only.items() if v is not None]
         if given:
             raise CLIError(f"{', '.join(given)} configure a new agent; an agent given with --from keeps its own")
         agent = load_agent(args.from_path, backend=args.backend, codegen=args.codegen)
+        world = touch_world(config=_world_for(args, agent))
     else:
+        wcfg = _world_for(args)
+        world = touch_world(config=wcfg)
         agent = make_touch_agent(args.seed if args.seed is not None else 0, args.backend or "spiking",
                                  args.codegen or "cython", joint_limits=world.geometry.limits,
                                  training=_given(args.training, "online"), window=_given(args.window, 50),
-                                 rpe=_given(args.rpe, "positive"), annealing=_given(args.annealing, "confidence"))
+                                 rpe=_given(args.rpe, "positive"), annealing=_given(args.annealing, "confidence"),
+                                 world=wcfg)
     if agent.brain.backend == "spiking" and not args.quiet:
         from neurocausal.progress import spiking_notice
 
@@ -200,7 +222,8 @@ def _train_grasp(args) -> int:
         if agent.touch_events == 0:
             print(f"warning: {args.from_path} has no touch events (an untrained reach)", file=sys.stderr)
         learner = GraspLearner(agent)
-    res = train_grasp(learner, attempts=attempts, seed=args.seed, world=touch_world("tube"), checkpoint=ckpt,
+    world = touch_world("tube", _world_for(args, learner.agent))
+    res = train_grasp(learner, attempts=attempts, seed=args.seed, world=world, checkpoint=ckpt,
                       every=max(1, args.checkpoint_every), progress=not args.quiet)
     resumed = _save_trained(learner, ckpt, out, res)
     print(f"grasp: {learner.stable_grasps} stable grasps ({learner.grasps} grasps) in {learner.attempts} attempts "
@@ -227,6 +250,7 @@ def _train_causative(args) -> int:
     else:
         learner = CausativeLearner(load_learner(args.from_path, backend=args.backend, codegen=args.codegen),
                                    OBJECT_KINDS)
+    _world_for(args, learner.agent)   # trained in the world its agent was (train_causative_stage builds it)
     res = train_causative_stage(learner, attempts=attempts, seed=args.seed, region=region, checkpoint=ckpt,
                                 every=max(1, args.checkpoint_every), progress=not args.quiet)
     resumed = _save_trained(learner, ckpt, out, res)

@@ -73,7 +73,7 @@ def evaluate(learner, placements, *, seed_base: int = 10_000, worlds=None, force
         effect with the afforded plan), ``outcome``.
     """
     from .trial import run_trial
-    from .training import progress_bar, touch_world
+    from .training import progress_bar, touch_world, world_of
 
     worlds = {} if worlds is None else worlds
     row = ROWS[learner.stage]
@@ -82,7 +82,7 @@ def evaluate(learner, placements, *, seed_base: int = 10_000, worlds=None, force
     for i, p in enumerate(placements):
         kind, xy = p["object"], (float(p["x"]), float(p["y"]))
         if kind not in worlds:
-            worlds[kind] = touch_world(kind)
+            worlds[kind] = touch_world(kind, world_of(learner))   # the world it was trained in
         world = worlds[kind]
         world.reset(seed=seed_base + i, options={"placements": {kind: xy}})
         if forced:
@@ -112,7 +112,7 @@ def evaluate_effects(learner, placements, *, seed_base: int = 10_000, forced: bo
     return evaluate(learner, placements, seed_base=seed_base, forced=forced, progress=progress)
 
 
-def sample_placements(n: int, seed: int, region: str = "full", kind: str = "tube") -> list:
+def sample_placements(n: int, seed: int, region: str = "full", kind: str = "tube", world_config=None) -> list:
     """Random placements of an object: the study's test set for a seed.
 
     Parameters
@@ -125,6 +125,8 @@ def sample_placements(n: int, seed: int, region: str = "full", kind: str = "tube
     region : {"full", "restricted"}
         The workspace, or the restricted area of thesis §5.1.6.
     kind : {"tube", "squashable", "lever"}
+    world_config : WorldConfig or world-file dict, optional
+        Default the default world.
 
     Returns
     -------
@@ -134,7 +136,7 @@ def sample_placements(n: int, seed: int, region: str = "full", kind: str = "tube
     from .training import touch_world
 
     n = check_int("trials", n, low=1)
-    world = touch_world(kind)
+    world = touch_world(kind, world_config)
     rng = SeedTree(seed).rng("test_placements")
     return [{"object": kind, "x": float(p[0]), "y": float(p[1])}
             for p in (world.sample_placement(rng, region, kind) for _ in range(n))]

@@ -36,16 +36,34 @@ CAUSATIVE_HISTORY_KEYS = ("attempt", "kind", "plan", "outcome", "success", "affo
 EFFECT_OBJECTS = {"squash": "squashable", "bend": "lever", "grasp": "tube"}
 
 
-def touch_world(kind: str = "tube"):
-    """The stage-1 world: one object of ``kind`` (imports the physics on first use)."""
+def touch_world(kind: str = "tube", config=None):
+    """A world with one object of ``kind`` (imports the physics on first use).
+
+    ``config`` is a `WorldConfig`, or the world-file dict an agent records
+    (``agent.world_config``, `neurocausal.worlds.worldfile`); default the default world."""
     from neurocausal.worlds import World
 
-    return World(objects=(kind,))
+    return World(objects=(kind,), config=world_config(config))
+
+
+def world_config(config=None):
+    """A `WorldConfig` from a `WorldConfig`, a world-file dict or None (the default)."""
+    from neurocausal.worlds import WorldConfig
+    from neurocausal.worlds.worldfile import world_from_dict
+
+    if config is None or isinstance(config, WorldConfig):
+        return config if config is not None else WorldConfig()
+    return world_from_dict(config, where="agent.world_config")
+
+
+def world_of(learner) -> dict | None:
+    """The world-file dict a learner (or agent) was trained in (None: the default world)."""
+    return getattr(getattr(learner, "agent", learner), "world_config", None)
 
 
 def make_touch_agent(seed: int = 0, backend: str = "spiking", codegen: str = "cython", *, joint_limits=None,
                      training: str = "online", window: int = 50, rpe: str = "positive",
-                     annealing: str = "confidence"):
+                     annealing: str = "confidence", world=None):
     """A fresh stage-1 agent with the options of ``studies/reach_to_touch.py``.
 
     Parameters
@@ -64,6 +82,9 @@ def make_touch_agent(seed: int = 0, backend: str = "spiking", codegen: str = "cy
         Dopamine error (positive-only is the thesis's blocking, §4.1.2).
     annealing : "confidence" | "global"
         How exploration noise shrinks (`neurocausal.agent.ExplorationParams`).
+    world : WorldConfig or world-file dict, optional
+        The world it lives in (recorded as ``agent.world_config``; its arm's joint limits
+        are the default ``joint_limits``). Default the default world.
     """
     from dataclasses import replace
 
@@ -73,12 +94,18 @@ def make_touch_agent(seed: int = 0, backend: str = "spiking", codegen: str = "cy
 
     if training not in ("online", "replay"):
         raise ParameterError("training", training, "'online' or 'replay'")
+    cfg = world_config(world)
     if joint_limits is None:
-        joint_limits = touch_world().geometry.limits
+        joint_limits = cfg.arm.geometry.limits
     bc = replace(BrainConfig(), vta=VTAParams(mode=rpe))
-    return Agent(joint_limits, seed=seed, backend=backend, codegen=codegen, brain_config=bc,
-                 exploration=ExplorationParams(annealing=annealing),
-                 training=TouchTraining(replay=(training == "replay"), window=check_int("window", window, low=1)))
+    agent = Agent(joint_limits, seed=seed, backend=backend, codegen=codegen, brain_config=bc,
+                  exploration=ExplorationParams(annealing=annealing),
+                  training=TouchTraining(replay=(training == "replay"), window=check_int("window", window, low=1)))
+    if world is not None:
+        from neurocausal.worlds.worldfile import world_to_dict
+
+        agent.world_config = world_to_dict(cfg)
+    return agent
 
 
 def _begin_stage(learner, *, checkpoint, restore, history_keys, stage: str, earlier: tuple) -> int | None:
@@ -177,7 +204,7 @@ def train_touch(agent, *, touch_events: int, seed: int | None = None, world=None
                               stage="touch", earlier=())
     history = agent.history
     if world is None:
-        world = touch_world()
+        world = touch_world(config=world_of(agent))
     worlds = SeedTree(agent.seeds.seed if seed is None else seed).child("train_world")
     bar = progress_bar(touch_events, f"touch events (seed {agent.seeds.seed})", progress)
     bar.update(min(agent.touch_events, touch_events))
@@ -250,7 +277,7 @@ def train_grasp(learner, *, attempts: int, seed: int | None = None, world=None, 
     history = learner.history
     agent = learner.agent
     if world is None:
-        world = touch_world(target if target in OBJECT_KINDS else "tube")
+        world = touch_world(target if target in OBJECT_KINDS else "tube", world_of(learner))
     worlds = SeedTree(agent.seeds.seed if seed is None else seed).child("train_random")
     bar = progress_bar(attempts, f"grasp attempts (seed {agent.seeds.seed})", progress)
     bar.update(min(learner.attempts, attempts))
@@ -271,8 +298,8 @@ def train_grasp(learner, *, attempts: int, seed: int | None = None, world=None, 
             "elapsed_s": round(time.perf_counter() - t0, 3)}
 
 
-def _causative_worlds(kinds):
-    return {k: touch_world(k) for k in kinds}
+def _causative_worlds(kinds, config=None):
+    return {k: touch_world(k, config) for k in kinds}
 
 
 def _reset_in_region(world, kind, seed: int, region: str, placement=None) -> None:
@@ -335,7 +362,7 @@ def train_causative_stage(learner, *, attempts: int, seed: int | None = None, re
     history = learner.history
     agent = learner.agent
     if worlds is None:
-        worlds = _causative_worlds(getattr(learner, "object_names", OBJECT_KINDS))
+        worlds = _causative_worlds(getattr(learner, "object_names", OBJECT_KINDS), world_of(learner))
     kinds = sorted(worlds)
     seeds = SeedTree(agent.seeds.seed if seed is None else seed).child("train_causative")
     kind_rng = seeds.rng("kinds")

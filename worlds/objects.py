@@ -98,6 +98,7 @@ class LeverConfig:
     bend_angle: float = 0.35  # rad (20 deg)
     max_angle: float = 0.9  # rad, mechanical stop
     friction: float = 0.8
+    rest_angle: float = 0.0  # rad, the pose the spring holds (+ = end down); bends count from it
 
     def __post_init__(self):
         for n in ("length", "radius", "mass", "box_half", "stiffness"):
@@ -106,6 +107,68 @@ class LeverConfig:
         check_range("LeverConfig.bend_angle", self.bend_angle, 0.05, 1.2)
         check_range("LeverConfig.max_angle", self.max_angle, self.bend_angle + 0.05, 1.5)
         check_range("LeverConfig.friction", self.friction, 0.0, 5.0)
+        check_range("LeverConfig.rest_angle", self.rest_angle, -0.5, 0.5)
+
+
+@dataclass(frozen=True)
+class ObjectVariation:
+    """How much each placement's objects differ from their configured size and pose
+    (issue 18: so that no constant plan fits every object).
+
+    Each size is drawn per placement uniformly in ``[1 - v, 1 + v]`` times its configured
+    value; ``lever_rest_angle`` is a half-range in rad around the configured rest angle.
+    All zero (the default) is the thesis's world: fixed objects, and no random numbers
+    drawn for them (the placement stream is unchanged).
+
+    tube_radius, squashable_width, squashable_height, lever_length, lever_pivot_height :
+        relative half-ranges in [0, 0.6]; ``squashable_height`` scales the gap and the plates
+        together, ``lever_pivot_height`` the pivot's height above the base of its box.
+    lever_rest_angle : rad in [0, 0.4].
+    """
+
+    tube_radius: float = 0.0
+    squashable_width: float = 0.0
+    squashable_height: float = 0.0
+    lever_length: float = 0.0
+    lever_pivot_height: float = 0.0
+    lever_rest_angle: float = 0.0  # rad
+
+    RELATIVE = ("tube_radius", "squashable_width", "squashable_height", "lever_length", "lever_pivot_height")
+
+    def __post_init__(self):
+        for n in self.RELATIVE:
+            check_range(f"ObjectVariation.{n}", getattr(self, n), 0.0, 0.6)
+        check_range("ObjectVariation.lever_rest_angle", self.lever_rest_angle, 0.0, 0.4)
+
+    @property
+    def any(self) -> bool:
+        return any(getattr(self, n) > 0 for n in self.RELATIVE) or self.lever_rest_angle > 0
+
+    def draw(self, kind: str, cfg, rng: np.random.Generator):
+        """The configuration of one object of ``kind`` for one placement (``cfg`` itself
+        when nothing of that kind varies; then no random number is drawn)."""
+        from dataclasses import replace
+
+        def scale(v):
+            return float(rng.uniform(1.0 - v, 1.0 + v))
+
+        if kind == "tube" and self.tube_radius > 0:
+            return replace(cfg, radius=cfg.radius * scale(self.tube_radius))
+        if kind == "squashable" and (self.squashable_width > 0 or self.squashable_height > 0):
+            w, h = scale(self.squashable_width), scale(self.squashable_height)
+            return replace(cfg, half_width=cfg.half_width * w, gap=cfg.gap * h, thickness=cfg.thickness * h)
+        if kind == "lever" and (self.lever_length > 0 or self.lever_pivot_height > 0 or self.lever_rest_angle > 0):
+            ln, ph = scale(self.lever_length), scale(self.lever_pivot_height)
+            rest = cfg.rest_angle + float(rng.uniform(-self.lever_rest_angle, self.lever_rest_angle))
+            return replace(cfg, length=cfg.length * ln, box_half=cfg.box_half * ph,
+                           rest_angle=min(0.5, max(-0.5, rest)))
+        return cfg
+
+
+# Issue 18's floor: tube radius +-30 %, squashable width and height +-25 %, lever length and
+# pivot height +-30 %, its rest angle +-15 deg.
+VARIED = ObjectVariation(tube_radius=0.3, squashable_width=0.25, squashable_height=0.25, lever_length=0.3,
+                         lever_pivot_height=0.3, lever_rest_angle=math.radians(15.0))
 
 
 class WorldObject:
@@ -153,6 +216,7 @@ class Tube(WorldObject):
 
     def __init__(self, space, name, group, cfg: TubeConfig, xy):
         super().__init__(name, group)
+        self.cfg = cfg
         x, y = float(xy[0]), float(xy[1])
         self.body = pymunk.Body()
         self.body.position = (x, y)
@@ -246,23 +310,27 @@ class Lever(WorldObject):
         box.friction, box.filter = cfg.friction, self.filter
         self.rod = pymunk.Body()
         self.rod.position = (x, y)
+        self.rod.angle = cfg.rest_angle
         rod = pymunk.Segment(self.rod, (0, 0), (-cfg.length, 0), cfg.radius)
         rod.mass, rod.friction, rod.filter = cfg.mass, cfg.friction, self.filter
         static = space.static_body
         pivot = pymunk.PivotJoint(static, self.rod, (x, y), (0, 0))
-        spring = pymunk.DampedRotarySpring(static, self.rod, 0.0, cfg.stiffness, cfg.damping)
-        limit = pymunk.RotaryLimitJoint(static, self.rod, -cfg.max_angle, cfg.max_angle)
+        r0 = cfg.rest_angle
+        # Chipmunk springs hold (a.angle - b.angle) at their rest angle: -r0 holds the rod at +r0.
+        spring = pymunk.DampedRotarySpring(static, self.rod, -r0, cfg.stiffness, cfg.damping)
+        limit = pymunk.RotaryLimitJoint(static, self.rod, r0 - cfg.max_angle, r0 + cfg.max_angle)
         space.add(box, self.rod, rod, pivot, spring, limit)
         self.shapes, self.bodies, self.static_shapes = [rod, box], [self.rod], []
         self._armed = True
         self.max_abs_angle = 0.0
 
     def angle(self) -> float:
-        """Rod angle from level, rad; + = its end (toward the body) turned down.
+        """Rod angle from its rest pose (level unless ``rest_angle``), rad; + = its end
+        (toward the body) turned down.
 
         The rod points along -x, so a counter-clockwise body rotation lowers its end.
         """
-        return float(self.rod.angle)
+        return float(self.rod.angle) - self.cfg.rest_angle
 
     def end(self) -> np.ndarray:
         p = self.rod.local_to_world((-self.cfg.length, 0))
@@ -286,8 +354,21 @@ class Lever(WorldObject):
     @staticmethod
     def key_points(cfg: LeverConfig, xy) -> np.ndarray:
         x, y = xy
-        # The pivot and the end: the box is static and may stand beyond reach.
-        return np.array([[x, y], [x - cfg.length, y]], dtype=float)
+        # The pivot and the end at rest: the box is static and may stand beyond reach.
+        a = cfg.rest_angle
+        return np.array([[x, y], [x - cfg.length * math.cos(a), y - cfg.length * math.sin(a)]], dtype=float)
 
 
 OBJECT_CLASSES = {"tube": Tube, "squashable": Squashable, "lever": Lever}
+
+
+def object_dims(cfg) -> dict:
+    """An object's size and pose as the world file names them, m and rad (what a
+    placement drew; records and plots only, never the agent's input)."""
+    if isinstance(cfg, TubeConfig):
+        return {"radius": cfg.radius}
+    if isinstance(cfg, SquashableConfig):
+        return {"width": 2.0 * cfg.half_width, "height": cfg.gap + cfg.thickness}
+    if isinstance(cfg, LeverConfig):
+        return {"length": cfg.length, "pivot_height": cfg.box_half, "rest_angle": cfg.rest_angle}
+    raise TypeError(f"not an object configuration: {cfg!r}")

@@ -103,12 +103,12 @@ def touch_target(world: World, name: str):
     obj = world.objects[name]
     c = world.config
     if obj.kind == "tube":
-        return np.asarray(world.placements[name]), "down", c.hand.palm_radius + c.tube.radius - 0.002
+        return np.asarray(world.placements[name]), "down", c.hand.palm_radius + obj.cfg.radius - 0.002
     if obj.kind == "squashable":
         top = obj.top.position
-        return np.array([top.x, top.y + c.squashable.thickness / 2]), "up", _tip(world) - 0.002
+        return np.array([top.x, top.y + obj.cfg.thickness / 2]), "up", _tip(world) - 0.002
     end = obj.end()
-    return np.array([end[0] + 0.02, end[1] + c.lever.radius]), "up", _tip(world) - 0.002
+    return np.array([end[0] + 0.02, end[1] + obj.cfg.radius]), "up", _tip(world) - 0.002
 
 
 def ramp(world: World, q, duration: float, until=None) -> bool:
@@ -186,7 +186,7 @@ def grasp(world: World, name: str, lift: bool = True) -> PlanResult:
     t0, n0 = world.time, len(world.events)
     c = world.config
     centre = np.asarray(world.objects[name].position())
-    ext = c.hand.palm_radius + c.tube.radius
+    ext = c.hand.palm_radius + world.objects[name].cfg.radius
     goto(world, _ik(world, centre, "down", ext + 0.07), timeout=1.5)
     # Aim slightly beyond contact so the palm presses in and the reflex triggers.
     goto(world, _ik(world, centre, "down", ext - 0.01), tol=0.05, timeout=1.5,
@@ -208,10 +208,9 @@ def squash(world: World, name: str, depth: float = 0.06, push_time: float = 1.5)
     ``depth`` m below the bottom plate, until the squash event or ``push_time`` s."""
     t0, n0 = world.time, len(world.events)
     obj = world.objects[name]
-    c = world.config
     x = obj.top.position.x
-    top = obj.top.position.y + c.squashable.thickness / 2
-    bottom = obj.bottom.position.y - c.squashable.thickness / 2
+    top = obj.top.position.y + obj.cfg.thickness / 2
+    bottom = obj.bottom.position.y - obj.cfg.thickness / 2
     _from_above(world, (x, top + 0.03), _tip(world))
     reached = goto(world, _ik(world, (x, bottom - depth), "up", _tip(world)), tol=0.01, timeout=push_time,
                    until=_event_on(world, n0, name, "squash"))
@@ -226,10 +225,9 @@ def bend(world: World, name: str, direction: str = "down", travel: float = 0.16,
         raise ParameterError("bend.direction", direction, "'down' or 'up'")
     t0, n0 = world.time, len(world.events)
     obj = world.objects[name]
-    c = world.config
     end = obj.end()
     x = end[0] + 0.025  # a little inboard of the tip so the hand does not slip off it
-    clear = c.lever.radius + 0.03
+    clear = obj.cfg.radius + 0.03
     if direction == "down":
         _from_above(world, (x, end[1] + clear), _tip(world))
         target = (x, end[1] - travel)

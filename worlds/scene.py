@@ -44,7 +44,7 @@ from neurocausal.errors import ParameterError, PhysicsError, check_int, check_po
 from .arm import CAT_OBJECT, CAT_TABLE, CT_ARM, CT_OBJECT, Arm, ArmConfig, HandConfig, PID
 from .camera import Camera, CameraConfig, VisualPercept
 from .kinematics import inverse, inverse_any
-from .objects import KINDS, OBJECT_CLASSES, LeverConfig, SquashableConfig, TubeConfig
+from .objects import KINDS, OBJECT_CLASSES, LeverConfig, ObjectVariation, SquashableConfig, TubeConfig, object_dims
 
 EVENT_KINDS = ("touch", "grasp", "lift", "squash", "bend", "release")
 HAND_PARTS = ("palm", "inner_finger", "finger")  # touch parts of the hand
@@ -199,6 +199,7 @@ class WorldConfig:
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     camera: CameraConfig = field(default_factory=CameraConfig)
     min_separation: float = 0.08  # m between key points of different objects when sampling
+    variation: ObjectVariation = field(default_factory=ObjectVariation)  # per-placement sizes, poses
 
     def __post_init__(self):
         check_positive("WorldConfig.control_dt", self.control_dt)
@@ -214,7 +215,8 @@ class WorldConfig:
         check_positive("WorldConfig.min_separation", self.min_separation, allow_zero=True)
         for name, typ in (("arm", ArmConfig), ("hand", HandConfig), ("tube", TubeConfig),
                           ("squashable", SquashableConfig), ("lever", LeverConfig),
-                          ("workspace", WorkspaceConfig), ("camera", CameraConfig)):
+                          ("workspace", WorkspaceConfig), ("camera", CameraConfig),
+                          ("variation", ObjectVariation)):
             if not isinstance(getattr(self, name), typ):
                 raise ParameterError(f"WorldConfig.{name}", getattr(self, name), f"a {typ.__name__}")
         q0 = np.asarray(self.q0, dtype=float)
@@ -227,6 +229,11 @@ class WorldConfig:
 
     def object_config(self, kind: str):
         return {"tube": self.tube, "squashable": self.squashable, "lever": self.lever}[kind]
+
+
+def _reach(key_points) -> float:
+    """How far an object's key points extend from its reference point (at the origin), m."""
+    return float(np.max(np.hypot(key_points[:, 0], key_points[:, 1])))
 
 
 class World:
@@ -289,8 +296,10 @@ class World:
         a = np.arctan2(y, x)
         return (r2 >= r0 * r0) & (r2 <= r1 * r1) & (a >= a0) & (a <= a1)
 
-    def _sector_test(self, region):
+    def _sector_test(self, region, margin: float = 0.0):
         r0, r1, a0, a1 = self._sectors[region]
+        if margin > 0:  # the sector grown by ``margin`` m on every side
+            r0, r1, a0, a1 = max(0.0, r0 - margin), r1 + margin, a0 - margin / r0, a1 + margin / r0
         lo2, hi2, atan2 = r0 * r0, r1 * r1, math.atan2
 
         def inside(x, y):
@@ -299,22 +308,28 @@ class World:
         return inside
 
     def sample_placement(self, rng: np.random.Generator, region: str = "full", kind: str = "tube",
-                         avoid=(), max_tries: int = 10000):
+                         avoid=(), max_tries: int = 10000, object_config=None):
         """A valid (x, y) for an object of ``kind``: its reference point inside ``region``,
         all its key points inside the full workspace, and at least ``min_separation`` from
-        the key points in ``avoid`` (an (M, 2) array or a sequence of points)."""
+        the key points in ``avoid`` (an (M, 2) array or a sequence of points).
+        ``object_config`` is the object's drawn size (default: the configured one); an
+        object drawn larger than configured may reach beyond the full workspace by as much
+        as it is larger (a lever 30 % longer than the ring is wide still has a place)."""
         if kind not in KINDS:
             raise ParameterError("kind", kind, f"one of {KINDS}")
         if not isinstance(rng, np.random.Generator):
             raise ParameterError("rng", rng, "a numpy.random.Generator")
         poly = self.workspace(region)
         lo, hi = poly.min(axis=0), poly.max(axis=0)
-        cls, cfg = OBJECT_CLASSES[kind], self.config.object_config(kind)
+        cls = OBJECT_CLASSES[kind]
+        cfg = self.config.object_config(kind) if object_config is None else object_config
         avoid = [(float(x), float(y)) for x, y in np.asarray(avoid, dtype=float).reshape(-1, 2)]
         sep = self.config.min_separation
         # Scalar tests (the same comparisons as `in_region`): numpy on one point at a time
         # was a quarter of a reset.
-        inside, inside_full = self._sector_test(region), self._sector_test("full")
+        nominal = self.config.object_config(kind)
+        grown = max(0.0, _reach(cls.key_points(cfg, (0.0, 0.0))) - _reach(cls.key_points(nominal, (0.0, 0.0))))
+        inside, inside_full = self._sector_test(region), self._sector_test("full", grown)
         for _ in range(max_tries):
             p = lo + (hi - lo) * rng.random(2)
             if not inside(float(p[0]), float(p[1])):
@@ -362,10 +377,13 @@ class World:
         for name in given:
             if name not in self.names:
                 raise ParameterError("options['placements']", name, f"object names among {self.names}")
-        full = self._regions["full"]
+        # Each object's size and pose for this placement, drawn before where it goes (the
+        # key points depend on them); nothing is drawn when nothing varies.
+        var = self.config.variation
+        sizes = {name: var.draw(kind, self.config.object_config(kind), self.np_random)
+                 for name, kind in zip(self.names, self.kinds)}
         placements, taken = {}, []
         for name, kind in zip(self.names, self.kinds):
-            cfg = self.config.object_config(kind)
             if name in given:
                 xy = given[name]
                 try:
@@ -381,7 +399,7 @@ class World:
         fixed = []
         for name, kind in zip(self.names, self.kinds):  # given ones first, then sample around them
             if placements[name] is not None:
-                fixed.extend(OBJECT_CLASSES[kind].key_points(self.config.object_config(kind), placements[name]))
+                fixed.extend(OBJECT_CLASSES[kind].key_points(sizes[name], placements[name]))
         # Largest objects first; if the region gets too crowded, start the draw again.
         order = sorted((i for i, n in enumerate(self.names) if placements[n] is None),
                        key=lambda i: KINDS.index(self.kinds[i]), reverse=True)
@@ -390,8 +408,9 @@ class World:
             try:
                 for i in order:
                     name, kind = self.names[i], self.kinds[i]
-                    drawn[name] = self.sample_placement(self.np_random, region, kind, avoid=taken, max_tries=500)
-                    taken.extend(OBJECT_CLASSES[kind].key_points(self.config.object_config(kind), drawn[name]))
+                    drawn[name] = self.sample_placement(self.np_random, region, kind, avoid=taken, max_tries=500,
+                                                        object_config=sizes[name])
+                    taken.extend(OBJECT_CLASSES[kind].key_points(sizes[name], drawn[name]))
                 break
             except ParameterError:
                 if attempt == 99:
@@ -401,11 +420,12 @@ class World:
         q0 = np.asarray(q0, dtype=float)
         if q0.shape != (2,) or not np.all(np.isfinite(q0)) or not self.geometry.within_limits(q0):
             raise ParameterError("options['q0']", options.get("q0"), "a finite (shoulder, elbow) within the joint limits")
-        self._build(placements, q0)
-        info = {"placements": {k: tuple(v) for k, v in placements.items()}, "region": region}
+        self._build(placements, q0, sizes)
+        info = {"placements": {k: tuple(v) for k, v in placements.items()}, "region": region,
+                "objects": {k: object_dims(v) for k, v in sizes.items()}}
         return self._obs(), info
 
-    def _build(self, placements, q0):
+    def _build(self, placements, q0, sizes):
         c = self.config
         space = pymunk.Space()
         space.gravity = (0.0, -c.gravity)
@@ -429,7 +449,7 @@ class World:
         self.objects = {}
         self._owner = {}
         for i, (name, kind) in enumerate(zip(self.names, self.kinds)):
-            obj = OBJECT_CLASSES[kind](space, name, 10 + i, c.object_config(kind), placements[name])
+            obj = OBJECT_CLASSES[kind](space, name, 10 + i, sizes[name], placements[name])
             self.objects[name] = obj
             for s in obj.shapes:
                 self._owner[s] = name

@@ -1,0 +1,121 @@
+"""The world as a file and objects that vary per placement (issue 18 items 1-2):
+`neurocausal world --json`, ``--world FILE.json`` (bad keys and values: exit 2, one line),
+the saved agent's world record, and `ObjectVariation` draws within their ranges."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from neurocausal.agentfile import load_agent, read_agent_file
+from neurocausal.errors import ParameterError
+from neurocausal.worlds import World, WorldConfig
+from neurocausal.worlds.objects import VARIED, ObjectVariation
+from neurocausal.worlds.worldfile import world_differences, world_from_dict, world_to_dict
+
+from test_cli import assert_clean_error, nc
+
+LONG = {"arm": {"upper_length": 0.345, "fore_length": 0.2875}}   # links 15 % longer
+
+
+def test_the_world_file_names_the_issue_keys_in_metres_and_round_trips():
+    d = world_to_dict()
+    assert d["arm"]["upper_length"] == 0.30 and d["arm"]["fore_length"] == 0.25
+    assert d["tube"]["radius"] == 0.02
+    assert d["squashable"]["width"] == pytest.approx(0.09) and d["squashable"]["height"] == pytest.approx(0.055)
+    assert d["lever"]["length"] == 0.12
+    assert world_from_dict(d) == WorldConfig()
+    c = world_from_dict({**LONG, "squashable": {"height": 0.066}, "variation": {"tube_radius": 0.3}})
+    assert c.arm.geometry.upper_length == 0.345 and c.arm.geometry.fore_length == 0.2875
+    # the height scales the gap and the plates together
+    assert c.squashable.gap + c.squashable.thickness == pytest.approx(0.066)
+    assert c.squashable.gap / c.squashable.thickness == pytest.approx(4.5)
+    assert world_from_dict(world_to_dict(c)) == c
+    assert world_differences(None, world_to_dict(c)) == ["arm.fore_length", "arm.upper_length", "squashable.height",
+                                                        "variation.tube_radius"]
+
+
+@pytest.mark.parametrize("d, needle", [
+    ({"arm": {"upper_lenght": 0.3}}, "world.arm.upper_lenght"),
+    ({"hand": {}}, "world.hand"),
+    ({"arm": {"upper_length": -0.3}}, "world.arm.upper_length: must be a finite number > 0"),
+    ({"arm": {"upper_length": "long"}}, "world.arm.upper_length: must be a finite number"),
+    ({"arm": {"elbow_limits": [0.1]}}, "world.arm.elbow_limits: must be a [low, high] pair"),
+    ({"arm": {"elbow_limits": [0.1, 0.5]}}, "q0"),                  # the rest posture falls outside
+    ({"variation": {"tube_radius": 0.9}}, "world.variation.tube_radius: must be a finite number in [0.0, 0.6]"),
+    ([], "world: must be a JSON object"),
+])
+def test_bad_world_dicts_name_the_key(d, needle):
+    with pytest.raises(ParameterError) as err:
+        world_from_dict(d)
+    assert needle in str(err.value)
+
+
+def test_objects_vary_per_placement_within_their_ranges_and_fixed_worlds_draw_nothing():
+    fixed = World(objects=("tube", "squashable", "lever"))
+    _, info = fixed.reset(seed=3)
+    again = World(objects=("tube", "squashable", "lever"), config=WorldConfig(variation=ObjectVariation()))
+    assert again.reset(seed=3)[1]["placements"] == info["placements"]    # no variation: the same stream
+    assert info["objects"]["tube"] == {"radius": 0.02}
+    w = World(objects=("tube", "squashable", "lever"), config=WorldConfig(variation=VARIED))
+    dims = [w.reset(seed=s)[1]["objects"] for s in range(40)]
+    r = np.array([d["tube"]["radius"] for d in dims])
+    width = np.array([d["squashable"]["width"] for d in dims])
+    rest = np.array([d["lever"]["rest_angle"] for d in dims])
+    assert r.min() >= 0.014 - 1e-12 and r.max() <= 0.026 + 1e-12 and r.std() > 0.002    # +-30 %
+    assert width.min() >= 0.0675 - 1e-12 and width.max() <= 0.1125 + 1e-12              # +-25 %
+    assert np.abs(rest).max() <= math.radians(15) + 1e-12 and rest.std() > 0.05
+    # the built objects are the drawn ones
+    assert w.objects["tube"].cfg.radius == dims[-1]["tube"]["radius"]
+
+
+def test_a_lever_at_rest_angle_stays_there_and_bends_count_from_it():
+    cfg = WorldConfig(lever=WorldConfig().lever.__class__(rest_angle=0.25))
+    w = World(objects=("lever",), config=cfg)
+    w.reset(seed=0)
+    w.run(1.0)
+    assert abs(w.objects["lever"].angle()) < 0.02                       # deflection from its rest pose
+    assert not [e for e in w.events if e.kind == "bend"]
+    end, pivot = w.objects["lever"].end(), w.placements["lever"]
+    assert end[1] < pivot[1] - 0.02                                      # + rest: its end down
+
+
+def test_world_command_prints_the_format_that_world_reads(tmp_path):
+    out = nc("world", "--json")
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    assert d == world_to_dict()
+    f = tmp_path / "long.json"
+    f.write_text(json.dumps(LONG))
+    out = nc("world", "--world", f, "--json")
+    assert json.loads(out.stdout)["arm"]["upper_length"] == 0.345
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"arm": {"upper_length": 0}}')
+    for cmd in (("world", "--world", bad), ("workspace", "--world", bad, "--sample", "2"),
+                ("train", "--stage", "touch", "--backend", "rate", "--world", bad, "--out", tmp_path / "x.npz")):
+        assert_clean_error(nc(*cmd), 2, "bad.json.arm.upper_length")
+    bad.write_text("{not json")
+    assert_clean_error(nc("world", "--world", bad), 2, "--world", "readable JSON")
+
+
+def test_an_agent_trained_in_a_world_records_it_and_is_tested_there(tmp_path):
+    f = tmp_path / "long.json"
+    f.write_text(json.dumps(LONG))
+    a = tmp_path / "long.npz"
+    out = nc("train", "--stage", "touch", "--seed", "1", "--backend", "rate", "--touch-events", "2", "--world", f,
+             "--out", a)
+    assert out.returncode == 0, out.stderr
+    meta, _ = read_agent_file(a)
+    assert meta["world_config"]["arm"]["upper_length"] == 0.345
+    assert np.allclose(meta["joint_limits"], World(config=world_from_dict(LONG)).geometry.limits)
+    assert load_agent(a).world_config == world_to_dict(world_from_dict(LONG))
+    js = tmp_path / "e.json"
+    out = nc("evaluate", a, "--task", "touch", "--trials", "2", "--json", js)
+    assert out.returncode == 0, out.stderr
+    rec = json.loads(js.read_text())
+    assert rec["world"]["arm"]["upper_length"] == 0.345 == rec["trained_world"]["arm"]["upper_length"]
+    # continuing it in another world is refused, naming the keys that differ
+    f2 = tmp_path / "default.json"
+    f2.write_text("{}")
+    out = nc("train", "--stage", "touch", "--from", a, "--touch-events", "3", "--world", f2, "--out", tmp_path / "b.npz")
+    assert_clean_error(out, 2, "arm.fore_length", "evaluate --world")
