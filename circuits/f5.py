@@ -149,6 +149,22 @@ class ConjunctiveCode:
         return out
 
 
+class ExtendedCode:
+    """A stage's input code with an extra block of ``extra`` units appended (the cIPS axis
+    units of the causative map's context, `neurocausal.circuits.parietal.AxisCode`): the
+    input layer of a stage that hears both the goal context and what the eye sees of the
+    object."""
+
+    _state = ("n", "base")   # persisted by neurocausal.agentfile (its codes are its owner's)
+
+    def __init__(self, base, extra: int):
+        self.base, self.extra = base, int(extra)
+        self.n = int(base.n) + self.extra
+
+    def encode(self, values) -> np.ndarray:   # the base part only; the block is appended by the chain
+        return self.base.encode(values)
+
+
 def _run(realisation, a, rng, drive=None):
     # drive: the map's (u, peak) for ``a`` when the caller computed it already (rate only)
     if realisation.realisation == "rate":
@@ -188,7 +204,8 @@ class SerialStages:
     runs and teaches any list of them with these inputs.
     """
 
-    def __init__(self, joint_limits, input_shape, n: int, n_condition: int, parents, radius: int = 2):
+    def __init__(self, joint_limits, input_shape, n: int, n_condition: int, parents, radius: int = 2,
+                 extra_n: int = 0):
         lim = np.asarray(joint_limits, dtype=float)
         spacing = (lim[:, 1] - lim[:, 0]) / (np.array(input_shape) - 1)
         self.goal_code = GridCode(input_shape, lim[:, 0], lim[:, 1], sigma=spacing)
@@ -198,6 +215,10 @@ class SerialStages:
         self.radius = int(radius)
         conj = ConjunctiveCode([self.goal_code, self.condition_code])
         self.stage_input = [self.goal_code if par is None else conj for par in self.parents]
+        # every stage also hears ``extra_n`` context units (0: the goal context only)
+        self.extra_n = int(extra_n)
+        if self.extra_n:
+            self.stage_input = [ExtendedCode(c, self.extra_n) for c in self.stage_input]
 
     def __len__(self) -> int:
         return len(self.parents)
@@ -207,13 +228,17 @@ class SerialStages:
         return [PopulationMap(self.stage_input[k], self.component_code, wta=wta, name=names[k])
                 for k in range(len(self))]
 
-    def stage_input_of(self, g, decoded, k: int) -> np.ndarray:
+    def stage_input_of(self, g, decoded, k: int, extra=None) -> np.ndarray:
         """The input activity of stage ``k`` for goal ``g`` (clipped) and the components
-        ``decoded`` so far."""
+        ``decoded`` so far; ``extra`` the activity of the extra context units (None: silent)."""
         par = self.parents[k]
-        if par is None:
-            return self.goal_code.encode(g)
-        return self.stage_input[k].encode([g, decoded[par]])
+        a = self.goal_code.encode(g) if par is None else self.stage_input[k].encode([g, decoded[par]])
+        if not self.extra_n:
+            return a
+        e = np.zeros(self.extra_n) if extra is None else np.asarray(extra, dtype=float)
+        if e.shape != (self.extra_n,):
+            raise ParameterError("SerialStages.extra", f"shape {e.shape}", f"shape ({self.extra_n},)")
+        return np.concatenate([a, e])
 
     def decode(self, act) -> float:
         """WTA-local readout of a stage's activity (0 when silent)."""
@@ -221,7 +246,7 @@ class SerialStages:
             return self.component_code.decode(act, method="wta_local", radius=self.radius)
         return 0.0
 
-    def run(self, maps, realisations, g, rng=None, first=None) -> tuple[list, list]:
+    def run(self, maps, realisations, g, rng=None, first=None, extra=None) -> tuple[list, list]:
         """Run the stages in series on goal ``g`` (clipped to the goal code).
 
         Parameters
@@ -230,6 +255,7 @@ class SerialStages:
         realisations : list of `RateMap` / `SpikingMap` of ``maps``
         rng : Generator for the rate realisation's noise
         first : (u, peak), optional, ``maps[0].drive`` of stage 0's input, if known
+        extra : (extra_n,) activity of the extra context units, optional
 
         Returns
         -------
@@ -238,20 +264,20 @@ class SerialStages:
         decoded, acts = [], []
         n = self.component_code.n
         for k, m in enumerate(maps):
-            a = self.stage_input_of(g, decoded, k)
+            a = self.stage_input_of(g, decoded, k, extra)
             u, d = first if k == 0 and first is not None and self.parents[0] is None else m.drive(a)
             act = _run(realisations[k], a, rng, (u, d)) if d > 0 else np.zeros(n)
             decoded.append(float(self.decode(act)))
             acts.append(act)
         return decoded, acts
 
-    def learn(self, maps, rule: OutstarRule, g, components, dopamine: float) -> float:
+    def learn(self, maps, rule: OutstarRule, g, components, dopamine: float, extra=None) -> float:
         """Teach every stage its component of a successful plan (outstar rule, thesis
         §4.3.4): stage ``k`` associates its input with ``component_code.encode(c_k)``.
         Returns the size of the change, sum |dW|."""
         n = 0.0
         for k, m in enumerate(maps):
-            a = self.stage_input_of(g, components, k)
+            a = self.stage_input_of(g, components, k, extra)
             n += rule.update(m.weights, a, self.component_code.encode(components[k]), dopamine)
         return n
 

@@ -15,6 +15,7 @@ from neurocausal.errors import ParameterError, check_int, check_positive, check_
 from neurocausal.plasticity import OutstarRule
 from neurocausal.projection import WTAParams
 
+from .parietal import AxisCode
 from .f5 import (
     CAUSATIVE_ACTIONS,
     POSTURE,
@@ -64,6 +65,13 @@ class CausativeMapParams:
         above needs the elbow up, as the scripted squash does). False: the four waypoint
         stages on the goal's branch (the first version of the map).
     actions : the causative actions (effects) the map has outputs for.
+    axis_units : int
+        cIPS axis-orientation units (`neurocausal.circuits.parietal.AxisCode`) that every
+        stage hears beside the goal context (issue 18: the plan for a tilted squashable or
+        lever depends on its axis, which the goal posture does not tell). 0: the goal
+        context only (the thesis's map; files saved before the field existed).
+    axis_kappa : float
+        Their tuning sharpness (`AxisCode.kappa`).
 
     Notes
     -----
@@ -82,8 +90,11 @@ class CausativeMapParams:
     reach_distance: float = 0.064
     posture: bool = True
     actions: tuple = CAUSATIVE_ACTIONS
+    axis_units: int = 16
+    axis_kappa: float = 2.0
 
     _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17
+    _absent_fields = {"axis_units": 0}   # what a file saved before a field existed had
 
     def __post_init__(self):
         if len(tuple(self.input_shape)) != 2:
@@ -100,6 +111,9 @@ class CausativeMapParams:
         check_positive("CausativeMapParams.reach_distance", self.reach_distance)
         if not isinstance(self.posture, bool):
             raise ParameterError("CausativeMapParams.posture", self.posture, "True or False")
+        if self.axis_units != 0:
+            check_int("CausativeMapParams.axis_units", self.axis_units, low=4, high=1000)
+        check_positive("CausativeMapParams.axis_kappa", self.axis_kappa)
         acts = tuple(self.actions)
         if not acts or len(set(acts)) != len(acts) or not all(isinstance(a, str) and a for a in acts):
             raise ParameterError("CausativeMapParams.actions", self.actions, "distinct non-empty action names")
@@ -179,7 +193,10 @@ class CausativeMap(BodyFrame):
         self.body = body
         self.joint_limits = check_joint_limits(joint_limits, "CausativeMap.joint_limits")
         stages, parents = (STAGE_OUTPUTS, STAGE_PARENTS) if p.posture else (WAYPOINT_ORDER, WAYPOINT_PARENTS)
-        chain = SerialStages(self.joint_limits, p.input_shape, p.n, p.n_condition, parents, p.radius)
+        chain = SerialStages(self.joint_limits, p.input_shape, p.n, p.n_condition, parents, p.radius,
+                             extra_n=p.axis_units)
+        # the object's axis as cIPS sees it (None: the goal context only)
+        self.axis = AxisCode(p.axis_units, p.axis_kappa) if p.axis_units else None
         self.goal_code, self.component_code = chain.goal_code, chain.component_code
         self.condition_code = chain.condition_code
         self.stages, self.parents = stages, parents
@@ -275,24 +292,31 @@ class CausativeMap(BodyFrame):
         """The goal-context code's activity for ``context`` (clipped to the code's span)."""
         return self.goal_code.encode(g_clip(context, self.goal_code))
 
-    def confidence(self, context, action) -> float:
+    def shape_input(self, shape) -> np.ndarray | None:
+        """The cIPS axis units' activity for the object's percept ``shape`` (a dict with
+        ``elongation`` and ``orientation``, `Agent.perceive`); None without axis units."""
+        return None if self.axis is None else self.axis.encode(shape)
+
+    def confidence(self, context, action, shape=None) -> float:
         """Peak drive of the first stage per unit input, in [0, 1]."""
-        a = self.context_input(context)
+        a = self._chain.stage_input_of(g_clip(context, self.goal_code), [], 0, self.shape_input(shape))
         _, drive = self.maps[self._check_action(action)][0].drive(a)
         s = float(a.sum())
         return float(np.clip(drive / s, 0.0, 1.0)) if s > 0 else 0.0
 
-    def propose(self, context, action, rng=None) -> CausativeProposal:
-        """Run the stages of ``action`` in series on the goal context and read the posture
-        and the two waypoints out (WTA-local readout of each stage's realisation)."""
+    def propose(self, context, action, rng=None, shape=None) -> CausativeProposal:
+        """Run the stages of ``action`` in series on the goal context (and the object's axis,
+        ``shape``: its percept) and read the posture and the two waypoints out (WTA-local
+        readout of each stage's realisation)."""
         self._check_action(action)
         g = g_clip(context, self.goal_code)
         maps = self.maps[action]
-        first = maps[0].drive(self.goal_code.encode(g))
+        extra = self.shape_input(shape)
+        first = maps[0].drive(self._chain.stage_input_of(g, [], 0, extra))
         drive = first[1]
         if drive <= 0.0:
             return CausativeProposal(action, np.full((2, 2), np.nan), [np.zeros(self.params.n)] * len(maps), 0.0)
-        decoded, acts = self._chain.run(maps, [self.realisation[m.name] for m in maps], g, rng, first)
+        decoded, acts = self._chain.run(maps, [self.realisation[m.name] for m in maps], g, rng, first, extra)
         w, posture = np.zeros((2, 2)), float("nan")
         for st, c in zip(self.stages, decoded):
             if st == POSTURE:
@@ -306,10 +330,10 @@ class CausativeMap(BodyFrame):
         posture choice runs on."""
         return 0.5 * elbow_sign(float(np.asarray(context, dtype=float)[1]))
 
-    def learn(self, context, action, waypoints, dopamine: float, posture=None) -> float:
+    def learn(self, context, action, waypoints, dopamine: float, posture=None, shape=None) -> float:
         """Store the plan (posture and two waypoints) that caused the effect ``action`` at
-        this goal context, at rate ``dopamine`` (thesis §5.1.6); ``posture`` None or NaN:
-        the context's own branch (`default_posture`). Returns sum |dW|."""
+        this goal context (and object axis, ``shape``), at rate ``dopamine`` (thesis §5.1.6);
+        ``posture`` None or NaN: the context's own branch (`default_posture`). Returns sum |dW|."""
         self._check_action(action)
         g = g_clip(context, self.goal_code)
         w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)
@@ -317,4 +341,4 @@ class CausativeMap(BodyFrame):
             posture = self.default_posture(context)
         comps = [float(np.clip(posture, -1.0, 1.0)) if st == POSTURE else float(w[st[0], st[1]])
                  for st in self.stages]
-        return self._chain.learn(self.maps[action], self.rule, g, comps, dopamine)
+        return self._chain.learn(self.maps[action], self.rule, g, comps, dopamine, self.shape_input(shape))

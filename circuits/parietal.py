@@ -39,7 +39,7 @@ import numpy as np
 
 from neurocausal.errors import ParameterError, check_finite, check_int, check_positive, check_range
 
-__all__ = ["PLANS", "CIPSParams", "AffordanceParams", "CIPS", "Affordances", "shape_vector"]
+__all__ = ["PLANS", "CIPSParams", "AffordanceParams", "CIPS", "Affordances", "AxisCode", "shape_vector"]
 
 PLANS = ("touch", "grasp", "squash", "bend")
 
@@ -126,6 +126,50 @@ class CIPS:
         x = np.clip(shape_vector(features), self.low, self.high)   # out-of-range shapes saturate
         e = [np.exp(-0.5 * ((x[d] - self.axes[d]) / self.sigma[d]) ** 2) for d in range(3)]
         return np.einsum("i,j,k->ijk", *e).ravel()
+
+
+class AxisCode:
+    r"""cIPS axis-orientation units: the orientation of the attended object's major axis,
+    the part of cIPS's shape code that F5's causative map reads (thesis §2.2.1: cIPS neurons
+    tuned to the orientation of an object's axis, Sakata et al. 1997; issue 18: a plan that
+    fits a tilted squashable or lever needs it).
+
+    ``n`` units with preferred axis orientations evenly over the half circle, von Mises tuned
+    in the doubled angle (an axis at θ and θ + π is the same axis),
+
+    .. math:: a_k = r(e)\, \exp\big(\kappa (\cos(2\theta - \phi_k) - 1)\big),
+              \qquad r(e) = \min(1, e / e_0),
+
+    scaled by how elongated the object looks (``e`` the elongation; a round blob's axis is
+    pixel noise, so its units stay nearly silent).
+
+    Parameters
+    ----------
+    n : int >= 4
+    kappa : float > 0
+        Tuning sharpness (2: about five units respond to one axis).
+    e0 : float > 0
+        Elongation at which the code responds fully.
+    """
+
+    _state = ("n",)   # persisted by its owner (the code's geometry)
+
+    def __init__(self, n: int = 16, kappa: float = 2.0, e0: float = 0.08):
+        self.n = check_int("AxisCode.n", n, low=4, high=1000)
+        self.kappa = check_positive("AxisCode.kappa", kappa)
+        self.e0 = check_positive("AxisCode.e0", e0)
+        self.preferred = np.arange(self.n) * 2 * np.pi / self.n   # in 2θ
+
+    def encode(self, features) -> np.ndarray:
+        """(n,) activity in [0, 1] for a percept dict (``elongation``, ``orientation``);
+        None or a percept out of view gives silence."""
+        if features is None:
+            return np.zeros(self.n)
+        e, theta = features.get("elongation"), features.get("orientation")
+        if e is None or theta is None or not (np.isfinite(e) and np.isfinite(theta)):
+            return np.zeros(self.n)
+        r = min(1.0, max(0.0, float(e)) / self.e0)
+        return r * np.exp(self.kappa * (np.cos(2.0 * float(theta) - self.preferred) - 1.0))
 
 
 @dataclass(frozen=True)

@@ -78,6 +78,8 @@ def from_dict(cls, data, where: str):
     fields = {f.name: f for f in dataclasses.fields(cls)}
     # fields an older version had and this one retired (given world facts, issue 17): dropped
     data = {k: v for k, v in data.items() if k not in getattr(cls, "_retired_fields", ())}
+    # fields this version added, with the value a file written before them had
+    data = {**{k: v for k, v in getattr(cls, "_absent_fields", {}).items() if k not in data}, **data}
     unknown = sorted(set(data) - set(fields))
     if unknown:
         raise FileFormatError(f"{where}: fields {unknown} unknown to {cls.__name__} in this version of neurocausal")

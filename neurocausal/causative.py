@@ -285,7 +285,7 @@ class CausativeLearner:
         elif m["plan"] != "touch" and result is not None:
             c = m["inner"].memo
             self._learn(ep, senses, ep.object_name, c["ctx"], c["ctx_in"], m["plan"], m["effect"], ep.reward,
-                        c["w"], m["rec"], c["posture"])
+                        c["w"], m["rec"], c["posture"], c.get("shape"))
         # A causative plan is labelled with the effect it caused (a squash plan that bent
         # the lever teaches "bend" on the lever's shape); with the gate off, any object's
         # effect counts.
@@ -344,7 +344,7 @@ class CausativeLearner:
         ctx, grasp_comps = self.goal_context(goal)
         ep.add_phase("plan_perturbation", "F5", t_plan, 0.0, components=grasp_comps.tolist(), role="goal context")
         ctx_in = cmap.context_input(ctx)
-        w, posture, source, expected, drive = self._waypoints(ctx, ctx_in, plan, explore)
+        w, posture, source, expected, drive = self._waypoints(ctx, ctx_in, plan, explore, feats)
         if given_w is not None:
             w, posture, source = self._given(given_w, given_posture, posture)
         deltas = cmap.deltas(goal, w, posture)
@@ -354,13 +354,14 @@ class CausativeLearner:
                      drive=drive, expectation=expected, posture=posture,
                      elbow="up" if _elbow_sign(posture) < 0 else "down")
         return Plan(self._movement(ep.object_name, cmap.branch_goal(goal, posture), deltas),
-                    {"ctx": ctx, "ctx_in": ctx_in, "w": w, "posture": posture})
+                    {"ctx": ctx, "ctx_in": ctx_in, "w": w, "posture": posture, "shape": feats})
 
-    def _waypoints(self, ctx, ctx_in, plan, explore):
-        """The causative map's plan for ``plan`` in this context, with exploration: the
-        waypoints (2, 2), the posture, where they came from, mPFC's expectation, F5's drive."""
+    def _waypoints(self, ctx, ctx_in, plan, explore, shape=None):
+        """The causative map's plan for ``plan`` in this context (and the object's seen
+        ``shape``), with exploration: the waypoints (2, 2), the posture, where they came
+        from, mPFC's expectation, F5's drive."""
         p, cmap = self.params, self.cmap
-        cp = cmap.propose(ctx, plan, rng=self.rng)
+        cp = cmap.propose(ctx, plan, rng=self.rng, shape=shape)
         expected = self.critic[plan].expectation(ctx_in)
         w = np.zeros((2, 2)) if cp.silent else cp.waypoints.copy()
         # the plan's posture (arm branch); without a posture stage, the goal context's own
@@ -456,7 +457,7 @@ class CausativeLearner:
         ep._effect_label = effect
         memo.update(rec=rec, effect=effect)
 
-    def _learn(self, ep, senses, target, ctx, ctx_in, plan, effect, reward, w, rec, posture=None) -> None:
+    def _learn(self, ep, senses, target, ctx, ctx_in, plan, effect, reward, w, rec, posture=None, shape=None) -> None:
         """Thesis §5.1.6: a recognised effect labels the plan that caused it, and the plan is
         learned under that effect at the rate of VTA's error against mPFC's expectation."""
         if effect is not None:
@@ -468,7 +469,7 @@ class CausativeLearner:
                              "plan": plan, "effect": effect, "object": victim, "attended": victim == target,
                              "target_kind": ep.object_kind, "dopamine": da})
             if da > 0:
-                self.cmap.learn(ctx, effect, w, da, posture)
+                self.cmap.learn(ctx, effect, w, da, posture, shape)
                 ep.learned = True
                 ep.add_phase("learn", "F5", senses.time, senses.time, dopamine=da, effect=effect)
         if effect != plan:
@@ -480,7 +481,7 @@ class CausativeLearner:
                 ep.add_phase("dopamine", "VTA", senses.time, senses.time, dopamine=da, expectation=expected,
                              effect=None)
             if da < 0:
-                self.cmap.learn(ctx, plan, w, da, posture)
+                self.cmap.learn(ctx, plan, w, da, posture, shape)
                 ep.add_phase("learn", "F5", senses.time, senses.time, dopamine=da, effect=plan)
 
 

@@ -325,12 +325,12 @@ def _world(args) -> int:
     if args.json:
         print(json.dumps(d, indent=1))
         return 0
-    units = {"limits": "rad", "angle": "rad", "mass": "kg", "stiffness": "N/m"}
+    units = {"limits": "rad", "angle": "rad", "tilt": "rad", "mass": "kg", "stiffness": "N/m"}
     for section, keys in d.items():
         for key, v in keys.items():
             unit = next((u for k, u in units.items() if key.endswith(k)), "m")
             if section == "variation":
-                unit = "rad" if key.endswith("angle") else "(relative half-range)"
+                unit = "rad (half-range)" if key.endswith(("angle", "tilt")) else "(relative half-range)"
             if section == "lever" and key == "stiffness":
                 unit = "N m/rad"
             shown = f"[{v[0]:.4g}, {v[1]:.4g}]" if isinstance(v, list) else f"{v:.4g}"

@@ -192,9 +192,9 @@ def _add_world(sub, fmt, handlers, train_stages, eval_tasks) -> None:
                     '  {"arm": {"upper_length": 0.345, "fore_length": 0.2875}}\n'
                     "'variation' gives half-ranges drawn per placement: relative for sizes (0.3: +-30 %), rad\n"
                     "for lever_rest_angle.",
-        epilog="examples:\n  neurocausal world --json > world.json\n"
-               "  neurocausal world --world long_arm.json          # the defaults with that file's keys\n"
-               "  neurocausal train --stage touch --world long_arm.json --out long.npz")
+        epilog="examples:\n  neurocausal world --json > world.json       # edit it, or keep only the keys you change\n"
+               "  neurocausal world --world world.json\n"
+               "  neurocausal train --stage touch --backend rate --world world.json --out in_world.npz")
     wo.add_argument("--json", action="store_true", help="print the configuration as JSON (the --world format)")
     wo.add_argument("--world", default=None, metavar="FILE.json", help="show this world (default: the default world)")
     wo.set_defaults(func=handlers["world"])

@@ -43,8 +43,28 @@ def parser(description: str, default_seeds: int = 5) -> argparse.ArgumentParser:
                     help="run the seeds on a Dask distributed cluster: the scheduler's address, e.g. "
                          "tcp://10.0.0.5:8786 (start one with `dask scheduler`, workers with "
                          "`dask worker ADDRESS --nthreads 1`); --jobs is then ignored")
+    ap.add_argument("--world", default=None, metavar="FILE.json",
+                    help="the study's world, a JSON file of keys to override (`neurocausal world --json`); the "
+                         "varied table draws objects with the file's 'variation', or the issue-18 ranges when it "
+                         "gives none")
     ap.add_argument("--out", default="results", help="output folder (default results/)")
     return ap
+
+
+def study_worlds(args) -> tuple[dict, dict]:
+    """The world-file dicts of the study's two tables (picklable, for the seed workers):
+    the *fixed* world (``--world``'s, objects that never change: the thesis's table) and the
+    *varied* one (its sizes and poses drawn per placement: ``--world``'s variation, or
+    `neurocausal.worlds.objects.VARIED`)."""
+    from dataclasses import replace
+
+    from neurocausal.worlds import WorldConfig
+    from neurocausal.worlds.objects import VARIED, ObjectVariation
+    from neurocausal.worlds.worldfile import read_world, world_to_dict
+
+    base = read_world(args.world) if getattr(args, "world", None) else WorldConfig()
+    varied = base if base.variation.any else replace(base, variation=VARIED)
+    return world_to_dict(replace(base, variation=ObjectVariation())), world_to_dict(varied)
 
 
 def check_args(args) -> None:

@@ -90,12 +90,14 @@ def _config(quick: bool) -> dict:
             "test_trials": 30, "grasp_probe_every": 150, "grasp_probe_trials": 10, "p_poke": 0.5, "window": 150}
 
 
-def _worlds(distractor: bool = False) -> dict:
+def _worlds(distractor: bool = False, config=None) -> dict:
+    """One world per kind (with its distractor); ``config`` a `WorldConfig` (default the
+    default world)."""
     from neurocausal.worlds import World
 
     if distractor:
-        return {k: World(objects=(k, DISTRACTOR[k])) for k in KINDS}
-    return {k: World(objects=(k,)) for k in KINDS}
+        return {k: World(objects=(k, DISTRACTOR[k]), config=config) for k in KINDS}
+    return {k: World(objects=(k,), config=config) for k in KINDS}
 
 
 # Stage 2 with reach_to_grasp's settings: a 16 cm F5 range, exploration noise reflected at
@@ -106,13 +108,14 @@ STAGE2_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0, refine_t
 STAGE2_F5_PARAMS = PerturbationMapParams(scale=0.34)   # retinal units, about 16 cm
 
 
-def _stage2(stage1, seed: int, region: str, attempts: int, probe=None):
-    """Stage 2 in ``region`` on a copy of the stage-1 agent; ``probe(learner, k)`` after each attempt."""
+def _stage2(stage1, seed: int, region: str, attempts: int, probe=None, config=None, stream: str = "grasp"):
+    """Stage 2 in ``region`` on a copy of the stage-1 agent; ``probe(learner, k)`` after each
+    attempt; ``config`` the world (default the default one), ``stream`` names the seed stream."""
     from neurocausal.worlds import World
 
     gl = GraspLearner(copy.deepcopy(stage1), STAGE2_PARAMS, f5_params=STAGE2_F5_PARAMS)
-    world = World(objects=("tube",))
-    seeds = SeedTree(seed).child(f"grasp_{region}")
+    world = World(objects=("tube",), config=config)
+    seeds = SeedTree(seed).child(f"{stream}_{region}")
     for k in range(attempts):
         _reset(world, "tube", int(seeds.int_seed(str(k))), region)
         gl.attempt_grasp(world, "tube")

@@ -16,7 +16,11 @@ grasp. Reproduced side by side with the thesis:
 - fig 4.9: the population activity of a perturbation component and its readout;
 - figs 4.10, 4.11: the perturbations of the training grasps as vectors over the workspace;
 - fig 4.12: grasp success over a uniform grid spanning the workspace (grid-regime agent);
-- the removal distance swept at test time (retinal units, the body schema's; the map trained at 0.043, about 2 cm).
+- the removal distance swept at test time (retinal units, the body schema's; the map trained at 0.043, about 2 cm);
+- the *varied* table (issue 18, not in the thesis): both regimes trained and tested on tubes
+  whose radius is drawn per placement (``--world``'s variation, default +-30 %), beside the
+  same baselines, so that a constant perturbation has to fit every tube
+  (``measured.varied``; the fixed-tube baselines are ``measured.baselines_fixed``).
 
 Training (stage 1 and stage 2) runs on the rate realisation; the tests run on ``--backend``
 (default spiking: V1 -> F2/F4 and both F5 stages as brian2 networks reading the same weights).
@@ -71,7 +75,9 @@ PLACEMENT_STREAMS = {"test": "SeedTree(seed).rng('test_placements')",
                      "train_random": "SeedTree(seed).child('train_random')",
                      "train_grid": "SeedTree(seed).child('train_grid') (order: .rng('grid_order'))",
                      "stage1": "SeedTree(seed).child('train_world')",
-                     "fig412": "a fixed grid, world seeds 20000 + i"}
+                     "fig412": "a fixed grid, world seeds 20000 + i",
+                     "varied_test": "SeedTree(seed).rng('varied_test_placements'), world seeds 30000 + i",
+                     "varied_train": "SeedTree(seed).child('varied_train_random' | 'varied_train_grid')"}
 
 
 def _config(quick: bool) -> dict:
@@ -167,11 +173,52 @@ def multimodality(log, f5, cell: float = 0.085, min_samples: int = 6, gap: float
             "median_spread": float(np.median(spread)) if spread else float("nan")}
 
 
-def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True) -> dict:
+def _world(d):
+    """The study's tube world from a world-file dict (None: the default world)."""
+    from neurocausal.worlds import World
+    from neurocausal.worlds.worldfile import world_from_dict
+
+    return World(objects=("tube",), config=world_from_dict(d or {}))
+
+
+def run_varied(stage1, seed: int, cfg: dict, varied: dict, backend: str, codegen: str) -> dict:
+    """The varied table: random and grid regimes trained on tubes drawn per placement, from
+    the same stage-1 reach, tested on varied placements with the baselines (touch-only,
+    untrained, random and constant perturbation), on ``backend``. Streams:
+    ``SeedTree(seed).child('varied_train_random' | 'varied_train_grid')``,
+    ``.rng('varied_test_placements')``."""
+    seeds = SeedTree(seed)
+    world = _world(varied)
+    rand = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
+    grid = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
+    untrained = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
+    train_random(rand, world, seeds.child("varied_train_random"), cfg["random_attempts"])
+    train_grid(grid, world, seeds.child("varied_train_grid"), rt.grid_placements(world, cfg["grid_spacing_m"]),
+               max_attempts=cfg["grid_max_attempts"], rounds=cfg["grid_rounds"])
+    rng = seeds.rng("varied_test_placements")
+    test_p = [world.sample_placement(rng, "full", "tube") for _ in range(cfg["test_trials"])]
+    _share((rand, grid, untrained), backend, codegen)
+    res = {"random": evaluate(rand, world, test_p, 30_000), "grid": evaluate(grid, world, test_p, 30_000),
+           "touch_only": evaluate(rand, world, test_p, 30_000, perturb="none"),
+           "untrained": evaluate(untrained, world, test_p, 30_000)}
+    learned = [t["components"] for t in res["random"] if t["components"] is not None]
+    mean = np.mean(learned, axis=0) if learned else np.zeros(2)
+    res["constant_plan"] = evaluate(rand, world, test_p, 30_000, components=mean)
+    res["random_plan"] = evaluate(rand, world, test_p, 30_000, perturb="random")
+    radii = []
+    for i, p in enumerate(test_p):   # the drawn radius of each test (records only)
+        _, info = world.reset(seed=30_000 + i, options={"placements": {"tube": p}})
+        radii.append(info["objects"]["tube"]["radius"])
+    return {"tests": res, "trials": len(test_p), "radius_m": radii,
+            **{k + "_successes": sum(t["success"] for t in v) for k, v in res.items()}}
+
+
+def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True,
+        world: dict | None = None, varied: dict | None = None) -> dict:
     cfg = _config(quick)
     t0 = time.perf_counter()
     seeds = SeedTree(seed)
-    world = rt.make_world()
+    world = _world(world)
     stage1 = train_stage1(world, seed, cfg["touch_events"])
     t1 = time.perf_counter() - t0
     # trial 1: random placements; trial 2: the grid regime; untrained F5 for the baseline.
@@ -234,6 +281,8 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
                  "goal": goal.tolist()}
     _baselines(res, rand, world, test_p)
     out = {k + "_successes": sum(t["success"] for t in v) for k, v in res.items()}
+    t_fixed = time.perf_counter() - t0
+    varied_res = run_varied(stage1, seed, cfg, varied, backend, codegen) if varied is not None else None
     return {
         "seed": seed, "backend": backend, "realisation": rand.brain.info(),
         "tests": res, "trials": len(test_p), **out,
@@ -248,6 +297,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         "grid_training": {**ginfo, "placements": len(gp)},
         "physics_errors": rand.physics_errors + grid.physics_errors,
         "stage1_s": round(t1, 2), "train_s": round(t_train, 2), "rate_tests_s": round(t_rate - t_train, 2),
+        "fixed_s": round(t_fixed, 2), "varied": varied_res, "varied_s": round(time.perf_counter() - t0 - t_fixed, 2),
         "elapsed_s": round(time.perf_counter() - t0, 2),
     }
 
@@ -314,8 +364,10 @@ def summarise(per_seed: list) -> dict:
         "touch_only_success_rate": m["touch_only"]["mean"],
         "untrained_success_rate": m["untrained"]["mean"],
         "fig412_success_rate": f412["mean"],
-        # the learned random-regime map's baselines, same placements and realisation (issue 17)
-        "baselines": {k: m[k] for k in ("random_plan", "constant_plan", "touch_only", "untrained")},
+        # the learned random-regime map's baselines, same placements and realisation (issue 17);
+        # on the fixed tube here, on the varied tubes in "baselines" (issue 18)
+        "baselines_fixed": {k: m[k] for k in ("random_plan", "constant_plan", "touch_only", "untrained")},
+        **_varied_summary(per_seed),
         "removal_rule": per_seed[0]["removal_rule"],
         "removal_sweep_rate_twin": sweep, "best_removal_distance": float(best),
         "removal_sensitivity": float(max(sweep.values()) - min(sweep.values())),
@@ -324,6 +376,21 @@ def summarise(per_seed: list) -> dict:
                           "executed_goal": modal("multimodality_executed")},
         "detail": {**m, "fig412": f412},
     }
+
+
+VARIED_KEYS = ("random", "grid", "touch_only", "untrained", "constant_plan", "random_plan")
+
+
+def _varied_summary(per_seed: list) -> dict:
+    """``varied`` (both regimes on varied tubes, pooled with Wilson intervals) and
+    ``baselines`` (measured on the varied tubes); empty when the varied table did not run."""
+    runs = [r["varied"] for r in per_seed if r.get("varied")]
+    if len(runs) != len(per_seed):
+        return {}
+    m = {k: pooled_rate([r[k + "_successes"] for r in runs], [r["trials"] for r in runs]) for k in VARIED_KEYS}
+    return {"varied": {"random_success_rate": m["random"]["mean"], "grid_success_rate": m["grid"]["mean"],
+                       "constant_gap": m["random"]["mean"] - m["constant_plan"]["mean"], "detail": m},
+            "baselines": {k: m[k] for k in ("random_plan", "constant_plan", "touch_only", "untrained")}}
 
 
 def _rolling(x, w: int) -> np.ndarray:
@@ -473,15 +540,18 @@ def main(argv=None) -> dict:
     args = ap.parse_args(argv)
     _common.check_args(args)
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
+    fixed_world, varied_world = _common.study_worlds(args)
     t0 = time.perf_counter()
     per_seed = _common.run_seeds(run, seeds, args.jobs, warmup=lambda: warmup(args.backend, args.codegen),
-                                 quick=args.quick, backend=args.backend, codegen=args.codegen)
+                                 quick=args.quick, backend=args.backend, codegen=args.codegen,
+                                 world=fixed_world, varied=varied_world)
     measured = summarise(per_seed)
     config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
               "quick": args.quick, "jobs": args.jobs, "training_realisation": "rate",
               "grasp": {k: v for k, v in GRASP_PARAMS.__dict__.items() if k != "move"},
               "grasp_fig4_7_case": {k: v for k, v in MULTIMODAL_PARAMS.__dict__.items() if k != "move"},
-              "f5": dict(F5_PARAMS.__dict__), **_config(args.quick)}
+              "f5": dict(F5_PARAMS.__dict__), "world": fixed_world, "varied_world": varied_world,
+              **_config(args.quick)}
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
@@ -510,6 +580,12 @@ def main(argv=None) -> dict:
         ("baseline: random perturbation", "-", _common.fmt_rate(d["random_plan"])),
         ("baseline: constant perturbation (mean of the learned)", "-", _common.fmt_rate(d["constant_plan"])),
         ("fig 4.12 grid (grid-regime agent)", "right and middle", _common.fmt_rate(d["fig412"])),
+        ("varied tubes: random / grid regime", "-",
+         f"{_common.fmt_rate(measured['varied']['detail']['random'])} / "
+         f"{_common.fmt_rate(measured['varied']['detail']['grid'])}"),
+        ("  varied: constant / random perturbation, touch-only, untrained", "-",
+         " / ".join(f"{100 * measured['baselines'][k]['mean']:.1f}%"
+                    for k in ("constant_plan", "random_plan", "touch_only", "untrained"))),
         (f"removal sweep (retinal units), {measured['removal_rule']} rule (rate)", "fixed, arbitrary",
          " ".join(f"{float(k):.3g}:{100 * v:.0f}%" for k, v in measured["removal_sweep_rate_twin"].items())),
         ("removal near the object (thesis rule, rate)", "-",

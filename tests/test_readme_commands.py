@@ -34,7 +34,7 @@ def readme_commands() -> list:
 def help_examples() -> list:
     out = []
     helps = [_nc("--help").stdout] + [_nc(c, "--help").stdout for c in
-                                      ("demo", "train", "evaluate", "workspace", "probe", "study", "compile")]
+                                      ("demo", "train", "evaluate", "workspace", "world", "probe", "study", "compile")]
     for h in helps:
         if "examples:" in h or "example:" in h:
             tail = h[h.index("example"):]

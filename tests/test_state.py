@@ -249,6 +249,9 @@ def test_a_file_from_main_loads_and_saves_back_the_same(main_learner, tmp_path):
     m1["brain_config"].pop("body_schema"), m1["training"].pop("watch_hand"), m1["training"].pop("babble")
     m1["grasp"]["state"].pop("grip_n")
     assert m1.pop("world_config") is None         # issue 18: the world record (None: the default world)
+    # issue 18: the causative map's cIPS axis units; a file from before them has none
+    assert m1["causative"]["map_params"].pop("axis_units") == 0
+    m1["causative"]["map_params"].pop("axis_kappa")
     m1["grasp"]["array_state"] = [n for n in m1["grasp"]["array_state"] if n != "grip"]
     for k in new:
         m1["arrays"].pop(k)

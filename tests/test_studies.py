@@ -56,8 +56,15 @@ def test_reach_to_grasp_quick(tmp_path):
     assert 0.0 <= m["executed_goal_serial_success_rate"] <= 1.0
     assert set(m["readout_paired"]) == {"random", "grid", "executed_goal"}
     # issue 17: the learned map's baselines, same placements; the seed set and placement streams named
-    assert set(m["baselines"]) == {"random_plan", "constant_plan", "touch_only", "untrained"}
-    assert all(0.0 <= b["mean"] <= 1.0 and b["trials"] == m["detail"]["random"]["trials"] for b in m["baselines"].values())
+    assert set(m["baselines"]) == set(m["baselines_fixed"]) == {"random_plan", "constant_plan", "touch_only", "untrained"}
+    assert all(0.0 <= b["mean"] <= 1.0 and b["trials"] == m["detail"]["random"]["trials"]
+               for b in (*m["baselines"].values(), *m["baselines_fixed"].values()))
+    # issue 18: the varied table (tube radius drawn per placement), its baselines in "baselines"
+    assert 0.0 <= m["varied"]["random_success_rate"] <= 1.0 and 0.0 <= m["varied"]["grid_success_rate"] <= 1.0
+    radii = rec["per_seed"][0]["varied"]["radius_m"]
+    assert min(radii) >= 0.014 - 1e-9 and max(radii) <= 0.026 + 1e-9 and len(set(radii)) == len(radii)
+    assert rec["config"]["varied_world"]["variation"]["tube_radius"] == 0.3
+    assert rec["config"]["world"]["variation"]["tube_radius"] == 0.0
     assert rec["seed_set"] == "development" and "test" in rec["placement_streams"]
     assert rec["config"]["backend"] == "rate" and "versions" in rec
     assert list(tmp_path.glob("*.png"))

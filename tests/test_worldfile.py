@@ -64,7 +64,9 @@ def test_objects_vary_per_placement_within_their_ranges_and_fixed_worlds_draw_no
     rest = np.array([d["lever"]["rest_angle"] for d in dims])
     assert r.min() >= 0.014 - 1e-12 and r.max() <= 0.026 + 1e-12 and r.std() > 0.002    # +-30 %
     assert width.min() >= 0.0675 - 1e-12 and width.max() <= 0.1125 + 1e-12              # +-25 %
-    assert np.abs(rest).max() <= math.radians(15) + 1e-12 and rest.std() > 0.05
+    tilt = np.array([d["squashable"]["tilt"] for d in dims])
+    assert np.abs(rest).max() <= math.radians(40) + 1e-12 and rest.std() > 0.1
+    assert np.abs(tilt).max() <= math.radians(40) + 1e-12 and tilt.std() > 0.1
     # the built objects are the drawn ones
     assert w.objects["tube"].cfg.radius == dims[-1]["tube"]["radius"]
 

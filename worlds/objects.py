@@ -54,7 +54,8 @@ class SquashableConfig:
     """Two plates held apart by a spring (thesis §5.1.5, fig 5.2).
 
     A squash is the gap between the plate centres falling below ``squash_fraction`` of its
-    rest value. The stiffness sets the force needed: about ``k (1 - squash_fraction) gap``,
+    rest value. Upright (``tilt`` 0) the bottom plate rests on a shelf; tilted, it is held
+    by a wall bracket (fixed) and the top plate slides along the tilted axis. The stiffness sets the force needed: about ``k (1 - squash_fraction) gap``,
     6 N with the defaults, several times what a touch (goal on the surface) applies.
     """
 
@@ -67,6 +68,7 @@ class SquashableConfig:
     bottom_mass: float = 0.15  # kg
     top_mass: float = 0.04  # kg
     friction: float = 0.8
+    tilt: float = 0.0  # rad, the squash axis from vertical (+ = the top plate toward the body)
 
     def __post_init__(self):
         for n in ("half_width", "thickness", "gap", "stiffness", "bottom_mass", "top_mass"):
@@ -74,6 +76,7 @@ class SquashableConfig:
         check_positive("SquashableConfig.damping", self.damping, allow_zero=True)
         check_range("SquashableConfig.squash_fraction", self.squash_fraction, 0.05, 0.95)
         check_range("SquashableConfig.friction", self.friction, 0.0, 5.0)
+        check_range("SquashableConfig.tilt", self.tilt, -1.2, 1.2)
         if self.squash_fraction * self.gap <= self.thickness:
             from neurocausal.errors import ParameterError
 
@@ -107,7 +110,7 @@ class LeverConfig:
         check_range("LeverConfig.bend_angle", self.bend_angle, 0.05, 1.2)
         check_range("LeverConfig.max_angle", self.max_angle, self.bend_angle + 0.05, 1.5)
         check_range("LeverConfig.friction", self.friction, 0.0, 5.0)
-        check_range("LeverConfig.rest_angle", self.rest_angle, -0.5, 0.5)
+        check_range("LeverConfig.rest_angle", self.rest_angle, -1.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -123,7 +126,9 @@ class ObjectVariation:
     tube_radius, squashable_width, squashable_height, lever_length, lever_pivot_height :
         relative half-ranges in [0, 0.6]; ``squashable_height`` scales the gap and the plates
         together, ``lever_pivot_height`` the pivot's height above the base of its box.
-    lever_rest_angle : rad in [0, 0.4].
+    lever_rest_angle : rad in [0, 1].
+    squashable_tilt : rad in [0, 1.2], half-range of the squash axis's tilt from vertical
+        (`SquashableConfig.tilt`: a tilted squashable hangs on a wall bracket).
     """
 
     tube_radius: float = 0.0
@@ -132,17 +137,20 @@ class ObjectVariation:
     lever_length: float = 0.0
     lever_pivot_height: float = 0.0
     lever_rest_angle: float = 0.0  # rad
+    squashable_tilt: float = 0.0  # rad
 
     RELATIVE = ("tube_radius", "squashable_width", "squashable_height", "lever_length", "lever_pivot_height")
 
     def __post_init__(self):
         for n in self.RELATIVE:
             check_range(f"ObjectVariation.{n}", getattr(self, n), 0.0, 0.6)
-        check_range("ObjectVariation.lever_rest_angle", self.lever_rest_angle, 0.0, 0.4)
+        check_range("ObjectVariation.lever_rest_angle", self.lever_rest_angle, 0.0, 1.0)
+        check_range("ObjectVariation.squashable_tilt", self.squashable_tilt, 0.0, 1.2)
 
     @property
     def any(self) -> bool:
-        return any(getattr(self, n) > 0 for n in self.RELATIVE) or self.lever_rest_angle > 0
+        return (any(getattr(self, n) > 0 for n in self.RELATIVE) or self.lever_rest_angle > 0
+                or self.squashable_tilt > 0)
 
     def draw(self, kind: str, cfg, rng: np.random.Generator):
         """The configuration of one object of ``kind`` for one placement (``cfg`` itself
@@ -154,21 +162,28 @@ class ObjectVariation:
 
         if kind == "tube" and self.tube_radius > 0:
             return replace(cfg, radius=cfg.radius * scale(self.tube_radius))
-        if kind == "squashable" and (self.squashable_width > 0 or self.squashable_height > 0):
+        if kind == "squashable" and (self.squashable_width > 0 or self.squashable_height > 0 or self.squashable_tilt > 0):
             w, h = scale(self.squashable_width), scale(self.squashable_height)
-            return replace(cfg, half_width=cfg.half_width * w, gap=cfg.gap * h, thickness=cfg.thickness * h)
+            tilt = cfg.tilt + (float(rng.uniform(-self.squashable_tilt, self.squashable_tilt))
+                               if self.squashable_tilt > 0 else 0.0)
+            return replace(cfg, half_width=cfg.half_width * w, gap=cfg.gap * h, thickness=cfg.thickness * h,
+                           tilt=min(1.2, max(-1.2, tilt)))
         if kind == "lever" and (self.lever_length > 0 or self.lever_pivot_height > 0 or self.lever_rest_angle > 0):
             ln, ph = scale(self.lever_length), scale(self.lever_pivot_height)
             rest = cfg.rest_angle + float(rng.uniform(-self.lever_rest_angle, self.lever_rest_angle))
             return replace(cfg, length=cfg.length * ln, box_half=cfg.box_half * ph,
-                           rest_angle=min(0.5, max(-0.5, rest)))
+                           rest_angle=min(1.0, max(-1.0, rest)))
         return cfg
 
 
-# Issue 18's floor: tube radius +-30 %, squashable width and height +-25 %, lever length and
-# pivot height +-30 %, its rest angle +-15 deg.
+# Issue 18's floor (tube radius +-30 %, squashable width and height +-25 %, lever length and
+# pivot height +-30 %), with the poses widened past the floor's +-15 deg: the lever's rest
+# angle and the squashable's tilt +-40 deg. At +-15 deg one constant plan still squashed and
+# bent every object on the development seeds; at +-40 deg the reach alone squashes 60 % (97 %
+# upright). Measured in docs/notes/2026-12-17-varied-objects.md.
 VARIED = ObjectVariation(tube_radius=0.3, squashable_width=0.25, squashable_height=0.25, lever_length=0.3,
-                         lever_pivot_height=0.3, lever_rest_angle=math.radians(15.0))
+                         lever_pivot_height=0.3, lever_rest_angle=math.radians(40.0),
+                         squashable_tilt=math.radians(40.0))
 
 
 class WorldObject:
@@ -249,27 +264,39 @@ class Squashable(WorldObject):
         self.cfg = cfg
         x, y = float(xy[0]), float(xy[1])
         hw, t, gap = cfg.half_width, cfg.thickness, cfg.gap
-        self.bottom = pymunk.Body()
-        self.bottom.position = (x, y - gap / 2)
+        tilted = cfg.tilt != 0.0
+        # the squash axis, bottom plate -> top plate (tilt + leans the top toward the body, -x)
+        ax = np.array([-math.sin(cfg.tilt), math.cos(cfg.tilt)])
+        # tilted: the bottom plate is fixed to its wall bracket (a static body)
+        self.bottom = pymunk.Body(body_type=pymunk.Body.STATIC) if tilted else pymunk.Body()
+        self.bottom.position = tuple(np.array([x, y]) - ax * gap / 2)
         self.top = pymunk.Body()
-        self.top.position = (x, y + gap / 2)
+        self.top.position = tuple(np.array([x, y]) + ax * gap / 2)
+        if tilted:
+            self.bottom.angle = self.top.angle = cfg.tilt
         box = [(-hw, -t / 2), (hw, -t / 2), (hw, t / 2), (-hw, t / 2)]
         pb = pymunk.Poly(self.bottom, box)
         pt = pymunk.Poly(self.top, box)
-        pb.mass, pt.mass = cfg.bottom_mass, cfg.top_mass
+        if not tilted:
+            pb.mass = cfg.bottom_mass
+        pt.mass = cfg.top_mass
         for p in (pb, pt):
             p.friction, p.filter = cfg.friction, self.filter
         groove = pymunk.GrooveJoint(self.bottom, self.top, (0, t * 1.05), (0, 2 * gap), (0, 0))
         gear = pymunk.GearJoint(self.bottom, self.top, 0.0, 1.0)
         spring = pymunk.DampedSpring(self.bottom, self.top, (0, 0), (0, 0), gap, cfg.stiffness, cfg.damping)
-        shelf = pymunk.Segment(space.static_body, (x - hw * 1.1, y - gap / 2 - t / 2 - 0.003),
-                               (x + hw * 1.1, y - gap / 2 - t / 2 - 0.003), 0.003)
-        shelf.filter, shelf.friction = _SHELF_FILTER, 1.0
         # Preload: start at the static sag so the object does not bounce at t = 0.
-        sag = cfg.top_mass * 9.81 / cfg.stiffness
-        self.top.position = (x, y + gap / 2 - sag)
-        space.add(self.bottom, self.top, pb, pt, groove, gear, spring, shelf)
-        self.shapes, self.bodies, self.static_shapes = [pb, pt], [self.bottom, self.top], [shelf]
+        sag = cfg.top_mass * 9.81 * math.cos(cfg.tilt) / cfg.stiffness
+        self.top.position = tuple(np.array([x, y]) + ax * (gap / 2 - sag))
+        if tilted:
+            space.add(self.bottom, self.top, pb, pt, groove, gear, spring)
+            self.shapes, self.bodies, self.static_shapes = [pb, pt], [self.top], []
+        else:
+            shelf = pymunk.Segment(space.static_body, (x - hw * 1.1, y - gap / 2 - t / 2 - 0.003),
+                                   (x + hw * 1.1, y - gap / 2 - t / 2 - 0.003), 0.003)
+            shelf.filter, shelf.friction = _SHELF_FILTER, 1.0
+            space.add(self.bottom, self.top, pb, pt, groove, gear, spring, shelf)
+            self.shapes, self.bodies, self.static_shapes = [pb, pt], [self.bottom, self.top], [shelf]
         self.threshold = cfg.squash_fraction * gap
         self._armed = True
         self.min_gap = gap
@@ -292,7 +319,11 @@ class Squashable(WorldObject):
     def key_points(cfg: SquashableConfig, xy) -> np.ndarray:
         x, y = xy
         hw, h = cfg.half_width, cfg.gap / 2 + cfg.thickness / 2
-        return np.array([[x, y], [x - hw, y + h], [x + hw, y + h], [x - hw, y - h], [x + hw, y - h]], dtype=float)
+        corners = np.array([[0.0, 0.0], [-hw, h], [hw, h], [-hw, -h], [hw, -h]])
+        if cfg.tilt != 0.0:
+            c, s = math.cos(cfg.tilt), math.sin(cfg.tilt)
+            corners = corners @ np.array([[c, s], [-s, c]])   # rotated by the tilt
+        return corners + np.array([x, y], dtype=float)
 
 
 class Lever(WorldObject):
@@ -368,7 +399,7 @@ def object_dims(cfg) -> dict:
     if isinstance(cfg, TubeConfig):
         return {"radius": cfg.radius}
     if isinstance(cfg, SquashableConfig):
-        return {"width": 2.0 * cfg.half_width, "height": cfg.gap + cfg.thickness}
+        return {"width": 2.0 * cfg.half_width, "height": cfg.gap + cfg.thickness, "tilt": cfg.tilt}
     if isinstance(cfg, LeverConfig):
         return {"length": cfg.length, "pivot_height": cfg.box_half, "rest_angle": cfg.rest_angle}
     raise TypeError(f"not an object configuration: {cfg!r}")

@@ -58,6 +58,7 @@ WORLD_KEYS = {
     "tube": {"radius": (*_field("tube", "radius"), "number"), "mass": (*_field("tube", "mass"), "number")},
     "squashable": {"width": (*_field("squashable", "half_width", 2.0), "number"),
                    "height": (*_squash_height(), "number"),
+                   "tilt": (*_field("squashable", "tilt"), "number"),
                    "stiffness": (*_field("squashable", "stiffness"), "number")},
     "lever": {"length": (*_field("lever", "length"), "number"),
               "pivot_height": (*_field("lever", "box_half"), "number"),

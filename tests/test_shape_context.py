@@ -1,0 +1,57 @@
+"""The causative map hears the object's axis (issue 18): cIPS axis units (`AxisCode`) beside
+the goal context, so that one place can hold two plans for two poses of the object."""
+import numpy as np
+import pytest
+
+from neurocausal.circuits.parietal import AxisCode
+from neurocausal.circuits.premotor import CausativeMap, CausativeMapParams
+from neurocausal.errors import ParameterError
+
+LIMITS = np.array([[-2.2, 2.0], [-2.6, 2.6]])
+GOAL = np.array([0.3, 1.2])
+TILT = {"left": {"elongation": 0.15, "orientation": 0.6}, "right": {"elongation": 0.15, "orientation": -0.6}}
+PLAN = {"left": np.array([[0.4, 0.5], [0.4, -0.3]]), "right": np.array([[-0.5, 0.5], [-0.5, -0.3]])}
+
+
+def test_axis_code_codes_an_axis_not_a_direction_and_is_silent_for_a_blob():
+    code = AxisCode(16, kappa=2.0, e0=0.08)
+    a = code.encode({"elongation": 0.3, "orientation": 0.4})
+    assert np.allclose(a, code.encode({"elongation": 0.3, "orientation": 0.4 + np.pi}))   # the same axis
+    assert a.max() == pytest.approx(np.exp(2.0 * (np.cos(0.8 - code.preferred[np.argmax(a)]) - 1.0)))
+    assert abs(code.preferred[np.argmax(a)] - 0.8) <= np.pi / 16 + 1e-12        # peak at the doubled angle
+    assert code.encode({"elongation": 0.0, "orientation": 1.0}).max() == 0.0      # a disc: no axis
+    assert code.encode(None).sum() == 0.0 and code.encode({"elongation": np.nan, "orientation": 0}).sum() == 0.0
+    assert 0.4 < code.encode({"elongation": 0.04, "orientation": 0.4}).max() / a.max() < 0.6   # half as elongated as e0
+    with pytest.raises(ParameterError, match="AxisCode.n"):
+        AxisCode(2)
+
+
+def _trained(axis_units: int) -> CausativeMap:
+    m = CausativeMap(LIMITS, CausativeMapParams(axis_units=axis_units))
+    for _ in range(6):      # the two poses alternate at the same place
+        for side in ("left", "right"):
+            m.learn(GOAL, "squash", PLAN[side], 1.0, posture=0.5, shape=TILT[side])
+    return m
+
+
+def test_one_place_holds_two_plans_for_two_poses_only_with_the_axis_units():
+    m = _trained(16)
+    for side in ("left", "right"):
+        p = m.propose(GOAL, "squash", shape=TILT[side])
+        assert np.abs(p.waypoints - PLAN[side]).max() < 0.1, (side, p.waypoints)   # tolerance: 2 preferred values
+    # without them the map cannot tell the poses apart: one plan for both
+    flat = _trained(0)
+    a, b = (flat.propose(GOAL, "squash", shape=TILT[s]).waypoints for s in ("left", "right"))
+    assert np.array_equal(a, b)
+    # learning changed the map: before it, the map was silent
+    assert CausativeMap(LIMITS, CausativeMapParams(axis_units=16)).propose(GOAL, "squash", shape=TILT["left"]).silent
+
+
+def test_bad_axis_parameters_are_named():
+    with pytest.raises(ParameterError, match="axis_units"):
+        CausativeMapParams(axis_units=2)
+    with pytest.raises(ParameterError, match="axis_kappa"):
+        CausativeMapParams(axis_kappa=0.0)
+    m = CausativeMap(LIMITS, CausativeMapParams(axis_units=16))
+    with pytest.raises(ParameterError, match="SerialStages.extra"):
+        m._chain.stage_input_of(GOAL, [], 0, np.zeros(3))
