@@ -24,6 +24,11 @@ effect on the attended object is the reward that labels and teaches the plan. Re
   generic: made of the current and target postures and the joint limits only): without the
   posture stage no plan changes branch, so the synergy never runs (issue 17 item 4);
   ``measured.ablations.no_branch_change`` puts it beside the learned result;
+- the *varied* table (issue 18, not in the thesis): stages 2 and 3 trained and tested on
+  objects whose sizes and poses are drawn per placement (``--world``'s variation, default
+  `neurocausal.worlds.objects.VARIED`: the squashable tilted and the lever turned up to
+  +-40 deg), in both regions, beside the same forced-plan baselines (``measured.varied``;
+  ``measured.baselines`` on the varied objects, ``measured.baselines_fixed`` on the fixed);
 - the transition grasp -> causative (§7.3.2): grasp success on the tube over stage 2 and
   stage 3 training (what the agent did when it saw a tube, and a fixed forced-grasp test),
   with stage 2 consolidated (the main agent, `CausativeParams.learn_grasp` off) and with
@@ -53,6 +58,7 @@ import _common  # noqa: E402
 from neurocausal.causative import (AFFORDED, CausativeLearner, CausativeParams, _reset,  # noqa: E402
                                    evaluate_causative, train_causative)
 from neurocausal.circuits.premotor import CausativeMapParams, PerturbationMapParams  # noqa: E402
+from neurocausal.errors import ParameterError  # noqa: E402
 from neurocausal.grasp import GraspLearner, GraspParams  # noqa: E402
 from neurocausal.seeding import SeedTree  # noqa: E402
 from neurocausal.stats import pooled_rate  # noqa: E402
@@ -70,6 +76,9 @@ THESIS = {
 
 
 PLACEMENT_STREAMS = {"test": "SeedTree(seed).rng('test_placements'): per region, per kind, in KINDS order",
+                     "varied_test": "SeedTree(seed).rng('varied_test_placements'), the same order; world seeds "
+                                    "30000 + i (restricted), 40000 + i (full)",
+                     "varied_training": "SeedTree(seed).child('varied_grasp_<region>' | 'varied_stage3_<region>')",
                      "stage2": "SeedTree(seed).child('grasp_<region>')",
                      "stage3": "SeedTree(seed).child('stage3_<condition>')",
                      "grasp_probe": "SeedTree(seed).rng('grasp_probe')"}
@@ -247,7 +256,48 @@ def _aip_wrong(learner, worlds, placements) -> dict:
     return out
 
 
-def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True) -> dict:
+def run_varied(stage1, seed: int, cfg: dict, varied: dict, backend: str, codegen: str) -> dict:
+    """The varied table: stages 2 and 3 (the main agent's settings) trained in both regions
+    on objects drawn per placement (``varied``, a world-file dict), from the same stage-1
+    reach; table 5.1 tested on ``backend``, the forced-plan baselines on the rate twin, all on
+    varied test placements."""
+    from neurocausal.worlds.worldfile import world_from_dict
+
+    wcfg = world_from_dict(varied)
+    seeds = SeedTree(seed)
+    worlds = _worlds(config=wcfg)
+    rng = seeds.rng("varied_test_placements")
+    tests = {r: {k: [worlds[k].sample_placement(rng, r, k) for _ in range(cfg["test_trials"])] for k in KINDS}
+             for r in ("restricted", "full")}
+    base = {"restricted": 30_000, "full": 40_000}
+    learners = {}
+    for reg, n2, n3 in (("restricted", cfg["grasp_attempts"], cfg["causative_attempts"]),
+                        ("full", cfg["full_grasp_attempts"], cfg["full_causative_attempts"])):
+        gl = _stage2(stage1, seed, reg, n2, config=wcfg, stream="varied_grasp")
+        L = CausativeLearner(gl, KINDS, CausativeParams())
+        train_causative(L, worlds, seeds.child(f"varied_stage3_{reg}"), n3, reg)
+        learners[reg] = L
+    untrained = CausativeLearner(GraspLearner(copy.deepcopy(stage1), STAGE2_PARAMS, f5_params=STAGE2_F5_PARAMS), KINDS,
+                                 CausativeParams())
+    table = {}
+    for reg, L in learners.items():
+        L.set_backend(backend, codegen)
+        table[reg] = _summary(evaluate_causative(L, worlds, tests[reg], base[reg]))
+    baselines = {reg: {k: _summary(v) for k, v in _baselines(L, untrained, worlds, tests[reg], base[reg]).items()}
+                 for reg, L in learners.items()}
+    dims = {}
+    for reg in ("restricted", "full"):   # what each test drew (records only)
+        dims[reg] = {}
+        for k in KINDS:
+            dims[reg][k] = []
+            for i, pl in enumerate(tests[reg][k]):
+                _, info = worlds[k].reset(seed=base[reg] + i, options={"placements": {k: tuple(pl)}})
+                dims[reg][k].append(info["objects"][k])
+    return {"table": table, "baselines": baselines, "objects": dims}
+
+
+def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True,
+        varied: dict | None = None) -> dict:
     cfg = _config(quick)
     t0 = time.perf_counter()
     seeds = SeedTree(seed)
@@ -331,6 +381,9 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     baselines = {r: _baselines(L, untrained, worlds, tests[r], 10_000 if r == "restricted" else 20_000)
                  for r, L in (("restricted", main), ("full", full))}
     timing["baselines_s"] = round(time.perf_counter() - t_base, 1)
+    t_var = time.perf_counter()
+    varied_res = run_varied(stage1, seed, cfg, varied, backend, codegen) if varied is not None else None
+    timing["varied_s"] = round(time.perf_counter() - t_var, 1)
     # transition: what the agent got on tube presentations, stage 2 then stage 3
     tube3 = [h["afforded"] for h in hist_main if h["kind"] == "tube"]
     tube3g = [h["afforded"] for h in hist_going if h["kind"] == "tube"]
@@ -365,6 +418,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
                        "stage2_attempts": cfg["grasp_attempts"]},
         "plans_tried": {p: sum(h["plan"] == p for h in hist_main) for p in ("touch", "grasp", "squash", "bend")},
         "physics_errors": main.physics_errors + full.physics_errors,
+        "varied": varied_res,
         "timing": timing,
         "elapsed_s": round(time.perf_counter() - t0, 1),
     }
@@ -518,8 +572,12 @@ def main(argv=None) -> int:
     _common.check_args(args)
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
     t0 = time.perf_counter()
+    if args.world:
+        raise ParameterError("--world", args.world, "unset: the causative study runs in the default world for its fixed "
+                             "table and draws the varied table's objects with VARIED (not yet per file)")
+    _, varied_world = _common.study_worlds(args)
     per_seed = _common.run_seeds(run, seeds, args.jobs, quick=args.quick, backend=args.backend, codegen=args.codegen,
-                                 progress=False)
+                                 progress=False, varied=varied_world)
     elapsed = time.perf_counter() - t0
     measured = {}
     for reg in ("restricted", "full"):
@@ -529,11 +587,27 @@ def main(argv=None) -> int:
         d["stats"] = {a: _rate_stat(per_seed, ("table", reg), a) for a in ("grasp", "squash", "bend")}
         measured[reg] = d
     # issue 17: the learned plans beside their baselines, forced, same placements, rate twin
-    measured["baselines"] = {
+    measured["baselines_fixed"] = {
         reg: {k: {**{a: _mean(per_seed, "baselines", reg, k, a) for a in ("grasp", "squash", "bend")},
                   "stats": {a: _rate_stat(per_seed, ("baselines", reg, k), a) for a in ("grasp", "squash", "bend")}}
               for k in ("learned_forced", "random_plan", "constant_plan", "touch_only", "untrained")}
         for reg in ("restricted", "full")}
+    # issue 18: the varied objects' table and its baselines ("baselines": on the varied objects)
+    vt = {reg: {a: _mean(per_seed, "varied", "table", reg, a) for a in ("grasp", "squash", "bend", "choice_accuracy")}
+          for reg in ("restricted", "full")}
+    for reg in ("restricted", "full"):
+        vt[reg]["stats"] = {a: _rate_stat(per_seed, ("varied", "table", reg), a) for a in ("grasp", "squash", "bend")}
+    measured["varied"] = {**{a: vt["restricted"][a] for a in ("grasp", "squash", "bend")}, **vt,
+                          "world": varied_world["variation"]}
+    measured["baselines"] = {
+        reg: {k: {**{a: _mean(per_seed, "varied", "baselines", reg, k, a) for a in ("grasp", "squash", "bend")},
+                  "stats": {a: _rate_stat(per_seed, ("varied", "baselines", reg, k), a)
+                            for a in ("grasp", "squash", "bend")}}
+              for k in ("learned_forced", "random_plan", "constant_plan", "touch_only", "untrained")}
+        for reg in ("restricted", "full")}
+    measured["varied"]["constant_gap"] = {
+        reg: {a: measured["baselines"][reg]["learned_forced"][a] - measured["baselines"][reg]["constant_plan"][a]
+              for a in ("squash", "bend")} for reg in ("restricted", "full")}
     measured["dopamine"] = {mode: {**{a: _mean(per_seed, "rate_twin", mode, a) for a in ("grasp", "squash", "bend")},
                                    "choice_accuracy": _mean(per_seed, "rate_twin", mode, "choice_accuracy"),
                                    "final_training_success": _mean(per_seed, "final_training_success", mode)}
@@ -580,7 +654,7 @@ def main(argv=None) -> int:
         "tube_presentations_grasped_last_fifth_of_stage3": float(np.mean([t["tube_trials_stage3_last"] for t in tr])),
     }
     config = {"backend": args.backend, "codegen": args.codegen, "quick": args.quick, "jobs": args.jobs,
-              **_config(args.quick), "training_backend": "rate",
+              **_config(args.quick), "training_backend": "rate", "varied_world": varied_world,
               "params": {k: v for k, v in CausativeParams().__dict__.items()},
               "map_params": dict(CausativeMapParams().__dict__),
               "stage2": {"grasp": {k: v for k, v in STAGE2_PARAMS.__dict__.items() if k != "move"},
@@ -598,11 +672,16 @@ def main(argv=None) -> int:
             rows.append((f"{reg}: {a} ({n} tests)", t, _common.fmt_rate(measured[reg]["stats"][a])
                          + f"; execution given the right choice {100 * measured[reg]['execution'][a]:.1f}%"))
         rows.append((f"{reg}: choice accuracy", "-", f"{100 * measured[reg]['choice_accuracy']:.1f}%"))
-    for reg in ("restricted", "full"):
-        for k in ("learned_forced", "constant_plan", "random_plan", "touch_only", "untrained"):
-            d = measured["baselines"][reg][k]
-            rows.append((f"{reg}, forced plan: {k.replace('_', ' ')} (rate twin)", "-",
-                         f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% bend {100 * d['bend']:.1f}%"))
+    for label, key in (("fixed", "baselines_fixed"), ("varied", "baselines")):
+        for reg in ("restricted", "full"):
+            if label == "varied":
+                v = measured["varied"][reg]
+                rows.append((f"varied objects, {reg}: grasp / squash / bend ({args.backend})", "-",
+                             " / ".join(_common.fmt_rate(v["stats"][a]) for a in ("grasp", "squash", "bend"))))
+            for k in ("learned_forced", "constant_plan", "random_plan", "touch_only", "untrained"):
+                d = measured[key][reg][k]
+                rows.append((f"{label} {reg}, forced plan: {k.replace('_', ' ')} (rate twin)", "-",
+                             f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% bend {100 * d['bend']:.1f}%"))
     for mode in ("positive", "signed"):
         d = measured["dopamine"][mode]
         rows.append((f"dopamine {mode} (rate twin)", "-", f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% "

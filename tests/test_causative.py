@@ -299,9 +299,14 @@ def test_study_quick(tmp_path):
     assert (tmp_path / "causative_actions" / "table5_1.png").exists()
     # issue 17: baselines on the same placements, for both regions; the seed set named
     for reg in ("restricted", "full"):
-        b = rec["measured"]["baselines"][reg]
-        assert {"random_plan", "constant_plan", "touch_only", "untrained"} <= set(b)
-        assert all(0.0 <= b[k][a] <= 1.0 for k in b for a in ("grasp", "squash", "bend"))
+        for key in ("baselines", "baselines_fixed"):     # issue 18: "baselines" on the varied objects
+            b = rec["measured"][key][reg]
+            assert {"random_plan", "constant_plan", "touch_only", "untrained"} <= set(b)
+            assert all(0.0 <= b[k][a] <= 1.0 for k in b for a in ("grasp", "squash", "bend") if k != "stats")
+    v = rec["measured"]["varied"]
+    assert all(0.0 <= v[a] <= 1.0 and 0.0 <= v["full"][a] <= 1.0 for a in ("grasp", "squash", "bend"))
+    tilts = [o["tilt"] for o in rec["per_seed"][0]["varied"]["objects"]["restricted"]["squashable"]]
+    assert max(abs(t) for t in tilts) <= 0.7 + 1e-9 and len(set(tilts)) == len(tilts)
     assert rec["seed_set"] == "development" and rec["placement_streams"]["test"]
     # issue 17 item 4: the branch-change synergy's ablation beside the learned result
     nb = rec["measured"]["ablations"]["no_branch_change"]
