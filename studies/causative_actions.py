@@ -58,7 +58,6 @@ import _common  # noqa: E402
 from neurocausal.causative import (AFFORDED, CausativeLearner, CausativeParams, _reset,  # noqa: E402
                                    evaluate_causative, train_causative)
 from neurocausal.circuits.premotor import CausativeMapParams, PerturbationMapParams  # noqa: E402
-from neurocausal.errors import ParameterError  # noqa: E402
 from neurocausal.grasp import GraspLearner, GraspParams  # noqa: E402
 from neurocausal.seeding import SeedTree  # noqa: E402
 from neurocausal.stats import pooled_rate  # noqa: E402
@@ -297,22 +296,26 @@ def run_varied(stage1, seed: int, cfg: dict, varied: dict, backend: str, codegen
 
 
 def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True,
-        varied: dict | None = None) -> dict:
+        world: dict | None = None, varied: dict | None = None) -> dict:
+    from neurocausal.training import touch_world
+    from neurocausal.worlds.worldfile import world_from_dict
+
     cfg = _config(quick)
     t0 = time.perf_counter()
     seeds = SeedTree(seed)
     timing = {}
-    # stage 1 (rate): the reach
-    stage1 = make_touch_agent(seed, "rate", codegen)
-    train_touch(stage1, touch_events=cfg["touch_events"])
+    fixed = world_from_dict(world or {})   # the fixed table's world (--world's, objects that never vary)
+    # stage 1 (rate): the reach, in that world
+    stage1 = make_touch_agent(seed, "rate", codegen, world=fixed if world else None)
+    train_touch(stage1, touch_events=cfg["touch_events"], world=touch_world("tube", fixed))
     timing["stage1_s"] = round(time.perf_counter() - t0, 1)
-    worlds = _worlds()
+    worlds = _worlds(config=fixed)
     rng = seeds.rng("test_placements")
     tests = {r: {k: [worlds[k].sample_placement(rng, r, k) for _ in range(cfg["test_trials"])] for k in KINDS}
              for r in ("restricted", "full")}
     from neurocausal.worlds import World
 
-    probe_world = World(objects=("tube",))
+    probe_world = World(objects=("tube",), config=fixed)
     probe_rng = seeds.rng("grasp_probe")
     probe_pl = [probe_world.sample_placement(probe_rng, "restricted", "tube") for _ in range(cfg["grasp_probe_trials"])]
     probe = _grasp_probe(probe_world, probe_pl)
@@ -322,8 +325,8 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     def probe2(gl, k):
         if (k + 1) % cfg["grasp_probe_every"] == 0:
             transition["stage2_probe"].append([k + 1, probe(gl)])
-    gl_r = _stage2(stage1, seed, "restricted", cfg["grasp_attempts"], probe2)
-    gl_f = _stage2(stage1, seed, "full", cfg["full_grasp_attempts"])
+    gl_r = _stage2(stage1, seed, "restricted", cfg["grasp_attempts"], probe2, config=fixed)
+    gl_f = _stage2(stage1, seed, "full", cfg["full_grasp_attempts"], config=fixed)
     timing["stage2_s"] = round(time.perf_counter() - t0 - timing["stage1_s"], 1)
     base_r = copy.deepcopy(gl_r)   # the stage-2 learner every restricted condition starts from
     n3 = cfg["causative_attempts"]
@@ -351,7 +354,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
                             map_params=CausativeMapParams(posture=False))
     hist_flat = train_causative(flat, worlds, seeds.child("stage3_restricted_no_posture"), n3, "restricted")
     # attention ablation: a distractor the environment pokes, gate on vs off
-    dworlds = _worlds(distractor=True)
+    dworlds = _worlds(distractor=True, config=fixed)
     abl = {}
     for gate in (True, False):
         L = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(gate=gate))
@@ -572,12 +575,9 @@ def main(argv=None) -> int:
     _common.check_args(args)
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
     t0 = time.perf_counter()
-    if args.world:
-        raise ParameterError("--world", args.world, "unset: the causative study runs in the default world for its fixed "
-                             "table and draws the varied table's objects with VARIED (not yet per file)")
-    _, varied_world = _common.study_worlds(args)
+    fixed_world, varied_world = _common.study_worlds(args)
     per_seed = _common.run_seeds(run, seeds, args.jobs, quick=args.quick, backend=args.backend, codegen=args.codegen,
-                                 progress=False, varied=varied_world)
+                                 progress=False, world=fixed_world, varied=varied_world)
     elapsed = time.perf_counter() - t0
     measured = {}
     for reg in ("restricted", "full"):
@@ -654,7 +654,7 @@ def main(argv=None) -> int:
         "tube_presentations_grasped_last_fifth_of_stage3": float(np.mean([t["tube_trials_stage3_last"] for t in tr])),
     }
     config = {"backend": args.backend, "codegen": args.codegen, "quick": args.quick, "jobs": args.jobs,
-              **_config(args.quick), "training_backend": "rate", "varied_world": varied_world,
+              **_config(args.quick), "training_backend": "rate", "world": fixed_world, "varied_world": varied_world,
               "params": {k: v for k, v in CausativeParams().__dict__.items()},
               "map_params": dict(CausativeMapParams().__dict__),
               "stage2": {"grasp": {k: v for k, v in STAGE2_PARAMS.__dict__.items() if k != "move"},
