@@ -27,7 +27,8 @@ def seed_set(seeds) -> str:
     return "development" if s <= set(DEVELOPMENT_SEEDS) else "report" if s <= set(REPORT_SEEDS) else "other"
 
 
-def parser(description: str, default_seeds: int = 5) -> argparse.ArgumentParser:
+def parser(description: str, default_seeds: int = 5, world: bool = False) -> argparse.ArgumentParser:
+    """The studies' common options; ``world``: the study runs in ``--world FILE.json``."""
     ap = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=default_seeds, help=f"number of seeds (default {default_seeds})")
     ap.add_argument("--seed0", type=int, default=None,
@@ -43,10 +44,11 @@ def parser(description: str, default_seeds: int = 5) -> argparse.ArgumentParser:
                     help="run the seeds on a Dask distributed cluster: the scheduler's address, e.g. "
                          "tcp://10.0.0.5:8786 (start one with `dask scheduler`, workers with "
                          "`dask worker ADDRESS --nthreads 1`); --jobs is then ignored")
-    ap.add_argument("--world", default=None, metavar="FILE.json",
-                    help="the study's world, a JSON file of keys to override (`neurocausal world --json`); the "
-                         "varied table draws objects with the file's 'variation', or the issue-18 ranges when it "
-                         "gives none")
+    if world:
+        ap.add_argument("--world", default=None, metavar="FILE.json",
+                        help="the study's world, a JSON file of keys to override (`neurocausal world --json`); "
+                             "a varied table draws objects with the file's 'variation', or the issue-18 ranges "
+                             "(VARIED) when it gives none")
     ap.add_argument("--out", default="results", help="output folder (default results/)")
     return ap
 

@@ -570,7 +570,7 @@ def _mean(per_seed, *path):
 
 
 def main(argv=None) -> int:
-    ap = _common.parser(__doc__.split("\n")[0])
+    ap = _common.parser(__doc__.split("\n")[0], world=True)
     args = ap.parse_args(argv)
     _common.check_args(args)
     seeds = list(range(args.seed0, args.seed0 + args.seeds))

@@ -536,7 +536,7 @@ def plot(result: dict, out_dir) -> list:
 
 
 def main(argv=None) -> dict:
-    ap = _common.parser(__doc__)
+    ap = _common.parser(__doc__, world=True)
     args = ap.parse_args(argv)
     _common.check_args(args)
     seeds = list(range(args.seed0, args.seed0 + args.seeds))

@@ -55,10 +55,12 @@ def _config(quick: bool) -> dict:
             "curve_every": 10, "max_attempts": 4000}
 
 
-def make_world():
+def make_world(world: dict | None = None):
+    """The stage-1 world: one tube; ``world`` a world-file dict (``--world``; None: the default)."""
     from neurocausal.worlds import World
+    from neurocausal.worlds.worldfile import world_from_dict
 
-    return World(objects=("tube",))
+    return World(objects=("tube",), config=world_from_dict(world or {}))
 
 
 def heldout_set(world, seeds: SeedTree, n: int) -> list:
@@ -134,7 +136,7 @@ def make_agent(world, seed: int, backend: str, codegen: str, training: str = "on
 
 
 def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython",
-        progress: bool = True, **options) -> dict:
+        progress: bool = True, world: dict | None = None, **options) -> dict:
     """Train one agent from scratch and test it (one seed). Returns a JSON-able dict.
 
     ``options``: ``training`` ("replay" | "online"), ``window``, ``rpe`` ("positive" |
@@ -143,7 +145,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     cfg = _config(quick)
     t0 = time.perf_counter()
     seeds = SeedTree(seed)
-    world = make_world()
+    world = make_world(world)
     agent = make_agent(world, seed, backend, codegen, **options)
     heldout = heldout_set(world, seeds.child("prior_run"), cfg["heldout"])
     curve = {"touch_events": [], "test_error_m": [], "train_error_m": [], "attempts": []}
@@ -369,7 +371,7 @@ def warmup(backend: str, codegen: str):
 
 
 def main(argv=None) -> dict:
-    ap = _common.parser(__doc__)
+    ap = _common.parser(__doc__, world=True)
     ap.add_argument("--training", choices=("online", "replay"), default="online",
                     help="learn online from each touch (default) or replay a sliding window after each touch (thesis §4.1.1)")
     ap.add_argument("--window", type=int, default=50, help="replay window, experiences (default 50)")
@@ -385,12 +387,14 @@ def main(argv=None) -> dict:
         raise ParameterError("--window", args.window, ">= 1")
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
     options = {"training": args.training, "window": args.window, "rpe": args.rpe, "annealing": args.annealing}
+    fixed_world, _ = _common.study_worlds(args)   # the tube never varies in stage 1's table
     t0 = time.perf_counter()
     per_seed = _common.run_seeds(run, seeds, args.jobs, warmup=lambda: warmup(args.backend, args.codegen),
-                                 quick=args.quick, backend=args.backend, codegen=args.codegen, **options)
+                                 quick=args.quick, backend=args.backend, codegen=args.codegen, world=fixed_world,
+                                 **options)
     measured = summarise(per_seed)
     config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
-              "quick": args.quick, "jobs": args.jobs, **options, **_config(args.quick)}
+              "quick": args.quick, "jobs": args.jobs, "world": fixed_world, **options, **_config(args.quick)}
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
