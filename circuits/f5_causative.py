@@ -72,6 +72,9 @@ class CausativeMapParams:
         context only (the thesis's map; files saved before the field existed).
     axis_kappa : float
         Their tuning sharpness (`AxisCode.kappa`).
+    axis_direction : bool
+        As many units again coding where the axis points (the thin end, from the percept's
+        skew: which way a lever is mounted), `AxisCode.direction`.
 
     Notes
     -----
@@ -92,9 +95,10 @@ class CausativeMapParams:
     actions: tuple = CAUSATIVE_ACTIONS
     axis_units: int = 16
     axis_kappa: float = 2.0
+    axis_direction: bool = True
 
     _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17
-    _absent_fields = {"axis_units": 0}   # what a file saved before a field existed had
+    _absent_fields = {"axis_units": 0, "axis_direction": False}   # what a file saved before a field existed had
 
     def __post_init__(self):
         if len(tuple(self.input_shape)) != 2:
@@ -114,6 +118,8 @@ class CausativeMapParams:
         if self.axis_units != 0:
             check_int("CausativeMapParams.axis_units", self.axis_units, low=4, high=1000)
         check_positive("CausativeMapParams.axis_kappa", self.axis_kappa)
+        if not isinstance(self.axis_direction, bool):
+            raise ParameterError("CausativeMapParams.axis_direction", self.axis_direction, "True or False")
         acts = tuple(self.actions)
         if not acts or len(set(acts)) != len(acts) or not all(isinstance(a, str) and a for a in acts):
             raise ParameterError("CausativeMapParams.actions", self.actions, "distinct non-empty action names")
@@ -193,10 +199,10 @@ class CausativeMap(BodyFrame):
         self.body = body
         self.joint_limits = check_joint_limits(joint_limits, "CausativeMap.joint_limits")
         stages, parents = (STAGE_OUTPUTS, STAGE_PARENTS) if p.posture else (WAYPOINT_ORDER, WAYPOINT_PARENTS)
-        chain = SerialStages(self.joint_limits, p.input_shape, p.n, p.n_condition, parents, p.radius,
-                             extra_n=p.axis_units)
         # the object's axis as cIPS sees it (None: the goal context only)
-        self.axis = AxisCode(p.axis_units, p.axis_kappa) if p.axis_units else None
+        self.axis = AxisCode(p.axis_units, p.axis_kappa, direction=p.axis_direction) if p.axis_units else None
+        chain = SerialStages(self.joint_limits, p.input_shape, p.n, p.n_condition, parents, p.radius,
+                             extra_n=0 if self.axis is None else self.axis.n)
         self.goal_code, self.component_code = chain.goal_code, chain.component_code
         self.condition_code = chain.condition_code
         self.stages, self.parents = stages, parents

@@ -143,33 +143,54 @@ class AxisCode:
     scaled by how elongated the object looks (``e`` the elongation; a round blob's axis is
     pixel noise, so its units stay nearly silent).
 
+    With ``direction``, ``units`` more code where the axis *points*: the direction of the
+    mask's thin end, :math:`\psi = \theta + \pi [s < 0]` (``s`` the percept's skew along
+    the axis), von Mises tuned on the full circle and scaled by :math:`\min(1, |s| / s_0)`: a
+    lever's rod points away from its box, whichever way it is mounted; a symmetric shape (the
+    squashable's plates) leaves them silent.
+
     Parameters
     ----------
-    n : int >= 4
+    units : int >= 4
+        Units per ring (``n`` is ``units``, or ``2 units`` with ``direction``).
     kappa : float > 0
         Tuning sharpness (2: about five units respond to one axis).
     e0 : float > 0
-        Elongation at which the code responds fully.
+        Elongation at which the axis ring responds fully.
+    direction : bool
+    s0 : float > 0
+        |skew| at which the direction ring responds fully.
     """
 
     _state = ("n",)   # persisted by its owner (the code's geometry)
 
-    def __init__(self, n: int = 16, kappa: float = 2.0, e0: float = 0.08):
-        self.n = check_int("AxisCode.n", n, low=4, high=1000)
+    def __init__(self, units: int = 16, kappa: float = 2.0, e0: float = 0.08, direction: bool = False,
+                 s0: float = 0.3):
+        self.units = check_int("AxisCode.units", units, low=4, high=1000)
         self.kappa = check_positive("AxisCode.kappa", kappa)
         self.e0 = check_positive("AxisCode.e0", e0)
-        self.preferred = np.arange(self.n) * 2 * np.pi / self.n   # in 2θ
+        self.s0 = check_positive("AxisCode.s0", s0)
+        self.direction = bool(direction)
+        self.n = self.units * (2 if self.direction else 1)
+        self.preferred = np.arange(self.units) * 2 * np.pi / self.units   # in 2θ, and in ψ
 
     def encode(self, features) -> np.ndarray:
-        """(n,) activity in [0, 1] for a percept dict (``elongation``, ``orientation``);
-        None or a percept out of view gives silence."""
+        """(n,) activity in [0, 1] for a percept dict (``elongation``, ``orientation``,
+        ``skew``); None or a percept out of view gives silence."""
+        out = np.zeros(self.n)
         if features is None:
-            return np.zeros(self.n)
+            return out
         e, theta = features.get("elongation"), features.get("orientation")
         if e is None or theta is None or not (np.isfinite(e) and np.isfinite(theta)):
-            return np.zeros(self.n)
+            return out
         r = min(1.0, max(0.0, float(e)) / self.e0)
-        return r * np.exp(self.kappa * (np.cos(2.0 * float(theta) - self.preferred) - 1.0))
+        out[:self.units] = r * np.exp(self.kappa * (np.cos(2.0 * float(theta) - self.preferred) - 1.0))
+        s = features.get("skew", 0.0)
+        if self.direction and s is not None and np.isfinite(s) and s != 0.0:
+            psi = float(theta) + (np.pi if s < 0 else 0.0)
+            rs = r * min(1.0, abs(float(s)) / self.s0)
+            out[self.units:] = rs * np.exp(self.kappa * (np.cos(psi - self.preferred) - 1.0))
+        return out
 
 
 @dataclass(frozen=True)

@@ -234,11 +234,12 @@ class Agent:
         v1 : ndarray
             V1's population activity for it (Gaussian receptive fields on a grid).
         features : dict
-            ``centroid``, ``area``, ``elongation``, ``orientation`` (JSON-able; cIPS's input).
+            ``centroid``, ``area``, ``elongation``, ``orientation``, ``skew`` (JSON-able; cIPS's
+            input).
         """
         p = senses.percept(target)
         feats = {"centroid": np.asarray(p.centroid).tolist(), "area": p.area,
-                 "elongation": p.elongation, "orientation": p.orientation}
+                 "elongation": p.elongation, "orientation": p.orientation, "skew": getattr(p, "skew", 0.0)}
         return np.asarray(p.centroid, dtype=float), self.brain.v1.encode(p.centroid), feats
 
     def confidence(self, v1) -> float:

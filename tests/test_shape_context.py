@@ -22,12 +22,18 @@ def test_axis_code_codes_an_axis_not_a_direction_and_is_silent_for_a_blob():
     assert code.encode({"elongation": 0.0, "orientation": 1.0}).max() == 0.0      # a disc: no axis
     assert code.encode(None).sum() == 0.0 and code.encode({"elongation": np.nan, "orientation": 0}).sum() == 0.0
     assert 0.4 < code.encode({"elongation": 0.04, "orientation": 0.4}).max() / a.max() < 0.6   # half as elongated as e0
-    with pytest.raises(ParameterError, match="AxisCode.n"):
+    with pytest.raises(ParameterError, match="AxisCode.units"):
         AxisCode(2)
+    # the direction ring: where the axis points (the thin end), from the skew's sign
+    d = AxisCode(16, direction=True)
+    left, right = (d.encode({"elongation": 0.5, "orientation": 0.0, "skew": s}) for s in (-0.67, 0.67))
+    assert d.n == 32 and np.allclose(left[:16], right[:16])                # the same axis
+    assert np.argmax(left[16:]) == 8 and np.argmax(right[16:]) == 0         # pointing to -x, to +x
+    assert d.encode({"elongation": 0.5, "orientation": 0.0, "skew": 0.0})[16:].max() == 0.0
 
 
 def _trained(axis_units: int) -> CausativeMap:
-    m = CausativeMap(LIMITS, CausativeMapParams(axis_units=axis_units))
+    m = CausativeMap(LIMITS, CausativeMapParams(axis_units=axis_units, axis_direction=False))
     for _ in range(6):      # the two poses alternate at the same place
         for side in ("left", "right"):
             m.learn(GOAL, "squash", PLAN[side], 1.0, posture=0.5, shape=TILT[side])

@@ -252,6 +252,7 @@ def test_a_file_from_main_loads_and_saves_back_the_same(main_learner, tmp_path):
     # issue 18: the causative map's cIPS axis units; a file from before them has none
     assert m1["causative"]["map_params"].pop("axis_units") == 0
     m1["causative"]["map_params"].pop("axis_kappa")
+    assert m1["causative"]["map_params"].pop("axis_direction") is False
     m1["grasp"]["array_state"] = [n for n in m1["grasp"]["array_state"] if n != "grip"]
     for k in new:
         m1["arrays"].pop(k)

@@ -56,13 +56,17 @@ class VisualPercept:
 
     centroid : (2,) array in [-1, 1]^2 (NaN if the object is not in view);
     area : m^2 (pixel count times pixel area); elongation : 1 - minor/major axis ratio of
-    the mask, in [0, 1]; orientation : rad of the major axis in (-pi/2, pi/2].
+    the mask, in [0, 1]; orientation : rad of the major axis in (-pi/2, pi/2]; skew : the
+    mask's third standardised moment along the major axis (its direction ``orientation``):
+    > 0 when the bulk lies toward -axis and a thin tail toward +axis (a lever's box on one
+    side of its rod), 0 for a symmetric shape.
     """
 
     centroid: np.ndarray
     area: float
     elongation: float
     orientation: float
+    skew: float = 0.0
 
     @property
     def visible(self) -> bool:
@@ -173,7 +177,10 @@ class Camera:
         theta = 0.5 * math.atan2(2 * cxy, cxx - cyy)
         if theta <= -math.pi / 2:
             theta += math.pi
-        return VisualPercept(centroid, area, float(elong), float(theta))
+        u = (x - mx) * math.cos(theta) + (y - my) * math.sin(theta)   # along the major axis
+        m2 = float((u * u).mean())
+        skew = float((u ** 3).mean() / m2 ** 1.5) if m2 > 0 else 0.0
+        return VisualPercept(centroid, area, float(elong), float(theta), skew)
 
 
 def _inside(s, X, Y) -> np.ndarray:

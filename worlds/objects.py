@@ -102,6 +102,7 @@ class LeverConfig:
     max_angle: float = 0.9  # rad, mechanical stop
     friction: float = 0.8
     rest_angle: float = 0.0  # rad, the pose the spring holds (+ = end down); bends count from it
+    side: int = 1  # 1: the rod points toward the body (-x), its box beyond; -1: mounted the other way
 
     def __post_init__(self):
         for n in ("length", "radius", "mass", "box_half", "stiffness"):
@@ -111,6 +112,11 @@ class LeverConfig:
         check_range("LeverConfig.max_angle", self.max_angle, self.bend_angle + 0.05, 1.5)
         check_range("LeverConfig.friction", self.friction, 0.0, 5.0)
         check_range("LeverConfig.rest_angle", self.rest_angle, -1.0, 1.0)
+        if self.side not in (1, -1):
+            from neurocausal.errors import ParameterError
+
+            raise ParameterError("LeverConfig.side", self.side, "1 (the rod toward the body) or -1 (away)")
+        object.__setattr__(self, "side", int(self.side))
 
 
 @dataclass(frozen=True)
@@ -129,6 +135,8 @@ class ObjectVariation:
     lever_rest_angle : rad in [0, 1].
     squashable_tilt : rad in [0, 1.2], half-range of the squash axis's tilt from vertical
         (`SquashableConfig.tilt`: a tilted squashable hangs on a wall bracket).
+    lever_flip : probability in [0, 1] that a lever is mounted the other way
+        (`LeverConfig.side` -1: its rod points away from the body).
     """
 
     tube_radius: float = 0.0
@@ -138,6 +146,7 @@ class ObjectVariation:
     lever_pivot_height: float = 0.0
     lever_rest_angle: float = 0.0  # rad
     squashable_tilt: float = 0.0  # rad
+    lever_flip: float = 0.0  # probability
 
     RELATIVE = ("tube_radius", "squashable_width", "squashable_height", "lever_length", "lever_pivot_height")
 
@@ -146,11 +155,12 @@ class ObjectVariation:
             check_range(f"ObjectVariation.{n}", getattr(self, n), 0.0, 0.6)
         check_range("ObjectVariation.lever_rest_angle", self.lever_rest_angle, 0.0, 1.0)
         check_range("ObjectVariation.squashable_tilt", self.squashable_tilt, 0.0, 1.2)
+        check_range("ObjectVariation.lever_flip", self.lever_flip, 0.0, 1.0)
 
     @property
     def any(self) -> bool:
         return (any(getattr(self, n) > 0 for n in self.RELATIVE) or self.lever_rest_angle > 0
-                or self.squashable_tilt > 0)
+                or self.squashable_tilt > 0 or self.lever_flip > 0)
 
     def draw(self, kind: str, cfg, rng: np.random.Generator):
         """The configuration of one object of ``kind`` for one placement (``cfg`` itself
@@ -168,11 +178,13 @@ class ObjectVariation:
                                if self.squashable_tilt > 0 else 0.0)
             return replace(cfg, half_width=cfg.half_width * w, gap=cfg.gap * h, thickness=cfg.thickness * h,
                            tilt=min(1.2, max(-1.2, tilt)))
-        if kind == "lever" and (self.lever_length > 0 or self.lever_pivot_height > 0 or self.lever_rest_angle > 0):
+        if kind == "lever" and (self.lever_length > 0 or self.lever_pivot_height > 0 or self.lever_rest_angle > 0
+                                or self.lever_flip > 0):
             ln, ph = scale(self.lever_length), scale(self.lever_pivot_height)
             rest = cfg.rest_angle + float(rng.uniform(-self.lever_rest_angle, self.lever_rest_angle))
+            side = -cfg.side if (self.lever_flip > 0 and rng.random() < self.lever_flip) else cfg.side
             return replace(cfg, length=cfg.length * ln, box_half=cfg.box_half * ph,
-                           rest_angle=min(1.0, max(-1.0, rest)))
+                           rest_angle=min(1.0, max(-1.0, rest)), side=side)
         return cfg
 
 
@@ -336,17 +348,21 @@ class Lever(WorldObject):
         self.cfg = cfg
         x, y = float(xy[0]), float(xy[1])
         self.pivot = np.array([x, y])
-        bh = cfg.box_half
-        box = pymunk.Poly(space.static_body, [(x, y - bh), (x + 2 * bh, y - bh), (x + 2 * bh, y + bh), (x, y + bh)])
+        bh, sd = cfg.box_half, cfg.side
+        bx = x + 2 * bh * sd   # the box beyond the pivot, on the side away from the rod
+        box = pymunk.Poly(space.static_body, [(x, y - bh), (bx, y - bh), (bx, y + bh), (x, y + bh)])
         box.friction, box.filter = cfg.friction, self.filter
         self.rod = pymunk.Body()
         self.rod.position = (x, y)
-        self.rod.angle = cfg.rest_angle
+        # the rod's body angle at rest: its local -x axis along the rod; mounted the other way
+        # (side -1) it is turned by pi, and + rest still lowers the end
+        self._a0 = cfg.rest_angle if sd == 1 else math.pi - cfg.rest_angle
+        self.rod.angle = self._a0
         rod = pymunk.Segment(self.rod, (0, 0), (-cfg.length, 0), cfg.radius)
         rod.mass, rod.friction, rod.filter = cfg.mass, cfg.friction, self.filter
         static = space.static_body
         pivot = pymunk.PivotJoint(static, self.rod, (x, y), (0, 0))
-        r0 = cfg.rest_angle
+        r0 = self._a0
         # Chipmunk springs hold (a.angle - b.angle) at their rest angle: -r0 holds the rod at +r0.
         spring = pymunk.DampedRotarySpring(static, self.rod, -r0, cfg.stiffness, cfg.damping)
         limit = pymunk.RotaryLimitJoint(static, self.rod, r0 - cfg.max_angle, r0 + cfg.max_angle)
@@ -361,7 +377,7 @@ class Lever(WorldObject):
 
         The rod points along -x, so a counter-clockwise body rotation lowers its end.
         """
-        return float(self.rod.angle) - self.cfg.rest_angle
+        return self.cfg.side * (float(self.rod.angle) - self._a0)
 
     def end(self) -> np.ndarray:
         p = self.rod.local_to_world((-self.cfg.length, 0))
@@ -386,8 +402,8 @@ class Lever(WorldObject):
     def key_points(cfg: LeverConfig, xy) -> np.ndarray:
         x, y = xy
         # The pivot and the end at rest: the box is static and may stand beyond reach.
-        a = cfg.rest_angle
-        return np.array([[x, y], [x - cfg.length * math.cos(a), y - cfg.length * math.sin(a)]], dtype=float)
+        a, sd = cfg.rest_angle, cfg.side
+        return np.array([[x, y], [x - sd * cfg.length * math.cos(a), y - cfg.length * math.sin(a)]], dtype=float)
 
 
 OBJECT_CLASSES = {"tube": Tube, "squashable": Squashable, "lever": Lever}
@@ -401,5 +417,5 @@ def object_dims(cfg) -> dict:
     if isinstance(cfg, SquashableConfig):
         return {"width": 2.0 * cfg.half_width, "height": cfg.gap + cfg.thickness, "tilt": cfg.tilt}
     if isinstance(cfg, LeverConfig):
-        return {"length": cfg.length, "pivot_height": cfg.box_half, "rest_angle": cfg.rest_angle}
+        return {"length": cfg.length, "pivot_height": cfg.box_half, "rest_angle": cfg.rest_angle, "side": cfg.side}
     raise TypeError(f"not an object configuration: {cfg!r}")

@@ -993,7 +993,8 @@ class World:
             obj.top.apply_impulse_at_local_point((0.0, -float(impulse)), (0.0, 0.0))
         elif obj.kind == "lever":
             j = float(impulse) if direction >= 0 else -float(impulse)
-            obj.rod.apply_impulse_at_local_point((0.0, j), (-obj.cfg.length, 0.0))
+            # the rod's local +y is up when it points toward the body, down when mounted the other way
+            obj.rod.apply_impulse_at_local_point((0.0, j * obj.cfg.side), (-obj.cfg.length, 0.0))
         else:
             raise ParameterError("poke.name", name, "a squashable or a lever")
 

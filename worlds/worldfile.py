@@ -63,6 +63,7 @@ WORLD_KEYS = {
     "lever": {"length": (*_field("lever", "length"), "number"),
               "pivot_height": (*_field("lever", "box_half"), "number"),
               "rest_angle": (*_field("lever", "rest_angle"), "number"),
+              "side": (*_field("lever", "side"), "number"),
               "stiffness": (*_field("lever", "stiffness"), "number")},
     "variation": {k: (*_field("variation", k), "number") for k in ObjectVariation.__dataclass_fields__},
 }
