@@ -2,23 +2,32 @@
 (thesis §5.1.2-5.1.3, §2.2; the deictic routine of ch. 6).
 
 The thesis used an "oracle" for event recognition (§5.1.3): the world's event detectors say
-that an event of some kind happened to some object. Here the oracle drives a small pathway
-whose activity has a latency and a time course, so that a reward (and the neural predictions
-of §7.4) come with an onset in time, not only as a flag:
+that an event of some kind happened, and the camera says where it was seen (the percept's
+centroid of the object it happened to, retinal coordinates). Here the oracle drives a small
+pathway whose activity has a latency and a time course, so that a reward (and the neural
+predictions of §7.4) come with an onset in time, not only as a flag:
 
-* **STS** — pools tuned to the event kind (touch, grasp, squash, bend) and bound to the object
-  by its location (one pool per (kind, object)). An event of amplitude A at time t_e drives
-  its pool at
+* **STS** — retinotopic: pools tuned to the event kind (touch, grasp, squash, bend) in
+  columns tuned to where on the retina it was seen. Only the columns where something
+  happened are simulated: the ``n_sites`` *sites* of an observation, each one the column of
+  the first event seen at that place (events within ``site_radius`` of it fall in it). An
+  event of amplitude A at time t_e drives its (kind, site) pool at
 
   .. math:: r_{STS}(t) = b + (r_{max} - b)\\,\\min\\big(1, \\textstyle\\sum_e A_e\\,k(t - t_e - \\ell)\\big),
             \\qquad k(s) = \\frac{e^{-s/\\tau_d} - e^{-s/\\tau_r}}{\\max_s(\\cdot)}\\ (s > 0)
 
-  (latency :math:`\\ell`, rise :math:`\\tau_r`, decay :math:`\\tau_d`). STS is pre-attentive:
-  it responds to every object.
-* **PF** — binds the event to the attended object. Attention is a gain on the STS -> PF
-  drive: 1 on the attended object, ``unattended_gain`` on the others (0: the gate is on, an
-  unattended event leaves PF silent). LIF pools, one per (kind, object).
-* **F5m** — mirror pools, one per kind: the recognised action, whichever object it happened to.
+  (latency :math:`\\ell`, rise :math:`\\tau_r`, decay :math:`\\tau_d`). The amplitude grows with
+  how complete the event was (`amplitude`). STS is pre-attentive: it responds everywhere.
+* **PF** — one pool per STS pool (kind, site); attention is a spatial gain field on the
+  STS -> PF drive (the parietal spotlight, §5.1.2): at a site seen at retinal location c,
+  with the agent attending to its own percept of the object at :math:`u_{att}`,
+
+  .. math:: g(c) = g_u + (1 - g_u)\\,\\exp\\big(-|c - u_{att}|^2 / 2\\sigma_{att}^2\\big)
+
+  (:math:`g_u` = ``unattended_gain``; 0: the gate is on, an event away from the attended
+  place leaves PF below threshold). No object name enters: a distractor of the same kind
+  elsewhere is ignored because it is elsewhere.
+* **F5m** — mirror pools, one per kind: the recognised action, wherever it happened.
 
 Rate realisation (numpy): each pool is a mean-field LIF population — the membrane low-passes
 its drive, :math:`\\tau_m \\dot\\mu = -\\mu + \\tau_m J \\sum r_{in}`, and fires at
@@ -30,8 +39,9 @@ once per structure and constants, and reused by every `ActionRecognition` with t
 
 A *report* is an event recognised in PF: its pool rate crosses ``threshold`` x the pathway's
 response to a full attended event. Its ``strength`` (in [0, 1]) is the pool's peak over that
-reference; `AttentionGate` turns reports into the recognition reward that VTA compares with
-the mPFC expectation (`neurocausal.reward.RewardPredictionError`).
+reference; `AttentionGate` turns PF's reports into the recognition reward that VTA compares
+with the mPFC expectation (`neurocausal.reward.RewardPredictionError`), from PF activity
+alone.
 """
 from __future__ import annotations
 
@@ -59,7 +69,13 @@ class RecognitionParams:
     from the visual latencies of STS, about 100 ms, Perrett et al. 1989).
 
     n_sts, n_pf, n_f5m : int
-        Neurons per pool (STS and PF: one pool per (kind, object); F5m: one per kind).
+        Neurons per pool (STS and PF: one pool per (kind, site); F5m: one per kind).
+    n_sites : int
+        Retinotopic columns simulated per observation: the places where events were seen
+        (a place beyond the last one joins its nearest site).
+    site_radius : float, retinal units
+        Events seen within this distance of a site's place fall in its column (an object
+        that moves or deforms a little stays in one column).
     latency : float, s
         From the physical event to the start of the STS response.
     tau_rise, tau_decay : float, s
@@ -78,7 +94,17 @@ class RecognitionParams:
         mean drive is the rate twin's. Without it every neuron of a pool sees the same
         spikes and the pool fires in lockstep.
     unattended_gain : float in [0, 1]
-        Attention gain on the STS -> PF drive of objects not attended (0 = the gate is on).
+        Attention gain on the STS -> PF drive far from the attended place (0 = the gate is
+        on: only the spotlight reaches PF).
+    attention_width : float, retinal units
+        Width (sigma) of the Gaussian spotlight around the attended object's percept; a
+        site within about one width of it is the attended one (``report["attended"]``).
+    effect_floor : float in [0, 1]
+        STS amplitude of a squash or bend that just crossed its threshold (extent 0); a
+        complete one (extent 1) drives at 1 (see `amplitude`).
+    grasp_floor : float in [0, 1]
+        STS amplitude of a grasp (the fingers closed on the object); the lift that shows it
+        stable (the object rose with the hand) drives the same pool at 1.
     threshold : float in (0, 1)
         A PF pool whose rate crosses this fraction of the reference peak reports its event.
     merge_window : float, s
@@ -109,6 +135,11 @@ class RecognitionParams:
     j_pf_f5m: float = 0.15
     p_connect: float = 0.5
     unattended_gain: float = 0.0
+    attention_width: float = 0.1
+    n_sites: int = 4
+    site_radius: float = 0.08
+    effect_floor: float = 0.6
+    grasp_floor: float = 0.5
     threshold: float = 0.3
     merge_window: float = 0.5
     touch_floor: float = 0.5
@@ -119,6 +150,11 @@ class RecognitionParams:
     def __post_init__(self):
         for name in ("n_sts", "n_pf", "n_f5m"):
             check_int(f"RecognitionParams.{name}", getattr(self, name), low=1, high=10000)
+        check_int("RecognitionParams.n_sites", self.n_sites, low=1, high=64)
+        check_range("RecognitionParams.attention_width", self.attention_width, 1e-3, 2.0)
+        check_range("RecognitionParams.site_radius", self.site_radius, 1e-3, 2.0)
+        check_range("RecognitionParams.effect_floor", self.effect_floor, 0.0, 1.0)
+        check_range("RecognitionParams.grasp_floor", self.grasp_floor, 0.0, 1.0)
         for name in ("latency", "merge_window"):
             check_positive(f"RecognitionParams.{name}", getattr(self, name), allow_zero=True)
         for name in ("tau_rise", "tau_decay", "sts_max_rate", "tau_m", "j_sts_pf", "j_pf_f5m", "dt", "bin",
@@ -162,8 +198,8 @@ def _event_dict(e) -> dict:
     if isinstance(e, dict):
         d = dict(e)
     else:
-        d = {k: getattr(e, k, None) for k in ("time", "object", "kind", "part", "value", "q")}
-    for key in ("time", "object", "kind"):
+        d = {k: getattr(e, k, None) for k in ("time", "object", "kind", "part", "value", "q", "extent", "retina")}
+    for key in ("time", "kind"):
         if d.get(key) is None:
             raise ParameterError(f"ActionRecognition.observe.events[{key}]", e, f"an Event or a dict with '{key}'")
     d["time"] = float(d["time"])
@@ -173,20 +209,62 @@ def _event_dict(e) -> dict:
     return d
 
 
-def amplitude(event: dict, touch_floor: float = 0.5) -> float:
-    """How strongly an event drives its STS pool, in [0, 1].
+def _retina(e: dict) -> np.ndarray:
+    """Where STS saw the event (retinal (u, v)): the camera's, carried by the report."""
+    r = e.get("retina")
+    try:
+        u = np.asarray(r, dtype=float).reshape(2)
+    except (TypeError, ValueError):
+        u = None
+    if u is None or np.isinf(u).any():
+        raise ParameterError("ActionRecognition.observe.events[retina]", r,
+                             "a (u, v): where the camera saw the event (worlds.Event.retina; NaN: out of view)")
+    return u
+
+
+def _attended_place(attend_at, t=None):
+    """The place attended at time ``t`` (s): ``attend_at`` itself, or on a path of (t, u, v)
+    rows the latest finite one at or before ``t`` (else the first finite one); None if none."""
+    if attend_at is None:
+        return None
+    a = np.asarray(attend_at, dtype=float)
+    if a.ndim == 1:
+        return a
+    a = a[np.all(np.isfinite(a), axis=1)]
+    if not len(a):
+        return None
+    before = a[a[:, 0] <= t] if t is not None else a[:0]
+    return (before[-1] if len(before) else a[0])[1:]
+
+
+def amplitude(event: dict, params: "RecognitionParams | float" = 0.5) -> float:
+    """How strongly an event drives its STS pool, in [0, 1]: more for a more complete event.
 
     A touch by the hand: ``touch_floor + (1 - touch_floor) * touch score`` (any visible hand
     contact is a touch, a fuller one is a stronger one); a touch by an arm link (part "arm")
-    is not a touch by the hand: 0. Grasp (both fingers on the object), squash and bend: 1
-    (their value is a touch score at the closing, a gap or a direction, not a strength: a
-    grasp's touch score is often 0 when only the finger tips hold it).
+    is not a touch by the hand: 0. A squash or a bend: ``effect_floor + (1 - effect_floor) *
+    extent``, the extent its detector reports (0 just past the threshold, 1 complete: the
+    plates met, the rod turned twice its bend angle; an event without one counts as complete). A grasp
+    (both fingers on the object): ``grasp_floor``; a stable lift of it ("lift", value 1,
+    seen as the grasp pool's) 1, an unstable one 0. ``params`` may be a bare touch floor
+    (the other floors then default).
     """
-    if event["kind"] == "touch":
+    if isinstance(params, RecognitionParams):
+        touch_floor, effect_floor, grasp_floor = params.touch_floor, params.effect_floor, params.grasp_floor
+    else:
+        touch_floor, effect_floor, grasp_floor = float(params), 0.6, 0.5
+    kind = event["kind"]
+    if kind == "touch":
         if event.get("part") == "arm":
             return 0.0
         return float(touch_floor + (1.0 - touch_floor) * np.clip(event["value"], 0.0, 1.0))
-    return 1.0
+    if kind == "grasp":
+        return float(grasp_floor)
+    if kind == "lift":
+        return 1.0 if event["value"] > 0 else 0.0
+    x = event.get("extent")
+    x = 1.0 if x is None else float(np.clip(x, 0.0, 1.0))
+    return float(effect_floor + (1.0 - effect_floor) * x)
 
 
 class ActionRecognition:
@@ -195,7 +273,8 @@ class ActionRecognition:
     Parameters
     ----------
     object_names : sequence of str
-        The objects whose locations STS and PF pools are bound to.
+        The scene's objects (kept with a learner's state; the pools do not depend on them:
+        they are per (kind, site), `RecognitionParams.n_sites`).
     params : RecognitionParams
     backend : {"rate", "spiking"}
     seeds : SeedTree
@@ -207,10 +286,11 @@ class ActionRecognition:
     Examples
     --------
     >>> rec = ActionRecognition(("tube", "squashable", "lever"), backend="rate")
-    >>> r = rec.observe([{"time": 0.5, "object": "squashable", "kind": "squash", "value": 0.01}],
-    ...                 attended="squashable", t_end=1.5)
-    >>> [(x["kind"], x["object"]) for x in r.recognised()]
-    [('squash', 'squashable')]
+    >>> ev = {"time": 0.5, "object": "squashable", "kind": "squash", "value": 0.01, "extent": 1.0,
+    ...       "retina": (0.2, 0.1)}
+    >>> r = rec.observe([ev], attend_at=(0.2, 0.1), t_end=1.5)
+    >>> [(x["kind"], x["attended"], round(x["strength"], 2)) for x in r.recognised()]
+    [('squash', True, 1.0)]
     """
     _state = ("seeds", "n_observations", "reference")   # persisted by neurocausal.agentfile
 
@@ -235,13 +315,8 @@ class ActionRecognition:
         self.backend, self.codegen = backend, codegen
         self.seeds = (seeds or SeedTree(0)).child("recognition")
         self.n_observations = 0
-        nk, no = len(RECOGNISED_KINDS), len(names)
-        self.n = {"STS": nk * no * p.n_sts, "PF": nk * no * p.n_pf, "F5m": nk * p.n_f5m}
-        self.labels = {
-            "STS": [(k, o) for k in RECOGNISED_KINDS for o in names for _ in range(p.n_sts)],
-            "PF": [(k, o) for k in RECOGNISED_KINDS for o in names for _ in range(p.n_pf)],
-            "F5m": [(k, None) for k in RECOGNISED_KINDS for _ in range(p.n_f5m)],
-        }
+        nk, ns = len(RECOGNISED_KINDS), p.n_sites
+        self.n = {"STS": nk * ns * p.n_sts, "PF": nk * ns * p.n_pf, "F5m": nk * p.n_f5m}
         self.reference = self._reference_peak()
         self._net = None
 
@@ -268,71 +343,126 @@ class ActionRecognition:
         out = lfilter([a * p.tau_m], [1.0, -(1.0 - a)], np.asarray(drive_hz, dtype=float), axis=0)
         return p.phi(out)
 
-    def gains(self, attended: str | None, gate: bool = True) -> np.ndarray:
-        """Attention gain per object on the STS -> PF drive."""
-        g = np.ones(len(self.object_names))
+    def spotlight(self, places, attend_at) -> np.ndarray:  # attend_at: one place (u, v)
+        """The attention field's Gaussian at retinal ``places`` (M, 2) around ``attend_at``
+        (in [0, 1]; 0 everywhere when nothing is attended: ``attend_at`` None or not seen)."""
+        places = np.asarray(places, dtype=float).reshape(-1, 2)
+        if attend_at is None or not np.all(np.isfinite(attend_at)):
+            return np.zeros(len(places))
+        d2 = ((places - np.asarray(attend_at, dtype=float)[None, :]) ** 2).sum(axis=1)
+        return np.exp(-0.5 * d2 / self.params.attention_width ** 2)
+
+    def gains(self, attend_at, gate: bool = True, places=None, times=None) -> np.ndarray:
+        """Attention gain on the STS -> PF drive of each site seen at ``places`` (M, 2; one
+        per site, default: no sites): ``g_u + (1 - g_u) spotlight``; 1 everywhere without
+        the gate (the ablation). ``attend_at`` may be a path of the spotlight, (K, 3) rows
+        (t, u, v): each site then has the gain of the place attended when its first event
+        was seen (``times``, s), the latest row at or before it (else the first)."""
+        places = np.zeros((0, 2)) if places is None else np.asarray(places, dtype=float).reshape(-1, 2)
+        g = np.ones(self.params.n_sites)
         if gate:
-            g[:] = [1.0 if o == attended else self.params.unattended_gain for o in self.object_names]
+            gu = self.params.unattended_gain
+            for j, c in enumerate(places):
+                g[j] = gu + (1.0 - gu) * self.spotlight(c, _attended_place(attend_at, None if times is None
+                                                                           else times[j]))[0]
         return g
 
-    def sts_rates(self, events: list, t_end: float) -> tuple[np.ndarray, list]:
-        """STS pool rates (steps, kinds, objects), Hz, at the integration step; and the events
-        used (recognised kinds on known objects, before ``t_end``)."""
+    def sites(self, events: list) -> tuple[np.ndarray, list]:
+        """Assign each event (recognised kinds) to a retinotopic site: the column of the
+        first event seen within ``site_radius`` of it, a new one while there are fewer than
+        ``n_sites``, else the nearest. Returns the sites' places (M, 2) and each event's site."""
+        p = self.params
+        places, idx = [], []
+        for e in events:
+            u = _retina(e)
+            if places:
+                d = np.hypot(*(np.asarray(places) - u).T)
+                j = int(np.argmin(d))
+                if d[j] > p.site_radius and len(places) < p.n_sites:
+                    places.append(u)
+                    j = len(places) - 1
+            else:
+                places.append(u)
+                j = 0
+            idx.append(j)
+        return np.asarray(places, dtype=float).reshape(-1, 2), idx
+
+    def sts_rates(self, events: list, t_end: float) -> tuple[np.ndarray, list, np.ndarray]:
+        """STS pool rates (steps, kinds, sites), Hz, at the integration step; the events used
+        (recognised kinds before ``t_end``, time order, each with its ``site``; a lift is
+        seen by the grasp pool: ``pool`` "grasp"); and the sites' retinal places."""
         p = self.params
         steps = int(round(t_end / p.dt))
         t = (np.arange(steps) + 0.5) * p.dt
-        drive = np.zeros((steps, len(RECOGNISED_KINDS), len(self.object_names)))
-        used = []
-        for e in events:
-            if e["kind"] not in RECOGNISED_KINDS or e["object"] not in self.object_names or e["time"] >= t_end:
-                continue
-            used.append(e)
-            k, o = RECOGNISED_KINDS.index(e["kind"]), self.object_names.index(e["object"])
-            drive[:, k, o] += amplitude(e, p.touch_floor) * p.kernel(t - e["time"] - p.latency)
+        drive = np.zeros((steps, len(RECOGNISED_KINDS), p.n_sites))
+        # an event out of the camera's view (retina NaN) is not seen
+        used = [dict(e, pool="grasp" if e["kind"] == "lift" else e["kind"]) for e in
+                sorted(events, key=lambda d: d["time"])
+                if (e["kind"] in RECOGNISED_KINDS or e["kind"] == "lift") and e["time"] < t_end
+                and not np.isnan(_retina(e)).any()]
+        places, idx = self.sites(used)
+        for e, j in zip(used, idx):
+            e["site"] = j
+            k = RECOGNISED_KINDS.index(e["pool"])
+            drive[:, k, j] += amplitude(e, p) * p.kernel(t - e["time"] - p.latency)
         sts = p.sts_baseline + (p.sts_max_rate - p.sts_baseline) * np.minimum(drive, 1.0)
-        return sts, used
+        return sts, used, places
 
     # -- observing -------------------------------------------------------------------------
     def observe(self, events, attended: str | None = None, t_end: float = 2.0, gate: bool = True,
-                advance: bool = True) -> Recognition:
+                advance: bool = True, attend_at=None) -> Recognition:
         """Run the pathway on the events of one episode.
 
         Parameters
         ----------
         events : list of `worlds.Event` or dicts
-            Keys time, object, kind (part, value, q optional). Kinds outside
-            `RECOGNISED_KINDS` and unknown objects are ignored.
+            Keys time, kind, retina (where the camera saw it; part, value, extent, q,
+            object optional). Kinds outside `RECOGNISED_KINDS` (but "lift", the grasp
+            pool's) are ignored.
         attended : str or None
-            The object the agent attends to (None: nothing).
+            The name of the object attended, for the record only (`Recognition.attended`,
+            the phases); the pathway never reads it.
         t_end : float, s
             Duration observed, from episode time 0.
         gate : bool
-            Attention gates PF (gain ``unattended_gain`` off the attended object); False
-            gives every object gain 1 (the ablation).
+            Attention gates PF (the spatial gain field, `gains`); False gives every site
+            gain 1 (the ablation).
         advance : bool
             Count this observation (the next one draws new STS spikes). False: a look during
             the episode (a causative movement watching for its effect): it draws the spikes
             of the episode's own observation to come, so that its STS input up to ``t_end``
             is that observation's, and leaves the seeds of the observations that follow as
             they were.
+        attend_at : (u, v), (K, 3) array or None
+            Where the agent attends: its own percept of the object (retinal centroid, the
+            visual routine's, `neurocausal.senses.Senses.percept`), or the path of that
+            percept as the agent followed the object, rows (t, u, v). None or NaN: nothing.
         """
         t_end = check_positive("ActionRecognition.observe.t_end", t_end)
         if t_end > 600:
             raise ParameterError("ActionRecognition.observe.t_end", t_end, "<= 600 s")
-        if attended is not None and attended not in self.object_names:
-            raise ParameterError("ActionRecognition.observe.attended", attended, f"None or one of {self.object_names}")
+        if attended is not None and not isinstance(attended, str):
+            raise ParameterError("ActionRecognition.observe.attended", attended, "None or an object's name")
+        if attend_at is not None:
+            a = np.asarray(attend_at, dtype=float) if np.size(attend_at) else np.zeros((0, 3))
+            if not (a.shape == (2,) or (a.ndim == 2 and a.shape[1] == 3)) or np.isinf(a).any():
+                raise ParameterError("ActionRecognition.observe.attend_at", attend_at,
+                                     "None, a retinal (u, v), or a path of (t, u, v) rows")
+            attend_at = a
         if events is None:
             events = []
         evs = [_event_dict(e) for e in events]
         p = self.params
-        sts, used = self.sts_rates(evs, t_end)
-        g = self.gains(attended, bool(gate))
+        sts, used, places = self.sts_rates(evs, t_end)
+        first = [min(e["time"] for e in used if e["site"] == j) for j in range(len(places))]
+        g = self.gains(attend_at, bool(gate), places, first)
         if self.backend == "rate":
             pools, spikes = self._run_rate(sts, g), {}
         else:
             pools, spikes = self._run_spiking(sts, g)
         self.n_observations += bool(advance)
-        reports = self._reports(pools, used, attended, t_end)
+        att = [_attended_place(attend_at, t) for t in first]
+        reports = self._reports(pools, used, places, g, att, t_end)
         # bin per-neuron rates
         nb = max(1, int(round(p.bin / p.dt)))
         steps = sts.shape[0]
@@ -351,18 +481,32 @@ class ActionRecognition:
                 rates[area] = counts / (nb * p.dt)
             else:
                 rates[area] = np.repeat(x, sizes[area], axis=1)
-        return Recognition(t=t, rates=rates, spikes=spikes, reports=reports, labels=self.labels,
+        return Recognition(t=t, rates=rates, spikes=spikes, reports=reports, labels=self._labels(used),
                            attended=attended, gate=bool(gate), backend=self.backend, t_end=t_end,
-                           events=used, pool_rates=pool_rates)
+                           events=used, pool_rates=pool_rates, sites=places.tolist(),
+                           gains=g[: len(places)].tolist(),
+                           attend_at=None if attend_at is None else attend_at.tolist())
+
+    def _labels(self, used: list) -> dict:
+        """Per neuron (kind, site name): a site is named, for plots and records only, after
+        the world's label of the first event seen there ("site<j>" for an unused one)."""
+        p = self.params
+        names = [f"site{j}" for j in range(p.n_sites)]
+        for e in reversed(used):
+            if e.get("object"):
+                names[e["site"]] = str(e["object"])
+        return {"STS": [(k, names[j]) for k in RECOGNISED_KINDS for j in range(p.n_sites) for _ in range(p.n_sts)],
+                "PF": [(k, names[j]) for k in RECOGNISED_KINDS for j in range(p.n_sites) for _ in range(p.n_pf)],
+                "F5m": [(k, None) for k in RECOGNISED_KINDS for _ in range(p.n_f5m)]}
 
     def _run_rate(self, sts: np.ndarray, g: np.ndarray) -> dict:
         p = self.params
-        steps, nk, no = sts.shape
-        pf = self._lif((p.j_sts_pf * p.n_sts * sts * g[None, None, :]).reshape(steps, nk * no))
-        f5 = self._lif(p.j_pf_f5m * p.n_pf * pf.reshape(steps, nk, no).sum(axis=2))
-        return {"STS": sts.reshape(steps, nk * no), "PF": pf, "F5m": f5}
+        steps, nk, ns = sts.shape
+        pf = self._lif((p.j_sts_pf * p.n_sts * sts * g[None, None, :]).reshape(steps, nk * ns))
+        f5 = self._lif(p.j_pf_f5m * p.n_pf * pf.reshape(steps, nk, ns).sum(axis=2))
+        return {"STS": sts.reshape(steps, nk * ns), "PF": pf, "F5m": f5}
 
-    def _reports(self, pools: dict, used: list, attended, t_end: float) -> list:
+    def _reports(self, pools: dict, used: list, places, g, attend_at, t_end: float) -> list:
         p = self.params
         pf, f5 = pools["PF"], pools["F5m"]
         if self.backend == "spiking":
@@ -373,22 +517,27 @@ class ActionRecognition:
         thr = p.threshold * self.reference
         f5_ref = float(p.phi(p.tau_m * p.j_pf_f5m * p.n_pf * self.reference))
         steps = pf.shape[0]
-        no = len(self.object_names)
+        ns = p.n_sites
+        # the attended site(s): in the spotlight (of the place attended when each was seen)
+        near = [bool(self.spotlight(c, a)[0] >= 0.5) for c, a in zip(places, attend_at)]
         reports = []
         clusters = {}
-        for e in sorted(used, key=lambda d: d["time"]):
-            key = (e["kind"], e["object"])
-            cl = clusters.setdefault(key, [])
-            if cl and e["time"] - cl[-1][-1]["time"] <= p.merge_window:
+        for e in used:
+            cl = clusters.setdefault((e["pool"], e["site"]), [])
+            # a lift completes the grasp seen at its place; other events of one kind at one
+            # place closer than merge_window are one report (a touch per hand part)
+            if cl and (e["kind"] == "lift" or e["time"] - cl[-1][-1]["time"] <= p.merge_window):
                 cl[-1].append(e)
             else:
                 cl.append([e])
         tail = p.latency + 6 * p.tau_decay
-        for (kind, obj), groups in clusters.items():
-            k, o = RECOGNISED_KINDS.index(kind), self.object_names.index(obj)
-            x, y = pf[:, k * no + o], f5[:, k]
-            for grp in groups:
-                t0, t1 = grp[0]["time"], min(grp[-1]["time"] + tail, t_end)
+        for (kind, site), groups in clusters.items():
+            k = RECOGNISED_KINDS.index(kind)
+            x, y = pf[:, k * ns + site], f5[:, k]
+            for g_i, grp in enumerate(groups):
+                # a report's window ends where the next one of its pool begins
+                nxt = groups[g_i + 1][0]["time"] if g_i + 1 < len(groups) else np.inf
+                t0, t1 = grp[0]["time"], min(grp[-1]["time"] + tail, nxt, t_end)
                 i0, i1 = int(t0 / p.dt), min(int(np.ceil(t1 / p.dt)), steps)
                 if i1 <= i0:
                     continue
@@ -401,12 +550,17 @@ class ActionRecognition:
                 ya = np.nonzero(y[i0:i1] >= p.threshold * f5_ref)[0]
                 # the event that made PF cross (a merged chain of touches can start weakly)
                 cause = [e for e in grp if e["time"] + p.latency <= onset] or grp[:1]
+                c = cause[-1]
                 reports.append({
-                    "kind": kind, "object": obj, "onset": float(onset), "end": float(end),
-                    "attended": obj == attended,
+                    "kind": kind, "site": int(site), "retina": [float(v) for v in places[site]],
+                    "gain": float(g[site]), "attended": bool(near[site]), "onset": float(onset), "end": float(end),
                     "strength": float(np.clip(seg.max() / self.reference, 0.0, 1.0)),
-                    "event_time": float(cause[-1]["time"]), "value": float(cause[-1]["value"]),
+                    "event_time": float(c["time"]), "value": float(c["value"]),
+                    "extent": None if c.get("extent") is None else float(c["extent"]),
                     "f5m_onset": float((i0 + ya[0] + 0.5) * p.dt) if ya.size else None,
+                    # the world's label of what was seen there: for the records, never read
+                    # by the gate or the reward
+                    "object": c.get("object"),
                 })
         return sorted(reports, key=lambda r: r["onset"])
 

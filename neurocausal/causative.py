@@ -17,11 +17,13 @@ mPFC expectation. One attempt (§5.1.6):
 4. touch and grasp plans run as in stages 1-2; a squash or bend plan runs two waypoints
    from the causative map (exploring: random two-perturbation plans, annealed by the
    critic's expectation), each removed by F1 when the hand reaches it (§7.3.1);
-5. the recognition pathway observes the episode; the attention gate passes only the
-   events on the attended object (gate off: every object's, the ablation); the reward is
-   the strength of the recognised effect, and VTA's error against mPFC's expectation for
-   that effect in that context (positive-only as the thesis, §4.1.2; signed as an option)
-   is the dopamine;
+5. the recognition pathway observes the episode, attention a spatial gain field on its
+   STS -> PF drive around where the agent saw the object (its percept's retinal centroid
+   at the plan); events elsewhere reach PF at the unattended gain (0: not at all; the gate
+   off, 1: the ablation). The reward is read from PF alone, the strength of its strongest
+   report of an effect (more for a more complete effect), and VTA's error against mPFC's
+   expectation for that effect in that context (positive-only as the thesis, §4.1.2;
+   signed as an option) is the dopamine;
 6. the plan is *labelled with the effect it caused* and stored in the causative map under
    that effect (whatever plan was selected); AIP learns which plan is rewarded on which
    shape. No action is ever defined by its movement.
@@ -245,7 +247,10 @@ class CausativeLearner:
             plan = self.dlpfc.select(values, explore=0.0, mask=mask).plan
             chosen_by = "dlPFC"
         self.attempts += learn
-        memo = {"plan": plan, "values": values, "chosen_by": chosen_by, "feats": feats}
+        # where attention goes: the agent's own percept of the object (retinal centroid),
+        # followed as it moves (the path grows at each look of the movement, `_effect_watch`)
+        memo = {"plan": plan, "values": values, "chosen_by": chosen_by, "feats": feats,
+                "attend_at": [[0.0, *np.asarray(centroid, dtype=float).tolist()]]}
         if plan == "grasp":
             # stage 2 counts (and learns from) a grasp plan only while it goes on learning
             inner = self.grasp.plan(senses, ep, explore=explore, learn=learn and p.learn_grasp, perturb=perturb,
@@ -255,7 +260,7 @@ class CausativeLearner:
             inner = agent.plan(senses, ep, explore=explore, learn=False)
             inner.learning = False
         else:
-            inner = self._plan_causative(senses, ep, plan, v1, feats, explore, waypoints, posture)
+            inner = self._plan_causative(senses, ep, plan, v1, feats, explore, waypoints, posture, memo["attend_at"])
         memo["inner"] = inner
         return Plan(inner.movement, memo)
 
@@ -318,7 +323,8 @@ class CausativeLearner:
         comps = np.zeros(2) if np.isnan(prop.components).any() else prop.components
         return np.asarray(goal, dtype=float) + f5.delta(goal, comps), comps
 
-    def _plan_causative(self, senses, ep, plan, v1, feats, explore, given_w=None, given_posture=None):
+    def _plan_causative(self, senses, ep, plan, v1, feats, explore, given_w=None, given_posture=None,
+                        attend_at=None):
         """A squash or bend plan: the reach goal, F5's grasp plan as the goal context, the
         causative map's posture and two waypoints (exploring: random plans, annealed by
         mPFC's expectation); run by a `neurocausal.movement.CausativeMovement`."""
@@ -353,7 +359,9 @@ class CausativeLearner:
         ep.add_phase("plan_causative", "F5", t_plan, 0.0, action=plan, waypoints=w.tolist(), source=source,
                      drive=drive, expectation=expected, posture=posture,
                      elbow="up" if _elbow_sign(posture) < 0 else "down")
-        return Plan(self._movement(ep.object_name, cmap.branch_goal(goal, posture), deltas),
+        if attend_at is None:
+            attend_at = [[0.0, *np.asarray(feats["centroid"], dtype=float).tolist()]]
+        return Plan(self._movement(ep.object_name, cmap.branch_goal(goal, posture), deltas, attend_at),
                     {"ctx": ctx, "ctx_in": ctx_in, "w": w, "posture": posture})
 
     def _waypoints(self, ctx, ctx_in, plan, explore):
@@ -393,9 +401,10 @@ class CausativeLearner:
         w = np.clip(np.asarray(w, dtype=float).reshape(2, 2), -1.0, 1.0)
         return w, map_posture if posture is None else float(np.clip(posture, -1.0, 1.0)), "given"
 
-    def _movement(self, target, home, deltas):
+    def _movement(self, target, home, deltas, attend_at=None):
         """F1 runs the waypoints from the plan's branch goal ``home`` (§7.3.1); the movement
-        ends on the recognition pathway's report of an effect (`_effect_watch`)."""
+        ends on the recognition pathway's report of an effect (`_effect_watch`), attention
+        on the path ``attend_at`` of the object's percept (rows t, u, v)."""
         from neurocausal.circuits.motor import MotorCortex, MotorParams
 
         from .movement import CausativeMovement
@@ -404,22 +413,25 @@ class CausativeLearner:
         f1 = MotorCortex(MotorParams(removal_distance=cmap.params.reach_distance))
         setpoint = f1.start(home, deltas)
         return CausativeMovement(f1, setpoint, target, cmap.distance, p.timeout, p.waypoint_timeout,
-                                 p.after_effect, recognised=self._effect_watch(target),
+                                 p.after_effect, recognised=self._effect_watch(attend_at, target),
                                  joint_limits=self.brain.joint_limits)
 
-    def _effect_watch(self, target):
+    def _effect_watch(self, attend_at, target=None):
         """What tells a causative movement that its effect came: ``recognised(senses)`` ->
-        the time (s) at which the recognition pathway reports an effect (squash or bend)
-        that passes the attention gate on ``target``, or None.
+        the time (s) at which the recognition pathway reports an effect (squash or bend) in
+        PF, or None. Attention follows the attended object ``target``: ``attend_at`` is the
+        path of its percept (rows t, u, v; a list, grown at each look by the percept then:
+        the agent keeps its eyes on the object), or one retinal place (u, v).
 
-        The decision is `_recognise`'s (``gate.reward(rec, attended=target, effect=e) > 0``
-        for some effect), made on the event reports so far. The pathway runs only when a
-        new report has come (most control steps cost nothing); it is run 0.3 s past the
-        present, as `_recognise` runs past the episode's end, so that PF's response to the
-        reports already received (latency about 0.1 s) is known, and the report's onset is
-        the time returned: the movement acts on it only when its clock reaches that onset.
-        The look draws the STS spikes of the episode's own observation (``advance=False``):
-        the spiking realisation's seeds are the ones the attempt's recognition has anyway.
+        The decision is `_recognise`'s (a PF report of an effect, `AttentionGate.passed`:
+        with the gate on, only what happened near the attended place reaches PF), made on
+        the event reports so far. The pathway runs only when a new report has come (most
+        control steps cost nothing); it is run 0.3 s past the present, as `_recognise` runs
+        past the episode's end, so that PF's response to the reports already received
+        (latency about 0.1 s) is known, and the report's onset is the time returned: the
+        movement acts on it only when its clock reaches that onset. The look draws the STS
+        spikes of the episode's own observation (``advance=False``): the spiking
+        realisation's seeds are the ones the attempt's recognition has anyway.
         """
         seen = {"n": -1, "t": None}
 
@@ -428,27 +440,31 @@ class CausativeLearner:
             if n == seen["n"] or seen["t"] is not None:
                 return seen["t"]
             seen["n"] = n
-            rec = self.recognition.observe(senses.event_reports(), attended=target,
+            if isinstance(attend_at, list) and target is not None:
+                attend_at.append([senses.time, *np.asarray(senses.percept(target).centroid, dtype=float).tolist()])
+            rec = self.recognition.observe(senses.event_reports(), attended=target, attend_at=attend_at,
                                            t_end=max(senses.time, 0.1) + 0.3, gate=self.gate.enabled,
                                            advance=False)
-            onsets = [r["onset"] for e in EFFECTS if self.gate.reward(rec, attended=target, effect=e) > 0
-                      for r in self.gate.passed(rec, attended=target, effect=e)]
+            onsets = [r["onset"] for r in self.gate.passed(rec) if r["kind"] in EFFECTS]
             seen["t"] = min(onsets) if onsets else None
             return seen["t"]
         return recognised
 
     def _recognise(self, ep: Episode, memo: dict, senses) -> None:
-        """STS -> PF observes the episode's events, gated by attention on the target; the
-        strongest recognised effect is the reward, success is the selected plan's own effect
-        on the attended object (thesis §5.1.2, §5.1.6)."""
+        """STS -> PF observes the episode's events, attention on where the agent saw the
+        object; the strongest effect PF reports is the reward (its strength: more for a more
+        complete effect), and success is the selected plan's own effect recognised at the
+        attended place (thesis §5.1.2, §5.1.6)."""
         target, plan = ep.object_name, memo["plan"]
-        rec = self.recognition.observe(senses.event_reports(), attended=target, t_end=max(senses.time, 0.1) + 0.3,
-                                       gate=self.gate.enabled)
+        path = memo["attend_at"]
+        path.append([senses.time, *np.asarray(senses.percept(target).centroid, dtype=float).tolist()])
+        rec = self.recognition.observe(senses.event_reports(), attended=target, attend_at=path,
+                                       t_end=max(senses.time, 0.1) + 0.3, gate=self.gate.enabled)
         for name, area, a, b, d in rec.phases():
             ep.add_phase(name, area, a, b, **d)
-        strengths = {e: self.gate.reward(rec, attended=target, effect=e) for e in EFFECTS}
+        strengths = {e: self.gate.reward(rec, effect=e) for e in EFFECTS}
         effect = max(strengths, key=strengths.get) if max(strengths.values()) > 0 else None
-        own = {r["kind"] for r in rec.recognised(object=target) if r["kind"] in EFFECTS}
+        own = {r["kind"] for r in rec.recognised() if r["kind"] in EFFECTS}   # in the spotlight
         ep.reward = strengths[effect] if effect else 0.0
         if effect and effect in own:
             ep.outcome = effect.upper()
@@ -461,11 +477,13 @@ class CausativeLearner:
         learned under that effect at the rate of VTA's error against mPFC's expectation."""
         if effect is not None:
             da, expected = self.critic[effect].respond(reward, ctx_in)
-            victim = next((r["object"] for r in rec.reports if r["kind"] == effect), target)
+            # for the study's records: the report that rewarded, whether it was in the
+            # spotlight, and the world's label of what was seen there (never read to learn)
+            rep = max((r for r in rec.reports if r["kind"] == effect), key=lambda r: r["strength"])
             ep.dopamine, ep.expectation = da, expected
             ep.add_phase("dopamine", "VTA", senses.time, senses.time, dopamine=da, expectation=expected, effect=effect)
             self.log.append({"context": np.asarray(ctx).tolist(), "waypoints": w.tolist(), "posture": posture,
-                             "plan": plan, "effect": effect, "object": victim, "attended": victim == target,
+                             "plan": plan, "effect": effect, "object": rep["object"], "attended": rep["attended"],
                              "target_kind": ep.object_kind, "dopamine": da})
             if da > 0:
                 self.cmap.learn(ctx, effect, w, da, posture)

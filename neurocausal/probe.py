@@ -280,7 +280,8 @@ def observe_episode(recognition, episode, *, attended: str | None = None, tail: 
     Returns the `Recognition`."""
     check_positive("observe_episode.tail", tail)
     t_end = max([p.t_end for p in episode.timeline] + [float(e["time"]) for e in episode.events] + [0.0]) + tail
-    r = recognition.observe(episode.events, attended=attended or episode.object_name, t_end=t_end, gate=gate)
+    r = recognition.observe(episode.events, attended=attended or episode.object_name, t_end=t_end, gate=gate,
+                            attend_at=(episode.percept or {}).get("centroid"))
     for name, area, t0, t1, detail in r.phases():
         episode.add_phase(name, area, t0, t1, **(detail or {}))
     return r

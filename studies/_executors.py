@@ -202,12 +202,12 @@ def _observe(trial: Trial, rec, gate, rpe: RewardPredictionError, t_end: float, 
     """Run the recognition pathway on the episode's events, attention on the target; add its
     phases, and the gated reward's dopamine at the first attended report."""
     ep = trial.episode
-    r = rec.observe(ep.events, attended=trial.target, t_end=t_end, gate=True)
+    r = rec.observe(ep.events, attended=trial.target, t_end=t_end, gate=True, attend_at=ep.percept.get("centroid"))
     trial.recognition = r
     for name, area, t0, t1, detail in r.phases():
         ep.add_phase(name, area, t0, t1, **(detail or {}))
     effect = trial.verb if trial.verb in ("squash", "bend") else None
-    reward = float(gate.reward(r, attended=trial.target, effect=effect))
+    reward = float(gate.reward(r, effect=effect))
     trial.reward = reward
     trial.dopamine = float(rpe(reward, 0.0))
     att = r.recognised(object=trial.target, attended_only=True)

@@ -667,7 +667,8 @@ def warmup(backend: str, codegen: str):
     from neurocausal.circuits.recognition import ActionRecognition
 
     rec = ActionRecognition(X.OBJECTS, backend="spiking", seeds=SeedTree(0), codegen=codegen)
-    rec.observe([{"time": 0.1, "object": "tube", "kind": "touch", "value": 1.0}], attended="tube", t_end=0.3)
+    rec.observe([{"time": 0.1, "object": "tube", "kind": "touch", "value": 1.0, "retina": (0.0, 0.0)}],
+                attend_at=(0.0, 0.0), t_end=0.3)
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
     import reach_to_touch as rt
 

@@ -139,17 +139,21 @@ def test_causative_movement_ends_on_the_recognition_pathway():
     assert 0 < len(asked) == len(set(asked)) < 20                 # asked only when reports came
     world.reset(seed=2)
     assert _still_movement(world, None).run(world, poke["squashable"]).t_end >= 2.0 - 1e-9
-    # the learner's own pathway: stops after its report, which comes after the event
+    # the learner's own pathway: stops after its report, which comes after the event; a
+    # same-kind twin elsewhere is kept out by where it is (attention at the agent's percept)
+    twin = World(objects=("squashable", "squashable"))
+    poke["squashable_2"] = lambda w, k: w.poke("squashable_2") if k == 3 else None
     for gate in (True, False):
         L = CausativeLearner(GraspLearner(agent), ("squashable", "lever"), CausativeParams(gate=gate))
-        for target_poked in ("squashable", "lever"):
-            world.reset(seed=2)
+        for w, target_poked in ((world, "squashable"), (world, "lever"), (twin, "squashable_2")):
+            w.reset(seed=2)
             n_obs = L.recognition.n_observations
-            r = _still_movement(world, L._effect_watch("squashable")).run(world, poke[target_poked])
+            here = w.percept("squashable").centroid
+            r = _still_movement(w, L._effect_watch(here, "squashable")).run(w, poke[target_poked])
             assert L.recognition.n_observations == n_obs          # a look, not the attempt's observation
             t_event = next(e["time"] for e in r.events if e["kind"] in ("squash", "bend"))
             t_rec = r.phase["effect_recognised_at"]
-            if target_poked == "lever" and gate:                  # unattended: the gate keeps it out
+            if target_poked != "squashable" and gate:             # elsewhere: the gate keeps it out
                 assert t_rec is None and r.t_end >= 2.0 - 1e-9
             else:
                 assert t_event < t_rec < t_event + 0.3
@@ -253,28 +257,36 @@ def test_causative_episode_reads_as_lf(trained):
 
 
 def test_unattended_event_gives_no_dopamine():
-    """The attention gate (§5.1.2): an effect the environment causes on another object is
-    recognised by STS but passes PF only when the gate is off."""
+    """The attention gate (§5.1.2): an effect the environment causes on another object, of
+    another kind or of the same kind, is recognised by STS but passes PF only when the gate
+    is off or its gain opened (issue 18: the gate is the gain, not a name)."""
+    from neurocausal.circuits.recognition import RecognitionParams
     from neurocausal.worlds import World
 
     from _body import give_body
 
     agent = give_body(make_touch_agent(0, "rate"))
     gl = GraspLearner(agent)
-    world = World(objects=("squashable", "lever"))
-    poke = lambda w, k: w.poke("lever") if k == 1 else None  # noqa: E731
-    out = {}
-    for gate in (True, False):
-        # an untrained reach map is silent, so build one goal for it: the learner acts anyway
-        L = CausativeLearner(gl, ("squashable", "lever"), CausativeParams(gate=gate, timeout=0.6))
-        agent.brain.f2f4.map.weights[...] = 0.5
-        world.reset(seed=2)
-        ep = L.attempt(world, "squashable", plan="squash", external=poke)
-        assert any(e["object"] == "lever" and e["kind"] == "bend" for e in ep.events)
-        out[gate] = (ep.dopamine, list(L.log))
-    assert out[True][0] == 0.0 and not out[True][1]
-    assert out[False][0] > 0.0 and out[False][1] and not out[False][1][0]["attended"]
+    for objects, other in ((("squashable", "lever"), "lever"), (("squashable", "squashable"), "squashable_2")):
+        world = World(objects=objects)
+        poke = lambda w, k: w.poke(other) if k == 1 else None  # noqa: E731
+        out = {}
+        for gate, gu in ((True, 0.0), (True, 0.25), (True, 1.0), (False, 0.0)):
+            # an untrained reach map is silent, so build one goal for it: the learner acts anyway
+            L = CausativeLearner(gl, world.names, CausativeParams(gate=gate, timeout=0.6),
+                                 recognition_params=RecognitionParams(unattended_gain=gu))
+            agent.brain.f2f4.map.weights[...] = 0.5
+            world.reset(seed=2)
+            ep = L.attempt(world, "squashable", plan="squash", external=poke)
+            assert any(e["object"] == other and e["kind"] in ("bend", "squash") for e in ep.events)
+            out[(gate, gu)] = (ep.dopamine, list(L.log))
+        for key in ((True, 0.0), (True, 0.25)):
+            assert out[key][0] == 0.0 and not out[key][1], (objects, key)
+        for key in ((True, 1.0), (False, 0.0)):
+            assert out[key][0] > 0.0 and out[key][1] and not out[key][1][0]["attended"], (objects, key)
+            assert out[key][1][0]["object"] == other
     # the same effect on the attended object passes the gate
+    world = World(objects=("squashable", "lever"))
     L = CausativeLearner(gl, ("squashable", "lever"), CausativeParams(gate=True, timeout=0.6))
     world.reset(seed=2)
     ep = L.attempt(world, "squashable", plan="squash", external=lambda w, k: w.poke("squashable") if k == 1 else None)

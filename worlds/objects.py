@@ -25,6 +25,9 @@ from neurocausal.errors import check_positive, check_range
 from .arm import CAT_ARM, CAT_OBJECT, CAT_SHELF, CAT_TABLE
 
 KINDS = ("tube", "squashable", "lever")
+# s: an effect (squash, bend) is reported when the object stops deforming, at most this long
+# after it crossed its threshold (its extent is then known: how complete the effect was)
+EFFECT_SETTLE = 0.1
 
 _OBJ_MASK = CAT_ARM | CAT_OBJECT | CAT_SHELF | CAT_TABLE
 _SHELF_FILTER = pymunk.ShapeFilter(categories=CAT_SHELF, mask=CAT_OBJECT)
@@ -135,7 +138,8 @@ class WorldObject:
         raise NotImplementedError
 
     def detect(self, time: float):
-        """Return a list of (kind, part, value) events that happened in this step."""
+        """Return a list of (kind, part, value, extent) events that happened in this step;
+        ``extent`` in [0, 1] is how complete the effect was."""
         return []
 
     def position(self) -> np.ndarray:
@@ -215,11 +219,27 @@ class Squashable(WorldObject):
         return (self.top.position - self.bottom.position).length
 
     def detect(self, time):
+        """A squash: the gap crosses the threshold, and is reported when the plates stop
+        closing (or ``EFFECT_SETTLE`` s after the crossing), with value = the smallest gap
+        (m) and extent = how far past the threshold it went toward the plates meeting
+        (0 at the threshold, 1 when they meet, at the groove's stop)."""
         g = self.gap()
         self.min_gap = min(self.min_gap, g)
+        pending = getattr(self, "_pending", None)    # (crossing time, smallest gap so far)
         if self._armed and g < self.threshold:
             self._armed = False
-            return [("squash", "plates", g)]
+            self._pending = (time, g)
+            return []
+        if pending is not None:
+            t0, deepest = pending
+            if g < deepest - 1e-4 and time - t0 < EFFECT_SETTLE:   # still closing (> 5 mm/s)
+                self._pending = (t0, g)
+                return []
+            self._pending = None
+            deepest = min(deepest, g)
+            meet = 1.05 * self.cfg.thickness
+            extent = min(1.0, max(0.0, (self.threshold - deepest) / (self.threshold - meet)))
+            return [("squash", "plates", deepest, extent)]
         if not self._armed and g > self.threshold + 0.25 * (self.cfg.gap - self.threshold):
             self._armed = True  # hysteresis: a new squash needs the plates to part again
         return []
@@ -269,12 +289,28 @@ class Lever(WorldObject):
         return np.array([p.x, p.y])
 
     def detect(self, time):
+        """A bend: the rod turns past ``bend_angle``, and is reported when it stops turning
+        further (or ``EFFECT_SETTLE`` s after the crossing), with value +1 (its end went up)
+        or -1 (down) and extent = how far past the bend angle it went, relative to the bend
+        angle (0 at the bend angle, 1 at twice it or more)."""
         a = self.angle()
         self.max_abs_angle = max(self.max_abs_angle, abs(a))
+        pending = getattr(self, "_pending", None)    # (crossing time, largest angle so far)
         if self._armed and abs(a) > self.cfg.bend_angle:
             self._armed = False
+            self._pending = (time, a)
+            return []
+        if pending is not None:
+            t0, peak = pending
+            if abs(a) > abs(peak) + 1e-3 and time - t0 < EFFECT_SETTLE:   # still turning (> 0.05 rad/s)
+                self._pending = (t0, a)
+                return []
+            self._pending = None
+            peak = a if abs(a) > abs(peak) else peak
+            c = self.cfg
+            extent = min(1.0, max(0.0, (abs(peak) - c.bend_angle) / c.bend_angle))
             # value: +1 the end went up, -1 it went down.
-            return [("bend", "rod", -1.0 if a > 0 else 1.0)]
+            return [("bend", "rod", -1.0 if peak > 0 else 1.0, extent)]
         if not self._armed and abs(a) < 0.5 * self.cfg.bend_angle:
             self._armed = True
         return []

@@ -80,6 +80,10 @@ class Event:
     bend direction +1 up / -1 down (bend), 1.0 stable / 0.0 unstable (lift).
     q : (shoulder, elbow) joint angles in rad at ``time`` (None only for an Event built by
     hand).
+    extent : how complete the effect was, in [0, 1], from the object's detector (squash,
+    bend: `worlds.objects`); None for the other kinds.
+    retina : (u, v), where the camera sees the object at ``time`` (the visual routine's
+    centroid of its percept, retinal coordinates): where STS sees the event happen.
 
     A "touch" is the onset of contact between a part and an object, found at physics
     sub-step resolution: ``time`` is then a sub-step's time (not always a multiple of
@@ -95,6 +99,8 @@ class Event:
     part: str
     value: float = 0.0
     q: tuple | None = None
+    extent: float | None = None
+    retina: tuple | None = None
 
     @property
     def by_hand(self) -> bool:
@@ -757,7 +763,7 @@ class World:
                 q = self._q_now()
                 for name, part in sorted(new):
                     v = 0.0 if part == ARM_PART else self._touch.get(name, 0.0)
-                    self.events.append(Event(t, name, "touch", part, v, q))
+                    self.events.append(Event(t, name, "touch", part, v, q, retina=self._seen(name)))
             if any(v > 0 for v in self._touch.values()):
                 self._inner_seen = True
             if any(p[1] != ARM_PART for p in pairs):
@@ -784,13 +790,18 @@ class World:
                     if (name, "finger_+1") in contacts and (name, "finger_-1") in contacts:
                         self._grasped = name
                         self.events.append(Event(t, name, "grasp", "fingers", self._touch.get(name, 0.0),
-                                                 self._q_now()))
+                                                 self._q_now(), retina=self._seen(name)))
                         break
             if t - self._last_contact >= self.config.reflex_lapse:
                 self.release()
         for name, obj in self.objects.items():
-            for kind, part, value in obj.detect(t):
-                self.events.append(Event(t, name, kind, part, float(value), self._q_now()))
+            for kind, part, value, extent in obj.detect(t):
+                self.events.append(Event(t, name, kind, part, float(value), self._q_now(), float(extent),
+                                         self._seen(name)))
+
+    def _seen(self, name: str) -> tuple:
+        """Where the camera sees object ``name`` now: its percept's centroid (retinal)."""
+        return tuple(float(c) for c in self.camera.percept(self.objects[name].shapes).centroid)
 
     def _close(self, t):
         self.fingers_closed = True
@@ -933,7 +944,8 @@ class World:
         rel1 = fore.world_to_local(tuple(obj.position()))
         rose = obj.position()[1] - obj0[1]
         stable = (self._grasped == name and (rel1 - rel0).length < tolerance and rose > 0.5 * height)
-        self.events.append(Event(self.time, name, "lift", "hand", 1.0 if stable else 0.0, self._q_now()))
+        self.events.append(Event(self.time, name, "lift", "hand", 1.0 if stable else 0.0, self._q_now(),
+                                 retina=self._seen(name)))
         self._lift_results[name] = stable
         return self.outcome(name)
 
