@@ -504,11 +504,13 @@ class CausativeLearner:
 
 # -- training and testing ---------------------------------------------------------------------
 def train_causative(learner: CausativeLearner, worlds: dict, seeds, attempts: int, region: str = "restricted",
-                    external=None, progress=None) -> list:
+                    external=None, progress=None, reset=None) -> list:
     """``attempts`` stage-3 attempts, each on an object kind drawn uniformly from ``worlds``
     (kind -> World holding that object as its target, named after its kind), reset with
     seed ``seeds.int_seed(str(k))`` in ``region``. ``external(kind)`` may return the
-    environment's own cause for that attempt (`CausativeLearner.attempt`).
+    environment's own cause for that attempt (`CausativeLearner.attempt`); ``reset(world,
+    kind, seed, region)`` replaces the reset (the experimenter's placement of the scene: a
+    distractor beside the target, in the attention ablation).
 
     Returns the history: per attempt ``kind``, ``plan``, ``outcome``, ``success`` (the
     selected plan's own effect / a stable grasp / a touch), ``afforded`` (success of the
@@ -521,7 +523,7 @@ def train_causative(learner: CausativeLearner, worlds: dict, seeds, attempts: in
     for k in range(attempts):
         kind = kinds[int(rng.integers(len(kinds)))]
         world = worlds[kind]
-        _reset(world, kind, int(seeds.int_seed(str(k))), region)
+        (reset or _reset)(world, kind, int(seeds.int_seed(str(k))), region)
         ext = external(kind) if external is not None else None
         ep = learner.attempt(world, kind, external=ext)
         hist.append({"kind": kind, "plan": ep.plan, "outcome": ep.outcome, "success": bool(ep.success),

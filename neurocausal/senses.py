@@ -13,12 +13,11 @@ A learner never holds the world. The trial (`neurocausal.trial.run_trial`) hands
 - the lift outcome: whether the object moved with the hand (the graded outcome of the
   hand, `lift_outcome`);
 - the world's event reports, the input of STS (the thesis's own oracle for event
-  recognition, §5.1.5).
+  recognition, §5.1.5): each with how complete the effect was and where the camera saw it.
 
 Nothing else: no member gives world truth (object positions or sizes, the hand's true
 position, link lengths). A shortcut that ever becomes unavoidable goes through a member
-named ``oracle_*`` and is listed in the README; there is none (one remains outside this
-class: the attention gate's object-name comparison, tagged ``oracle_object_name``).
+named ``oracle_*`` and is listed in the README; there is none.
 """
 from __future__ import annotations
 

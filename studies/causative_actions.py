@@ -17,6 +17,9 @@ effect on the attended object is the reward that labels and teaches the plan. Re
 - the attention ablation: a distractor object that the environment squashes or bends on
   its own (`World.poke`) during training, the gate on vs off; what the ungated agent
   wrongly learns (plans stored under effects on the distractor, the wrong affordances);
+  and (issue 18) a distractor of the *same* kind beside the target, poked the same way,
+  with the unattended gain of the spatial attention field swept over `GAIN_SWEEP`
+  (``measured.attention.gain_sweep``): the gate is neural, so learning degrades as it opens;
 - positive-only vs signed dopamine error: learning curves and final success;
 - the posture stage (not in the thesis): the causative map without it, every plan on the
   reach goal's arm branch (the thesis's map), on the same stage-2 learner. This is also the
@@ -62,6 +65,10 @@ NAME = "causative_actions"
 KINDS = ("tube", "squashable", "lever")
 ACTION = {"tube": "grasp", "squashable": "squash", "lever": "bend"}
 DISTRACTOR = {"tube": "squashable", "squashable": "lever", "lever": "squashable"}
+# the attention sweep (issue 18): unattended gains of the STS -> PF spotlight, a same-kind
+# distractor (named "<kind>_2" by the World) placed beside the target, at most BESIDE m away
+GAIN_SWEEP = (0.0, 0.25, 0.5, 1.0)
+BESIDE = 0.25
 THESIS = {
     "restricted": {"grasp": 0.867, "squash": 0.933, "bend": 0.733},
     "test_trials": 30,
@@ -90,12 +97,30 @@ def _config(quick: bool) -> dict:
             "test_trials": 30, "grasp_probe_every": 150, "grasp_probe_trials": 10, "p_poke": 0.5, "window": 150}
 
 
-def _worlds(distractor: bool = False) -> dict:
+def _worlds(distractor: bool = False, same_kind: bool = False) -> dict:
     from neurocausal.worlds import World
 
+    if same_kind:
+        return {k: World(objects=(k, k)) for k in KINDS}
     if distractor:
         return {k: World(objects=(k, DISTRACTOR[k])) for k in KINDS}
     return {k: World(objects=(k,)) for k in KINDS}
+
+
+def _beside(world, kind, seed, region):
+    """The experimenter's scene for the same-kind ablation: the target ``kind`` in
+    ``region``, its twin ``kind_2`` anywhere in the full workspace within `BESIDE` m of it
+    (and apart from it by the world's separation)."""
+    from neurocausal.worlds.objects import OBJECT_CLASSES
+
+    rng = np.random.default_rng(seed)
+    target = world.sample_placement(rng, region, kind)
+    avoid = OBJECT_CLASSES[kind].key_points(world.config.object_config(kind), target)
+    for _ in range(200):
+        twin = world.sample_placement(rng, "full", kind, avoid=avoid)
+        if np.hypot(twin[0] - target[0], twin[1] - target[1]) <= BESIDE:
+            break
+    world.reset(seed=seed, options={"placements": {kind: tuple(target), f"{kind}_2": tuple(twin)}})
 
 
 # Stage 2 with reach_to_grasp's settings: a 16 cm F5 range, exploration noise reflected at
@@ -132,13 +157,17 @@ def _grasp_probe(world, placements):
     return run
 
 
-def _poker(p_poke: float, rng):
+def _poker(p_poke: float, rng, same_kind: bool = False):
     """The environment's own cause: with probability ``p_poke`` per attempt, the distractor
-    is poked at a random control step of the movement (squashed, or bent up or down)."""
+    is poked at a random control step of the movement (squashed, or bent up or down); the
+    same-kind twin ``kind_2`` with ``same_kind`` (a tube's twin cannot be poked: none)."""
     def external(kind):
         if rng.random() >= p_poke:
             return None
-        step, direction, name = int(rng.integers(5, 100)), float(rng.choice([-1.0, 1.0])), DISTRACTOR[kind]
+        step, direction = int(rng.integers(5, 100)), float(rng.choice([-1.0, 1.0]))
+        name = f"{kind}_2" if same_kind else DISTRACTOR[kind]
+        if same_kind and kind == "tube":
+            return None
 
         def poke(world, k):
             if k == step:
@@ -244,6 +273,94 @@ def _aip_wrong(learner, worlds, placements) -> dict:
     return out
 
 
+def _attention_training(base, seeds, cfg) -> dict:
+    """The attention ablations' stage 3 from the stage-2 learner ``base``, rate twin: a
+    distractor of another kind, gate on (True) vs off (False); and a same-kind twin beside
+    the target at each unattended gain of `GAIN_SWEEP` ("sweep": {gain: (learner, history)}).
+    Gain 1 is the open gate: ``CausativeParams(gate=False)`` gives every site that gain."""
+    from neurocausal.circuits.recognition import RecognitionParams
+
+    dworlds = _worlds(distractor=True)
+    abl = {}
+    for gate in (True, False):
+        L = CausativeLearner(copy.deepcopy(base), KINDS, CausativeParams(gate=gate))
+        h = train_causative(L, dworlds, seeds.child("stage3_distractor"), cfg["ablation_attempts"], "restricted",
+                            external=_poker(cfg["p_poke"], seeds.rng(f"poke_{gate}")))
+        abl[gate] = (L, h)
+    tworlds = _worlds(same_kind=True)
+    names = tuple(n for k in KINDS for n in (k, f"{k}_2"))
+    abl["sweep"] = {}
+    for gu in GAIN_SWEEP:
+        L = CausativeLearner(copy.deepcopy(base), names, CausativeParams(),
+                             recognition_params=RecognitionParams(unattended_gain=gu))
+        h = train_causative(L, tworlds, seeds.child("stage3_same_kind"), cfg["ablation_attempts"], "restricted",
+                            external=_poker(cfg["p_poke"], seeds.rng("poke_same_kind"), same_kind=True),
+                            reset=_beside)
+        abl["sweep"][gu] = (L, h)
+    return abl
+
+
+def _attention_tests(sweep: dict, worlds, placements) -> dict:
+    """Each swept learner's table-5.1 test (rate twin, no distractor, restricted placements)
+    and what it stored from effects outside its spotlight."""
+    rows = []
+    for gu, (L, _) in sweep.items():
+        t = _summary(evaluate_causative(L, worlds, placements, 10_000))
+        rows.append({"unattended_gain": gu, "test": t, "learned": _wrong(L)})
+    return {"gain_sweep": rows}
+
+
+def run_attention(seed: int, quick: bool = False) -> dict:
+    """Only the same-kind attention sweep (stages 1-2 as `run`, then `_attention_training`'s
+    sweep and its tests): what `measured.attention` is made of, on its own."""
+    cfg = _config(quick)
+    t0 = time.perf_counter()
+    seeds = SeedTree(seed)
+    stage1 = make_touch_agent(seed, "rate", "cython")
+    train_touch(stage1, touch_events=cfg["touch_events"])
+    worlds = _worlds()
+    rng = seeds.rng("test_placements")
+    tests = {r: {k: [worlds[k].sample_placement(rng, r, k) for _ in range(cfg["test_trials"])] for k in KINDS}
+             for r in ("restricted", "full")}
+    base = _stage2(stage1, seed, "restricted", cfg["grasp_attempts"])
+    from neurocausal.circuits.recognition import RecognitionParams
+
+    tworlds = _worlds(same_kind=True)
+    names = tuple(n for k in KINDS for n in (k, f"{k}_2"))
+    sweep = {}
+    for gu in GAIN_SWEEP:
+        L = CausativeLearner(copy.deepcopy(base), names, CausativeParams(),
+                             recognition_params=RecognitionParams(unattended_gain=gu))
+        h = train_causative(L, tworlds, seeds.child("stage3_same_kind"), cfg["ablation_attempts"], "restricted",
+                            external=_poker(cfg["p_poke"], seeds.rng("poke_same_kind"), same_kind=True),
+                            reset=_beside)
+        sweep[gu] = (L, h)
+    return {"seed": seed, "attention": _attention_tests(sweep, worlds, tests["restricted"]),
+            "elapsed_s": round(time.perf_counter() - t0, 1)}
+
+
+def _gain_sweep(per_seed) -> list:
+    """Pooled over seeds, per unattended gain: success per action (Wilson intervals),
+    the mean of squash and bend, choice accuracy, and the plans learned from effects
+    outside the spotlight."""
+    out = []
+    for i, gu in enumerate(GAIN_SWEEP):
+        rows = [r["attention"]["gain_sweep"][i] for r in per_seed]
+        d = {"unattended_gain": gu}
+        for a in ("grasp", "squash", "bend"):
+            d[a] = float(np.mean([r["test"][a] for r in rows]))
+        d["effects"] = 0.5 * (d["squash"] + d["bend"])
+        d["choice_accuracy"] = float(np.mean([r["test"]["choice_accuracy"] for r in rows]))
+        d["stats"] = {a: pooled_rate([int(round(r["test"][a] * r["test"]["trials"][a])) for r in rows],
+                                     [r["test"]["trials"][a] for r in rows]) for a in ("grasp", "squash", "bend")}
+        d["stats"]["effects"] = pooled_rate(
+            [sum(int(round(r["test"][a] * r["test"]["trials"][a])) for a in ("squash", "bend")) for r in rows],
+            [r["test"]["trials"]["squash"] + r["test"]["trials"]["bend"] for r in rows])
+        d["fraction_learned_from_unattended"] = float(np.mean([r["learned"]["fraction_unattended"] for r in rows]))
+        out.append(d)
+    return out
+
+
 def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True) -> dict:
     cfg = _config(quick)
     t0 = time.perf_counter()
@@ -297,14 +414,10 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     flat = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(),
                             map_params=CausativeMapParams(posture=False))
     hist_flat = train_causative(flat, worlds, seeds.child("stage3_restricted_no_posture"), n3, "restricted")
-    # attention ablation: a distractor the environment pokes, gate on vs off
-    dworlds = _worlds(distractor=True)
-    abl = {}
-    for gate in (True, False):
-        L = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(gate=gate))
-        h = train_causative(L, dworlds, seeds.child("stage3_distractor"), cfg["ablation_attempts"], "restricted",
-                            external=_poker(cfg["p_poke"], seeds.rng(f"poke_{gate}")))
-        abl[gate] = (L, h)
+    # attention ablation: a distractor the environment pokes, gate on vs off; and the
+    # same-kind distractor beside the target, the unattended gain swept (issue 18)
+    abl = _attention_training(base_r, seeds, cfg)
+    sweep = abl.pop("sweep")
     timing["stage3_s"] = round(time.perf_counter() - t0 - timing["stage1_s"] - timing["stage2_s"], 1)
     # tests: the ablations and dopamine comparison on the rate twin
     rate_tests = {
@@ -315,6 +428,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         "gate_on": evaluate_causative(abl[True][0], worlds, tests["restricted"], 10_000),
         "gate_off": evaluate_causative(abl[False][0], worlds, tests["restricted"], 10_000),
     }
+    attention = _attention_tests(sweep, worlds, tests["restricted"])
     t_rate = time.perf_counter()
     # table 5.1 on the test backend
     for L in (main, full):
@@ -355,6 +469,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
                          "aip": _aip_wrong(abl[False][0], worlds, tests["restricted"])},
             "pokes_per_attempt": cfg["p_poke"],
         },
+        "attention": attention,
         "transition": {**transition, "tube_trials_stage3_first": fifth(tube3, False),
                        "tube_trials_stage3_last": fifth(tube3, True),
                        "tube_trials_stage3_first_grasp_learning": fifth(tube3g, False),
@@ -495,6 +610,23 @@ def plot(result: dict, out) -> list:
     ax.legend(fontsize=7)
     paths.append(atomic_savefig(fig, out / "attention_ablation.png"))
     plt.close(fig)
+    sw = m.get("attention", {}).get("gain_sweep")
+    if sw:
+        fig, ax = plt.subplots(figsize=(5, 3.4))
+        g = [d["unattended_gain"] for d in sw]
+        for a, col in (("squash", "C0"), ("bend", "C1"), ("effects", "k")):
+            y = [d[a] for d in sw]
+            lo = [d["stats"][a]["ci_low"] for d in sw]
+            hi = [d["stats"][a]["ci_high"] for d in sw]
+            ax.errorbar(g, y, yerr=[np.clip(np.subtract(y, lo), 0, None), np.clip(np.subtract(hi, y), 0, None)],
+                        marker="o", capsize=3, color=col, label=a if a != "effects" else "squash and bend")
+        ax.set_xlabel("unattended gain of the attention field (0: gate on, 1: open)")
+        ax.set_ylabel("test success (rate twin)")
+        ax.set_ylim(0, 1.05)
+        ax.set_title("Same-kind distractor beside the target", fontsize=9)
+        ax.legend(fontsize=7)
+        paths.append(atomic_savefig(fig, out / "attention_gain_sweep.png"))
+        plt.close(fig)
     return paths
 
 
@@ -564,6 +696,17 @@ def main(argv=None) -> int:
                                 "fraction_learned_from_unattended": _mean(per_seed, "ablation", g, "learned",
                                                                           "fraction_unattended")}
                             for g in ("gate_on", "gate_off")}
+    sweep = _gain_sweep(per_seed)
+    eff = [d["effects"] for d in sweep]
+    measured["attention"] = {
+        "what": "a same-kind distractor ('<kind>_2') beside the target (<= %.2f m), poked as in the ablation; "
+                "stage 3 (rate twin) at each unattended gain of the spatial attention field on STS -> PF; "
+                "tests: table 5.1's restricted placements without a distractor, rate twin. Gain 0 is the gate "
+                "on, gain 1 the gate open (CausativeParams(gate=False) gives every site gain 1)" % BESIDE,
+        "gain_sweep": sweep,
+        "same_kind": {"gate_on": sweep[0], "gate_off": sweep[-1],
+                      "difference_effects": sweep[0]["effects"] - sweep[-1]["effects"]},
+        "monotone": bool(all(a >= b - 1e-12 for a, b in zip(eff, eff[1:])))}
     tr = [r["transition"] for r in per_seed]
     measured["transition"] = {
         "forced_grasp_end_of_stage2": float(np.mean([t["stage2_probe"][-1][1] for t in tr if t["stage2_probe"]])),
@@ -615,6 +758,11 @@ def main(argv=None) -> int:
         rows.append((f"distractor, {g} (rate twin)", "-", f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% "
                      f"bend {100 * d['bend']:.1f}% choice {100 * d['choice_accuracy']:.1f}%; plans learned from "
                      f"unattended effects {100 * d['fraction_learned_from_unattended']:.1f}%"))
+    for d in measured["attention"]["gain_sweep"]:
+        rows.append((f"same-kind distractor, unattended gain {d['unattended_gain']:g} (rate twin)", "-",
+                     f"squash {_common.fmt_rate(d['stats']['squash'])} bend {_common.fmt_rate(d['stats']['bend'])} "
+                     f"grasp {100 * d['grasp']:.1f}%; plans learned from unattended effects "
+                     f"{100 * d['fraction_learned_from_unattended']:.1f}%"))
     t = measured["transition"]
     rows.append(("forced grasp, end of stage 2 -> 3", "drop (qualitative)",
                  f"{100 * t['forced_grasp_end_of_stage2']:.1f}% -> {100 * t['forced_grasp_end_of_stage3']:.1f}% "

@@ -319,6 +319,13 @@ def test_study_quick(tmp_path):
     nb = rec["measured"]["ablations"]["no_branch_change"]
     for k in ("learned", "without_synergy"):
         assert all(0.0 <= nb[k][a] <= 1.0 for a in ("grasp", "squash", "bend")) and nb[k]["stats"]["squash"]
+    # issue 18: the unattended-gain sweep with a same-kind distractor, beside the gate on/off result
+    att = rec["measured"]["attention"]
+    assert [d["unattended_gain"] for d in att["gain_sweep"]] == [0.0, 0.25, 0.5, 1.0]
+    for d in att["gain_sweep"]:
+        assert 0.0 <= d["effects"] <= 1.0 and d["stats"]["squash"]["trials"] == 3
+    assert att["same_kind"]["gate_on"] == att["gain_sweep"][0] and isinstance(att["monotone"], bool)
+    assert {"gate_on", "gate_off"} <= set(rec["measured"]["ablation"])
 
 
 def test_imposed_plans_run_as_given():

@@ -160,9 +160,12 @@ def _squash_episode():
     ep.add_phase("plan_reach", "F2/F4", -0.2, 0.0)
     ep.add_phase("move", "F1", 0.0, 1.0, setpoint=[0.5, 1.0])
     ep.add_phase("touch", "hand", 0.4, 0.4)
-    ep.events = [dict(time=0.4, object="squashable", kind="touch", part="palm", value=1.0),
-                 dict(time=0.6, object="squashable", kind="squash", part="plates", value=0.01),
-                 dict(time=0.7, object="lever", kind="bend", part="rod", value=-1.0)]
+    # where the camera saw each event, and the agent's percept of its object (issue 18)
+    ep.percept = {"centroid": [0.2, 0.1]}
+    ep.events = [dict(time=0.4, object="squashable", kind="touch", part="palm", value=1.0, retina=(0.2, 0.1)),
+                 dict(time=0.6, object="squashable", kind="squash", part="plates", value=0.01, extent=1.0,
+                      retina=(0.2, 0.1)),
+                 dict(time=0.7, object="lever", kind="bend", part="rod", value=-1.0, extent=1.0, retina=(0.2, -0.2))]
     return ep
 
 

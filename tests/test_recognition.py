@@ -83,6 +83,10 @@ def test_the_gate_is_the_gain_not_a_name():
     # the attended place is the agent's percept: move it onto the twin and it rewards
     r = rate_rec().observe([twin], attended="squashable", attend_at=THERE, t_end=1.5)
     assert AttentionGate(True).reward(r, effect="squash") > 0.95
+    # the open gate (the ablation) is the gain 1 everywhere
+    places = np.array([HERE, THERE, (0.0, 0.0)])
+    np.testing.assert_array_equal(rate_rec().gains(HERE, False, places),
+                                  rate_rec(unattended_gain=1.0).gains(HERE, True, places))
     # two of a kind, one here, one there: one report each, told apart by their sites
     r = rate_rec(unattended_gain=1.0).observe([SQUASH, twin], attend_at=HERE, t_end=1.5)
     assert sorted((x["attended"], x["site"]) for x in r.reports) == [(False, 1), (True, 0)]
