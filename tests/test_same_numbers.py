@@ -1,7 +1,8 @@
 """Same seeds, same numbers: a small seeded curriculum (rate twin) pinned to the values the code
 gave before the one-trial refactor (main at 5524958, measured on this machine); stages 2 and 3
 re-pinned when the learned body schema and the learned grip replaced the given ones (issue 17:
-stage 1 is unchanged).
+stage 1 is unchanged); stage 3 re-pinned when the attention gate became a spatial gain on
+STS -> PF and PF's strength graded by the effect's extent (issue 18).
 
 A change that alters what any stage does on a given seed fails here: the counters must match
 exactly, the weight sums and miss distances to 1e-6 (float reductions only: the summation
@@ -54,6 +55,6 @@ def test_stage2_same_numbers(curriculum):
 
 def test_stage3_same_numbers(curriculum):
     _, _, _, (attempts, afforded, plans, csum) = curriculum
-    assert (attempts, afforded) == (40, 8)
-    assert plans == ["squash", "grasp", "grasp", "grasp", "grasp", "touch", "squash", "bend", "grasp", "squash"]
-    assert csum == pytest.approx(157.565911, abs=1e-6)
+    assert (attempts, afforded) == (40, 4)
+    assert plans == ["bend", "touch", "squash", "squash", "touch", "squash", "squash", "touch", "squash", "grasp"]
+    assert csum == pytest.approx(96.572788, abs=1e-6)

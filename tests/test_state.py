@@ -251,6 +251,9 @@ def test_a_file_from_main_loads_and_saves_back_the_same(main_learner, tmp_path):
     m1["grasp"]["array_state"] = [n for n in m1["grasp"]["array_state"] if n != "grip"]
     for k in new:
         m1["arrays"].pop(k)
+    # issue 18: the spatial attention field's parameters are new (defaults in an older file)
+    for k in ("attention_width", "n_sites", "site_radius", "effect_floor", "grasp_floor"):
+        m1["causative"]["recognition_params"].pop(k)
     assert json.dumps(m0) == json.dumps(m1)                    # same content, same order
     assert [k for k in a0 if k not in held] == [k for k in a1 if k not in new]
     for k in a1:
