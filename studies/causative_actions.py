@@ -87,14 +87,18 @@ def _config(quick: bool) -> dict:
         return {"touch_events": 40, "grasp_attempts": 60, "full_grasp_attempts": 60, "causative_attempts": 90,
                 "full_causative_attempts": 90,
                 "ablation_attempts": 60,
-                "test_trials": 3, "grasp_probe_every": 30, "grasp_probe_trials": 3, "p_poke": 0.5, "window": 30}
+                "test_trials": 3, "grasp_probe_every": 30, "grasp_probe_trials": 3, "p_poke": 0.5,
+                "p_poke_same_kind": 1.0, "window": 30}
     # the full workspace is about 5 times the restricted area: stage 2 there as long as
     # reach_to_grasp's random regime. Stage-3 attempts where the tests stop improving
     # (chosen by measurement: see docs/notes/2026-12-17-docstring-history.md)
     return {"touch_events": 200, "grasp_attempts": 600, "full_grasp_attempts": 1500, "causative_attempts": 900,
             "full_causative_attempts": 1500,
             "ablation_attempts": 1000,
-            "test_trials": 30, "grasp_probe_every": 150, "grasp_probe_trials": 10, "p_poke": 0.5, "window": 150}
+            "test_trials": 30, "grasp_probe_every": 150, "grasp_probe_trials": 10, "p_poke": 0.5,
+            # the same-kind twin is poked on every attempt (at 0.5 the open gate cost 20 points,
+            # not 30: docs/notes/2026-12-17-attention.md)
+            "p_poke_same_kind": 1.0, "window": 150}
 
 
 def _worlds(distractor: bool = False, same_kind: bool = False) -> dict:
@@ -294,7 +298,7 @@ def _attention_training(base, seeds, cfg) -> dict:
         L = CausativeLearner(copy.deepcopy(base), names, CausativeParams(),
                              recognition_params=RecognitionParams(unattended_gain=gu))
         h = train_causative(L, tworlds, seeds.child("stage3_same_kind"), cfg["ablation_attempts"], "restricted",
-                            external=_poker(cfg["p_poke"], seeds.rng("poke_same_kind"), same_kind=True),
+                            external=_poker(cfg["p_poke_same_kind"], seeds.rng("poke_same_kind"), same_kind=True),
                             reset=_beside)
         abl["sweep"][gu] = (L, h)
     return abl
@@ -332,7 +336,7 @@ def run_attention(seed: int, quick: bool = False) -> dict:
         L = CausativeLearner(copy.deepcopy(base), names, CausativeParams(),
                              recognition_params=RecognitionParams(unattended_gain=gu))
         h = train_causative(L, tworlds, seeds.child("stage3_same_kind"), cfg["ablation_attempts"], "restricted",
-                            external=_poker(cfg["p_poke"], seeds.rng("poke_same_kind"), same_kind=True),
+                            external=_poker(cfg["p_poke_same_kind"], seeds.rng("poke_same_kind"), same_kind=True),
                             reset=_beside)
         sweep[gu] = (L, h)
     return {"seed": seed, "attention": _attention_tests(sweep, worlds, tests["restricted"]),
