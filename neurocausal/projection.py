@@ -61,12 +61,22 @@ class SpikingParams:
 
     .. math:: \\tau_m \\dot v = -v - g_i, \\quad v > 1 \\to v = 0,\\ \\text{refractory } t_{ref}
 
-    each input spike adding :math:`J\\,\\hat w_{ji}` to :math:`v`, with
-    :math:`\\hat w = W / \\max_j (W a)_j` and :math:`J = 1 / (\\theta\\, r_{max} \\tau_m)`, so
-    the mean free membrane potential is :math:`u_j / \\theta`: neurons below the WTA threshold
-    of `WTAParams` never fire. An inhibitory pool of ``n_inh`` LIF neurons is excited by
-    every output spike (``j_ei``) and inhibits every output neuron (``j_ie`` into
-    :math:`g_i`, decaying with ``tau_inh``).
+    each input spike adding :math:`J\\,\\hat w_{ji}` to :math:`v`. The network runs on its own
+    dynamics (issue 19, item 4): nothing is computed from the rate twin at run time.
+
+    * Synaptic scaling (homeostatic, multiplicative; Turrigiano 2008): the synapses of the map
+      are scaled together so that the strongest has a fixed efficacy,
+      :math:`\\hat w = W / \\max W`. It changes only when the weights change (learning), never
+      with the input, and keeps which neuron is driven most (the winner) unchanged.
+    * Fixed jump :math:`J = 1 / (\\theta_{ff}\\, S\\, r_{max} \\tau_m)`, with :math:`S` the
+      summed activity of the pre code's bump (`bump_mass`): an input whose normalised drive
+      :math:`\\hat u_j = (\\hat w a)_j / S` exceeds ``drive_threshold`` (theta_ff) brings
+      neuron ``j``'s free membrane above threshold. A map that has learned nothing for an
+      input stays silent.
+    * The winner-take-all is the inhibitory pool's: ``n_inh`` LIF neurons excited by every
+      output spike (``j_ei``) inhibit every output neuron (``j_ie`` into :math:`g_i`, decaying
+      with ``tau_inh``): the more the map fires, the stronger the inhibition, so only the
+      winner's neighbourhood keeps firing whatever the drive.
 
     Parameters
     ----------
@@ -74,6 +84,8 @@ class SpikingParams:
     tau_m, tau_inh, refractory, dt : float, s
     n_inh : int
     j_ei, j_ie : float (dimensionless jumps; threshold is 1)
+    drive_threshold : float in (0, 1]
+        theta_ff, the normalised drive at which a neuron fires without inhibition.
     """
 
     max_rate: float = 200.0
@@ -83,9 +95,14 @@ class SpikingParams:
     # 0.5 ms: exponential Euler is exact for these linear membranes (default chosen by
     # measurement: see docs/notes/2026-12-17-docstring-history.md)
     dt: float = 0.0005
+    # Pool and feedforward jumps chosen by measurement on stage-1 F2/F4 weights (dev seed 0,
+    # docs/notes/2026-12-17-rstdp.md): the pool fires about 100-200 spikes a window and the
+    # active set matches the rate twin's; with j_ie = 0 (the pool's inhibition blocked) the
+    # active set is about 3x wider.
     n_inh: int = 10
-    j_ei: float = 0.05
-    j_ie: float = 0.1
+    j_ei: float = 0.3
+    j_ie: float = 1.0
+    drive_threshold: float = 0.03
 
     def __post_init__(self):
         for name in ("max_rate", "tau_m", "tau_inh", "dt"):
@@ -93,6 +110,7 @@ class SpikingParams:
         for name in ("refractory", "j_ei", "j_ie"):
             check_positive(f"SpikingParams.{name}", getattr(self, name), allow_zero=True)
         check_int("SpikingParams.n_inh", self.n_inh, low=1)
+        check_range("SpikingParams.drive_threshold", self.drive_threshold, 1e-6, 1.0)
         if self.dt > self.tau_m / 5 or self.dt > self.tau_inh / 2:
             raise ParameterError("SpikingParams.dt", self.dt, "<= tau_m / 5 and <= tau_inh / 2")
 

@@ -4,8 +4,11 @@
           y = \\min\\left(1, \\frac{[\\,u + \\nu \\xi - \\theta\\,]_+}{1 - \\theta}\\right)
 
 :math:`\\theta` is the WTA threshold (fraction of the peak drive removed by lateral
-inhibition), :math:`\\nu` the noise std (`WTAParams`). The spiking map fires only where
-:math:`u > \\theta` too, so both realisations decode the same winner and neighbourhood.
+inhibition), :math:`\\nu` the noise std (`WTAParams`). Dividing by the peak is the rate
+twin's summary of the spiking map's own competition: there, the inhibitory pool, driven by
+the map's spikes, silences all but the winner's neighbourhood (`SpikingMap`; no gain is
+taken from this computation), so both realisations decode the same winner and neighbourhood
+(tests/test_backends.py states the tolerance).
 """
 from __future__ import annotations
 

@@ -4,6 +4,11 @@ Poisson input neurons (rate ``max_rate * a_i``) -> LIF output neurons through sy
 ``m.weights`` -> an inhibitory pool that every output spike excites and that inhibits every
 output neuron (winner-take-all). Decoded from spike counts over a window.
 
+The network runs on its own dynamics (issue 19, item 4): the feedforward efficacy is a
+structural constant of the map with multiplicative synaptic scaling (it follows the weights,
+never the input), and the competition is the inhibitory pool's; nothing is taken from the
+rate twin at run time (`neurocausal.projection.SpikingParams`).
+
 Performance rules (DESIGN "Measured pitfalls"): one explicit `brian2.Network` per instance,
 built once and reused across trials; explicit namespace; no ``from brian2 import *``;
 weights written in place (``syn.w_[:] = ...``) only when ``m.weights`` changed; state reset
@@ -35,7 +40,7 @@ from .simulator import keep_code_objects, quick_gc, simulator
 # silenced (issue 20: 24 such lines after a probe).
 b2.BrianLogger.suppress_name("unused_brian_object")
 
-__all__ = ["SpikingMap", "poisson_trains", "plastic_synapses", "catch_up_synapses", "deliver_dopamine", "CODEGEN_TARGETS"]
+__all__ = ["SpikingMap", "bump_mass", "poisson_trains", "plastic_synapses", "catch_up_synapses", "deliver_dopamine", "CODEGEN_TARGETS"]
 
 CODEGEN_TARGETS = ("cython", "numpy")
 
@@ -148,6 +153,29 @@ def deliver_dopamine(syn, rule: RewardModulatedSTDP, t: float, amount: float) ->
     syn.d_[:] = st["d"] + amount
 
 
+def bump_mass(code) -> float:
+    """Summed activity of a population code's bump at the centre of its range (``S`` of
+    `neurocausal.projection.SpikingParams`): the input a map's jump is scaled for.
+
+    Parameters
+    ----------
+    code : PopulationCode, GridCode or a conjunctive code (``codes``: the product of theirs)
+
+    Returns
+    -------
+    float
+    """
+    if hasattr(code, "codes"):
+        return float(np.prod([bump_mass(c) for c in code.codes]))
+    low, high = np.asarray(code.low, dtype=float), np.asarray(code.high, dtype=float)
+    centre = (low + high) / 2
+    a = code.encode(centre if centre.ndim else float(centre))
+    s = float(np.sum(a))
+    if not np.isfinite(s) or s <= 0:
+        raise ParameterError("bump_mass.code", code, "a population code whose bump has positive activity")
+    return s
+
+
 class SpikingMap:
     """Run a `PopulationMap` as a spiking network (brian2).
 
@@ -217,8 +245,11 @@ class SpikingMap:
             "tau_m": p.tau_m * b2.second,
             "tau_inh": p.tau_inh * b2.second,
         }
-        # Jump per unit normalised weight: mean free v of a neuron with drive u is u / theta.
-        self._j = 1.0 / (max(m.wta.threshold, 1e-3) * p.max_rate * p.tau_m)
+        # Jump per unit scaled weight (`SpikingParams`): the free membrane of a neuron whose
+        # normalised drive (w_hat a) / S is u sits at u / drive_threshold. A structural
+        # constant of the map (its codes and parameters), never recomputed from an input.
+        self.bump_mass = bump_mass(m.pre)
+        self._j = 1.0 / (p.drive_threshold * self.bump_mass * p.max_rate * p.tau_m)
         # The input layer is a Poisson process drawn in numpy (`poisson_trains`) and played
         # by a SpikeGeneratorGroup: a PoissonGroup draws a random number per neuron per step,
         # 8192 x 1000 of them per window for F5's conjunctive maps, where a population code
@@ -265,6 +296,10 @@ class SpikingMap:
             return
         self.syn.w_[:] = W.T.ravel()
         self._w_written = W.copy()
+        # Synaptic scaling (`SpikingParams`): every synapse's efficacy divided by the map's
+        # strongest weight; it follows learning (a weight change), not the input.
+        w_max = float(W.max()) if W.size else 0.0
+        self.syn.g = self._j / w_max if w_max > 0 else 0.0
 
     # -- running ---------------------------------------------------------------------------
     @property
@@ -294,9 +329,7 @@ class SpikingMap:
         dur = self.window if duration is None else check_positive("SpikingMap.run.duration", duration)
         a = self.map.check_pre_activity(pre_activity)
         self._write_weights()
-        _, peak = self.map.drive(a)
         p = self.map.spiking
-        self.syn.g = (self._j / peak) if peak > 0 else 0.0
         grown = self._set_input(a * p.max_rate, int(round(dur / p.dt)))
         self.neurons.v_[:] = 0.0
         self.neurons.gi_[:] = 0.0
