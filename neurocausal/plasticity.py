@@ -53,6 +53,35 @@ def _vector(name: str, value, n: int | None = None) -> np.ndarray:
 _scalar = check_finite  # one finite-number check for the core (errors.check_finite)
 
 
+def _rates(r_pre, r_post) -> np.ndarray:
+    """Product of firing rates (Hz), broadcast; non-negative and finite."""
+    a, b = np.asarray(r_pre, dtype=float), np.asarray(r_post, dtype=float)
+    for name, v in (("r_pre", a), ("r_post", b)):
+        if not np.all(np.isfinite(v)) or np.any(v < 0):
+            raise ParameterError(f"RewardModulatedSTDP.{name}", v, "finite rates >= 0 Hz")
+    out = a * b
+    return out if out.ndim else float(out)
+
+
+def _horizon(name: str, h) -> float:
+    """A reading time after a release: > 0 s, infinity allowed (when c*d has vanished)."""
+    try:
+        v = float(h)
+    except (TypeError, ValueError):
+        raise ParameterError(name, h, "a number of seconds > 0 (inf allowed)") from None
+    if math.isnan(v) or v <= 0:
+        raise ParameterError(name, h, "a number of seconds > 0 (inf allowed)")
+    return v
+
+
+def _target(code: str) -> str:
+    """The synapse's own variables renamed to ``name_post``: the same code run by a
+    projection whose targets are these synapses (a dopamine release)."""
+    import re
+
+    return re.sub(r"\b(w|c|d|apre|apost|tlast)\b", r"\1_post", code)
+
+
 @dataclass(frozen=True)
 class ThreeFactorRule:
     """Rate-form three-factor rule: ``dW = learning_rate * dopamine * post x pre * bound``.
@@ -328,6 +357,12 @@ class RewardModulatedSTDP:
             + "c = clip(c + apre, -rstdp_c_max, rstdp_c_max)\n"
         )
 
+    def on_dopamine(self) -> str:
+        """A dopamine release onto the synapse (the ``on_pre`` of a VTA -> synapse projection,
+        as brian2's Izhikevich 2007 example): catch the *target* synapse up to now, then add
+        the release ``da`` (a variable of the VTA projection) to its d."""
+        return _target(self.catch_up_code()) + "d_post += da\n"
+
     def namespace(self) -> dict:
         """brian2 namespace entries for the model strings (imports brian2)."""
         import brian2 as b2
@@ -401,3 +436,159 @@ class RewardModulatedSTDP:
             d0 * math.exp(-s / self.tau_d),
             self.learning_rate * c0 * d0 * tcd * (1 - math.exp(-s / tcd)),
         )
+
+    # -- distal reward and the mean field (issue 19, items 2 and 3) ---------------------------
+    def distal_dw(self, c0, delay, dopamine: float = 1.0, horizon: float = math.inf):
+        """Weight change of a synapse tagged with eligibility ``c0`` when dopamine arrives
+        ``delay`` seconds later (no other spike; Izhikevich 2007, "the distal reward problem").
+
+        .. math:: \\Delta w = \\eta\\, D\\, c_0\\, e^{-\\delta/\\tau_c}\\, \\tau_{cd}
+                  \\left(1 - e^{-h/\\tau_{cd}}\\right)
+
+        The credit falls as :math:`e^{-\\delta/\\tau_c}`: with tau_c = 1 s, 82 % of the
+        immediate change at 0.2 s, 61 % at 0.5 s, 37 % at 1 s, 14 % at 2 s.
+
+        Parameters
+        ----------
+        c0 : float or array
+            Eligibility just after the pairing.
+        delay : float or array, s >= 0
+            Pairing to dopamine.
+        dopamine : float
+            The release D added to d.
+        horizon : float, s > 0
+            How long after the release the weight is read (default: when c*d has vanished).
+
+        Returns
+        -------
+        float or ndarray (broadcast of ``c0`` and ``delay``)
+        """
+        delay = np.asarray(delay, dtype=float)
+        if not np.all(np.isfinite(delay)) or np.any(delay < 0):
+            raise ParameterError("RewardModulatedSTDP.distal_dw.delay", delay, "finite delays >= 0 s")
+        horizon = _horizon("RewardModulatedSTDP.distal_dw.horizon", horizon)
+        d = _scalar("RewardModulatedSTDP.distal_dw.dopamine", dopamine)
+        tcd = self.tau_cd
+        out = (self.learning_rate * d * np.asarray(c0, dtype=float) * np.exp(-delay / self.tau_c)
+               * tcd * -np.expm1(-horizon / tcd))
+        return out if out.ndim else float(out)
+
+    def window_taus(self, dt: float | None = None) -> tuple[float, float]:
+        """Effective STDP window widths (tau+', tau-') of the trace sums at time step ``dt``.
+
+        Continuous time (``dt`` None): (tau_plus, tau_minus). On a clock with step dt, with
+        Bernoulli spikes and a pre spike in the same step as a post spike counted as
+        pre-before-post (brian2 runs a synapse's ``on_pre`` before its ``on_post``):
+        :math:`\\tau_+' = dt / (1 - e^{-dt/\\tau_+})` (lags 0, 1, 2, ... steps) and
+        :math:`\\tau_-' = dt\\, e^{-dt/\\tau_-} / (1 - e^{-dt/\\tau_-})` (lags 1, 2, ...).
+        """
+        if dt is None:
+            return self.tau_plus, self.tau_minus
+        dt = check_positive("RewardModulatedSTDP.dt", dt)
+        qp, qm = math.exp(-dt / self.tau_plus), math.exp(-dt / self.tau_minus)
+        return dt / (1 - qp), dt * qm / (1 - qm)
+
+    def _c_terms(self, dt):
+        """E[c(t)] per unit rate product on [0, T] as sum_k alpha_k exp(-mu_k t)."""
+        tp, tm = self.window_taus(dt)
+        A = self.a_plus * tp - self.a_minus * tm
+        Bp, Bm = self.a_plus * tp, self.a_minus * tm
+        lc, lp, lm = 1 / self.tau_c, 1 / self.tau_plus, 1 / self.tau_minus
+        # dE[c]/dt = -E[c]/tau_c + k(t), k(t) = A - Bp e^{-t/tau+} + Bm e^{-t/tau-} (traces
+        # start empty at t = 0); integrated with the causal kernel e^{-(t-s)/tau_c}.
+        mus = np.array([0.0, lc, lp, lm])
+        alphas = np.array([A * self.tau_c, -A * self.tau_c + Bp / (lc - lp) - Bm / (lc - lm),
+                           -Bp / (lc - lp), Bm / (lc - lm)])
+        return mus, alphas
+
+    def eligibility_rate(self, r_pre, r_post, dt: float | None = None):
+        """Drift of the eligibility under independent Poisson firing (steady traces).
+
+        .. math:: \\kappa = r_{pre}\\, r_{post}\\, (A_+ \\tau_+ - A_- \\tau_-)
+
+        per second (see `expected_dw`). With Izhikevich's amplitudes (1.0, 1.5) and equal
+        windows it is negative: uncorrelated firing depresses under positive dopamine; only
+        the causal pre -> post correlation of a driven synapse (not in this term) potentiates.
+        """
+        tp, tm = self.window_taus(dt)
+        return _rates(r_pre, r_post) * (self.a_plus * tp - self.a_minus * tm)
+
+    def expected_eligibility(self, r_pre, r_post, t, *, duration: float, c0=0.0, dt: float | None = None):
+        """E[c(t)] for independent Poisson firing at (r_pre, r_post) Hz during [0, duration]
+        (silence afterwards), traces empty and eligibility ``c0`` at 0 (see `expected_dw`)."""
+        rho = _rates(r_pre, r_post)
+        t = np.asarray(t, dtype=float)
+        T = check_positive("RewardModulatedSTDP.duration", duration, allow_zero=True)
+        mus, alphas = self._c_terms(dt)
+        tt = np.minimum(t, T)
+        unit = np.tensordot(alphas, np.exp(-np.multiply.outer(mus, tt)), axes=1)
+        unit = unit * np.exp(-np.maximum(t - T, 0.0) / self.tau_c)
+        return rho * unit + np.asarray(c0, dtype=float) * np.exp(-t / self.tau_c)
+
+    def expected_dw(self, r_pre, r_post, *, duration: float, t_reward: float, dopamine: float = 1.0,
+                    horizon: float = math.inf, c0=0.0, dt: float | None = None):
+        """The mean-field of the rule: expected weight change under independent Poisson firing.
+
+        Setting: pre and post fire as independent Poisson processes at ``r_pre``, ``r_post``
+        (Hz) during ``[0, duration]``, then are silent; the traces start empty, the eligibility
+        at ``c0``; one dopamine release ``dopamine`` arrives at ``t_reward`` (s, before or
+        after the end of firing); the weight is read at ``t_reward + horizon``.
+
+        Derivation. A post spike adds the pre trace to c, a pre spike adds the post trace.
+        With independent processes the expected addition per second is the rate of one times
+        the mean trace of the other,
+        :math:`E[a_{pre}(t)] = A_+ r_{pre} \\tau_+ (1 - e^{-t/\\tau_+})` and
+        :math:`E[a_{post}(t)] = -A_- r_{post} \\tau_- (1 - e^{-t/\\tau_-})`, so
+
+        .. math:: \\frac{dE[c]}{dt} = -\\frac{E[c]}{\\tau_c} + r_{pre} r_{post}
+                  \\left[A_+\\tau_+(1 - e^{-t/\\tau_+}) - A_-\\tau_-(1 - e^{-t/\\tau_-})\\right]
+
+        (steady state :math:`\\kappa = r_{pre} r_{post}(A_+\\tau_+ - A_-\\tau_-)`, the
+        integral of the STDP window times the rates), integrated in closed form; after the
+        firing, E[c] decays with tau_c. Dopamine is deterministic,
+        :math:`d(t) = D e^{-(t - t_r)/\\tau_d}`, and :math:`\\dot w = \\eta c d` is linear in
+        c, so
+
+        .. math:: E[\\Delta w] = \\eta D \\int_{t_r}^{t_r + h} E[c(t)]\\,
+                  e^{-(t - t_r)/\\tau_d}\\, dt
+
+        exactly, also in closed form (exponential segments). On a clock of step ``dt`` the
+        window widths become `window_taus` (the discrete trace sums). Valid while c stays
+        inside ``[-c_max, c_max]`` and w inside ``[0, w_max]`` (the clips are not linear).
+        The rate form of the rule is this expectation: ``outer(r_post, r_pre) * K`` with the
+        factor ``K = expected_dw(1, 1, ...)``. tests/test_rstdp.py compares it with brian2
+        spikes.
+
+        Parameters
+        ----------
+        r_pre, r_post : float or array, Hz >= 0 (broadcast together)
+        duration, t_reward : float, s >= 0
+        dopamine : float
+        horizon : float, s > 0
+        c0 : float or array
+        dt : float, s, optional
+
+        Returns
+        -------
+        float or ndarray
+        """
+        rho = _rates(r_pre, r_post)
+        T = check_positive("RewardModulatedSTDP.duration", duration, allow_zero=True)
+        tr = check_positive("RewardModulatedSTDP.t_reward", t_reward, allow_zero=True)
+        h = _horizon("RewardModulatedSTDP.horizon", horizon)
+        D = _scalar("RewardModulatedSTDP.dopamine", dopamine)
+        ld, t_end = 1 / self.tau_d, tr + h
+        mus, alphas = self._c_terms(dt)
+        unit = 0.0
+        if tr < T:   # dopamine during the firing: integrate each exponential of E[c] over [tr, min(T, t_end)]
+            b = min(T, t_end)
+            rate = mus + ld
+            unit += float(np.sum(alphas * np.exp(-mus * tr) * -np.expm1(-rate * (b - tr)) / rate))
+        s0 = max(T, tr)
+        if t_end > s0:   # after the firing: c decays from E[c(s0)], d from D e^{-(s0 - tr)/tau_d}
+            c_s0 = float(np.sum(alphas * np.exp(-mus * T))) * math.exp(-(s0 - T) / self.tau_c)
+            unit += c_s0 * math.exp(-(s0 - tr) * ld) * self.tau_cd * -math.expm1(-(t_end - s0) / self.tau_cd)
+        from_c0 = self.distal_dw(1.0, tr, 1.0, h)
+        out = self.learning_rate * D * rho * unit + D * np.asarray(c0, dtype=float) * from_c0
+        return out if np.ndim(out) else float(out)
+

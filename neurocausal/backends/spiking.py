@@ -40,7 +40,8 @@ from .simulator import keep_code_objects, quick_gc, simulator
 # silenced (issue 20: 24 such lines after a probe).
 b2.BrianLogger.suppress_name("unused_brian_object")
 
-__all__ = ["SpikingMap", "bump_mass", "poisson_trains", "plastic_synapses", "catch_up_synapses", "deliver_dopamine", "CODEGEN_TARGETS"]
+__all__ = ["SpikingMap", "bump_mass", "poisson_trains", "plastic_synapses", "catch_up_synapses", "deliver_dopamine", "dopamine_synapses",
+           "distal_reward_network", "CODEGEN_TARGETS"]
 
 CODEGEN_TARGETS = ("cython", "numpy")
 
@@ -174,6 +175,103 @@ def bump_mass(code) -> float:
     if not np.isfinite(s) or s <= 0:
         raise ParameterError("bump_mass.code", code, "a population code whose bump has positive activity")
     return s
+
+
+def dopamine_synapses(vta, syn, rule: RewardModulatedSTDP, *, release: float = 1.0, name: str | None = None,
+                      dt: float | None = None) -> "b2.Synapses":
+    """The VTA's projection onto plastic synapses: dopamine delivered *inside* the network.
+
+    Every spike of ``vta`` releases ``release`` into the dopamine trace d of every synapse
+    of ``syn`` at the time of the spike (brian2's Izhikevich 2007 example: a ``Synapses``
+    whose targets are synapses), after integrating that synapse exactly to now
+    (`RewardModulatedSTDP.on_dopamine`). A graded reward is a release of another size
+    (``proj.da = x``) or a burst of several spikes.
+
+    Parameters
+    ----------
+    vta : brian2 group with spikes (e.g. a ``SpikeGeneratorGroup``: the reward's times)
+    syn : brian2.Synapses built by `plastic_synapses`
+    rule : RewardModulatedSTDP
+    release : float
+        ``da``, the dopamine added per VTA spike (signed: a negative release is a dip).
+    dt : float, s, optional
+
+    Returns
+    -------
+    brian2.Synapses
+        Connected (every VTA neuron to every synapse); add it to the network that holds
+        ``syn`` and run with ``rule.namespace()``.
+    """
+    release = float(release)
+    if not np.isfinite(release):
+        raise ParameterError("dopamine_synapses.release", release, "a finite number")
+    kw = {"dt": dt * b2.second} if dt is not None else {}
+    if name is not None:
+        kw["name"] = name
+    proj = b2.Synapses(vta, syn, model="da : 1 (shared)", on_pre=rule.on_dopamine(), **kw)
+    proj.connect()
+    proj.da = release
+    return proj
+
+
+def distal_reward_network(rule: RewardModulatedSTDP, pairs, delay: float, *, n: int = 10, lag: float = 0.005,
+                          release: float = 1.0, horizon: float = 3.0, dt: float = 5e-4, codegen: str = "numpy",
+                          t_pair: float = 0.1) -> dict:
+    """Izhikevich's distal-reward experiment in one brian2 network.
+
+    ``n`` pre and ``n`` post neurons, all-to-all plastic synapses (`plastic_synapses`, no
+    transmission: the spikes are imposed). At ``t_pair`` each ``(i, j, sign)`` of ``pairs``
+    fires pre ``i`` and post ``j`` ``lag`` apart (pre first when ``sign > 0``), the pairs
+    500 ms apart; ``delay`` s after the *last* pairing one VTA spike releases ``release``
+    into every synapse (`dopamine_synapses`); the weights are read ``horizon`` s later.
+
+    Returns
+    -------
+    dict
+        ``c`` (eligibility at the release), ``dw`` (weight change), both (n, n)
+        indexed (pre, post); ``t_release`` (s).
+    """
+    delay = check_positive("distal_reward_network.delay", delay, allow_zero=True)
+    horizon = check_positive("distal_reward_network.horizon", horizon)
+    if codegen not in CODEGEN_TARGETS:
+        raise ParameterError("distal_reward_network.codegen", codegen, f"one of {CODEGEN_TARGETS}")
+    pairs = [(int(i), int(j), float(sg)) for i, j, sg in pairs]
+    if not pairs or any(not (0 <= i < n and 0 <= j < n) or sg == 0 for i, j, sg in pairs):
+        raise ParameterError("distal_reward_network.pairs", pairs, f"(pre, post, sign) with indices < {n}, sign != 0")
+    pi, pt, qi, qt = [], [], [], []
+    for k, (i, j, sg) in enumerate(pairs):
+        t0 = t_pair + 0.5 * k
+        pi.append(i)
+        qi.append(j)
+        pt.append(t0 if sg > 0 else t0 + lag)
+        qt.append(t0 + lag if sg > 0 else t0)
+    t_release = t_pair + 0.5 * (len(pairs) - 1) + lag + delay
+    step = lambda t: np.round(np.asarray(t) / dt) * dt  # noqa: E731  (spike times on the clock)
+    prev = b2.prefs.codegen.target
+    b2.prefs.codegen.target = codegen
+    try:
+        ddt = dt * b2.second
+        pre = b2.SpikeGeneratorGroup(n, np.array(pi), step(pt) * b2.second, dt=ddt)
+        post = b2.SpikeGeneratorGroup(n, np.array(qi), step(qt) * b2.second, dt=ddt)
+        vta = b2.SpikeGeneratorGroup(1, np.array([0]), step([t_release]) * b2.second, dt=ddt)
+        syn = plastic_synapses(pre, post, rule, dt=dt)
+        syn.connect()
+        syn.w = rule.w_max / 2
+        da = dopamine_synapses(vta, syn, rule, release=release, dt=dt)
+        net = b2.Network(pre, post, vta, syn, da)
+        ns = rule.namespace()
+        with quick_gc():
+            net.run(float(step([t_release])[0] - dt / 2) * b2.second, namespace=ns)
+            # the eligibility at the release (integrated on a copy: the network is untouched)
+            c = rule.catch_up(_state(syn), float(step([t_release])[0]))["c"].copy()
+            net.run((horizon + dt / 2) * b2.second, namespace=ns)
+        st = catch_up_synapses(syn, rule, float(net.t_))
+    finally:
+        b2.prefs.codegen.target = prev
+    i, j = np.asarray(syn.i[:]), np.asarray(syn.j[:])
+    C, DW = np.zeros((n, n)), np.zeros((n, n))
+    C[i, j], DW[i, j] = c, st["w"] - rule.w_max / 2
+    return {"c": C, "dw": DW, "t_release": float(step([t_release])[0])}
 
 
 class SpikingMap:

@@ -1,0 +1,264 @@
+"""Issue 19, items 2-4: distal reward inside a brian2 network, the rate form as the mean field
+of reward-modulated STDP, and the spiking map's own dynamics (the inhibitory pool's WTA).
+
+All networks use the numpy codegen target (no Cython compile).
+"""
+import numpy as np
+import pytest
+
+b2 = pytest.importorskip("brian2")
+
+from neurocausal.backends.rate import RateMap  # noqa: E402
+from neurocausal.backends.spiking import (  # noqa: E402
+    SpikingMap,
+    bump_mass,
+    catch_up_synapses,
+    distal_reward_network,
+    dopamine_synapses,
+    plastic_synapses,
+    poisson_trains,
+)
+from neurocausal.errors import ParameterError  # noqa: E402
+from neurocausal.plasticity import RewardModulatedSTDP, ThreeFactorRule  # noqa: E402
+from neurocausal.population import GridCode  # noqa: E402
+from neurocausal.projection import PopulationMap, SpikingParams  # noqa: E402
+from neurocausal.seeding import SeedTree  # noqa: E402
+
+# pre 3 -> post 7 pre first (potentiating), pre 5 -> post 2 post first (depressing), pre 1 ->
+# post 1 pre first; 500 ms apart, the reward `delay` after the last one.
+PAIRS = [(3, 7, +1), (5, 2, -1), (1, 1, +1)]
+
+
+# -- item 2: distal reward ----------------------------------------------------------------------
+@pytest.mark.parametrize("delay", [0.5, 1.0, 2.0])
+def test_dopamine_seconds_later_changes_exactly_the_eligible_synapses(delay):
+    """A VTA spike ``delay`` s after the pairings releases dopamine into every synapse of a
+    10 x 10 network (in the network, `dopamine_synapses`); the weights change only where the
+    pairings left eligibility, by the closed form of `RewardModulatedSTDP.distal_dw`.
+
+    Tolerances: the changes of the paired synapses match ``eta D c tau_cd (1 - e^{-h/tau_cd})``
+    with c the eligibility at the release, atol 1e-9 (float64 exact integration); every
+    other synapse changes by < 1e-9 (their c is 0 or e^{-500 ms / 20 ms} ~ 1e-11); the paired
+    ones by > 1e-3 (so the test could fail)."""
+    rule = RewardModulatedSTDP(learning_rate=1.0)
+    out = distal_reward_network(rule, PAIRS, delay, horizon=3.0)
+    C, DW = out["c"], out["dw"]
+    paired = np.zeros_like(C, dtype=bool)
+    for i, j, _ in PAIRS:
+        paired[i, j] = True
+    np.testing.assert_allclose(DW, rule.distal_dw(C, 0.0, 1.0, horizon=3.0), atol=1e-9)
+    assert np.all(np.abs(DW[paired]) > 1e-3)
+    assert np.abs(DW[~paired]).max() < 1e-9
+    # signs: pre-before-post potentiates, post-before-pre depresses
+    assert DW[3, 7] > 0 and DW[1, 1] > 0 and DW[5, 2] < 0
+    # the eligibility at the release is the pairing's STDP value decayed with tau_c over the
+    # time since that pairing (rtol 1e-6: the 0.25 ms before the release is included exactly)
+    lag, n = 0.005, len(PAIRS)
+    for k, (i, j, sg) in enumerate(PAIRS):
+        c_pair = rule.a_plus * np.exp(-lag / rule.tau_plus) if sg > 0 else -rule.a_minus * np.exp(-lag / rule.tau_minus)
+        since = 0.5 * (n - 1 - k) + delay
+        assert C[i, j] == pytest.approx(c_pair * np.exp(-since / rule.tau_c), rel=1e-3)
+
+
+def test_the_credit_falls_with_the_delay_as_the_eligibility_trace():
+    """Measured in brian2 for delays 0.2, 0.5, 1, 2 s (tau_c 1 s, tau_d 0.2 s): the change of
+    the last pairing's synapse relative to its change at 0.2 s is exp(-(delay - 0.2) / tau_c)
+    (rtol 1e-3: the spike times sit on the 0.5 ms clock), and `distal_dw` gives the absolute
+    change (rtol 1e-3)."""
+    rule = RewardModulatedSTDP(tau_c=1.0, tau_d=0.2)
+    delays = np.array([0.2, 0.5, 1.0, 2.0])
+    dw = np.array([distal_reward_network(rule, [(1, 1, +1)], d, horizon=3.0)["dw"][1, 1] for d in delays])
+    assert np.all(np.diff(dw) < 0)
+    np.testing.assert_allclose(dw / dw[0], np.exp(-(delays - 0.2) / rule.tau_c), rtol=1e-3)
+    c_pair = rule.a_plus * np.exp(-0.005 / rule.tau_plus)
+    np.testing.assert_allclose(dw, rule.distal_dw(c_pair, delays, 1.0, horizon=3.0), rtol=1e-3)
+    # and a longer tau_c carries the credit further (2 s: e^{-1} of the immediate change)
+    slow = RewardModulatedSTDP(tau_c=2.0)
+    assert slow.distal_dw(1.0, 2.0) / slow.distal_dw(1.0, 0.0) == pytest.approx(np.exp(-1.0), rel=1e-12)
+
+
+def test_a_negative_release_is_a_dip_and_no_release_changes_nothing():
+    rule = RewardModulatedSTDP()
+    up = distal_reward_network(rule, PAIRS, 0.5, release=1.0)["dw"]
+    down = distal_reward_network(rule, PAIRS, 0.5, release=-1.0)["dw"]
+    none = distal_reward_network(rule, PAIRS, 0.5, release=0.0)["dw"]
+    assert np.all(none == 0.0)   # exactly: w moves only through c * d
+    np.testing.assert_allclose(down, -up, atol=1e-12)
+
+
+# -- item 3: the rate form is the mean field ----------------------------------------------------
+COMBOS = [(10.0, 40.0), (40.0, 10.0), (30.0, 30.0), (60.0, 20.0)]
+
+
+def _independent_poisson_run(rule, m, seed, dt=5e-4, T=1.0, t_reward=1.2, horizon=1.5):
+    """``m`` one-to-one synapses per (r_pre, r_post) of COMBOS, independent Poisson trains
+    (`poisson_trains`, seed tree) during [0, T], one VTA release at ``t_reward``; returns the
+    eligibility just before the release and the weight change ``horizon`` later."""
+    seeds = SeedTree(seed)
+    r_pre = np.repeat([c[0] for c in COMBOS], m)
+    r_post = np.repeat([c[1] for c in COMBOS], m)
+    n, steps = r_pre.size, int(round(T / dt))
+    pi, ps = poisson_trains(r_pre, dt, steps, seeds.rng("pre"))
+    qi, qs = poisson_trains(r_post, dt, steps, seeds.rng("post"))
+    prev = b2.prefs.codegen.target
+    b2.prefs.codegen.target = "numpy"
+    try:
+        ddt = dt * b2.second
+        pre = b2.SpikeGeneratorGroup(n, pi, ps * ddt, dt=ddt)
+        post = b2.SpikeGeneratorGroup(n, qi, qs * ddt, dt=ddt)
+        vta = b2.SpikeGeneratorGroup(1, [0], [t_reward] * b2.second, dt=ddt)
+        syn = plastic_synapses(pre, post, rule, dt=dt)
+        syn.connect(j="i")
+        syn.w = 0.5
+        net = b2.Network(pre, post, vta, syn, dopamine_synapses(vta, syn, rule, dt=dt))
+        ns = rule.namespace()
+        net.run((t_reward - dt / 2) * b2.second, namespace=ns)
+        c = catch_up_synapses(syn, rule, float(net.t_))["c"].copy()
+        net.run((horizon + dt / 2) * b2.second, namespace=ns)
+        dw = catch_up_synapses(syn, rule, float(net.t_))["w"] - 0.5
+    finally:
+        b2.prefs.codegen.target = prev
+    return c.reshape(len(COMBOS), m), dw.reshape(len(COMBOS), m), dict(T=T, t_reward=t_reward, horizon=horizon + dt / 2, dt=dt)
+
+
+@pytest.mark.parametrize("a_minus", [1.5, 0.5])
+def test_expected_dw_matches_brian2_spikes_under_independent_poisson_firing(a_minus):
+    """`RewardModulatedSTDP.expected_dw` (the mean field) against 1500 independent synapses per
+    rate pair in brian2 (1 s of Poisson firing, dopamine 0.2 s after it).
+
+    Tolerance: the mean change of each rate pair within 4 standard errors of the expectation
+    (the derivation is exact in expectation, so only sampling noise remains; one-to-one
+    synapses are independent samples), and the standard error below 4 % of the expectation (so
+    a wrong window integral, e.g. the continuous-time one, 2-7 % off here, or a wrong sign
+    fails). a_minus = 1.5 (Izhikevich's) makes uncorrelated firing depress, 0.5 potentiate."""
+    rule = RewardModulatedSTDP(learning_rate=0.1, a_minus=a_minus, c_max=1e6)
+    m = 1500
+    c, dw, cfg = _independent_poisson_run(rule, m, seed=19)
+    for k, (rp, rq) in enumerate(COMBOS):
+        ew = rule.expected_dw(rp, rq, duration=cfg["T"], t_reward=cfg["t_reward"], horizon=cfg["horizon"], dt=cfg["dt"])
+        ec = rule.expected_eligibility(rp, rq, cfg["t_reward"] - cfg["dt"] / 2, duration=cfg["T"], dt=cfg["dt"])
+        se_w, se_c = dw[k].std(ddof=1) / np.sqrt(m), c[k].std(ddof=1) / np.sqrt(m)
+        assert np.sign(ew) == np.sign(rule.a_plus - a_minus)
+        assert se_w < 0.04 * abs(ew)
+        assert abs(dw[k].mean() - ew) < 4 * se_w, (rp, rq, dw[k].mean(), ew, se_w)
+        assert abs(c[k].mean() - ec) < 4 * se_c, (rp, rq, c[k].mean(), ec, se_c)
+
+
+def test_mean_field_closed_form_against_quadrature_and_its_limits():
+    """The closed form equals the numerical integral of eta D E[c(t)] d(t) (rtol 1e-6,
+    trapezoid on 4e5 points), for a release during and after the firing; it scales with
+    r_pre * r_post; it is 0 without dopamine; the steady drift is the window integral."""
+    rule = RewardModulatedSTDP(learning_rate=0.7)
+    for tr in (0.4, 1.3):
+        t = np.linspace(tr, tr + 2.0, 400001)
+        c = rule.expected_eligibility(20.0, 15.0, t, duration=1.0, c0=0.3)
+        quad = 0.7 * 2.0 * np.trapezoid(c * np.exp(-(t - tr) / rule.tau_d), t)
+        got = rule.expected_dw(20.0, 15.0, duration=1.0, t_reward=tr, dopamine=2.0, horizon=2.0, c0=0.3)
+        assert got == pytest.approx(quad, rel=1e-6)
+    a = rule.expected_dw(10.0, 10.0, duration=1.0, t_reward=1.5)
+    assert rule.expected_dw(20.0, 20.0, duration=1.0, t_reward=1.5) == pytest.approx(4 * a, rel=1e-12)
+    assert rule.expected_dw(20.0, 20.0, duration=1.0, t_reward=1.5, dopamine=0.0) == 0.0
+    kappa = rule.eligibility_rate(20.0, 20.0)
+    assert kappa == pytest.approx(400 * (rule.a_plus * rule.tau_plus - rule.a_minus * rule.tau_minus), rel=1e-12)
+    # long firing: E[c] tends to kappa * tau_c
+    assert rule.expected_eligibility(20.0, 20.0, 30.0, duration=30.0) == pytest.approx(kappa * rule.tau_c, rel=1e-6)
+    # the rate matrix of the mean field is a three-factor outer product (the rate twin's form)
+    r_pre, r_post = np.array([0.0, 10.0, 20.0]), np.array([5.0, 40.0])
+    M = rule.expected_dw(r_pre[None, :], r_post[:, None], duration=1.0, t_reward=1.2)
+    np.testing.assert_allclose(M, np.outer(r_post, r_pre) * rule.expected_dw(1.0, 1.0, duration=1.0, t_reward=1.2),
+                               rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda r: r.expected_dw(-1.0, 5.0, duration=1.0, t_reward=1.0), "r_pre"),
+        (lambda r: r.expected_dw(1.0, np.nan, duration=1.0, t_reward=1.0), "r_post"),
+        (lambda r: r.expected_dw(1.0, 1.0, duration=-1.0, t_reward=1.0), "duration"),
+        (lambda r: r.expected_dw(1.0, 1.0, duration=1.0, t_reward=1.0, horizon=0.0), "horizon"),
+        (lambda r: r.distal_dw(1.0, -0.5), "delay"),
+        (lambda r: r.window_taus(dt=-1e-3), "dt"),
+        (lambda r: distal_reward_network(r, [(3, 12, 1)], 0.5), "pairs"),
+        (lambda r: distal_reward_network(r, [(3, 2, 1)], -0.5), "delay"),
+        (lambda r: distal_reward_network(r, [(3, 2, 1)], 0.5, codegen="cpp"), "codegen"),
+    ],
+)
+def test_errors_name_the_parameter(call, name):
+    with pytest.raises(ParameterError, match=name):
+        call(RewardModulatedSTDP())
+
+
+# -- item 4: the spiking map's own dynamics -----------------------------------------------------
+def _trained(n_touches=400, seed=0):
+    """A 10 x 10 -> 20 x 20 map trained by the three-factor rule on a smooth retina -> joint map."""
+    rng = np.random.default_rng(seed)
+    retina, joints = GridCode((10, 10)), GridCode((20, 20))
+    m = PopulationMap(retina, joints, name="pool_test")
+    rule = ThreeFactorRule(learning_rate=0.05)
+    X = rng.uniform(-1, 1, (n_touches, 2))
+    for x, score in zip(X, rng.uniform(0.5, 1.0, n_touches)):
+        rule.update(m.weights, retina.encode(x), joints.encode(0.8 * x[::-1]), dopamine=score)
+    return m
+
+
+def _spread(code, counts):
+    """RMS distance of the spikes from the winner, in grid spacings."""
+    w = np.unravel_index(int(np.argmax(counts)), code.shape)
+    ii, jj = np.unravel_index(np.arange(code.n), code.shape)
+    d2 = (ii - w[0]) ** 2 + (jj - w[1]) ** 2
+    return float(np.sqrt(np.sum(counts * d2) / counts.sum()))
+
+
+def test_the_inhibitory_pool_fires_and_its_ablation_widens_the_winner():
+    """The pool takes part in the WTA: its neurons fire in every window (probe records), and
+    blocking its inhibition (j_ie = 0, the GABA-A block) widens the active set around the
+    winner. Over 20 inputs: pool spikes > 0 in each window; the spike spread around the winner
+    and the number of active neurons larger with the block in >= 18 of 20 inputs and by at
+    least 30 % in the median; the intact map decodes within half a grid spacing of its rate
+    twin for >= 90 % of them (the measured block: see docs/notes/2026-12-17-rstdp.md)."""
+    m = _trained()
+    blocked = PopulationMap(m.pre, m.post, m.weights, spiking=SpikingParams(j_ie=0.0), name="pool_block_test")
+    intact_map, blocked_map = SpikingMap(m, seed=2, codegen="numpy"), SpikingMap(blocked, seed=2, codegen="numpy")
+    rate = RateMap(m)
+    rng = np.random.default_rng(4)
+    pool, spread, active, agree = [], [], [], []
+    for x in rng.uniform(-0.8, 0.8, (20, 2)):
+        a = m.pre.encode(x)
+        cnt = intact_map.run(a, record=True)
+        pool.append(len(intact_map.last_record["inh"]["i"]))
+        cb = blocked_map.run(a)
+        spread.append((_spread(m.post, cnt), _spread(m.post, cb)))
+        active.append(((cnt > 0).sum(), (cb > 0).sum()))
+        agree.append(np.abs(m.post.decode(cnt) - m.post.decode(rate.run(a))).max() / m.post.spacing.min())
+    pool, spread, active = np.array(pool), np.array(spread), np.array(active)
+    assert np.all(pool > 0), pool
+    assert np.sum(spread[:, 1] > spread[:, 0]) >= 18 and np.median(spread[:, 1] / spread[:, 0]) > 1.3, spread
+    assert np.sum(active[:, 1] > active[:, 0]) >= 18 and np.median(active[:, 1] / active[:, 0]) > 1.3, active
+    assert np.mean(np.array(agree) <= 0.5) >= 0.9, agree
+
+
+def test_no_gain_from_the_rate_twin_the_jump_follows_the_weights_not_the_input():
+    """The feedforward efficacy g is a constant of the map (its codes and parameters) over
+    its strongest weight: the same for weak and strong inputs, rescaled only when learning
+    changes the weights; a map whose weights are halved fires less (the rate twin, which
+    divides by the peak drive, would not change)."""
+    m = _trained(seed=1)
+    spk = SpikingMap(m, seed=0, codegen="numpy")
+    p = m.spiking
+    g0 = float(spk.syn.g_[:])
+    assert g0 == pytest.approx(1.0 / (p.drive_threshold * bump_mass(m.pre) * p.max_rate * p.tau_m * m.weights.max()),
+                               rel=1e-12)
+    a = m.pre.encode([0.1, 0.2])
+    n_full = spk.run(a).sum()
+    n_weak = spk.run(0.3 * a).sum()
+    assert float(spk.syn.g_[:]) == g0          # the input did not set the gain
+    assert n_weak < n_full
+    # halving all but the strongest weight: same g, weaker drive, fewer spikes
+    keep = np.unravel_index(np.argmax(m.weights), m.weights.shape)
+    top = m.weights[keep]
+    m.weights[...] *= 0.5
+    m.weights[keep] = top
+    y_rate = RateMap(m).run(a)
+    n_half = spk.run(a).sum()
+    assert float(spk.syn.g_[:]) == pytest.approx(g0, rel=1e-12)
+    assert n_half < n_full and y_rate.max() == pytest.approx(1.0)
