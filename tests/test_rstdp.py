@@ -262,3 +262,24 @@ def test_no_gain_from_the_rate_twin_the_jump_follows_the_weights_not_the_input()
     n_half = spk.run(a).sum()
     assert float(spk.syn.g_[:]) == pytest.approx(g0, rel=1e-12)
     assert n_half < n_full and y_rate.max() == pytest.approx(1.0)
+
+
+def test_distal_reward_study_quick(tmp_path):
+    """The study's smoke run (CONVENTIONS 12): it writes its JSON and figure, and its clean
+    measurement equals the closed form (rtol 1e-3) and falls with the delay."""
+    import json
+    import pathlib
+    import subprocess
+    import sys
+
+    script = pathlib.Path(__file__).resolve().parent.parent / "studies" / "distal_reward.py"
+    out = subprocess.run([sys.executable, str(script), "--quick", "--codegen", "numpy", "--seeds", "1", "--jobs", "1",
+                          "--out", str(tmp_path)], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    rec = json.loads((tmp_path / "distal_reward.json").read_text())
+    rows = rec["measured"]["by_delay"]
+    assert [r["delay_s"] for r in rows] == [0.2, 0.5, 1.0, 2.0]
+    for r in rows:
+        assert r["clean_dw"] == pytest.approx(r["clean_dw_closed_form"], rel=1e-3)
+    assert all(a["clean_dw"] > b["clean_dw"] for a, b in zip(rows, rows[1:]))
+    assert (tmp_path / "distal_reward.png").exists()

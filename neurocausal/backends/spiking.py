@@ -216,44 +216,70 @@ def dopamine_synapses(vta, syn, rule: RewardModulatedSTDP, *, release: float = 1
 
 def distal_reward_network(rule: RewardModulatedSTDP, pairs, delay: float, *, n: int = 10, lag: float = 0.005,
                           release: float = 1.0, horizon: float = 3.0, dt: float = 5e-4, codegen: str = "numpy",
-                          t_pair: float = 0.1) -> dict:
+                          t_pair: float = 0.1, background: float = 0.0, trials: int = 1, seed: int = 0) -> dict:
     """Izhikevich's distal-reward experiment in one brian2 network.
 
     ``n`` pre and ``n`` post neurons, all-to-all plastic synapses (`plastic_synapses`, no
-    transmission: the spikes are imposed). At ``t_pair`` each ``(i, j, sign)`` of ``pairs``
-    fires pre ``i`` and post ``j`` ``lag`` apart (pre first when ``sign > 0``), the pairs
-    500 ms apart; ``delay`` s after the *last* pairing one VTA spike releases ``release``
-    into every synapse (`dopamine_synapses`); the weights are read ``horizon`` s later.
+    transmission: the spikes are imposed). In each of ``trials`` trials, at ``t_pair`` from
+    the trial's start each ``(i, j, sign)`` of ``pairs`` fires pre ``i`` and post ``j``
+    ``lag`` apart (pre first when ``sign > 0``), the pairs 500 ms apart; ``delay`` s after
+    the trial's *last* pairing one VTA spike releases ``release`` into every synapse
+    (`dopamine_synapses`); the next trial starts 1 s after the release; the weights are read
+    ``horizon`` s after the last release. With ``background`` > 0 Hz every neuron also fires
+    Poisson spikes at that rate throughout (`poisson_trains`, drawn from ``seed``): chance
+    pairings then make eligibility too, and only the reward's timing singles out the paired
+    synapses (Izhikevich 2007, fig 1).
 
     Returns
     -------
     dict
-        ``c`` (eligibility at the release), ``dw`` (weight change), both (n, n)
-        indexed (pre, post); ``t_release`` (s).
+        ``c`` (eligibility at the last release), ``dw`` (weight change over the run), both
+        (n, n) indexed (pre, post); ``t_release`` (s, the release times).
     """
+    from ..errors import check_int
+
     delay = check_positive("distal_reward_network.delay", delay, allow_zero=True)
     horizon = check_positive("distal_reward_network.horizon", horizon)
+    background = check_positive("distal_reward_network.background", background, allow_zero=True)
+    trials = check_int("distal_reward_network.trials", trials, low=1)
     if codegen not in CODEGEN_TARGETS:
         raise ParameterError("distal_reward_network.codegen", codegen, f"one of {CODEGEN_TARGETS}")
     pairs = [(int(i), int(j), float(sg)) for i, j, sg in pairs]
     if not pairs or any(not (0 <= i < n and 0 <= j < n) or sg == 0 for i, j, sg in pairs):
         raise ParameterError("distal_reward_network.pairs", pairs, f"(pre, post, sign) with indices < {n}, sign != 0")
+    step = lambda t: np.round(np.asarray(t, dtype=float) / dt) * dt  # noqa: E731  (times on the clock)
+    in_trial = t_pair + 0.5 * (len(pairs) - 1) + lag + delay      # release, from a trial's start
+    period = in_trial + 1.0
     pi, pt, qi, qt = [], [], [], []
-    for k, (i, j, sg) in enumerate(pairs):
-        t0 = t_pair + 0.5 * k
-        pi.append(i)
-        qi.append(j)
-        pt.append(t0 if sg > 0 else t0 + lag)
-        qt.append(t0 + lag if sg > 0 else t0)
-    t_release = t_pair + 0.5 * (len(pairs) - 1) + lag + delay
-    step = lambda t: np.round(np.asarray(t) / dt) * dt  # noqa: E731  (spike times on the clock)
+    for k in range(trials):
+        for m, (i, j, sg) in enumerate(pairs):
+            t0 = k * period + t_pair + 0.5 * m
+            pi.append(i)
+            qi.append(j)
+            pt.append(t0 if sg > 0 else t0 + lag)
+            qt.append(t0 + lag if sg > 0 else t0)
+    t_release = step(np.arange(trials) * period + in_trial)
+    if background > 0:
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed), 19]))
+        n_steps = int(np.ceil((t_release[-1] + horizon) / dt))
+        for ids, ts in ((pi, pt), (qi, qt)):
+            bi, bs = poisson_trains(np.full(n, background), dt, n_steps, rng)
+            ids.extend(bi.tolist())
+            ts.extend((bs * dt).tolist())
+
+    def unique(ids, ts):   # one spike per neuron and step (a SpikeGeneratorGroup's rule)
+        k = np.unique(np.stack([np.asarray(ids, dtype=float), np.round(np.asarray(ts) / dt)]), axis=1)
+        return k[0].astype(int), k[1] * dt
+
+    pi, pt = unique(pi, pt)
+    qi, qt = unique(qi, qt)
     prev = b2.prefs.codegen.target
     b2.prefs.codegen.target = codegen
     try:
         ddt = dt * b2.second
-        pre = b2.SpikeGeneratorGroup(n, np.array(pi), step(pt) * b2.second, dt=ddt)
-        post = b2.SpikeGeneratorGroup(n, np.array(qi), step(qt) * b2.second, dt=ddt)
-        vta = b2.SpikeGeneratorGroup(1, np.array([0]), step([t_release]) * b2.second, dt=ddt)
+        pre = b2.SpikeGeneratorGroup(n, pi, step(pt) * b2.second, dt=ddt)
+        post = b2.SpikeGeneratorGroup(n, qi, step(qt) * b2.second, dt=ddt)
+        vta = b2.SpikeGeneratorGroup(1, np.zeros(trials, dtype=int), t_release * b2.second, dt=ddt)
         syn = plastic_synapses(pre, post, rule, dt=dt)
         syn.connect()
         syn.w = rule.w_max / 2
@@ -261,9 +287,9 @@ def distal_reward_network(rule: RewardModulatedSTDP, pairs, delay: float, *, n: 
         net = b2.Network(pre, post, vta, syn, da)
         ns = rule.namespace()
         with quick_gc():
-            net.run(float(step([t_release])[0] - dt / 2) * b2.second, namespace=ns)
+            net.run((t_release[-1] - dt / 2) * b2.second, namespace=ns)
             # the eligibility at the release (integrated on a copy: the network is untouched)
-            c = rule.catch_up(_state(syn), float(step([t_release])[0]))["c"].copy()
+            c = rule.catch_up(_state(syn), float(t_release[-1]))["c"].copy()
             net.run((horizon + dt / 2) * b2.second, namespace=ns)
         st = catch_up_synapses(syn, rule, float(net.t_))
     finally:
@@ -271,7 +297,7 @@ def distal_reward_network(rule: RewardModulatedSTDP, pairs, delay: float, *, n: 
     i, j = np.asarray(syn.i[:]), np.asarray(syn.j[:])
     C, DW = np.zeros((n, n)), np.zeros((n, n))
     C[i, j], DW[i, j] = c, st["w"] - rule.w_max / 2
-    return {"c": C, "dw": DW, "t_release": float(step([t_release])[0])}
+    return {"c": C, "dw": DW, "t_release": t_release.tolist()}
 
 
 class SpikingMap:
