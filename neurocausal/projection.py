@@ -64,10 +64,13 @@ class SpikingParams:
     each input spike adding :math:`J\\,\\hat w_{ji}` to :math:`v`. The network runs on its own
     dynamics (issue 19, item 4): nothing is computed from the rate twin at run time.
 
-    * Synaptic scaling (homeostatic, multiplicative; Turrigiano 2008): the synapses of the map
-      are scaled together so that the strongest has a fixed efficacy,
-      :math:`\\hat w = W / \\max W`. It changes only when the weights change (learning), never
-      with the input, and keeps which neuron is driven most (the winner) unchanged.
+    * Synaptic scaling (homeostatic, multiplicative; Turrigiano 2008) as a ceiling: weights are
+      in units of ``w_ref``, the weight of a fully learned synapse (the outstar and three-factor
+      rules' bound, 1), :math:`\\hat w = W / \\max(w_{ref}, \\max W)`: when learning pushes
+      the strongest synapse past ``w_ref`` every synapse of the map is scaled down together.
+      It changes only when the weights change, never with the input, and keeps which neuron
+      is driven most (the winner) unchanged. A map that has learned little (small W) is
+      driven little.
     * Fixed jump :math:`J = 1 / (\\theta_{ff}\\, S\\, r_{max} \\tau_m)`, with :math:`S` the
       summed activity of the pre code's bump (`bump_mass`): an input whose normalised drive
       :math:`\\hat u_j = (\\hat w a)_j / S` exceeds ``drive_threshold`` (theta_ff) brings
@@ -86,6 +89,8 @@ class SpikingParams:
     j_ei, j_ie : float (dimensionless jumps; threshold is 1)
     drive_threshold : float in (0, 1]
         theta_ff, the normalised drive at which a neuron fires without inhibition.
+    w_ref : float > 0
+        The weight of a fully learned synapse (synaptic scaling's ceiling).
     """
 
     max_rate: float = 200.0
@@ -96,16 +101,18 @@ class SpikingParams:
     # measurement: see docs/notes/2026-12-17-docstring-history.md)
     dt: float = 0.0005
     # Pool and feedforward jumps chosen by measurement on stage-1 F2/F4 weights (dev seed 0,
-    # docs/notes/2026-12-17-rstdp.md): the pool fires about 100-200 spikes a window and the
+    # docs/notes/2026-12-17-rstdp.md): the pool fires about 60-200 spikes a window and the
     # active set matches the rate twin's; with j_ie = 0 (the pool's inhibition blocked) the
-    # active set is about 3x wider.
+    # active set is about 2-3x wider. drive_threshold sits below the agent's silent
+    # confidence (0.02), so an input the agent plans from drives the map.
     n_inh: int = 10
     j_ei: float = 0.3
     j_ie: float = 1.0
-    drive_threshold: float = 0.03
+    drive_threshold: float = 0.015
+    w_ref: float = 1.0
 
     def __post_init__(self):
-        for name in ("max_rate", "tau_m", "tau_inh", "dt"):
+        for name in ("max_rate", "tau_m", "tau_inh", "dt", "w_ref"):
             check_positive(f"SpikingParams.{name}", getattr(self, name))
         for name in ("refractory", "j_ei", "j_ie"):
             check_positive(f"SpikingParams.{name}", getattr(self, name), allow_zero=True)

@@ -246,7 +246,7 @@ def test_no_gain_from_the_rate_twin_the_jump_follows_the_weights_not_the_input()
     spk = SpikingMap(m, seed=0, codegen="numpy")
     p = m.spiking
     g0 = float(spk.syn.g_[:])
-    assert g0 == pytest.approx(1.0 / (p.drive_threshold * bump_mass(m.pre) * p.max_rate * p.tau_m * m.weights.max()),
+    assert g0 == pytest.approx(1.0 / (p.drive_threshold * bump_mass(m.pre) * p.max_rate * p.tau_m * max(1.0, m.weights.max())),
                                rel=1e-12)
     a = m.pre.encode([0.1, 0.2])
     n_full = spk.run(a).sum()

@@ -334,7 +334,7 @@ class SpikingMap:
     realisation = "spiking"
 
     def __init__(self, m: PopulationMap, seed: int = 0, codegen: str = "cython", window: float = 0.2,
-                 plasticity: RewardModulatedSTDP | None = None, reuse_code: bool = True):
+                 plasticity: RewardModulatedSTDP | None = None, reuse_code: bool = True, teach_jump: float = 2.0):
         if not isinstance(m, PopulationMap):
             raise ParameterError("SpikingMap.m", m, "a PopulationMap")
         if codegen not in CODEGEN_TARGETS:
@@ -346,6 +346,7 @@ class SpikingMap:
         self.map, self.seed, self.codegen = m, int(seed), codegen
         self.window = check_positive("SpikingMap.window", window)
         self.plasticity = plasticity
+        self.teach_jump = check_positive("SpikingMap.teach_jump", teach_jump)
         self.reuse_code, self._code_frozen = bool(reuse_code), False
         self.n_runs = 0
         prev = b2.prefs.codegen.target
@@ -411,6 +412,27 @@ class SpikingMap:
         self.wta.jg_[:] = np.r_[np.zeros(n_ei), np.full(n_ei, p.j_ie)]
         self._capacity = 0      # length of the input's spike arrays (`_set_input`)
         self.net = b2.Network(self.inp, self.neurons, self.syn, self.wta, name=f"net_{uid}")
+        self.teach = self.vta = None
+        if self.plasticity is not None:
+            # Learning in spikes (issue 19, item 1): a proprioceptive population over the
+            # output's code (one neuron per output neuron, one-to-one, ``teach_jump`` per
+            # spike: the posture drives its F2/F4 neurons), and the VTA, whose spikes release
+            # dopamine into every plastic synapse (`dopamine_synapses`). Silent outside
+            # `reward_window`.
+            self.teach = b2.SpikeGeneratorGroup(n_post, np.zeros(0, dtype=int), np.zeros(0) * b2.second, dt=dt,
+                                                name=f"teach_{uid}")
+            self.teach_syn = b2.Synapses(self.teach, self.out, model="jt : 1 (shared, constant)",
+                                         on_pre="v_post += jt", dt=dt, name=f"teachsyn_{uid}")
+            self.teach_syn.connect(j="i")
+            self.teach_syn.jt = self.teach_jump
+            # one VTA spike, always (its arrays keep their size for the frozen code objects):
+            # at t = 0 with release 0 until a reward moves it
+            self.vta = b2.SpikeGeneratorGroup(1, np.zeros(1, dtype=int), np.zeros(1) * b2.second, dt=dt,
+                                              name=f"vta_{uid}")
+            self.vta_syn = dopamine_synapses(self.vta, self.syn, self.plasticity, release=0.0, dt=p.dt,
+                                             name=f"da_{uid}")
+            self._teach_capacity = 0
+            self.net.add(self.teach, self.teach_syn, self.vta, self.vta_syn)
         self._w_written = None
         self._write_weights()
 
@@ -420,10 +442,11 @@ class SpikingMap:
             return
         self.syn.w_[:] = W.T.ravel()
         self._w_written = W.copy()
-        # Synaptic scaling (`SpikingParams`): every synapse's efficacy divided by the map's
-        # strongest weight; it follows learning (a weight change), not the input.
-        w_max = float(W.max()) if W.size else 0.0
-        self.syn.g = self._j / w_max if w_max > 0 else 0.0
+        # Synaptic scaling (`SpikingParams`): efficacies in units of a fully learned synapse,
+        # all scaled down together once the strongest passes it; it follows learning (a
+        # weight change), not the input.
+        w_top = float(W.max()) if W.size else 0.0
+        self.syn.g = self._j / max(w_top, self.map.spiking.w_ref)
 
     # -- running ---------------------------------------------------------------------------
     @property
@@ -490,16 +513,27 @@ class SpikingMap:
         valid; when a run needs more room the arrays grow and the input's code objects are
         made anew for that run.
         """
+        grown = self._set_trains(self.inp, "_capacity", rates, n_steps, _run_seed(self.seed, self.n_runs))
+        if self.teach is not None and self._teach_rates is None:
+            grown |= self._set_trains(self.teach, "_teach_capacity", np.zeros(self.map.n_post), n_steps, 0)
+        elif self.teach is not None:
+            grown |= self._set_trains(self.teach, "_teach_capacity", self._teach_rates, n_steps,
+                                      _run_seed(self.seed + 1, self.n_runs))
+        return grown
+
+    _teach_rates = None   # the proprioceptive population's rates during `reward_window`
+
+    def _set_trains(self, group, cap: str, rates, n_steps: int, seed: int) -> bool:
         dt = self.map.spiking.dt
-        idx, steps = poisson_trains(rates, dt, n_steps, np.random.default_rng(_run_seed(self.seed, self.n_runs)))
-        grown = idx.size > self._capacity
+        idx, steps = poisson_trains(rates, dt, n_steps, np.random.default_rng(seed))
+        grown = idx.size > getattr(self, cap)
         if grown:
-            self._capacity = max(2 * self._capacity, idx.size + 64)
-            self.inp.__dict__.pop("create_code_objects", None)
-        pad = self._capacity - idx.size
+            setattr(self, cap, max(2 * getattr(self, cap), idx.size + 64))
+            group.__dict__.pop("create_code_objects", None)
+        pad = getattr(self, cap) - idx.size
         idx = np.concatenate([idx, np.zeros(pad, dtype=idx.dtype)])
         steps = np.concatenate([steps, n_steps + 1 + np.arange(pad)])
-        self.inp.set_spikes(idx, (self.t + steps * dt) * b2.second, sorted=True)
+        group.set_spikes(idx, (self.t + steps * dt) * b2.second, sorted=True)
         return grown
 
     # -- recording (opt-in, for probes) -----------------------------------------------------
@@ -574,6 +608,65 @@ class SpikingMap:
             raise ParameterError("SpikingMap.plasticity", None, "a RewardModulatedSTDP to deliver dopamine")
         self._write_weights()
         deliver_dopamine(self.syn, self.plasticity, self.t, amount)
+        self._read_back()
+
+    def reward_window(self, pre_activity, teach_activity, dopamine: float, duration: float = 0.1,
+                      after: float = 2.0) -> float:
+        """Learning in spikes at a reward (issue 19, item 1): one window in which the input
+        (e.g. V1 at the touch) and the proprioceptive population (``teach_activity``, the
+        code of the posture) fire, the VTA releasing ``dopamine`` into every plastic synapse
+        at the window's start (the moment of the touch); then ``after`` s of silence
+        (`elapse`) in which c * d turns into weight. The weights are written back to the map.
+
+        Parameters
+        ----------
+        pre_activity : array_like (n_pre,), in [0, 1]
+        teach_activity : array_like (n_post,), in [0, 1]
+            Rates ``max_rate * teach_activity`` of the proprioceptive neurons.
+        dopamine : float
+            The VTA's release (signed).
+        duration, after : float, s
+
+        Returns
+        -------
+        float
+            :math:`\\sum |\\Delta W|` over the window and the silence after it.
+        """
+        if self.plasticity is None:
+            raise ParameterError("SpikingMap.plasticity", None, "a RewardModulatedSTDP to learn")
+        teach = np.asarray(teach_activity, dtype=float)
+        if teach.shape != (self.map.n_post,) or not np.all(np.isfinite(teach)) or teach.min() < 0 or teach.max() > 1:
+            raise ParameterError("SpikingMap.reward_window.teach_activity", f"array of shape {teach.shape}",
+                                 f"shape ({self.map.n_post},) in [0, 1]")
+        da = float(dopamine)
+        if not np.isfinite(da):
+            raise ParameterError("SpikingMap.reward_window.dopamine", dopamine, "a finite number")
+        after = check_positive("SpikingMap.reward_window.after", after, allow_zero=True)
+        self._write_weights()
+        w0 = self.map.weights.copy()
+        self.vta.set_spikes(np.zeros(1, dtype=int), np.array([self.t]) * b2.second)
+        self.vta_syn.da = da
+        self._teach_rates = teach * self.map.spiking.max_rate
+        try:
+            self.run(pre_activity, duration=duration)
+        finally:
+            self._teach_rates = None
+            self.vta_syn.da = 0.0
+        self.elapse(after)
+        return float(np.abs(self.map.weights - w0).sum())
+
+    def elapse(self, seconds: float) -> None:
+        """``seconds`` of silence for the plastic synapses (the arm moving, the map not run):
+        every trace and the weight integrated exactly over it (`RewardModulatedSTDP.catch_up`)
+        without stepping the network; the weights are written back to the map."""
+        if self.plasticity is None:
+            raise ParameterError("SpikingMap.plasticity", None, "a RewardModulatedSTDP to elapse")
+        seconds = check_positive("SpikingMap.elapse.seconds", seconds, allow_zero=True)
+        self._write_weights()
+        st = self.plasticity.catch_up(_state(self.syn), self.t + seconds)
+        st["tlast"][...] = self.t      # the same state, on the network's clock
+        for k, v in st.items():
+            getattr(self.syn, k + "_")[:] = v
         self._read_back()
 
     def traces(self) -> dict:
