@@ -200,9 +200,13 @@ class Brain:
             self.realisation = {}
             for k, m in maps.items():
                 r = old.get(k)
-                if r is None or getattr(r, "realisation", "") != "spiking" or r.map is not m or r.codegen != codegen:
+                # F2/F4's synapses are plastic in the network when it learns by R-STDP
+                plastic = self.f2f4.plasticity if k == "F2/F4" else None
+                if (r is None or getattr(r, "realisation", "") != "spiking" or r.map is not m or r.codegen != codegen
+                        or getattr(r, "plasticity", None) is not plastic):
+                    kw = {"plasticity": plastic} if plastic is not None else {}
                     r = sim.build("population_map", m, seed=self.seeds.int_seed(k.replace("/", "").replace(".", "_")),
-                                  codegen=codegen)
+                                  codegen=codegen, **kw)
                 self.realisation[k] = r
 
     def rate_twin(self, area: str):

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from neurocausal.errors import ParameterError, check_int, check_positive, check_range
-from neurocausal.plasticity import OutstarRule
+from neurocausal.plasticity import OutstarRule, RewardModulatedSTDP
 from neurocausal.population import GridCode
 from neurocausal.projection import PopulationMap, WTAParams
 
@@ -39,6 +39,11 @@ from .f5 import (  # noqa: F401  (F5, re-exported: older code imports it from he
 from .f5_causative import CausativeMap, CausativeMapParams, CausativeProposal  # noqa: F401
 
 
+LEARNING_RULES = ("rate-outstar", "r-stdp")
+REWARD_WINDOW_S = 0.1   # the touch window of "r-stdp" (V1 and proprioception fire together)
+AFTER_REWARD_S = 2.0    # silence after it, in which c * d turns into weight
+
+
 @dataclass(frozen=True)
 class ReachMapParams:
     """F2/F4 parameters (thesis §4.2.2-4.2.3).
@@ -58,6 +63,19 @@ class ReachMapParams:
         from a touch the association reaches (with RF width sigma, a radius of
         sigma * sqrt(-2 ln threshold): 1.55 sigma, 4.4 cm in the world, at 0.3; the
         measurements behind it: ``docs/notes/2026-12-17-f5-and-backends.md``).
+    learning_rule : {"rate-outstar", "r-stdp"}
+        How V1 -> F2/F4 learns. "rate-outstar" (default): the outstar rule on the weights
+        between trials. "r-stdp" (issue 19, item 1): reward-modulated STDP inside the
+        spiking network during the attempt — the plan window and a touch window in which a
+        proprioceptive population fires the touch posture make eligibility, the VTA releases
+        the dopamine at the touch (`neurocausal.backends.spiking.SpikingMap.reward_window`);
+        in the rate realisation the same rule's mean field (`RewardModulatedSTDP.expected_dw`).
+    rstdp : RewardModulatedSTDP
+        The rule for "r-stdp": a potentiating window (a_minus 0.5, so co-activity under
+        dopamine strengthens, as the outstar's association does; Izhikevich's 1.5 would make
+        independent firing depress), c_max 100 (a 100 ms touch window at 200 Hz reaches
+        c ~ 30), eta 0.075 /s (a first touch at full dopamine adds ~0.25 at the bump's peak,
+        as the outstar's first step of about half the pattern).
     """
 
     shape: tuple = (40, 40)
@@ -66,6 +84,8 @@ class ReachMapParams:
     wta_threshold: float = 0.5
     radius: int = 2
     learn_threshold: float = 0.3
+    learning_rule: str = "rate-outstar"
+    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075)
 
     def __post_init__(self):
         if len(tuple(self.shape)) != 2:
@@ -77,6 +97,10 @@ class ReachMapParams:
         check_range("ReachMapParams.wta_threshold", self.wta_threshold, 0.0, 0.99)
         check_int("ReachMapParams.radius", self.radius, low=1)
         check_range("ReachMapParams.learn_threshold", self.learn_threshold, 0.0, 0.99)
+        if self.learning_rule not in LEARNING_RULES:
+            raise ParameterError("ReachMapParams.learning_rule", self.learning_rule, f"one of {LEARNING_RULES}")
+        if not isinstance(self.rstdp, RewardModulatedSTDP):
+            raise ParameterError("ReachMapParams.rstdp", self.rstdp, "a RewardModulatedSTDP")
 
 
 @dataclass
@@ -131,6 +155,8 @@ class ReachMap:
         self.code = GridCode(p.shape, lim[:, 0], lim[:, 1], sigma=p.sigma_spacings * spacing)
         self.map = PopulationMap(retina_code, self.code, wta=WTAParams(threshold=p.wta_threshold), name="F2F4")
         self.rule = OutstarRule(learning_rate=p.learning_rate, pre_threshold=p.learn_threshold)
+        # the spiking realisation's plastic synapses (None: the rate outstar rule)
+        self.plasticity = p.rstdp if p.learning_rule == "r-stdp" else None
 
     @property
     def weights(self) -> np.ndarray:
@@ -153,13 +179,34 @@ class ReachMap:
         q = np.clip(np.asarray(q, dtype=float), self.code.low, self.code.high)
         return self.code.encode(q)
 
-    def learn(self, v1_activity, q, dopamine: float) -> float:
+    def learn(self, v1_activity, q, dopamine: float, realisation=None) -> float:
         """Associate V1 activity with joint angles ``q`` at dopamine ``dopamine``.
 
         Returns the size of the change (sum of |dW|).
         """
-        return self.learn_pattern(v1_activity, self.target_pattern(q), dopamine)
+        return self.learn_pattern(v1_activity, self.target_pattern(q), dopamine, realisation)
 
-    def learn_pattern(self, v1_activity, pattern, dopamine: float) -> float:
-        """Associate V1 activity with a joint-space activity pattern (replay stores patterns)."""
-        return self.rule.update(self.map.weights, v1_activity, pattern, dopamine)
+    def learn_pattern(self, v1_activity, pattern, dopamine: float, realisation=None) -> float:
+        """Associate V1 activity with a joint-space activity pattern (replay stores patterns).
+
+        With ``learning_rule="r-stdp"``: in ``realisation``'s spiking network when it has the
+        plastic synapses (`SpikingMap.reward_window`: V1 and the proprioceptive pattern fire,
+        the dopamine is released at the window's start), else the rule's mean field on the
+        weights: :math:`\\Delta W = E[\\Delta w](r_{max} p_j, r_{max} a_i)` for the same
+        100 ms window and 2 s after it, clipped to ``[0, w_max]``.
+        """
+        if self.plasticity is None:
+            return self.rule.update(self.map.weights, v1_activity, pattern, dopamine)
+        if getattr(realisation, "plasticity", None) is not None:
+            return realisation.reward_window(v1_activity, pattern, dopamine, duration=REWARD_WINDOW_S,
+                                             after=AFTER_REWARD_S)
+        a = self.map.check_pre_activity(v1_activity)
+        r = self.map.spiking.max_rate
+        dW = self.plasticity.expected_dw(r * a[None, :], r * np.asarray(pattern, dtype=float)[:, None],
+                                         duration=REWARD_WINDOW_S, t_reward=0.0, dopamine=dopamine,
+                                         horizon=REWARD_WINDOW_S + AFTER_REWARD_S)
+        W = self.map.weights
+        new = np.clip(W + dW, 0.0, self.plasticity.w_max)
+        change = float(np.abs(new - W).sum())
+        W[...] = new
+        return change

@@ -377,6 +377,13 @@ class Agent:
 
     def _learn_touch(self, senses, ep: Episode, v1, centroid, mv, t_end: float) -> None:
         brain, tr = self.brain, self.training
+        # R-STDP in the spiking network (ReachMapParams.learning_rule "r-stdp"): the plan
+        # window's eligibility decays over the movement (the map is not run meanwhile); a
+        # touch opens a reward window at the touch (`ReachMap.learn_pattern`)
+        real = brain.realisation.get("F2/F4")
+        in_spikes = getattr(real, "plasticity", None) is not None
+        if in_spikes:
+            real.elapse(float(np.nan_to_num(mv.touch_time)) if mv.touched else t_end)
         if mv.touched and mv.touch_score > tr.min_score:
             self.touch_events += 1
             # Associate what the eye sees *at the touch*: a sweeping arm may have pushed the
@@ -388,7 +395,7 @@ class Agent:
             ep.dopamine, ep.expectation = da, expected
             ep.add_phase("dopamine", "VTA", mv.touch_time, mv.touch_time, dopamine=da, expectation=expected)
             if da > 0 or brain.vta.params.mode == "signed":
-                brain.f2f4.learn(v1, mv.q_touch, da)
+                brain.f2f4.learn(v1, mv.q_touch, da, real)
                 ep.learned = da != 0
             # pre = V1 context, post = the proprioceptive teaching pattern of the touch posture
             self.reaches.append((np.asarray(centroid, dtype=float), mv.q_touch.copy()))
@@ -408,7 +415,7 @@ class Agent:
             ep.dopamine, ep.expectation = da, expected
             ep.add_phase("dopamine", "VTA", t_end, t_end, dopamine=da, expectation=expected)
             if da < 0 and ep.executed_goal is not None:
-                brain.f2f4.learn(v1, ep.executed_goal, da)
+                brain.f2f4.learn(v1, ep.executed_goal, da, real)
                 ep.learned = True
 
     def replay(self) -> None:
@@ -419,5 +426,5 @@ class Agent:
         for exp in self.memory:
             da = vta.error(exp.score, exp.pre)
             if da > 0:
-                f2f4.learn_pattern(exp.pre, exp.post, da)
+                f2f4.learn_pattern(exp.pre, exp.post, da, self.brain.realisation.get("F2/F4"))
 

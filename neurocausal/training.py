@@ -45,7 +45,7 @@ def touch_world(kind: str = "tube"):
 
 def make_touch_agent(seed: int = 0, backend: str = "spiking", codegen: str = "cython", *, joint_limits=None,
                      training: str = "online", window: int = 50, rpe: str = "positive",
-                     annealing: str = "confidence"):
+                     annealing: str = "confidence", learning_rule: str = "rate-outstar"):
     """A fresh stage-1 agent with the options of ``studies/reach_to_touch.py``.
 
     Parameters
@@ -64,6 +64,9 @@ def make_touch_agent(seed: int = 0, backend: str = "spiking", codegen: str = "cy
         Dopamine error (positive-only is the thesis's blocking, §4.1.2).
     annealing : "confidence" | "global"
         How exploration noise shrinks (`neurocausal.agent.ExplorationParams`).
+    learning_rule : "rate-outstar" | "r-stdp"
+        How V1 -> F2/F4 learns (`neurocausal.circuits.premotor.ReachMapParams`): R-STDP runs
+        in the spiking network with the spiking backend, as its mean field with the rate one.
     """
     from dataclasses import replace
 
@@ -75,7 +78,8 @@ def make_touch_agent(seed: int = 0, backend: str = "spiking", codegen: str = "cy
         raise ParameterError("training", training, "'online' or 'replay'")
     if joint_limits is None:
         joint_limits = touch_world().geometry.limits
-    bc = replace(BrainConfig(), vta=VTAParams(mode=rpe))
+    bc = BrainConfig()
+    bc = replace(bc, vta=VTAParams(mode=rpe), reach=replace(bc.reach, learning_rule=learning_rule))
     return Agent(joint_limits, seed=seed, backend=backend, codegen=codegen, brain_config=bc,
                  exploration=ExplorationParams(annealing=annealing),
                  training=TouchTraining(replay=(training == "replay"), window=check_int("window", window, low=1)))

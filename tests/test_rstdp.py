@@ -283,3 +283,75 @@ def test_distal_reward_study_quick(tmp_path):
         assert r["clean_dw"] == pytest.approx(r["clean_dw_closed_form"], rel=1e-3)
     assert all(a["clean_dw"] > b["clean_dw"] for a, b in zip(rows, rows[1:]))
     assert (tmp_path / "distal_reward.png").exists()
+
+
+# -- item 1 (stage 1): learning in spikes -------------------------------------------------------
+RULE_REACH = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075)
+
+
+def test_a_reward_window_teaches_the_posture_in_spikes_and_matches_the_mean_field_at_the_peak():
+    """An untrained 10 x 10 -> 20 x 20 map (weights 0.001: silent) learns in one reward window:
+    V1 at x and the proprioceptive population at the posture fire for 100 ms, the VTA releases
+    dopamine 1 at the window's start. Afterwards the map fires for x and decodes the taught
+    posture within one grid spacing; the largest change is the mean field's within 25 %
+    (post neurons fire at the teaching rate near the bump's peak; in its tails the pool's
+    inhibition and refractoriness make them fire less than the mean field's independent
+    Poisson neurons); without dopamine nothing is learned beyond the previous release's
+    residue (d decays as e^{-t/0.2 s})."""
+    m = PopulationMap(GridCode((10, 10)), GridCode((20, 20)), np.full((400, 100), 0.001), name="reward_window_test")
+    spk = SpikingMap(m, seed=1, codegen="numpy", plasticity=RULE_REACH)
+    a, posture = m.pre.encode([0.2, -0.3]), np.array([0.5, 0.1])
+    q = m.post.encode(posture)
+    assert spk.run(a).sum() == 0
+    w0 = m.weights.copy()
+    total = spk.reward_window(a, q, 1.0)
+    dW = m.weights - w0
+    assert total == pytest.approx(np.abs(dW).sum())
+    r = m.spiking.max_rate
+    pred = RULE_REACH.expected_dw(r * a[None, :], r * q[:, None], duration=0.1, t_reward=0.0, horizon=2.1)
+    assert dW.max() == pytest.approx(pred.max(), rel=0.25)
+    assert np.unravel_index(np.argmax(dW), dW.shape)[0] == int(np.argmax(q))
+    counts = spk.run(a)
+    assert counts.sum() > 0
+    assert np.abs(m.post.decode(counts) - posture).max() <= m.post.spacing.max()
+    w1 = m.weights.copy()
+    spk.reward_window(a, q, 0.0)
+    assert np.abs(m.weights - w1).max() < 1e-3 < dW.max()
+
+
+def test_elapse_integrates_the_traces_exactly_without_stepping_the_network():
+    m = PopulationMap(GridCode((4, 4)), GridCode((5, 5)), np.full((25, 16), 0.3), name="elapse_test")
+    spk = SpikingMap(m, seed=0, codegen="numpy", plasticity=RULE_REACH)
+    spk.syn.c_[:], spk.syn.d_[:] = 0.8, 0.5
+    spk.syn.tlast_[:] = spk.t
+    t0 = spk.t
+    spk.elapse(0.7)
+    assert spk.t == t0                           # the clock did not move
+    c, d, dw = RULE_REACH.analytic(0.8, 0.5, 0.7)
+    np.testing.assert_allclose(m.weights, 0.3 + dw, atol=1e-12)
+    tr = spk.traces()
+    np.testing.assert_allclose(tr["c"], c, atol=1e-12)
+    np.testing.assert_allclose(tr["d"], d, atol=1e-12)
+
+
+def test_reach_map_learning_rule_option_and_its_rate_mean_field():
+    """``learning_rule="r-stdp"`` makes F2/F4's spiking synapses plastic; in the rate
+    realisation the same rule's mean field updates the weights (and the outstar is untouched);
+    a bad rule name is refused."""
+    from neurocausal.circuits.premotor import ReachMap, ReachMapParams
+
+    retina = GridCode((6, 6))
+    lim = np.array([[-1.0, 1.0], [0.2, 2.0]])
+    rm = ReachMap(retina, lim, ReachMapParams(shape=(8, 8), learning_rule="r-stdp"))
+    assert rm.plasticity is not None and ReachMap(retina, lim, ReachMapParams(shape=(8, 8))).plasticity is None
+    v1, q = retina.encode([0.1, 0.2]), np.array([0.0, 1.0])
+    change = rm.learn(v1, q, 1.0, RateMap(rm.map))
+    r = rm.map.spiking.max_rate
+    pred = rm.plasticity.expected_dw(r * v1[None, :], r * rm.target_pattern(q)[:, None], duration=0.1,
+                                     t_reward=0.0, horizon=2.1)
+    np.testing.assert_allclose(rm.weights, np.clip(pred, 0, 1), atol=1e-12)
+    assert change == pytest.approx(np.abs(np.clip(pred, 0, 1)).sum())
+    with pytest.raises(ParameterError, match="learning_rule"):
+        ReachMapParams(learning_rule="backprop")
+    with pytest.raises(ParameterError, match="teach_activity"):
+        SpikingMap(rm.map, codegen="numpy", plasticity=RULE_REACH).reward_window(v1, np.ones(3), 1.0)

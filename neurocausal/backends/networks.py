@@ -219,10 +219,10 @@ def _build_dlpfc(n_plans: int, n: int, sp, codegen: str, *, index: int) -> Spiki
     return SpikingDLPFC(n_plans, n, sp, codegen, uid=f"dlpfc{index or ''}")
 
 
-def _build_map(m, seed: int = 0, codegen: str = "cython", *, index=None):
+def _build_map(m, seed: int = 0, codegen: str = "cython", *, index=None, plasticity=None):
     from .spiking import SpikingMap
 
-    return SpikingMap(m, seed=seed, codegen=codegen)
+    return SpikingMap(m, seed=seed, codegen=codegen, plasticity=plasticity)
 
 
 @Simulator.register("population_map", "rate")
