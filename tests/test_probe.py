@@ -57,6 +57,8 @@ def test_areas_and_shapes(trained, probed):
     assert pr.counts.shape == (1600,) and pr.grid_shape == (40, 40)
     # the counts are the F2/F4 spikes, and they decode the episode's goal
     assert pr.counts.sum() == len(pr.spikes["F2/F4"][0]) > 0
+    # issue 19, item 4: the inhibitory pool takes part in the winner-take-all (it fires)
+    assert len(pr.spikes["F2/F4-inh"][0]) > 0
     assert np.allclose(agent.brain.f2f4.code.decode(pr.counts, method="wta_local",
                                                     radius=agent.brain.f2f4.params.radius), pr.goal)
     assert pr.meta["backend"] == "spiking" and pr.meta["codegen"] == "numpy" and pr.meta["agent_backend"] == "spiking"
