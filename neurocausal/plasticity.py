@@ -299,6 +299,11 @@ class RewardModulatedSTDP:
     learning_rate : float > 0
         eta in 1/s: weight change per unit c, unit d and second.
     w_max, c_max : float > 0
+    bound : {"hard", "soft"}
+        "hard" (Izhikevich 2007): STDP adds the traces to c, w is clipped to [0, w_max].
+        "soft" (weight-dependent STDP, van Rossum et al. 2000; Gütig et al. 2003):
+        potentiation of c scaled by (1 - w / w_max), depression by w / w_max, so a synapse
+        whose own spikes cause the post spikes cannot run away to the bound.
     """
 
     tau_c: float = 1.0
@@ -310,8 +315,11 @@ class RewardModulatedSTDP:
     learning_rate: float = 1.0
     w_max: float = 1.0
     c_max: float = 5.0
+    bound: str = "hard"
 
     def __post_init__(self):
+        if self.bound not in ("hard", "soft"):
+            raise ParameterError("RewardModulatedSTDP.bound", self.bound, "'hard' or 'soft'")
         for name in ("tau_c", "tau_d", "tau_plus", "tau_minus", "learning_rate", "w_max", "c_max"):
             check_positive(f"RewardModulatedSTDP.{name}", getattr(self, name))
         for name in ("a_plus", "a_minus"):
@@ -342,19 +350,21 @@ class RewardModulatedSTDP:
 
     def on_pre(self, transmit: str = "") -> str:
         """Pre spike: catch up, pre trace, depression of c by the post trace, then transmit."""
+        dep = "apost * w / rstdp_w_max" if self.bound == "soft" else "apost"
         return (
             self.catch_up_code()
             + "apre += rstdp_a_plus\n"
-            + "c = clip(c + apost, -rstdp_c_max, rstdp_c_max)\n"
+            + f"c = clip(c + {dep}, -rstdp_c_max, rstdp_c_max)\n"
             + transmit
         )
 
     def on_post(self) -> str:
         """Post spike: catch up, post trace, potentiation of c by the pre trace."""
+        pot = "apre * (1 - w / rstdp_w_max)" if self.bound == "soft" else "apre"
         return (
             self.catch_up_code()
             + "apost -= rstdp_a_minus\n"
-            + "c = clip(c + apre, -rstdp_c_max, rstdp_c_max)\n"
+            + f"c = clip(c + {pot}, -rstdp_c_max, rstdp_c_max)\n"
         )
 
     def on_dopamine(self) -> str:
@@ -526,7 +536,7 @@ class RewardModulatedSTDP:
         return rho * unit + np.asarray(c0, dtype=float) * np.exp(-t / self.tau_c)
 
     def expected_dw(self, r_pre, r_post, *, duration: float, t_reward: float, dopamine: float = 1.0,
-                    horizon: float = math.inf, c0=0.0, dt: float | None = None):
+                    horizon: float = math.inf, c0=0.0, dt: float | None = None, w=None):
         """The mean-field of the rule: expected weight change under independent Poisson firing.
 
         Setting: pre and post fire as independent Poisson processes at ``r_pre``, ``r_post``
@@ -567,11 +577,27 @@ class RewardModulatedSTDP:
         horizon : float, s > 0
         c0 : float or array
         dt : float, s, optional
+        w : float or array, optional
+            The weight (with ``bound="soft"``, needed: the amplitudes become
+            :math:`A_+(1 - w/w_{max})` and :math:`A_- w / w_{max}`, the weight taken as constant
+            over the window; E[dw] is linear in the amplitudes).
 
         Returns
         -------
         float or ndarray
         """
+        if self.bound == "soft":
+            if w is None:
+                raise ParameterError("RewardModulatedSTDP.expected_dw.w", None, "the weight, with bound='soft'")
+            from dataclasses import replace
+
+            x = np.asarray(w, dtype=float) / self.w_max
+            kw = dict(duration=duration, t_reward=t_reward, dopamine=dopamine, horizon=horizon, dt=dt)
+            pot = replace(self, bound="hard", a_minus=0.0).expected_dw(r_pre, r_post, **kw)
+            dep = replace(self, bound="hard", a_plus=0.0).expected_dw(r_pre, r_post, **kw)
+            rest = replace(self, bound="hard").expected_dw(0.0, 0.0, c0=c0, **kw)
+            out = pot * (1 - x) + dep * x + rest
+            return out if np.ndim(out) else float(out)
         rho = _rates(r_pre, r_post)
         T = check_positive("RewardModulatedSTDP.duration", duration, allow_zero=True)
         tr = check_positive("RewardModulatedSTDP.t_reward", t_reward, allow_zero=True)

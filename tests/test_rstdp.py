@@ -121,8 +121,8 @@ def _independent_poisson_run(rule, m, seed, dt=5e-4, T=1.0, t_reward=1.2, horizo
     return c.reshape(len(COMBOS), m), dw.reshape(len(COMBOS), m), dict(T=T, t_reward=t_reward, horizon=horizon + dt / 2, dt=dt)
 
 
-@pytest.mark.parametrize("a_minus", [1.5, 0.5])
-def test_expected_dw_matches_brian2_spikes_under_independent_poisson_firing(a_minus):
+@pytest.mark.parametrize("a_minus, bound", [(1.5, "hard"), (0.5, "hard"), (1.5, "soft")])
+def test_expected_dw_matches_brian2_spikes_under_independent_poisson_firing(a_minus, bound):
     """`RewardModulatedSTDP.expected_dw` (the mean field) against 1500 independent synapses per
     rate pair in brian2 (1 s of Poisson firing, dopamine 0.2 s after it).
 
@@ -130,18 +130,24 @@ def test_expected_dw_matches_brian2_spikes_under_independent_poisson_firing(a_mi
     (the derivation is exact in expectation, so only sampling noise remains; one-to-one
     synapses are independent samples), and the standard error below 4 % of the expectation (so
     a wrong window integral, e.g. the continuous-time one, 2-7 % off here, or a wrong sign
-    fails). a_minus = 1.5 (Izhikevich's) makes uncorrelated firing depress, 0.5 potentiate."""
-    rule = RewardModulatedSTDP(learning_rate=0.1, a_minus=a_minus, c_max=1e6)
+    fails). a_minus = 1.5 (Izhikevich's) makes uncorrelated firing depress, 0.5 potentiate;
+    with soft bounds at w = 0.5 the amplitudes are halved (1 - w and w), so 1.5 still
+    depresses (the weight is constant while the neurons fire: dopamine comes after)."""
+    rule = RewardModulatedSTDP(learning_rate=0.1, a_minus=a_minus, c_max=1e6, bound=bound)
     m = 1500
     c, dw, cfg = _independent_poisson_run(rule, m, seed=19)
+    w = 0.5 if bound == "soft" else None
     for k, (rp, rq) in enumerate(COMBOS):
-        ew = rule.expected_dw(rp, rq, duration=cfg["T"], t_reward=cfg["t_reward"], horizon=cfg["horizon"], dt=cfg["dt"])
-        ec = rule.expected_eligibility(rp, rq, cfg["t_reward"] - cfg["dt"] / 2, duration=cfg["T"], dt=cfg["dt"])
-        se_w, se_c = dw[k].std(ddof=1) / np.sqrt(m), c[k].std(ddof=1) / np.sqrt(m)
+        ew = rule.expected_dw(rp, rq, duration=cfg["T"], t_reward=cfg["t_reward"], horizon=cfg["horizon"], dt=cfg["dt"],
+                              w=w)
+        se_w = dw[k].std(ddof=1) / np.sqrt(m)
         assert np.sign(ew) == np.sign(rule.a_plus - a_minus)
         assert se_w < 0.04 * abs(ew)
         assert abs(dw[k].mean() - ew) < 4 * se_w, (rp, rq, dw[k].mean(), ew, se_w)
-        assert abs(c[k].mean() - ec) < 4 * se_c, (rp, rq, c[k].mean(), ec, se_c)
+        if bound == "hard":
+            ec = rule.expected_eligibility(rp, rq, cfg["t_reward"] - cfg["dt"] / 2, duration=cfg["T"], dt=cfg["dt"])
+            se_c = c[k].std(ddof=1) / np.sqrt(m)
+            assert abs(c[k].mean() - ec) < 4 * se_c, (rp, rq, c[k].mean(), ec, se_c)
 
 
 def test_mean_field_closed_form_against_quadrature_and_its_limits():
@@ -178,6 +184,8 @@ def test_mean_field_closed_form_against_quadrature_and_its_limits():
         (lambda r: r.expected_dw(1.0, 1.0, duration=1.0, t_reward=1.0, horizon=0.0), "horizon"),
         (lambda r: r.distal_dw(1.0, -0.5), "delay"),
         (lambda r: r.window_taus(dt=-1e-3), "dt"),
+        (lambda r: RewardModulatedSTDP(bound="soft").expected_dw(1.0, 1.0, duration=1.0, t_reward=1.0), "w"),
+        (lambda r: RewardModulatedSTDP(bound="multiplicative"), "bound"),
         (lambda r: distal_reward_network(r, [(3, 12, 1)], 0.5), "pairs"),
         (lambda r: distal_reward_network(r, [(3, 2, 1)], -0.5), "delay"),
         (lambda r: distal_reward_network(r, [(3, 2, 1)], 0.5, codegen="cpp"), "codegen"),
@@ -348,7 +356,7 @@ def test_reach_map_learning_rule_option_and_its_rate_mean_field():
     change = rm.learn(v1, q, 1.0, RateMap(rm.map))
     r = rm.map.spiking.max_rate
     pred = rm.plasticity.expected_dw(r * v1[None, :], r * rm.target_pattern(q)[:, None], duration=0.1,
-                                     t_reward=0.0, horizon=2.1)
+                                     t_reward=0.0, horizon=2.1, w=np.zeros_like(rm.weights))
     np.testing.assert_allclose(rm.weights, np.clip(pred, 0, 1), atol=1e-12)
     assert change == pytest.approx(np.abs(np.clip(pred, 0, 1)).sum())
     with pytest.raises(ParameterError, match="learning_rule"):
