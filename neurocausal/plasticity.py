@@ -53,6 +53,35 @@ def _vector(name: str, value, n: int | None = None) -> np.ndarray:
 _scalar = check_finite  # one finite-number check for the core (errors.check_finite)
 
 
+def _rates(r_pre, r_post) -> np.ndarray:
+    """Product of firing rates (Hz), broadcast; non-negative and finite."""
+    a, b = np.asarray(r_pre, dtype=float), np.asarray(r_post, dtype=float)
+    for name, v in (("r_pre", a), ("r_post", b)):
+        if not np.all(np.isfinite(v)) or np.any(v < 0):
+            raise ParameterError(f"RewardModulatedSTDP.{name}", v, "finite rates >= 0 Hz")
+    out = a * b
+    return out if out.ndim else float(out)
+
+
+def _horizon(name: str, h) -> float:
+    """A reading time after a release: > 0 s, infinity allowed (when c*d has vanished)."""
+    try:
+        v = float(h)
+    except (TypeError, ValueError):
+        raise ParameterError(name, h, "a number of seconds > 0 (inf allowed)") from None
+    if math.isnan(v) or v <= 0:
+        raise ParameterError(name, h, "a number of seconds > 0 (inf allowed)")
+    return v
+
+
+def _target(code: str) -> str:
+    """The synapse's own variables renamed to ``name_post``: the same code run by a
+    projection whose targets are these synapses (a dopamine release)."""
+    import re
+
+    return re.sub(r"\b(w|c|d|apre|apost|tlast)\b", r"\1_post", code)
+
+
 @dataclass(frozen=True)
 class ThreeFactorRule:
     """Rate-form three-factor rule: ``dW = learning_rate * dopamine * post x pre * bound``.
@@ -270,6 +299,11 @@ class RewardModulatedSTDP:
     learning_rate : float > 0
         eta in 1/s: weight change per unit c, unit d and second.
     w_max, c_max : float > 0
+    bound : {"hard", "soft"}
+        "hard" (Izhikevich 2007): STDP adds the traces to c, w is clipped to [0, w_max].
+        "soft" (weight-dependent STDP, van Rossum et al. 2000; Gütig et al. 2003):
+        potentiation of c scaled by (1 - w / w_max), depression by w / w_max, so a synapse
+        whose own spikes cause the post spikes cannot run away to the bound.
     """
 
     tau_c: float = 1.0
@@ -281,8 +315,11 @@ class RewardModulatedSTDP:
     learning_rate: float = 1.0
     w_max: float = 1.0
     c_max: float = 5.0
+    bound: str = "hard"
 
     def __post_init__(self):
+        if self.bound not in ("hard", "soft"):
+            raise ParameterError("RewardModulatedSTDP.bound", self.bound, "'hard' or 'soft'")
         for name in ("tau_c", "tau_d", "tau_plus", "tau_minus", "learning_rate", "w_max", "c_max"):
             check_positive(f"RewardModulatedSTDP.{name}", getattr(self, name))
         for name in ("a_plus", "a_minus"):
@@ -313,20 +350,28 @@ class RewardModulatedSTDP:
 
     def on_pre(self, transmit: str = "") -> str:
         """Pre spike: catch up, pre trace, depression of c by the post trace, then transmit."""
+        dep = "apost * w / rstdp_w_max" if self.bound == "soft" else "apost"
         return (
             self.catch_up_code()
             + "apre += rstdp_a_plus\n"
-            + "c = clip(c + apost, -rstdp_c_max, rstdp_c_max)\n"
+            + f"c = clip(c + {dep}, -rstdp_c_max, rstdp_c_max)\n"
             + transmit
         )
 
     def on_post(self) -> str:
         """Post spike: catch up, post trace, potentiation of c by the pre trace."""
+        pot = "apre * (1 - w / rstdp_w_max)" if self.bound == "soft" else "apre"
         return (
             self.catch_up_code()
             + "apost -= rstdp_a_minus\n"
-            + "c = clip(c + apre, -rstdp_c_max, rstdp_c_max)\n"
+            + f"c = clip(c + {pot}, -rstdp_c_max, rstdp_c_max)\n"
         )
+
+    def on_dopamine(self) -> str:
+        """A dopamine release onto the synapse (the ``on_pre`` of a VTA -> synapse projection,
+        as brian2's Izhikevich 2007 example): catch the *target* synapse up to now, then add
+        the release ``da`` (a variable of the VTA projection) to its d."""
+        return _target(self.catch_up_code()) + "d_post += da\n"
 
     def namespace(self) -> dict:
         """brian2 namespace entries for the model strings (imports brian2)."""
@@ -401,3 +446,175 @@ class RewardModulatedSTDP:
             d0 * math.exp(-s / self.tau_d),
             self.learning_rate * c0 * d0 * tcd * (1 - math.exp(-s / tcd)),
         )
+
+    # -- distal reward and the mean field (issue 19, items 2 and 3) ---------------------------
+    def distal_dw(self, c0, delay, dopamine: float = 1.0, horizon: float = math.inf):
+        """Weight change of a synapse tagged with eligibility ``c0`` when dopamine arrives
+        ``delay`` seconds later (no other spike; Izhikevich 2007, "the distal reward problem").
+
+        .. math:: \\Delta w = \\eta\\, D\\, c_0\\, e^{-\\delta/\\tau_c}\\, \\tau_{cd}
+                  \\left(1 - e^{-h/\\tau_{cd}}\\right)
+
+        The credit falls as :math:`e^{-\\delta/\\tau_c}`: with tau_c = 1 s, 82 % of the
+        immediate change at 0.2 s, 61 % at 0.5 s, 37 % at 1 s, 14 % at 2 s.
+
+        Parameters
+        ----------
+        c0 : float or array
+            Eligibility just after the pairing.
+        delay : float or array, s >= 0
+            Pairing to dopamine.
+        dopamine : float
+            The release D added to d.
+        horizon : float, s > 0
+            How long after the release the weight is read (default: when c*d has vanished).
+
+        Returns
+        -------
+        float or ndarray (broadcast of ``c0`` and ``delay``)
+        """
+        delay = np.asarray(delay, dtype=float)
+        if not np.all(np.isfinite(delay)) or np.any(delay < 0):
+            raise ParameterError("RewardModulatedSTDP.distal_dw.delay", delay, "finite delays >= 0 s")
+        horizon = _horizon("RewardModulatedSTDP.distal_dw.horizon", horizon)
+        d = _scalar("RewardModulatedSTDP.distal_dw.dopamine", dopamine)
+        tcd = self.tau_cd
+        out = (self.learning_rate * d * np.asarray(c0, dtype=float) * np.exp(-delay / self.tau_c)
+               * tcd * -np.expm1(-horizon / tcd))
+        return out if out.ndim else float(out)
+
+    def window_taus(self, dt: float | None = None) -> tuple[float, float]:
+        """Effective STDP window widths (tau+', tau-') of the trace sums at time step ``dt``.
+
+        Continuous time (``dt`` None): (tau_plus, tau_minus). On a clock with step dt, with
+        Bernoulli spikes and a pre spike in the same step as a post spike counted as
+        pre-before-post (brian2 runs a synapse's ``on_pre`` before its ``on_post``):
+        :math:`\\tau_+' = dt / (1 - e^{-dt/\\tau_+})` (lags 0, 1, 2, ... steps) and
+        :math:`\\tau_-' = dt\\, e^{-dt/\\tau_-} / (1 - e^{-dt/\\tau_-})` (lags 1, 2, ...).
+        """
+        if dt is None:
+            return self.tau_plus, self.tau_minus
+        dt = check_positive("RewardModulatedSTDP.dt", dt)
+        qp, qm = math.exp(-dt / self.tau_plus), math.exp(-dt / self.tau_minus)
+        return dt / (1 - qp), dt * qm / (1 - qm)
+
+    def _c_terms(self, dt):
+        """E[c(t)] per unit rate product on [0, T] as sum_k alpha_k exp(-mu_k t)."""
+        tp, tm = self.window_taus(dt)
+        A = self.a_plus * tp - self.a_minus * tm
+        Bp, Bm = self.a_plus * tp, self.a_minus * tm
+        lc, lp, lm = 1 / self.tau_c, 1 / self.tau_plus, 1 / self.tau_minus
+        # dE[c]/dt = -E[c]/tau_c + k(t), k(t) = A - Bp e^{-t/tau+} + Bm e^{-t/tau-} (traces
+        # start empty at t = 0); integrated with the causal kernel e^{-(t-s)/tau_c}.
+        mus = np.array([0.0, lc, lp, lm])
+        alphas = np.array([A * self.tau_c, -A * self.tau_c + Bp / (lc - lp) - Bm / (lc - lm),
+                           -Bp / (lc - lp), Bm / (lc - lm)])
+        return mus, alphas
+
+    def eligibility_rate(self, r_pre, r_post, dt: float | None = None):
+        """Drift of the eligibility under independent Poisson firing (steady traces).
+
+        .. math:: \\kappa = r_{pre}\\, r_{post}\\, (A_+ \\tau_+ - A_- \\tau_-)
+
+        per second (see `expected_dw`). With Izhikevich's amplitudes (1.0, 1.5) and equal
+        windows it is negative: uncorrelated firing depresses under positive dopamine; only
+        the causal pre -> post correlation of a driven synapse (not in this term) potentiates.
+        """
+        tp, tm = self.window_taus(dt)
+        return _rates(r_pre, r_post) * (self.a_plus * tp - self.a_minus * tm)
+
+    def expected_eligibility(self, r_pre, r_post, t, *, duration: float, c0=0.0, dt: float | None = None):
+        """E[c(t)] for independent Poisson firing at (r_pre, r_post) Hz during [0, duration]
+        (silence afterwards), traces empty and eligibility ``c0`` at 0 (see `expected_dw`)."""
+        rho = _rates(r_pre, r_post)
+        t = np.asarray(t, dtype=float)
+        T = check_positive("RewardModulatedSTDP.duration", duration, allow_zero=True)
+        mus, alphas = self._c_terms(dt)
+        tt = np.minimum(t, T)
+        unit = np.tensordot(alphas, np.exp(-np.multiply.outer(mus, tt)), axes=1)
+        unit = unit * np.exp(-np.maximum(t - T, 0.0) / self.tau_c)
+        return rho * unit + np.asarray(c0, dtype=float) * np.exp(-t / self.tau_c)
+
+    def expected_dw(self, r_pre, r_post, *, duration: float, t_reward: float, dopamine: float = 1.0,
+                    horizon: float = math.inf, c0=0.0, dt: float | None = None, w=None):
+        """The mean-field of the rule: expected weight change under independent Poisson firing.
+
+        Setting: pre and post fire as independent Poisson processes at ``r_pre``, ``r_post``
+        (Hz) during ``[0, duration]``, then are silent; the traces start empty, the eligibility
+        at ``c0``; one dopamine release ``dopamine`` arrives at ``t_reward`` (s, before or
+        after the end of firing); the weight is read at ``t_reward + horizon``.
+
+        Derivation. A post spike adds the pre trace to c, a pre spike adds the post trace.
+        With independent processes the expected addition per second is the rate of one times
+        the mean trace of the other,
+        :math:`E[a_{pre}(t)] = A_+ r_{pre} \\tau_+ (1 - e^{-t/\\tau_+})` and
+        :math:`E[a_{post}(t)] = -A_- r_{post} \\tau_- (1 - e^{-t/\\tau_-})`, so
+
+        .. math:: \\frac{dE[c]}{dt} = -\\frac{E[c]}{\\tau_c} + r_{pre} r_{post}
+                  \\left[A_+\\tau_+(1 - e^{-t/\\tau_+}) - A_-\\tau_-(1 - e^{-t/\\tau_-})\\right]
+
+        (steady state :math:`\\kappa = r_{pre} r_{post}(A_+\\tau_+ - A_-\\tau_-)`, the
+        integral of the STDP window times the rates), integrated in closed form; after the
+        firing, E[c] decays with tau_c. Dopamine is deterministic,
+        :math:`d(t) = D e^{-(t - t_r)/\\tau_d}`, and :math:`\\dot w = \\eta c d` is linear in
+        c, so
+
+        .. math:: E[\\Delta w] = \\eta D \\int_{t_r}^{t_r + h} E[c(t)]\\,
+                  e^{-(t - t_r)/\\tau_d}\\, dt
+
+        exactly, also in closed form (exponential segments). On a clock of step ``dt`` the
+        window widths become `window_taus` (the discrete trace sums). Valid while c stays
+        inside ``[-c_max, c_max]`` and w inside ``[0, w_max]`` (the clips are not linear).
+        The rate form of the rule is this expectation: ``outer(r_post, r_pre) * K`` with the
+        factor ``K = expected_dw(1, 1, ...)``. tests/test_rstdp.py compares it with brian2
+        spikes.
+
+        Parameters
+        ----------
+        r_pre, r_post : float or array, Hz >= 0 (broadcast together)
+        duration, t_reward : float, s >= 0
+        dopamine : float
+        horizon : float, s > 0
+        c0 : float or array
+        dt : float, s, optional
+        w : float or array, optional
+            The weight (with ``bound="soft"``, needed: the amplitudes become
+            :math:`A_+(1 - w/w_{max})` and :math:`A_- w / w_{max}`, the weight taken as constant
+            over the window; E[dw] is linear in the amplitudes).
+
+        Returns
+        -------
+        float or ndarray
+        """
+        if self.bound == "soft":
+            if w is None:
+                raise ParameterError("RewardModulatedSTDP.expected_dw.w", None, "the weight, with bound='soft'")
+            from dataclasses import replace
+
+            x = np.asarray(w, dtype=float) / self.w_max
+            kw = dict(duration=duration, t_reward=t_reward, dopamine=dopamine, horizon=horizon, dt=dt)
+            pot = replace(self, bound="hard", a_minus=0.0).expected_dw(r_pre, r_post, **kw)
+            dep = replace(self, bound="hard", a_plus=0.0).expected_dw(r_pre, r_post, **kw)
+            rest = replace(self, bound="hard").expected_dw(0.0, 0.0, c0=c0, **kw)
+            out = pot * (1 - x) + dep * x + rest
+            return out if np.ndim(out) else float(out)
+        rho = _rates(r_pre, r_post)
+        T = check_positive("RewardModulatedSTDP.duration", duration, allow_zero=True)
+        tr = check_positive("RewardModulatedSTDP.t_reward", t_reward, allow_zero=True)
+        h = _horizon("RewardModulatedSTDP.horizon", horizon)
+        D = _scalar("RewardModulatedSTDP.dopamine", dopamine)
+        ld, t_end = 1 / self.tau_d, tr + h
+        mus, alphas = self._c_terms(dt)
+        unit = 0.0
+        if tr < T:   # dopamine during the firing: integrate each exponential of E[c] over [tr, min(T, t_end)]
+            b = min(T, t_end)
+            rate = mus + ld
+            unit += float(np.sum(alphas * np.exp(-mus * tr) * -np.expm1(-rate * (b - tr)) / rate))
+        s0 = max(T, tr)
+        if t_end > s0:   # after the firing: c decays from E[c(s0)], d from D e^{-(s0 - tr)/tau_d}
+            c_s0 = float(np.sum(alphas * np.exp(-mus * T))) * math.exp(-(s0 - T) / self.tau_c)
+            unit += c_s0 * math.exp(-(s0 - tr) * ld) * self.tau_cd * -math.expm1(-(t_end - s0) / self.tau_cd)
+        from_c0 = self.distal_dw(1.0, tr, 1.0, h)
+        out = self.learning_rate * D * rho * unit + D * np.asarray(c0, dtype=float) * from_c0
+        return out if np.ndim(out) else float(out)
+

@@ -63,7 +63,7 @@ def world_of(learner) -> dict | None:
 
 def make_touch_agent(seed: int = 0, backend: str = "spiking", codegen: str = "cython", *, joint_limits=None,
                      training: str = "online", window: int = 50, rpe: str = "positive",
-                     annealing: str = "confidence", world=None):
+                     annealing: str = "confidence", world=None, learning_rule: str = "rate-outstar"):
     """A fresh stage-1 agent with the options of ``studies/reach_to_touch.py``.
 
     Parameters
@@ -85,6 +85,9 @@ def make_touch_agent(seed: int = 0, backend: str = "spiking", codegen: str = "cy
     world : WorldConfig or world-file dict, optional
         The world it lives in (recorded as ``agent.world_config``; its arm's joint limits
         are the default ``joint_limits``). Default the default world.
+    learning_rule : "rate-outstar" | "r-stdp"
+        How V1 -> F2/F4 learns (`neurocausal.circuits.premotor.ReachMapParams`): R-STDP runs
+        in the spiking network with the spiking backend, as its mean field with the rate one.
     """
     from dataclasses import replace
 
@@ -97,7 +100,8 @@ def make_touch_agent(seed: int = 0, backend: str = "spiking", codegen: str = "cy
     cfg = world_config(world)
     if joint_limits is None:
         joint_limits = cfg.arm.geometry.limits
-    bc = replace(BrainConfig(), vta=VTAParams(mode=rpe))
+    bc = BrainConfig()
+    bc = replace(bc, vta=VTAParams(mode=rpe), reach=replace(bc.reach, learning_rule=learning_rule))
     agent = Agent(joint_limits, seed=seed, backend=backend, codegen=codegen, brain_config=bc,
                   exploration=ExplorationParams(annealing=annealing),
                   training=TouchTraining(replay=(training == "replay"), window=check_int("window", window, low=1)))

@@ -4,6 +4,11 @@ Poisson input neurons (rate ``max_rate * a_i``) -> LIF output neurons through sy
 ``m.weights`` -> an inhibitory pool that every output spike excites and that inhibits every
 output neuron (winner-take-all). Decoded from spike counts over a window.
 
+The network runs on its own dynamics (issue 19, item 4): the feedforward efficacy is a
+structural constant of the map with multiplicative synaptic scaling (it follows the weights,
+never the input), and the competition is the inhibitory pool's; nothing is taken from the
+rate twin at run time (`neurocausal.projection.SpikingParams`).
+
 Performance rules (DESIGN "Measured pitfalls"): one explicit `brian2.Network` per instance,
 built once and reused across trials; explicit namespace; no ``from brian2 import *``;
 weights written in place (``syn.w_[:] = ...``) only when ``m.weights`` changed; state reset
@@ -35,7 +40,8 @@ from .simulator import keep_code_objects, quick_gc, simulator
 # silenced (issue 20: 24 such lines after a probe).
 b2.BrianLogger.suppress_name("unused_brian_object")
 
-__all__ = ["SpikingMap", "poisson_trains", "plastic_synapses", "catch_up_synapses", "deliver_dopamine", "CODEGEN_TARGETS"]
+__all__ = ["SpikingMap", "bump_mass", "poisson_trains", "plastic_synapses", "catch_up_synapses", "deliver_dopamine", "dopamine_synapses",
+           "distal_reward_network", "CODEGEN_TARGETS"]
 
 CODEGEN_TARGETS = ("cython", "numpy")
 
@@ -148,6 +154,152 @@ def deliver_dopamine(syn, rule: RewardModulatedSTDP, t: float, amount: float) ->
     syn.d_[:] = st["d"] + amount
 
 
+def bump_mass(code) -> float:
+    """Summed activity of a population code's bump at the centre of its range (``S`` of
+    `neurocausal.projection.SpikingParams`): the input a map's jump is scaled for.
+
+    Parameters
+    ----------
+    code : PopulationCode, GridCode or a conjunctive code (``codes``: the product of theirs)
+
+    Returns
+    -------
+    float
+    """
+    if hasattr(code, "codes"):
+        return float(np.prod([bump_mass(c) for c in code.codes]))
+    low, high = np.asarray(code.low, dtype=float), np.asarray(code.high, dtype=float)
+    centre = (low + high) / 2
+    a = code.encode(centre if centre.ndim else float(centre))
+    s = float(np.sum(a))
+    if not np.isfinite(s) or s <= 0:
+        raise ParameterError("bump_mass.code", code, "a population code whose bump has positive activity")
+    return s
+
+
+def dopamine_synapses(vta, syn, rule: RewardModulatedSTDP, *, release: float = 1.0, name: str | None = None,
+                      dt: float | None = None) -> "b2.Synapses":
+    """The VTA's projection onto plastic synapses: dopamine delivered *inside* the network.
+
+    Every spike of ``vta`` releases ``release`` into the dopamine trace d of every synapse
+    of ``syn`` at the time of the spike (brian2's Izhikevich 2007 example: a ``Synapses``
+    whose targets are synapses), after integrating that synapse exactly to now
+    (`RewardModulatedSTDP.on_dopamine`). A graded reward is a release of another size
+    (``proj.da = x``) or a burst of several spikes.
+
+    Parameters
+    ----------
+    vta : brian2 group with spikes (e.g. a ``SpikeGeneratorGroup``: the reward's times)
+    syn : brian2.Synapses built by `plastic_synapses`
+    rule : RewardModulatedSTDP
+    release : float
+        ``da``, the dopamine added per VTA spike (signed: a negative release is a dip).
+    dt : float, s, optional
+
+    Returns
+    -------
+    brian2.Synapses
+        Connected (every VTA neuron to every synapse); add it to the network that holds
+        ``syn`` and run with ``rule.namespace()``.
+    """
+    release = float(release)
+    if not np.isfinite(release):
+        raise ParameterError("dopamine_synapses.release", release, "a finite number")
+    kw = {"dt": dt * b2.second} if dt is not None else {}
+    if name is not None:
+        kw["name"] = name
+    proj = b2.Synapses(vta, syn, model="da : 1 (shared)", on_pre=rule.on_dopamine(), **kw)
+    proj.connect()
+    proj.da = release
+    return proj
+
+
+def distal_reward_network(rule: RewardModulatedSTDP, pairs, delay: float, *, n: int = 10, lag: float = 0.005,
+                          release: float = 1.0, horizon: float = 3.0, dt: float = 5e-4, codegen: str = "numpy",
+                          t_pair: float = 0.1, background: float = 0.0, trials: int = 1, seed: int = 0) -> dict:
+    """Izhikevich's distal-reward experiment in one brian2 network.
+
+    ``n`` pre and ``n`` post neurons, all-to-all plastic synapses (`plastic_synapses`, no
+    transmission: the spikes are imposed). In each of ``trials`` trials, at ``t_pair`` from
+    the trial's start each ``(i, j, sign)`` of ``pairs`` fires pre ``i`` and post ``j``
+    ``lag`` apart (pre first when ``sign > 0``), the pairs 500 ms apart; ``delay`` s after
+    the trial's *last* pairing one VTA spike releases ``release`` into every synapse
+    (`dopamine_synapses`); the next trial starts 1 s after the release; the weights are read
+    ``horizon`` s after the last release. With ``background`` > 0 Hz every neuron also fires
+    Poisson spikes at that rate throughout (`poisson_trains`, drawn from ``seed``): chance
+    pairings then make eligibility too, and only the reward's timing singles out the paired
+    synapses (Izhikevich 2007, fig 1).
+
+    Returns
+    -------
+    dict
+        ``c`` (eligibility at the last release), ``dw`` (weight change over the run), both
+        (n, n) indexed (pre, post); ``t_release`` (s, the release times).
+    """
+    from ..errors import check_int
+
+    delay = check_positive("distal_reward_network.delay", delay, allow_zero=True)
+    horizon = check_positive("distal_reward_network.horizon", horizon)
+    background = check_positive("distal_reward_network.background", background, allow_zero=True)
+    trials = check_int("distal_reward_network.trials", trials, low=1)
+    if codegen not in CODEGEN_TARGETS:
+        raise ParameterError("distal_reward_network.codegen", codegen, f"one of {CODEGEN_TARGETS}")
+    pairs = [(int(i), int(j), float(sg)) for i, j, sg in pairs]
+    if not pairs or any(not (0 <= i < n and 0 <= j < n) or sg == 0 for i, j, sg in pairs):
+        raise ParameterError("distal_reward_network.pairs", pairs, f"(pre, post, sign) with indices < {n}, sign != 0")
+    step = lambda t: np.round(np.asarray(t, dtype=float) / dt) * dt  # noqa: E731  (times on the clock)
+    in_trial = t_pair + 0.5 * (len(pairs) - 1) + lag + delay      # release, from a trial's start
+    period = in_trial + 1.0
+    pi, pt, qi, qt = [], [], [], []
+    for k in range(trials):
+        for m, (i, j, sg) in enumerate(pairs):
+            t0 = k * period + t_pair + 0.5 * m
+            pi.append(i)
+            qi.append(j)
+            pt.append(t0 if sg > 0 else t0 + lag)
+            qt.append(t0 + lag if sg > 0 else t0)
+    t_release = step(np.arange(trials) * period + in_trial)
+    if background > 0:
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed), 19]))
+        n_steps = int(np.ceil((t_release[-1] + horizon) / dt))
+        for ids, ts in ((pi, pt), (qi, qt)):
+            bi, bs = poisson_trains(np.full(n, background), dt, n_steps, rng)
+            ids.extend(bi.tolist())
+            ts.extend((bs * dt).tolist())
+
+    def unique(ids, ts):   # one spike per neuron and step (a SpikeGeneratorGroup's rule)
+        k = np.unique(np.stack([np.asarray(ids, dtype=float), np.round(np.asarray(ts) / dt)]), axis=1)
+        return k[0].astype(int), k[1] * dt
+
+    pi, pt = unique(pi, pt)
+    qi, qt = unique(qi, qt)
+    prev = b2.prefs.codegen.target
+    b2.prefs.codegen.target = codegen
+    try:
+        ddt = dt * b2.second
+        pre = b2.SpikeGeneratorGroup(n, pi, step(pt) * b2.second, dt=ddt)
+        post = b2.SpikeGeneratorGroup(n, qi, step(qt) * b2.second, dt=ddt)
+        vta = b2.SpikeGeneratorGroup(1, np.zeros(trials, dtype=int), t_release * b2.second, dt=ddt)
+        syn = plastic_synapses(pre, post, rule, dt=dt)
+        syn.connect()
+        syn.w = rule.w_max / 2
+        da = dopamine_synapses(vta, syn, rule, release=release, dt=dt)
+        net = b2.Network(pre, post, vta, syn, da)
+        ns = rule.namespace()
+        with quick_gc():
+            net.run((t_release[-1] - dt / 2) * b2.second, namespace=ns)
+            # the eligibility at the release (integrated on a copy: the network is untouched)
+            c = rule.catch_up(_state(syn), float(t_release[-1]))["c"].copy()
+            net.run((horizon + dt / 2) * b2.second, namespace=ns)
+        st = catch_up_synapses(syn, rule, float(net.t_))
+    finally:
+        b2.prefs.codegen.target = prev
+    i, j = np.asarray(syn.i[:]), np.asarray(syn.j[:])
+    C, DW = np.zeros((n, n)), np.zeros((n, n))
+    C[i, j], DW[i, j] = c, st["w"] - rule.w_max / 2
+    return {"c": C, "dw": DW, "t_release": t_release.tolist()}
+
+
 class SpikingMap:
     """Run a `PopulationMap` as a spiking network (brian2).
 
@@ -182,7 +334,7 @@ class SpikingMap:
     realisation = "spiking"
 
     def __init__(self, m: PopulationMap, seed: int = 0, codegen: str = "cython", window: float = 0.2,
-                 plasticity: RewardModulatedSTDP | None = None, reuse_code: bool = True):
+                 plasticity: RewardModulatedSTDP | None = None, reuse_code: bool = True, teach_jump: float = 2.0):
         if not isinstance(m, PopulationMap):
             raise ParameterError("SpikingMap.m", m, "a PopulationMap")
         if codegen not in CODEGEN_TARGETS:
@@ -194,6 +346,7 @@ class SpikingMap:
         self.map, self.seed, self.codegen = m, int(seed), codegen
         self.window = check_positive("SpikingMap.window", window)
         self.plasticity = plasticity
+        self.teach_jump = check_positive("SpikingMap.teach_jump", teach_jump)
         self.reuse_code, self._code_frozen = bool(reuse_code), False
         self.n_runs = 0
         prev = b2.prefs.codegen.target
@@ -217,8 +370,11 @@ class SpikingMap:
             "tau_m": p.tau_m * b2.second,
             "tau_inh": p.tau_inh * b2.second,
         }
-        # Jump per unit normalised weight: mean free v of a neuron with drive u is u / theta.
-        self._j = 1.0 / (max(m.wta.threshold, 1e-3) * p.max_rate * p.tau_m)
+        # Jump per unit scaled weight (`SpikingParams`): the free membrane of a neuron whose
+        # normalised drive (w_hat a) / S is u sits at u / drive_threshold. A structural
+        # constant of the map (its codes and parameters), never recomputed from an input.
+        self.bump_mass = bump_mass(m.pre)
+        self._j = 1.0 / (p.drive_threshold * self.bump_mass * p.max_rate * p.tau_m)
         # The input layer is a Poisson process drawn in numpy (`poisson_trains`) and played
         # by a SpikeGeneratorGroup: a PoissonGroup draws a random number per neuron per step,
         # 8192 x 1000 of them per window for F5's conjunctive maps, where a population code
@@ -256,6 +412,27 @@ class SpikingMap:
         self.wta.jg_[:] = np.r_[np.zeros(n_ei), np.full(n_ei, p.j_ie)]
         self._capacity = 0      # length of the input's spike arrays (`_set_input`)
         self.net = b2.Network(self.inp, self.neurons, self.syn, self.wta, name=f"net_{uid}")
+        self.teach = self.vta = None
+        if self.plasticity is not None:
+            # Learning in spikes (issue 19, item 1): a proprioceptive population over the
+            # output's code (one neuron per output neuron, one-to-one, ``teach_jump`` per
+            # spike: the posture drives its F2/F4 neurons), and the VTA, whose spikes release
+            # dopamine into every plastic synapse (`dopamine_synapses`). Silent outside
+            # `reward_window`.
+            self.teach = b2.SpikeGeneratorGroup(n_post, np.zeros(0, dtype=int), np.zeros(0) * b2.second, dt=dt,
+                                                name=f"teach_{uid}")
+            self.teach_syn = b2.Synapses(self.teach, self.out, model="jt : 1 (shared, constant)",
+                                         on_pre="v_post += jt", dt=dt, name=f"teachsyn_{uid}")
+            self.teach_syn.connect(j="i")
+            self.teach_syn.jt = self.teach_jump
+            # one VTA spike, always (its arrays keep their size for the frozen code objects):
+            # at t = 0 with release 0 until a reward moves it
+            self.vta = b2.SpikeGeneratorGroup(1, np.zeros(1, dtype=int), np.zeros(1) * b2.second, dt=dt,
+                                              name=f"vta_{uid}")
+            self.vta_syn = dopamine_synapses(self.vta, self.syn, self.plasticity, release=0.0, dt=p.dt,
+                                             name=f"da_{uid}")
+            self._teach_capacity = 0
+            self.net.add(self.teach, self.teach_syn, self.vta, self.vta_syn)
         self._w_written = None
         self._write_weights()
 
@@ -265,6 +442,11 @@ class SpikingMap:
             return
         self.syn.w_[:] = W.T.ravel()
         self._w_written = W.copy()
+        # Synaptic scaling (`SpikingParams`): efficacies in units of a fully learned synapse,
+        # all scaled down together once the strongest passes it; it follows learning (a
+        # weight change), not the input.
+        w_top = float(W.max()) if W.size else 0.0
+        self.syn.g = self._j / max(w_top, self.map.spiking.w_ref)
 
     # -- running ---------------------------------------------------------------------------
     @property
@@ -294,9 +476,7 @@ class SpikingMap:
         dur = self.window if duration is None else check_positive("SpikingMap.run.duration", duration)
         a = self.map.check_pre_activity(pre_activity)
         self._write_weights()
-        _, peak = self.map.drive(a)
         p = self.map.spiking
-        self.syn.g = (self._j / peak) if peak > 0 else 0.0
         grown = self._set_input(a * p.max_rate, int(round(dur / p.dt)))
         self.neurons.v_[:] = 0.0
         self.neurons.gi_[:] = 0.0
@@ -333,16 +513,27 @@ class SpikingMap:
         valid; when a run needs more room the arrays grow and the input's code objects are
         made anew for that run.
         """
+        grown = self._set_trains(self.inp, "_capacity", rates, n_steps, _run_seed(self.seed, self.n_runs))
+        if self.teach is not None and self._teach_rates is None:
+            grown |= self._set_trains(self.teach, "_teach_capacity", np.zeros(self.map.n_post), n_steps, 0)
+        elif self.teach is not None:
+            grown |= self._set_trains(self.teach, "_teach_capacity", self._teach_rates, n_steps,
+                                      _run_seed(self.seed + 1, self.n_runs))
+        return grown
+
+    _teach_rates = None   # the proprioceptive population's rates during `reward_window`
+
+    def _set_trains(self, group, cap: str, rates, n_steps: int, seed: int) -> bool:
         dt = self.map.spiking.dt
-        idx, steps = poisson_trains(rates, dt, n_steps, np.random.default_rng(_run_seed(self.seed, self.n_runs)))
-        grown = idx.size > self._capacity
+        idx, steps = poisson_trains(rates, dt, n_steps, np.random.default_rng(seed))
+        grown = idx.size > getattr(self, cap)
         if grown:
-            self._capacity = max(2 * self._capacity, idx.size + 64)
-            self.inp.__dict__.pop("create_code_objects", None)
-        pad = self._capacity - idx.size
+            setattr(self, cap, max(2 * getattr(self, cap), idx.size + 64))
+            group.__dict__.pop("create_code_objects", None)
+        pad = getattr(self, cap) - idx.size
         idx = np.concatenate([idx, np.zeros(pad, dtype=idx.dtype)])
         steps = np.concatenate([steps, n_steps + 1 + np.arange(pad)])
-        self.inp.set_spikes(idx, (self.t + steps * dt) * b2.second, sorted=True)
+        group.set_spikes(idx, (self.t + steps * dt) * b2.second, sorted=True)
         return grown
 
     # -- recording (opt-in, for probes) -----------------------------------------------------
@@ -417,6 +608,65 @@ class SpikingMap:
             raise ParameterError("SpikingMap.plasticity", None, "a RewardModulatedSTDP to deliver dopamine")
         self._write_weights()
         deliver_dopamine(self.syn, self.plasticity, self.t, amount)
+        self._read_back()
+
+    def reward_window(self, pre_activity, teach_activity, dopamine: float, duration: float = 0.1,
+                      after: float = 2.0) -> float:
+        """Learning in spikes at a reward (issue 19, item 1): one window in which the input
+        (e.g. V1 at the touch) and the proprioceptive population (``teach_activity``, the
+        code of the posture) fire, the VTA releasing ``dopamine`` into every plastic synapse
+        at the window's start (the moment of the touch); then ``after`` s of silence
+        (`elapse`) in which c * d turns into weight. The weights are written back to the map.
+
+        Parameters
+        ----------
+        pre_activity : array_like (n_pre,), in [0, 1]
+        teach_activity : array_like (n_post,), in [0, 1]
+            Rates ``max_rate * teach_activity`` of the proprioceptive neurons.
+        dopamine : float
+            The VTA's release (signed).
+        duration, after : float, s
+
+        Returns
+        -------
+        float
+            :math:`\\sum |\\Delta W|` over the window and the silence after it.
+        """
+        if self.plasticity is None:
+            raise ParameterError("SpikingMap.plasticity", None, "a RewardModulatedSTDP to learn")
+        teach = np.asarray(teach_activity, dtype=float)
+        if teach.shape != (self.map.n_post,) or not np.all(np.isfinite(teach)) or teach.min() < 0 or teach.max() > 1:
+            raise ParameterError("SpikingMap.reward_window.teach_activity", f"array of shape {teach.shape}",
+                                 f"shape ({self.map.n_post},) in [0, 1]")
+        da = float(dopamine)
+        if not np.isfinite(da):
+            raise ParameterError("SpikingMap.reward_window.dopamine", dopamine, "a finite number")
+        after = check_positive("SpikingMap.reward_window.after", after, allow_zero=True)
+        self._write_weights()
+        w0 = self.map.weights.copy()
+        self.vta.set_spikes(np.zeros(1, dtype=int), np.array([self.t]) * b2.second)
+        self.vta_syn.da = da
+        self._teach_rates = teach * self.map.spiking.max_rate
+        try:
+            self.run(pre_activity, duration=duration)
+        finally:
+            self._teach_rates = None
+            self.vta_syn.da = 0.0
+        self.elapse(after)
+        return float(np.abs(self.map.weights - w0).sum())
+
+    def elapse(self, seconds: float) -> None:
+        """``seconds`` of silence for the plastic synapses (the arm moving, the map not run):
+        every trace and the weight integrated exactly over it (`RewardModulatedSTDP.catch_up`)
+        without stepping the network; the weights are written back to the map."""
+        if self.plasticity is None:
+            raise ParameterError("SpikingMap.plasticity", None, "a RewardModulatedSTDP to elapse")
+        seconds = check_positive("SpikingMap.elapse.seconds", seconds, allow_zero=True)
+        self._write_weights()
+        st = self.plasticity.catch_up(_state(self.syn), self.t + seconds)
+        st["tlast"][...] = self.t      # the same state, on the network's clock
+        for k, v in st.items():
+            getattr(self.syn, k + "_")[:] = v
         self._read_back()
 
     def traces(self) -> dict:
