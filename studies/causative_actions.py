@@ -333,8 +333,6 @@ def _attention_training(base, seeds, cfg, config=None) -> dict:
     distractor of another kind, gate on (True) vs off (False); and a same-kind twin beside
     the target at each unattended gain of `GAIN_SWEEP` ("sweep": {gain: (learner, history)}).
     Gain 1 is the open gate: ``CausativeParams(gate=False)`` gives every site that gain."""
-    from neurocausal.circuits.recognition import RecognitionParams
-
     dworlds = _worlds(distractor=True, config=config)
     abl = {}
     for gate in (True, False):
@@ -342,17 +340,26 @@ def _attention_training(base, seeds, cfg, config=None) -> dict:
         h = train_causative(L, dworlds, seeds.child("stage3_distractor"), cfg["ablation_attempts"], "restricted",
                             external=_poker(cfg["p_poke"], seeds.rng(f"poke_{gate}")))
         abl[gate] = (L, h)
+    abl["sweep"] = _same_kind_sweep(base, seeds, cfg, config)
+    return abl
+
+
+def _same_kind_sweep(base, seeds, cfg, config=None) -> dict:
+    """Stage 3 from ``base`` with a same-kind twin beside the target, poked, at each
+    unattended gain of `GAIN_SWEEP`: {gain: (learner, history)} (rate twin)."""
+    from neurocausal.circuits.recognition import RecognitionParams
+
     tworlds = _worlds(same_kind=True, config=config)
     names = tuple(n for k in KINDS for n in (k, f"{k}_2"))
-    abl["sweep"] = {}
+    sweep = {}
     for gu in GAIN_SWEEP:
         L = CausativeLearner(copy.deepcopy(base), names, CausativeParams(),
                              recognition_params=RecognitionParams(unattended_gain=gu))
         h = train_causative(L, tworlds, seeds.child("stage3_same_kind"), cfg["ablation_attempts"], "restricted",
                             external=_poker(cfg["p_poke_same_kind"], seeds.rng("poke_same_kind"), same_kind=True),
                             reset=_beside)
-        abl["sweep"][gu] = (L, h)
-    return abl
+        sweep[gu] = (L, h)
+    return sweep
 
 
 def _attention_tests(sweep: dict, worlds, placements) -> dict:
@@ -378,18 +385,7 @@ def run_attention(seed: int, quick: bool = False) -> dict:
     tests = {r: {k: [worlds[k].sample_placement(rng, r, k) for _ in range(cfg["test_trials"])] for k in KINDS}
              for r in ("restricted", "full")}
     base = _stage2(stage1, seed, "restricted", cfg["grasp_attempts"])
-    from neurocausal.circuits.recognition import RecognitionParams
-
-    tworlds = _worlds(same_kind=True)
-    names = tuple(n for k in KINDS for n in (k, f"{k}_2"))
-    sweep = {}
-    for gu in GAIN_SWEEP:
-        L = CausativeLearner(copy.deepcopy(base), names, CausativeParams(),
-                             recognition_params=RecognitionParams(unattended_gain=gu))
-        h = train_causative(L, tworlds, seeds.child("stage3_same_kind"), cfg["ablation_attempts"], "restricted",
-                            external=_poker(cfg["p_poke_same_kind"], seeds.rng("poke_same_kind"), same_kind=True),
-                            reset=_beside)
-        sweep[gu] = (L, h)
+    sweep = _same_kind_sweep(base, seeds, cfg)
     return {"seed": seed, "attention": _attention_tests(sweep, worlds, tests["restricted"]),
             "elapsed_s": round(time.perf_counter() - t0, 1)}
 
