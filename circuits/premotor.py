@@ -75,9 +75,9 @@ class ReachMapParams:
         dopamine strengthens, as the outstar's association does; Izhikevich's 1.5 would make
         independent firing depress), c_max 100 (a 100 ms touch window at 200 Hz reaches
         c ~ 30), eta 0.075 /s (a first touch at full dopamine adds ~0.25 at the bump's peak,
-        as the outstar's first step of about half the pattern), soft bounds (with hard ones
-        the synapses whose V1 spikes cause F2/F4 spikes ran away to w_max in spikes, while
-        the independent-firing mean field did not: docs/notes/2026-12-17-rstdp.md).
+        as the outstar's first step of about half the pattern), hard bounds (in spikes the
+        weights run away to w_max, which the independent-firing mean field does not; soft
+        bounds stopped that but trained worse on dev seed 0: docs/notes/2026-12-17-rstdp.md).
     """
 
     shape: tuple = (40, 40)
@@ -87,7 +87,7 @@ class ReachMapParams:
     radius: int = 2
     learn_threshold: float = 0.3
     learning_rule: str = "rate-outstar"
-    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075, bound="soft")
+    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075)
 
     def __post_init__(self):
         if len(tuple(self.shape)) != 2:
