@@ -157,9 +157,12 @@ class ExtendedCode:
 
     _state = ("n", "base")   # persisted by neurocausal.agentfile (its codes are its owner's)
 
-    def __init__(self, base, extra: int):
+    def __init__(self, base, extra: int, extra_mass: float = 0.0):
         self.base, self.extra = base, int(extra)
         self.n = int(base.n) + self.extra
+        # the summed activity the extra block adds to a stimulus's bump (the spiking map's
+        # fixed input jump is scaled by the bump's mass, `backends.spiking.bump_mass`)
+        self.extra_mass = float(extra_mass)
 
     def encode(self, values) -> np.ndarray:   # the base part only; the block is appended by the chain
         return self.base.encode(values)
@@ -205,7 +208,7 @@ class SerialStages:
     """
 
     def __init__(self, joint_limits, input_shape, n: int, n_condition: int, parents, radius: int = 2,
-                 extra_n: int = 0):
+                 extra_n: int = 0, extra_mass: float = 0.0):
         lim = np.asarray(joint_limits, dtype=float)
         spacing = (lim[:, 1] - lim[:, 0]) / (np.array(input_shape) - 1)
         self.goal_code = GridCode(input_shape, lim[:, 0], lim[:, 1], sigma=spacing)
@@ -218,7 +221,7 @@ class SerialStages:
         # every stage also hears ``extra_n`` context units (0: the goal context only)
         self.extra_n = int(extra_n)
         if self.extra_n:
-            self.stage_input = [ExtendedCode(c, self.extra_n) for c in self.stage_input]
+            self.stage_input = [ExtendedCode(c, self.extra_n, extra_mass) for c in self.stage_input]
 
     def __len__(self) -> int:
         return len(self.parents)

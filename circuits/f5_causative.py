@@ -202,7 +202,8 @@ class CausativeMap(BodyFrame):
         # the object's axis as cIPS sees it (None: the goal context only)
         self.axis = AxisCode(p.axis_units, p.axis_kappa, direction=p.axis_direction) if p.axis_units else None
         chain = SerialStages(self.joint_limits, p.input_shape, p.n, p.n_condition, parents, p.radius,
-                             extra_n=0 if self.axis is None else self.axis.n)
+                             extra_n=0 if self.axis is None else self.axis.n,
+                             extra_mass=0.0 if self.axis is None else self.axis.mass)
         self.goal_code, self.component_code = chain.goal_code, chain.component_code
         self.condition_code = chain.condition_code
         self.stages, self.parents = stages, parents

@@ -173,6 +173,8 @@ class AxisCode:
         self.direction = bool(direction)
         self.n = self.units * (2 if self.direction else 1)
         self.preferred = np.arange(self.units) * 2 * np.pi / self.units   # in 2θ, and in ψ
+        # the summed activity of one ring's full response (an elongated object's axis)
+        self.mass = float(np.exp(self.kappa * (np.cos(self.preferred) - 1.0)).sum())
 
     def encode(self, features) -> np.ndarray:
         """(n,) activity in [0, 1] for a percept dict (``elongation``, ``orientation``,

@@ -61,3 +61,13 @@ def test_bad_axis_parameters_are_named():
     m = CausativeMap(LIMITS, CausativeMapParams(axis_units=16))
     with pytest.raises(ParameterError, match="SerialStages.extra"):
         m._chain.stage_input_of(GOAL, [], 0, np.zeros(3))
+
+
+def test_the_spiking_map_hears_the_axis_units_too():
+    """The spiking realisation of the same map (brian2, numpy target): the axis block is part
+    of its input layer and of the bump its input jump is scaled by."""
+    m = _trained(16)
+    m.set_backend("spiking", "numpy")
+    for side in ("left", "right"):
+        p = m.propose(GOAL, "squash", shape=TILT[side])
+        assert np.abs(p.waypoints - PLAN[side]).max() < 0.2, (side, p.waypoints)   # spiking noise: 4 preferred values

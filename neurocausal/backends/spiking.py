@@ -160,7 +160,8 @@ def bump_mass(code) -> float:
 
     Parameters
     ----------
-    code : PopulationCode, GridCode or a conjunctive code (``codes``: the product of theirs)
+    code : PopulationCode, GridCode, a conjunctive code (``codes``: the product of theirs) or
+        a code with an extra block (``base`` and ``extra_mass``: the sum)
 
     Returns
     -------
@@ -168,6 +169,8 @@ def bump_mass(code) -> float:
     """
     if hasattr(code, "codes"):
         return float(np.prod([bump_mass(c) for c in code.codes]))
+    if hasattr(code, "base") and hasattr(code, "extra_mass"):   # an input code with an extra block
+        return bump_mass(code.base) + float(code.extra_mass)
     low, high = np.asarray(code.low, dtype=float), np.asarray(code.high, dtype=float)
     centre = (low + high) / 2
     a = code.encode(centre if centre.ndim else float(centre))
