@@ -107,7 +107,9 @@ def move_until_touch(world, setpoint, target: str, params: MoveParams, motor=Non
 
 def hand_distance(world, target: str) -> float:
     """Distance from the hand to the target's surface, m: the world's own ``hand_distance``
-    if it has one, else the distance from the palm centre to the object's reference point."""
+    if it has one, else the distance from the palm centre to the object's reference point.
+    The experimenter's measurement (table 4.1's miss distance, in the episode's record); no
+    learner reads it."""
     if hasattr(world, "hand_distance"):
         return float(world.hand_distance(target))
     h = np.asarray(world.hand_pose())[:2]

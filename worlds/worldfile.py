@@ -116,8 +116,7 @@ def world_from_dict(d, base: WorldConfig | None = None, where: str = "world") ->
             else:
                 v = _number(name, v)
             try:
-                c = put(c, v)
-                c = replace(c)  # WorldConfig's own checks (the rest posture inside the limits, ...)
+                c = put(c, v)   # a new WorldConfig: its own checks run (the rest posture within the limits, ...)
             except ParameterError as err:
                 # the world's own rule, named by the file's key (the value is the file's)
                 allowed = err.allowed if err.value == v else f"a value the world accepts ({err})"
