@@ -75,6 +75,12 @@ class CausativeMapParams:
     axis_direction : bool
         As many units again coding where the axis points (the thin end, from the percept's
         skew: which way a lever is mounted), `AxisCode.direction`.
+    axis_gain : float in (0, 1]
+        The axis units' peak rate relative to the goal code's (`AxisCode.gain`): how much of
+        a stage's input the object's axis is beside the goal context. The two blocks add, so
+        the axis weights (the mean plan of each pose) pull every plan toward a constant: at 1
+        a fixed lever's bends fell to 80 % on dev seed 0; at 0.25 one place no longer holds
+        two plans for two poses. 0.5 does both (``docs/notes/2026-12-18-axis-gain.md``).
 
     Notes
     -----
@@ -96,9 +102,10 @@ class CausativeMapParams:
     axis_units: int = 16
     axis_kappa: float = 2.0
     axis_direction: bool = True
+    axis_gain: float = 0.5
 
     _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17
-    _absent_fields = {"axis_units": 0, "axis_direction": False}   # what a file saved before a field existed had
+    _absent_fields = {"axis_units": 0, "axis_direction": False, "axis_gain": 1.0}   # what a file saved before a field existed had
 
     def __post_init__(self):
         if len(tuple(self.input_shape)) != 2:
@@ -120,6 +127,7 @@ class CausativeMapParams:
         check_positive("CausativeMapParams.axis_kappa", self.axis_kappa)
         if not isinstance(self.axis_direction, bool):
             raise ParameterError("CausativeMapParams.axis_direction", self.axis_direction, "True or False")
+        check_range("CausativeMapParams.axis_gain", self.axis_gain, 1e-6, 1.0)
         acts = tuple(self.actions)
         if not acts or len(set(acts)) != len(acts) or not all(isinstance(a, str) and a for a in acts):
             raise ParameterError("CausativeMapParams.actions", self.actions, "distinct non-empty action names")
@@ -200,7 +208,7 @@ class CausativeMap(BodyFrame):
         self.joint_limits = check_joint_limits(joint_limits, "CausativeMap.joint_limits")
         stages, parents = (STAGE_OUTPUTS, STAGE_PARENTS) if p.posture else (WAYPOINT_ORDER, WAYPOINT_PARENTS)
         # the object's axis as cIPS sees it (None: the goal context only)
-        self.axis = AxisCode(p.axis_units, p.axis_kappa, direction=p.axis_direction) if p.axis_units else None
+        self.axis = AxisCode(p.axis_units, p.axis_kappa, direction=p.axis_direction, gain=p.axis_gain) if p.axis_units else None
         chain = SerialStages(self.joint_limits, p.input_shape, p.n, p.n_condition, parents, p.radius,
                              extra_n=0 if self.axis is None else self.axis.n,
                              extra_mass=0.0 if self.axis is None else self.axis.mass)

@@ -160,24 +160,30 @@ class AxisCode:
     direction : bool
     s0 : float > 0
         |skew| at which the direction ring responds fully.
+    gain : float in (0, 1]
+        The units' peak rate relative to the goal code's (1: as strong). The block is added to
+        a stage's input beside the goal context, so its summed activity competes with the goal
+        code's bump for the stage's winner: at gain 1 the two rings outweigh the goal bump and
+        pull every plan toward the mean plan of the axis.
     """
 
     _state = ("n",)   # persisted by its owner (the code's geometry)
 
     def __init__(self, units: int = 16, kappa: float = 2.0, e0: float = 0.08, direction: bool = False,
-                 s0: float = 0.3):
+                 s0: float = 0.3, gain: float = 1.0):
         self.units = check_int("AxisCode.units", units, low=4, high=1000)
         self.kappa = check_positive("AxisCode.kappa", kappa)
         self.e0 = check_positive("AxisCode.e0", e0)
         self.s0 = check_positive("AxisCode.s0", s0)
+        self.gain = check_range("AxisCode.gain", gain, 1e-6, 1.0)
         self.direction = bool(direction)
         self.n = self.units * (2 if self.direction else 1)
         self.preferred = np.arange(self.units) * 2 * np.pi / self.units   # in 2θ, and in ψ
         # the summed activity of one ring's full response (an elongated object's axis)
-        self.mass = float(np.exp(self.kappa * (np.cos(self.preferred) - 1.0)).sum())
+        self.mass = self.gain * float(np.exp(self.kappa * (np.cos(self.preferred) - 1.0)).sum())
 
     def encode(self, features) -> np.ndarray:
-        """(n,) activity in [0, 1] for a percept dict (``elongation``, ``orientation``,
+        """(n,) activity in [0, gain] for a percept dict (``elongation``, ``orientation``,
         ``skew``); None or a percept out of view gives silence."""
         out = np.zeros(self.n)
         if features is None:
@@ -185,7 +191,7 @@ class AxisCode:
         e, theta = features.get("elongation"), features.get("orientation")
         if e is None or theta is None or not (np.isfinite(e) and np.isfinite(theta)):
             return out
-        r = min(1.0, max(0.0, float(e)) / self.e0)
+        r = self.gain * min(1.0, max(0.0, float(e)) / self.e0)
         out[:self.units] = r * np.exp(self.kappa * (np.cos(2.0 * float(theta) - self.preferred) - 1.0))
         s = features.get("skew", 0.0)
         if self.direction and s is not None and np.isfinite(s) and s != 0.0:

@@ -57,5 +57,5 @@ def test_stage3_same_numbers(curriculum):
     _, _, _, (attempts, afforded, plans, csum) = curriculum
     assert (attempts, afforded) == (40, 4)
     assert plans == ["bend", "touch", "squash", "squash", "touch", "squash", "squash", "touch", "squash", "grasp"]
-    # the causative map's cIPS axis units (issue 18) add weights, not decisions: same plans
-    assert csum == pytest.approx(157.815457, abs=1e-6)
+    # the causative map's cIPS axis units (issue 18, gain 0.5) add weights, not decisions: same plans
+    assert csum == pytest.approx(120.975420, abs=1e-6)

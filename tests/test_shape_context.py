@@ -53,11 +53,28 @@ def test_one_place_holds_two_plans_for_two_poses_only_with_the_axis_units():
     assert CausativeMap(LIMITS, CausativeMapParams(axis_units=16)).propose(GOAL, "squash", shape=TILT["left"]).silent
 
 
+def test_the_axis_gain_scales_the_block_and_too_weak_a_block_loses_the_pose():
+    a, half = (AxisCode(16, gain=g).encode(TILT["left"]) for g in (1.0, 0.5))
+    assert np.allclose(half, 0.5 * a) and AxisCode(16, gain=0.5).mass == pytest.approx(0.5 * AxisCode(16).mass)
+    # the goal block's weights learn the mean of the two plans; a block a quarter as strong as
+    # the goal code no longer outweighs it at this place, so one pose gets the other's plan
+    weak = CausativeMap(LIMITS, CausativeMapParams(axis_units=16, axis_direction=False, axis_gain=0.25))
+    for _ in range(6):
+        for side in ("left", "right"):
+            weak.learn(GOAL, "squash", PLAN[side], 1.0, posture=0.5, shape=TILT[side])
+    errors = [np.abs(weak.propose(GOAL, "squash", shape=TILT[s]).waypoints - PLAN[s]).max() for s in ("left", "right")]
+    assert max(errors) > 0.5, errors
+
+
 def test_bad_axis_parameters_are_named():
     with pytest.raises(ParameterError, match="axis_units"):
         CausativeMapParams(axis_units=2)
     with pytest.raises(ParameterError, match="axis_kappa"):
         CausativeMapParams(axis_kappa=0.0)
+    with pytest.raises(ParameterError, match="axis_gain"):
+        CausativeMapParams(axis_gain=1.5)
+    with pytest.raises(ParameterError, match="AxisCode.gain"):
+        AxisCode(16, gain=0.0)
     m = CausativeMap(LIMITS, CausativeMapParams(axis_units=16))
     with pytest.raises(ParameterError, match="SerialStages.extra"):
         m._chain.stage_input_of(GOAL, [], 0, np.zeros(3))
