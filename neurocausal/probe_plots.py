@@ -5,7 +5,8 @@ CONVENTIONS 9: plots read probe data only).
 - `plot_rates`: population rates, F1's setpoint, VTA's dopamine and expectation, LF windows;
 - `plot_recognition`: the STS -> PF -> F5m pools, their reports and the LF windows (§5.1.2);
 - `plot_snapshot`: F2/F4 spike counts of the planning window over the joint grid (fig 4.9);
-- `plot_wiring`: the wiring of `Brain.projections()` (figs 4.1a, 5.1).
+- `plot_wiring`: the wiring of `Brain.projections()` (figs 4.1a, 5.1);
+- `plot_learning`: c, d and w of the sampled plastic synapses of a learning attempt.
 
 Each returns a matplotlib ``Figure`` (no pyplot, no global state) and, given ``path``,
 writes it atomically. `neurocausal.probe` re-exports them; matplotlib is imported only here.
@@ -22,7 +23,7 @@ from .io import atomic_savefig
 if TYPE_CHECKING:
     from .probe import Probe
 
-__all__ = ["plot_raster", "plot_rates", "plot_recognition", "plot_snapshot", "plot_wiring"]
+__all__ = ["plot_raster", "plot_rates", "plot_recognition", "plot_snapshot", "plot_wiring", "plot_learning"]
 
 
 def _figure(**kw):
@@ -428,4 +429,55 @@ def plot_wiring(brain_or_projections=None, path=None):
     ax.set_ylim(min(y for _, y in pos.values()) - 0.4, max(y for _, y in pos.values()) + 0.75)
     ax.axis("off")
     ax.set_title("wiring (solid excitatory, dashed dopamine, dotted efference; red = plastic)", fontsize=9)
+    return _finish(fig, path)
+
+
+def plot_learning(probe: Probe, path=None, max_synapses: int = 10):
+    """The learning of one attempt (issue 19, item 6): eligibility c, dopamine d and weight
+    w of the sampled V1 -> F2/F4 synapses against episode time (Izhikevich 2007, fig 1 style).
+
+    The synapses with the largest :math:`|\\Delta w|` are drawn in colour (at most
+    ``max_synapses`` of them), the fixed random sample in grey; the touch (red) and every
+    dopamine release (purple) are marked, and the ops of the plasticity (network runs shaded,
+    the silences of `SpikingMap.elapse` not) on every panel. The title gives the attempt's
+    weight change over all synapses (`Probe.learning` ``summary``).
+
+    Raises `ParameterError` for a probe without a learning record (an attempt that did not
+    learn by R-STDP in spikes).
+    """
+    L = probe.learning
+    if L is None:
+        raise ParameterError("plot_learning.probe", "a probe without learning",
+                             "a probe of a learning attempt with R-STDP (probe_attempt(..., learn=True))")
+    fig = _figure(figsize=(8.5, 6.5), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    t = np.asarray(L["t"], float)
+    top = np.flatnonzero(L["is_top"])[:max_synapses]
+    rnd = np.flatnonzero(L["is_random"] & ~L["is_top"])
+    labels = {"c": "eligibility c", "d": "dopamine d", "w": "weight w"}
+    for ax, key in zip(axes, ("c", "d", "w")):
+        x = np.asarray(L[key], float)
+        for k, s in enumerate(rnd):
+            ax.plot(t, x[s], color="0.7", lw=0.6, label="random sample" if k == 0 else None)
+        for s in top:
+            ax.plot(t, x[s], lw=1.0, label=f"{L['pre'][s]}\u2192{L['post'][s]} (\u0394w {L['dw'][s]:+.3g})"
+                    if key == "w" else None)
+        ax.set_ylabel(labels[key], fontsize=8)
+        for o in L["ops"]:
+            if o["kind"] == "run":
+                ax.axvspan(o["t_start"], o["t_end"], color="tab:blue", alpha=0.07, lw=0)
+            elif o["kind"] in ("release", "dopamine"):
+                ax.axvline(o["t_start"], color="tab:purple", ls="--", lw=1)
+        for p in probe.phases:
+            if p["name"] == "touch":
+                ax.axvline(p["t_start"], color="tab:red", lw=1)
+        ax.axvline(0.0, color="k", lw=0.8)
+    _legend_outside(axes[2], title="largest |\u0394w| (pre\u2192post)", title_fontsize=6)
+    _legend_outside(axes[0])
+    axes[2].set_xlabel("episode time (s); movement onset at 0; red: touch; purple dashed: dopamine; "
+                       "blue: network runs", fontsize=8)
+    sm = L["summary"]
+    fig.suptitle(f"{L['meta']['area']} R-STDP, {probe.meta.get('target')}: {probe.meta.get('outcome')} \u2014 "
+                 f"\u03a3|\u0394w| {sm['total_abs_dw']:.3g}, max |\u0394w| {sm['max_abs_dw']:.3g}, "
+                 f"{sm['n_changed']} of {sm['n_synapses']} synapses changed", fontsize=9)
     return _finish(fig, path)

@@ -41,7 +41,7 @@ from .simulator import keep_code_objects, quick_gc, simulator
 b2.BrianLogger.suppress_name("unused_brian_object")
 
 __all__ = ["SpikingMap", "bump_mass", "poisson_trains", "plastic_synapses", "catch_up_synapses", "deliver_dopamine", "dopamine_synapses",
-           "distal_reward_network", "CODEGEN_TARGETS"]
+           "distal_reward_network", "network_sizes", "CODEGEN_TARGETS"]
 
 CODEGEN_TARGETS = ("cython", "numpy")
 
@@ -303,6 +303,33 @@ def distal_reward_network(rule: RewardModulatedSTDP, pairs, delay: float, *, n: 
     return {"c": C, "dw": DW, "t_release": t_release.tolist()}
 
 
+def network_sizes(net) -> dict:
+    """Neurons and synapses of any brian2 ``Network`` (the recognition pathway, dlPFC), per
+    object name: ``{"neurons": {name: N}, "synapses": {name: n}, "neurons_total",
+    "synapses_total"}`` (monitors are not counted)."""
+    neurons, synapses = {}, {}
+    for obj in net.objects:
+        if isinstance(obj, b2.Synapses):
+            synapses[obj.name] = int(len(obj))
+        elif isinstance(obj, (b2.NeuronGroup, b2.SpikeGeneratorGroup, b2.PoissonGroup)):
+            neurons[obj.name] = int(obj.N)
+    return {"neurons": neurons, "synapses": synapses, "neurons_total": sum(neurons.values()),
+            "synapses_total": sum(synapses.values())}
+
+
+def _monitor(cls, name: str, *args, **kw):
+    """A brian2 monitor called ``name`` (``name*``, brian2's unique variant, when an earlier
+    monitor of that name is not yet collected)."""
+    try:
+        return cls(*args, name=name, **kw)
+    except ValueError:
+        gc.collect()
+        try:
+            return cls(*args, name=name, **kw)
+        except ValueError:
+            return cls(*args, name=name + "*", **kw)
+
+
 class SpikingMap:
     """Run a `PopulationMap` as a spiking network (brian2).
 
@@ -467,8 +494,8 @@ class SpikingMap:
         duration : float, s, optional
             Defaults to ``window``.
         record : bool
-            Opt-in (probes): record the spikes of ``inp``, ``out`` and ``inh`` during this
-            run only, into `last_record`. Monitors are added for this run and removed
+            Opt-in (probes): record the spikes of ``inp``, ``out`` and ``inh`` (and with
+            plasticity ``teach``, the proprioceptive population) during this run only, into `last_record`. Monitors are added for this run and removed
             afterwards (no monitor grows across runs); the counts are identical to an
             unrecorded run (monitors draw no random numbers). Runs inside `recording` record
             too.
@@ -505,6 +532,7 @@ class SpikingMap:
             self._freeze_code_objects()
         if self.plasticity is not None:
             self._read_back()
+            self._log("run", rec=rec if mons is not None else None, t0=t0, duration=dur)
         return self.out.nspk_[:].astype(np.int64)
 
     def _set_input(self, rates, n_steps: int) -> bool:
@@ -543,9 +571,18 @@ class SpikingMap:
     _recordings = None   # a list while inside `recording()`
     last_record = None   # the spikes of the last recorded run
 
+    _learning = None     # a `neurocausal.probe_learning.LearningRecorder` inside `recording(learning=...)`
+
     @contextlib.contextmanager
-    def recording(self):
+    def recording(self, learning=None):
         """Record every run made inside the block; yields the list of records (see `run`).
+
+        Parameters
+        ----------
+        learning : neurocausal.probe_learning.LearningRecorder, optional
+            With plastic synapses: also log what the plasticity saw (every run, `elapse`,
+            dopamine release) and record the recorder's synapse sample with a brian2
+            ``StateMonitor`` during each run (``rec["state"]``).
 
         >>> with spk.recording() as recs:              # doctest: +SKIP
         ...     agent.attempt_touch(world, "tube")
@@ -553,26 +590,31 @@ class SpikingMap:
         """
         if self._recordings is not None:
             raise ParameterError("SpikingMap.recording", "nested", "one recording block at a time")
+        if learning is not None and self.plasticity is None:
+            raise ParameterError("SpikingMap.recording.learning", learning, "None for a map without plasticity")
         self._recordings = recs = []
+        if learning is not None:
+            learning.start(self)
+        self._learning = learning
         try:
             yield recs
         finally:
             self._recordings = None
+            self._learning = None
+
+    def _log(self, kind: str, **info) -> None:
+        # what the plastic synapses saw (inside `recording(learning=...)` only)
+        if self._learning is not None:
+            self._learning.op(self, kind, **info)
 
     def _add_monitors(self) -> dict:
         mons = {}
-        for key in ("inp", "out", "inh"):
+        for key in ("inp", "out", "inh") + (("teach",) if self.teach is not None else ()):
             group = getattr(self, key)
-            name = f"probe_{key}_{self.net.name}"
-            try:
-                mon = b2.SpikeMonitor(group, record=True, name=name)
-            except ValueError:   # an earlier monitor of that name not yet collected
-                gc.collect()
-                try:
-                    mon = b2.SpikeMonitor(group, record=True, name=name)
-                except ValueError:
-                    mon = b2.SpikeMonitor(group, record=True, name=name + "*")
-            mons[key] = mon
+            mons[key] = _monitor(b2.SpikeMonitor, f"probe_{key}_{self.net.name}", group, record=True)
+        if self._learning is not None and len(self._learning.monitored):
+            mons["state"] = _monitor(b2.StateMonitor, f"probe_state_{self.net.name}", self.syn, ("w", "c", "d", "tlast"),
+                                     record=self._learning.monitored, dt=self._learning.record_dt * b2.second)
         self.net.add(*mons.values())
         return mons
 
@@ -580,6 +622,10 @@ class SpikingMap:
         self.net.remove(*mons.values())
         rec = {"t0": t0, "duration": float(dur), "dt": float(self.map.spiking.dt),
                "rates_hz": np.asarray(a * self.map.spiking.max_rate, dtype=float)}
+        state = mons.pop("state", None)
+        if state is not None:   # the synapses' stored (lazily integrated) variables, see `probe_learning`
+            rec["state"] = {"t": np.asarray(state.t_[:], dtype=float) - t0,
+                            **{k: np.asarray(getattr(state, k + "_")[:], dtype=float) for k in ("w", "c", "d", "tlast")}}
         for key, mon in mons.items():
             rec[key] = {"i": np.asarray(mon.i[:], dtype=np.int64),
                         "t": np.asarray(mon.t_[:], dtype=float) - t0,
@@ -612,6 +658,7 @@ class SpikingMap:
         self._write_weights()
         deliver_dopamine(self.syn, self.plasticity, self.t, amount)
         self._read_back()
+        self._log("dopamine", t=self.t, amount=float(amount))
 
     def reward_window(self, pre_activity, teach_activity, dopamine: float, duration: float = 0.1,
                       after: float = 2.0) -> float:
@@ -649,6 +696,7 @@ class SpikingMap:
         w0 = self.map.weights.copy()
         self.vta.set_spikes(np.zeros(1, dtype=int), np.array([self.t]) * b2.second)
         self.vta_syn.da = da
+        self._log("release", t=self.t, amount=da)
         self._teach_rates = teach * self.map.spiking.max_rate
         try:
             self.run(pre_activity, duration=duration)
@@ -671,6 +719,7 @@ class SpikingMap:
         for k, v in st.items():
             getattr(self.syn, k + "_")[:] = v
         self._read_back()
+        self._log("elapse", t=self.t, seconds=float(seconds))
 
     def traces(self) -> dict:
         """Current eligibility ``c`` and dopamine ``d`` as (n_post, n_pre) arrays (caught up)."""
@@ -679,6 +728,30 @@ class SpikingMap:
         st = catch_up_synapses(self.syn, self.plasticity, self.t)
         shape = (self.map.n_pre, self.map.n_post)
         return {"c": st["c"].reshape(shape).T.copy(), "d": st["d"].reshape(shape).T.copy()}
+
+    def sizes(self) -> dict:
+        """What this network is made of, counted on its brian2 objects.
+
+        Returns
+        -------
+        dict
+            ``neurons`` (``input``: the Poisson input, ``output``: the LIF map,
+            ``inhibitory``: the WTA pool, and with plasticity ``proprioceptive``, ``vta``),
+            ``synapses`` (``feedforward``: input -> output, plastic with R-STDP, ``wta``:
+            output <-> pool, ``proprioceptive``: one-to-one teaching), ``dopamine_contacts``
+            (VTA -> every plastic synapse: connections onto synapses, not neurons; 0 without
+            plasticity) and the totals ``neurons_total``, ``synapses_total``.
+        """
+        neurons = {"input": int(self.inp.N), "output": int(self.out.N), "inhibitory": int(self.inh.N)}
+        synapses = {"feedforward": int(len(self.syn)), "wta": int(len(self.wta))}
+        contacts = 0
+        if self.plasticity is not None:
+            neurons.update(proprioceptive=int(self.teach.N), vta=int(self.vta.N))
+            synapses["proprioceptive"] = int(len(self.teach_syn))
+            contacts = int(len(self.vta_syn))
+        return {"neurons": neurons, "synapses": synapses, "dopamine_contacts": contacts,
+                "neurons_total": sum(neurons.values()), "synapses_total": sum(synapses.values()),
+                "plastic": self.plasticity is not None}
 
     def info(self) -> dict:
         """Record of what made a result."""
