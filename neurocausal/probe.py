@@ -55,7 +55,8 @@ from .errors import ParameterError, check_positive
 from .io import atomic_savefig, atomic_write_bytes, json_default
 from .versions import versions
 
-__all__ = ["Probe", "probe_attempt", "probe_grasp_attempt", "probe_episode", "F5_STAGES", "SPIKING_AREAS", "RATE_AREAS", "RECOGNITION_AREAS",
+__all__ = ["Probe", "probe_attempt", "probe_grasp_attempt", "probe_episode", "F5_STAGES", "SPIKING_AREAS",
+           "RATE_AREAS", "RECOGNITION_AREAS",
            "plot_raster", "plot_rates", "plot_recognition", "plot_snapshot", "plot_wiring",
            "plot_learning"]
 
@@ -332,7 +333,8 @@ def _load_learning(z, head: dict, path) -> dict:
     pre, post, syn = (rec[k].astype(np.int64) for k in ("pre", "post", "synapse"))
     if len(syn) and (pre.min() < 0 or pre.max() >= n_pre or post.min() < 0 or post.max() >= n_post
                      or np.any(syn != pre * n_post + post)):
-        raise ParameterError(f"{where}.synapse", syn[:5].tolist(), f"pre * {n_post} + post, pre < {n_pre}, post < {n_post}")
+        raise ParameterError(f"{where}.synapse", syn[:5].tolist(),
+                             f"pre * {n_post} + post, pre < {n_pre}, post < {n_post}")
     mon = rec["monitor_synapse"].astype(np.int64)
     if len(mon) and (mon.min() < 0 or mon.max() >= n_pre * n_post):
         raise ParameterError(f"{where}.monitor_synapse", mon[:5].tolist(), f"indices < {n_pre * n_post}")
@@ -419,7 +421,8 @@ def _on_spiking(brain, codegen, switch_backend: bool, where: str):
     cur_codegen = getattr(brain.realisation.get("F2/F4"), "codegen", orig_codegen)
     want = codegen or cur_codegen
     if orig_backend != "spiking" and not switch_backend:
-        raise ParameterError(where, f"backend={orig_backend!r}", "an agent on the spiking backend (or switch_backend=True)")
+        raise ParameterError(where, f"backend={orig_backend!r}",
+                             "an agent on the spiking backend (or switch_backend=True)")
     switched = orig_backend != "spiking" or want != cur_codegen
     if switched:
         brain.set_backend("spiking", codegen=want)

@@ -495,8 +495,9 @@ class SpikingMap:
             Defaults to ``window``.
         record : bool
             Opt-in (probes): record the spikes of ``inp``, ``out`` and ``inh`` (and with
-            plasticity ``teach``, the proprioceptive population) during this run only, into `last_record`. Monitors are added for this run and removed
-            afterwards (no monitor grows across runs); the counts are identical to an
+            plasticity ``teach``, the proprioceptive population) during this run only, into
+            `last_record`. Monitors are added for this run and removed afterwards (no
+            monitor grows across runs); the counts are identical to an
             unrecorded run (monitors draw no random numbers). Runs inside `recording` record
             too.
 
