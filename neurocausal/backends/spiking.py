@@ -719,7 +719,10 @@ class SpikingMap:
         st["tlast"][...] = self.t      # the same state, on the network's clock
         for k, v in st.items():
             getattr(self.syn, k + "_")[:] = v
-        self._read_back()
+        # the state is now caught up to the network's time: its weights are the map's (a
+        # `_read_back` would integrate every synapse again over zero seconds)
+        self.map.weights[...] = st["w"].reshape(self.map.n_pre, self.map.n_post).T
+        self._w_written = self.map.weights.copy()
         self._log("elapse", t=self.t, seconds=float(seconds))
 
     def traces(self) -> dict:
