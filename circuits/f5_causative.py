@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from neurocausal.errors import ParameterError, check_int, check_positive, check_range
+from neurocausal.population import GridCode
 from neurocausal.plasticity import OutstarRule
 from neurocausal.projection import WTAParams
 
@@ -75,12 +76,21 @@ class CausativeMapParams:
     axis_direction : bool
         As many units again coding where the axis points (the thin end, from the percept's
         skew: which way a lever is mounted), `AxisCode.direction`.
+    axis_place : (int, int)
+        (0, 0): the axis block is heard beside the goal context, the same for every place
+        (additive). (rows, cols): a basis-function block instead, units tuned jointly to a
+        coarse place (a rows x cols grid over the joint limits) and to the object's axis and
+        direction (`AxisCode` with ``exclusive``), so that each place and pose can hold its
+        own plan (``docs/notes/2026-12-18-flipped-lever.md``: an additive block cannot
+        outweigh the goal block's mixture of two mountings).
     axis_gain : float in (0, 1]
         The axis units' peak rate relative to the goal code's (`AxisCode.gain`): how much of
         a stage's input the object's axis is beside the goal context. The two blocks add, so
         the axis weights (the mean plan of each pose) pull every plan toward a constant: at 1
-        a fixed lever's bends fell to 80 % on dev seed 0; at 0.25 one place no longer holds
-        two plans for two poses. 0.5 does both (``docs/notes/2026-12-18-axis-gain.md``).
+        a fixed lever's bends fell to 80 % on dev seed 0. The rule learns only inputs above
+        ``learn_threshold`` (0.4), so the gain also says how many axis units learn: at 0.5
+        only each ring's peak (enough for two tilts at one place, not for two mountings of a
+        lever), at 0.25 none (``docs/notes/2026-12-18-axis-gain.md``).
 
     Notes
     -----
@@ -103,6 +113,7 @@ class CausativeMapParams:
     axis_kappa: float = 2.0
     axis_direction: bool = True
     axis_gain: float = 0.5
+    axis_place: tuple = (0, 0)
 
     _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17
     _absent_fields = {"axis_units": 0, "axis_direction": False, "axis_gain": 1.0}   # what a file saved before a field existed had
@@ -128,6 +139,12 @@ class CausativeMapParams:
         if not isinstance(self.axis_direction, bool):
             raise ParameterError("CausativeMapParams.axis_direction", self.axis_direction, "True or False")
         check_range("CausativeMapParams.axis_gain", self.axis_gain, 1e-6, 1.0)
+        place = tuple(self.axis_place)
+        if len(place) != 2 or not all(isinstance(v, (int, np.integer)) for v in place) or (
+                tuple(place) != (0, 0) and min(place) < 2):
+            raise ParameterError("CausativeMapParams.axis_place", self.axis_place,
+                                 "(0, 0) or a pair of integers >= 2 (rows, cols of the coarse place grid)")
+        object.__setattr__(self, "axis_place", tuple(int(v) for v in place))
         acts = tuple(self.actions)
         if not acts or len(set(acts)) != len(acts) or not all(isinstance(a, str) and a for a in acts):
             raise ParameterError("CausativeMapParams.actions", self.actions, "distinct non-empty action names")
@@ -208,10 +225,17 @@ class CausativeMap(BodyFrame):
         self.joint_limits = check_joint_limits(joint_limits, "CausativeMap.joint_limits")
         stages, parents = (STAGE_OUTPUTS, STAGE_PARENTS) if p.posture else (WAYPOINT_ORDER, WAYPOINT_PARENTS)
         # the object's axis as cIPS sees it (None: the goal context only)
-        self.axis = AxisCode(p.axis_units, p.axis_kappa, direction=p.axis_direction, gain=p.axis_gain) if p.axis_units else None
+        conj = bool(p.axis_units) and p.axis_place != (0, 0)
+        self.axis = AxisCode(p.axis_units, p.axis_kappa, direction=p.axis_direction, gain=p.axis_gain,
+                             exclusive=conj) if p.axis_units else None
+        # the basis-function block's coarse place code (None: the additive block)
+        self.place_code = GridCode(p.axis_place, self.joint_limits[:, 0], self.joint_limits[:, 1]) if conj else None
+        extra_n, extra_mass = (0, 0.0) if self.axis is None else (self.axis.n, self.axis.mass)
+        if conj:
+            centre = self.joint_limits.mean(axis=1)
+            extra_n, extra_mass = extra_n * self.place_code.n, extra_mass * float(self.place_code.encode(centre).sum())
         chain = SerialStages(self.joint_limits, p.input_shape, p.n, p.n_condition, parents, p.radius,
-                             extra_n=0 if self.axis is None else self.axis.n,
-                             extra_mass=0.0 if self.axis is None else self.axis.mass)
+                             extra_n=extra_n, extra_mass=extra_mass)
         self.goal_code, self.component_code = chain.goal_code, chain.component_code
         self.condition_code = chain.condition_code
         self.stages, self.parents = stages, parents
@@ -307,14 +331,23 @@ class CausativeMap(BodyFrame):
         """The goal-context code's activity for ``context`` (clipped to the code's span)."""
         return self.goal_code.encode(g_clip(context, self.goal_code))
 
-    def shape_input(self, shape) -> np.ndarray | None:
+    def shape_input(self, shape, context=None) -> np.ndarray | None:
         """The cIPS axis units' activity for the object's percept ``shape`` (a dict with
-        ``elongation`` and ``orientation``, `Agent.perceive`); None without axis units."""
-        return None if self.axis is None else self.axis.encode(shape)
+        ``elongation`` and ``orientation``, `Agent.perceive`); None without axis units. With
+        a basis-function block (``axis_place``), their conjunction with the coarse place code
+        of the goal ``context``."""
+        if self.axis is None:
+            return None
+        a = self.axis.encode(shape)
+        if self.place_code is None:
+            return a
+        if context is None:
+            raise ParameterError("CausativeMap.shape_input.context", None, "the goal context (a basis-function block)")
+        return np.outer(self.place_code.encode(g_clip(context, self.place_code)), a).ravel()
 
     def confidence(self, context, action, shape=None) -> float:
         """Peak drive of the first stage per unit input, in [0, 1]."""
-        a = self._chain.stage_input_of(g_clip(context, self.goal_code), [], 0, self.shape_input(shape))
+        a = self._chain.stage_input_of(g_clip(context, self.goal_code), [], 0, self.shape_input(shape, context))
         _, drive = self.maps[self._check_action(action)][0].drive(a)
         s = float(a.sum())
         return float(np.clip(drive / s, 0.0, 1.0)) if s > 0 else 0.0
@@ -326,7 +359,7 @@ class CausativeMap(BodyFrame):
         self._check_action(action)
         g = g_clip(context, self.goal_code)
         maps = self.maps[action]
-        extra = self.shape_input(shape)
+        extra = self.shape_input(shape, context)
         first = maps[0].drive(self._chain.stage_input_of(g, [], 0, extra))
         drive = first[1]
         if drive <= 0.0:
@@ -356,4 +389,4 @@ class CausativeMap(BodyFrame):
             posture = self.default_posture(context)
         comps = [float(np.clip(posture, -1.0, 1.0)) if st == POSTURE else float(w[st[0], st[1]])
                  for st in self.stages]
-        return self._chain.learn(self.maps[action], self.rule, g, comps, dopamine, self.shape_input(shape))
+        return self._chain.learn(self.maps[action], self.rule, g, comps, dopamine, self.shape_input(shape, context))

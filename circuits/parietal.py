@@ -160,6 +160,10 @@ class AxisCode:
     direction : bool
     s0 : float > 0
         |skew| at which the direction ring responds fully.
+    exclusive : bool
+        With ``direction``: the axis ring fades as the direction ring takes over (by
+        :math:`1 - \min(1, |s| / s_0)`), so a skewed object (a lever) is coded by where it
+        points only, and the two mountings of a lever share no unit.
     gain : float in (0, 1]
         The units' peak rate relative to the goal code's (1: as strong). The block is added to
         a stage's input beside the goal context, so its summed activity competes with the goal
@@ -170,13 +174,14 @@ class AxisCode:
     _state = ("n",)   # persisted by its owner (the code's geometry)
 
     def __init__(self, units: int = 16, kappa: float = 2.0, e0: float = 0.08, direction: bool = False,
-                 s0: float = 0.3, gain: float = 1.0):
+                 s0: float = 0.3, gain: float = 1.0, exclusive: bool = False):
         self.units = check_int("AxisCode.units", units, low=4, high=1000)
         self.kappa = check_positive("AxisCode.kappa", kappa)
         self.e0 = check_positive("AxisCode.e0", e0)
         self.s0 = check_positive("AxisCode.s0", s0)
         self.gain = check_range("AxisCode.gain", gain, 1e-6, 1.0)
         self.direction = bool(direction)
+        self.exclusive = bool(exclusive) and self.direction
         self.n = self.units * (2 if self.direction else 1)
         self.preferred = np.arange(self.units) * 2 * np.pi / self.units   # in 2θ, and in ψ
         # the summed activity of one ring's full response (an elongated object's axis)
@@ -196,8 +201,10 @@ class AxisCode:
         s = features.get("skew", 0.0)
         if self.direction and s is not None and np.isfinite(s) and s != 0.0:
             psi = float(theta) + (np.pi if s < 0 else 0.0)
-            rs = r * min(1.0, abs(float(s)) / self.s0)
-            out[self.units:] = rs * np.exp(self.kappa * (np.cos(psi - self.preferred) - 1.0))
+            m = min(1.0, abs(float(s)) / self.s0)
+            out[self.units:] = r * m * np.exp(self.kappa * (np.cos(psi - self.preferred) - 1.0))
+            if self.exclusive:
+                out[:self.units] *= 1.0 - m
         return out
 
 

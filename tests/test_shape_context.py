@@ -88,3 +88,40 @@ def test_the_spiking_map_hears_the_axis_units_too():
     for side in ("left", "right"):
         p = m.propose(GOAL, "squash", shape=TILT[side])
         assert np.abs(p.waypoints - PLAN[side]).max() < 0.2, (side, p.waypoints)   # spiking noise: 4 preferred values
+
+
+MOUNT = {1: {"elongation": 0.3, "orientation": 0.1, "skew": -0.6}, -1: {"elongation": 0.3, "orientation": 0.1, "skew": 0.6}}
+
+
+def test_the_basis_function_block_conjoins_place_and_pose():
+    m = CausativeMap(LIMITS, CausativeMapParams(axis_units=16, axis_place=(8, 8)))
+    assert m._chain.extra_n == 64 * 32 and m.axis.exclusive
+    a, b = (m.shape_input(MOUNT[k], GOAL) for k in (1, -1))
+    assert a.shape == (2048,) and a.max() > 0.4 and b.max() > 0.4
+    assert np.minimum(a, b).max() < 0.1           # the two mountings share no unit that learns (> 0.4)
+    far = m.shape_input(MOUNT[1], np.array([-1.8, -2.0]))
+    assert np.minimum(a, far).max() < 0.05        # nor do two distant places (tails only)
+    # the additive block: one mounting's axis ring is the other's
+    add = CausativeMap(LIMITS, CausativeMapParams(axis_units=16))
+    a, b = (add.shape_input(MOUNT[k]) for k in (1, -1))
+    assert np.allclose(a[:16], b[:16]) and not add.axis.exclusive
+    with pytest.raises(ParameterError, match="axis_place"):
+        CausativeMapParams(axis_place=(1, 8))
+    with pytest.raises(ParameterError, match="shape_input.context"):
+        m.shape_input(MOUNT[1])
+
+
+@pytest.mark.parametrize("place", [(0, 0), (8, 8)])
+def test_two_mountings_at_one_place_need_the_full_gain(place):
+    """The causative map's rule learns only inputs above its threshold (0.4): at gain 0.5 only
+    the peak of the direction ring learns, too little to outweigh the goal block, whose
+    weights follow the latest plan; at gain 1 each mounting keeps its plan."""
+    errors = {}
+    for gain in (0.5, 1.0):
+        m = CausativeMap(LIMITS, CausativeMapParams(axis_units=16, axis_gain=gain, axis_place=place))
+        for _ in range(6):      # the two mountings alternate at the same place
+            for k in (1, -1):
+                m.learn(GOAL, "bend", PLAN["left" if k == 1 else "right"], 1.0, posture=0.5, shape=MOUNT[k])
+        errors[gain] = max(np.abs(m.propose(GOAL, "bend", shape=MOUNT[k]).waypoints - PLAN["left" if k == 1 else "right"]).max()
+                           for k in (1, -1))
+    assert errors[1.0] < 0.1 and errors[0.5] > 0.5, errors
