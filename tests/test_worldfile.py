@@ -85,18 +85,21 @@ def test_a_lever_at_rest_angle_stays_there_and_bends_count_from_it():
 def test_a_lever_mounted_the_other_way_points_away_and_the_eye_can_tell():
     from neurocausal.worlds.objects import LeverConfig
 
-    seen = {}
+    seen, rods = {}, {}
     for side in (1, -1):
         w = World(objects=("lever",), config=WorldConfig(lever=LeverConfig(side=side)))
         w.reset(seed=0)
         w.run(0.5)
         lever = w.objects["lever"]
         assert np.sign(lever.end()[0] - lever.pivot[0]) == -side          # toward the body, or away
+        rods[side] = sorted([float(lever.end()[0]), float(lever.pivot[0])])
         w.poke("lever", direction=-1.0)
         w.run(0.5)
         assert [e.value for e in w.events if e.kind == "bend"] == [-1.0]    # pushed down: a bend down
         seen[side] = w.percept("lever").skew
     assert seen[1] < -0.3 and seen[-1] > 0.3          # the thin end on the other side of the bulk
+    # the rod stays where it was (its far end within reach), the pivot moves to the other end
+    assert np.allclose(rods[1], rods[-1], atol=0.005), rods
     flips = World(objects=("lever",), config=WorldConfig(variation=ObjectVariation(lever_flip=0.5)))
     sides = [flips.reset(seed=s)[1]["objects"]["lever"]["side"] for s in range(30)]
     assert set(sides) == {1, -1}

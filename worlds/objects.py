@@ -366,7 +366,7 @@ class Lever(WorldObject):
     def __init__(self, space, name, group, cfg: LeverConfig, xy):
         super().__init__(name, group)
         self.cfg = cfg
-        x, y = float(xy[0]), float(xy[1])
+        x, y = _lever_pivot(cfg, xy)
         self.pivot = np.array([x, y])
         bh, sd = cfg.box_half, cfg.side
         bx = x + 2 * bh * sd   # the box beyond the pivot, on the side away from the rod
@@ -436,10 +436,22 @@ class Lever(WorldObject):
 
     @staticmethod
     def key_points(cfg: LeverConfig, xy) -> np.ndarray:
-        x, y = xy
+        x, y = _lever_pivot(cfg, xy)
         # The pivot and the end at rest: the box is static and may stand beyond reach.
         a, sd = cfg.rest_angle, cfg.side
         return np.array([[x, y], [x - sd * cfg.length * math.cos(a), y - cfg.length * math.sin(a)]], dtype=float)
+
+
+def _lever_pivot(cfg: LeverConfig, xy) -> tuple:
+    """The pivot of a lever placed at ``xy``. The placement is the pivot of a lever mounted
+    as usual (its rod toward the body). One mounted the other way keeps the rod where it was:
+    its pivot is where the usual rod's end would be, and its box stands nearer the body. Pivoting
+    at the placement instead would put its rod's end up to a rod length beyond the arm's reach."""
+    x, y = float(xy[0]), float(xy[1])
+    if cfg.side == 1:
+        return x, y
+    a = cfg.rest_angle
+    return x - cfg.length * math.cos(a), y - cfg.length * math.sin(a)
 
 
 OBJECT_CLASSES = {"tube": Tube, "squashable": Squashable, "lever": Lever}
