@@ -414,15 +414,20 @@ class RewardModulatedSTDP:
         s = t - state["tlast"]
         if np.any(s < -1e-12):
             raise ParameterError("RewardModulatedSTDP.catch_up.t", t, ">= every synapse's last update")
-        tcd = self.tau_cd
-        w = state["w"] + self.learning_rate * state["c"] * state["d"] * tcd * (1 - np.exp(-s / tcd))
-        state["w"][...] = np.clip(w, 0.0, self.w_max)
-        state["c"][...] = state["c"] * np.exp(-s / self.tau_c)
-        state["d"][...] = state["d"] * np.exp(-s / self.tau_d)
+        w, c, d = self.advance(state["w"], state["c"], state["d"], s)
+        state["w"][...], state["c"][...], state["d"][...] = w, c, d
         state["apre"][...] = state["apre"] * np.exp(-s / self.tau_plus)
         state["apost"][...] = state["apost"] * np.exp(-s / self.tau_minus)
         state["tlast"][...] = t
         return state
+
+    def advance(self, w, c, d, s):
+        """``(w, c, d)`` after ``s`` seconds without events (arrays or floats, broadcast; w
+        clipped to ``[0, w_max]``): the closed form of `catch_up`, which a record of the
+        rule's state (`neurocausal.probe_learning`) also reads its traces from."""
+        tcd = self.tau_cd
+        w = np.clip(w + self.learning_rate * c * d * tcd * (1 - np.exp(-s / tcd)), 0.0, self.w_max)
+        return w, c * np.exp(-s / self.tau_c), d * np.exp(-s / self.tau_d)
 
     def analytic(self, c0: float, d0: float, s: float) -> tuple[float, float, float]:
         """The closed form of one synapse with no events and no clipping (the test reference).

@@ -186,15 +186,12 @@ class LearningRecorder:
         tv = t_first - (self.t_net0 - x["tlast"])     # the stored state's time, episode time
         w, c, d, apre, apost = x["w"], x["c"], x["d"], x["apre"], x["apost"]
         times, states = [tv], [(w, c, d)]
-        tcd = R.tau_cd
 
         def catch_up(t):
             nonlocal w, c, d, apre, apost, tv
             s = t - tv
             if s > 0:
-                w = min(max(w + R.learning_rate * c * d * tcd * (1 - np.exp(-s / tcd)), 0.0), R.w_max)
-                c *= np.exp(-s / R.tau_c)
-                d *= np.exp(-s / R.tau_d)
+                w, c, d = (float(v) for v in R.advance(w, c, d, s))
                 apre *= np.exp(-s / R.tau_plus)
                 apost *= np.exp(-s / R.tau_minus)
                 tv = t
@@ -237,16 +234,12 @@ class LearningRecorder:
     def _sample(self, tv, st, grid) -> np.ndarray:
         """``(w, c, d)`` at the grid times from the event states, each time just before the
         events of its own step (a ``StateMonitor``'s ``when='start'``)."""
-        R = self.rule
         k = np.clip(np.searchsorted(tv, grid - 1e-9, side="right") - 1, 0, len(tv) - 1)
         s = np.maximum(grid - tv[k], 0.0)
-        w0, c0, d0 = st[k, 0], st[k, 1], st[k, 2]
-        w = np.clip(w0 + R.learning_rate * c0 * d0 * R.tau_cd * -np.expm1(-s / R.tau_cd), 0.0, R.w_max)
-        return np.stack([w, c0 * np.exp(-s / R.tau_c), d0 * np.exp(-s / R.tau_d)])
+        return np.stack(self.rule.advance(st[k, 0], st[k, 1], st[k, 2], s))
 
     def _monitor(self, ops: list) -> dict:
         """The StateMonitor samples of every run, corrected from ``tlast`` to their own time."""
-        R = self.rule
         ts, cs, ds, ws = [], [], [], []
         for o in ops:
             st = o["kind"] == "run" and o["rec"].get("state")
@@ -255,10 +248,8 @@ class LearningRecorder:
             t_net = o["t0"] + st["t"]
             s = np.maximum(t_net[None, :] - st["tlast"], 0.0)
             ts.append(o["t_start"] + st["t"])
-            cs.append(st["c"] * np.exp(-s / R.tau_c))
-            ds.append(st["d"] * np.exp(-s / R.tau_d))
-            ws.append(np.clip(st["w"] + R.learning_rate * st["c"] * st["d"] * R.tau_cd * -np.expm1(-s / R.tau_cd),
-                              0.0, R.w_max))
+            w, c, d = self.rule.advance(st["w"], st["c"], st["d"], s)
+            ws.append(w), cs.append(c), ds.append(d)
         n = len(self.monitored)
         cat = lambda xs: np.concatenate(xs, axis=1) if xs else np.zeros((n, 0))  # noqa: E731
         return {"monitor_t": np.concatenate(ts) if ts else np.zeros(0), "monitor_synapse": self.monitored.copy(),
