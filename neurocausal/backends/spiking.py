@@ -647,8 +647,9 @@ class SpikingMap:
                 obj.create_code_objects = keep_code_objects
         self._code_frozen = True
 
-    def _read_back(self) -> None:
-        st = catch_up_synapses(self.syn, self.plasticity, self.t)
+    def _read_back(self, st: dict | None = None) -> None:
+        # the map's weights from the synapses' state (``st``: one already caught up to now)
+        st = catch_up_synapses(self.syn, self.plasticity, self.t) if st is None else st
         self.map.weights[...] = st["w"].reshape(self.map.n_pre, self.map.n_post).T
         self._w_written = self.map.weights.copy()
 
@@ -719,10 +720,7 @@ class SpikingMap:
         st["tlast"][...] = self.t      # the same state, on the network's clock
         for k, v in st.items():
             getattr(self.syn, k + "_")[:] = v
-        # the state is now caught up to the network's time: its weights are the map's (a
-        # `_read_back` would integrate every synapse again over zero seconds)
-        self.map.weights[...] = st["w"].reshape(self.map.n_pre, self.map.n_post).T
-        self._w_written = self.map.weights.copy()
+        self._read_back(st)    # already caught up to the network's time
         self._log("elapse", t=self.t, seconds=float(seconds))
 
     def traces(self) -> dict:
