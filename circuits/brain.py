@@ -200,8 +200,8 @@ class Brain:
             self.realisation = {}
             for k, m in maps.items():
                 r = old.get(k)
-                # F2/F4's synapses are plastic in the network when it learns by R-STDP
-                plastic = self.f2f4.plasticity if k == "F2/F4" else None
+                # a map's synapses are plastic in the network when it learns by R-STDP
+                plastic = self.f2f4.plasticity if k == "F2/F4" else self.f5.plasticity
                 if (r is None or getattr(r, "realisation", "") != "spiking" or r.map is not m or r.codegen != codegen
                         or getattr(r, "plasticity", None) is not plastic):
                     kw = {"plasticity": plastic} if plastic is not None else {}

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from neurocausal.errors import ParameterError, check_int, check_positive, check_range
-from neurocausal.plasticity import OutstarRule
+from neurocausal.plasticity import LEARNING_RULES, OutstarRule, RewardModulatedSTDP
 from neurocausal.population import GridCode, PopulationCode
 from neurocausal.projection import PopulationMap, WTAParams
 
@@ -274,14 +274,22 @@ class SerialStages:
             acts.append(act)
         return decoded, acts
 
-    def learn(self, maps, rule: OutstarRule, g, components, dopamine: float, extra=None) -> float:
-        """Teach every stage its component of a successful plan (outstar rule, thesis
-        §4.3.4): stage ``k`` associates its input with ``component_code.encode(c_k)``.
-        Returns the size of the change, sum |dW|."""
+    def learn(self, maps, rule, g, components, dopamine: float, extra=None, realisations=None) -> float:
+        """Teach every stage its component of a successful plan (thesis §4.3.4): stage ``k``
+        associates its input with ``component_code.encode(c_k)``.
+
+        ``rule`` an `OutstarRule` (on the weights), or a `RewardModulatedSTDP`: a reward
+        window per stage in which the stage's input and a population coding the executed
+        component fire, in ``realisations[k]``'s spiking network when it is plastic, else as
+        the rule's mean field (`RewardModulatedSTDP.reward_window`). Returns sum |dW|."""
         n = 0.0
         for k, m in enumerate(maps):
             a = self.stage_input_of(g, components, k, extra)
-            n += rule.update(m.weights, a, self.component_code.encode(components[k]), dopamine)
+            p = self.component_code.encode(components[k])
+            if isinstance(rule, RewardModulatedSTDP):
+                n += rule.reward_window(m, a, p, dopamine, None if realisations is None else realisations[k])
+            else:
+                n += rule.update(m.weights, a, p, dopamine)
         return n
 
 
@@ -321,6 +329,15 @@ class PerturbationMapParams:
         Lateral inhibition in each component population.
     radius : int
         Neighbourhood of the winner in the WTA-local readout (fig 4.9).
+    learning_rule : {"rate-outstar", "r-stdp"}
+        "rate-outstar" (default): the outstar rule on the weights after the lift. "r-stdp"
+        (issue 19, item 5): reward-modulated STDP in each stage's spiking network — the plan
+        window leaves eligibility, which decays over the movement; at the lift a reward
+        window in which the stage's input and a population coding the executed component
+        fire, the VTA releasing the grasp's dopamine (`SerialStages.learn`); in the rate
+        realisation the rule's mean field.
+    rstdp : RewardModulatedSTDP
+        The rule for "r-stdp" (stage 1's, `ReachMapParams.rstdp`).
     Notes
     -----
     The measurements behind these defaults are in
@@ -336,6 +353,8 @@ class PerturbationMapParams:
     learn_threshold: float = 0.1
     wta_threshold: float = 0.5
     radius: int = 2
+    learning_rule: str = "rate-outstar"
+    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075)
 
     _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17
 
@@ -353,6 +372,10 @@ class PerturbationMapParams:
         check_range("PerturbationMapParams.learn_threshold", self.learn_threshold, 0.0, 0.99)
         check_range("PerturbationMapParams.wta_threshold", self.wta_threshold, 0.0, 0.99)
         check_int("PerturbationMapParams.radius", self.radius, low=1)
+        if self.learning_rule not in LEARNING_RULES:
+            raise ParameterError("PerturbationMapParams.learning_rule", self.learning_rule, f"one of {LEARNING_RULES}")
+        if not isinstance(self.rstdp, RewardModulatedSTDP):
+            raise ParameterError("PerturbationMapParams.rstdp", self.rstdp, "a RewardModulatedSTDP")
 
 
 @dataclass
@@ -417,6 +440,8 @@ class PerturbationMap(BodyFrame):
         # fig 4.7: the parallel network (component 1 from the goal alone), same data
         self.parallel = PopulationMap(self.goal_code, self.component_code, wta=wta, name="F5_1par")
         self.rule = OutstarRule(learning_rate=p.learning_rate, pre_threshold=p.learn_threshold)
+        # the spiking realisation's plastic synapses (None: the rate outstar rule)
+        self.plasticity = p.rstdp if p.learning_rule == "r-stdp" else None
         self._chain = chain
 
     # -- frame ------------------------------------------------------------------------------
@@ -489,14 +514,22 @@ class PerturbationMap(BodyFrame):
             comps = np.array(decoded, dtype=float)
         return PerturbationProposal(comps, self.delta(g, comps), acts, float(drive))
 
-    def learn(self, goal, components, dopamine: float) -> float:
+    def learn(self, goal, components, dopamine: float, realisations=None) -> float:
         """Associate goal with the perturbation components that led to a grasp (thesis
-        §4.3.4), in every stage (serial and parallel alike: the same data). Returns sum |dW|."""
+        §4.3.4), in every stage (serial and parallel alike: the same data). Returns sum |dW|.
+
+        ``realisations``: the stages' realisations; with ``learning_rule="r-stdp"`` a plastic
+        spiking one learns in its network (`SerialStages.learn`). The parallel network of
+        fig 4.7 has no spiking realisation: it learns by the rule's mean field."""
         g = g_clip(goal, self.goal_code)
         c = np.clip(np.asarray(components, dtype=float), -1.0, 1.0)
-        n = self._chain.learn(self.maps, self.rule, g, [c[0], c[1]], dopamine)
-        n += self.rule.update(self.parallel.weights, self.goal_code.encode(g), self.component_code.encode(c[1]),
-                              dopamine)
+        rule = self.rule if self.plasticity is None else self.plasticity
+        n = self._chain.learn(self.maps, rule, g, [c[0], c[1]], dopamine, realisations=realisations)
+        a0, p1 = self.goal_code.encode(g), self.component_code.encode(c[1])
+        if self.plasticity is None:
+            n += self.rule.update(self.parallel.weights, a0, p1, dopamine)
+        else:
+            n += self.plasticity.reward_window(self.parallel, a0, p1, dopamine)
         return n
 
 

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from neurocausal.errors import ParameterError, check_int, check_positive, check_range
-from neurocausal.plasticity import OutstarRule, RewardModulatedSTDP
+from neurocausal.plasticity import (  # noqa: F401  (the window constants: older imports)
+    AFTER_REWARD_S, LEARNING_RULES, REWARD_WINDOW_S, OutstarRule, RewardModulatedSTDP)
 from neurocausal.population import GridCode
 from neurocausal.projection import PopulationMap, WTAParams
 
@@ -39,9 +40,6 @@ from .f5 import (  # noqa: F401  (F5, re-exported: older code imports it from he
 from .f5_causative import CausativeMap, CausativeMapParams, CausativeProposal  # noqa: F401
 
 
-LEARNING_RULES = ("rate-outstar", "r-stdp")
-REWARD_WINDOW_S = 0.1   # the touch window of "r-stdp" (V1 and proprioception fire together)
-AFTER_REWARD_S = 2.0    # silence after it, in which c * d turns into weight
 
 
 @dataclass(frozen=True)
@@ -199,16 +197,4 @@ class ReachMap:
         """
         if self.plasticity is None:
             return self.rule.update(self.map.weights, v1_activity, pattern, dopamine)
-        if getattr(realisation, "plasticity", None) is not None:
-            return realisation.reward_window(v1_activity, pattern, dopamine, duration=REWARD_WINDOW_S,
-                                             after=AFTER_REWARD_S)
-        a = self.map.check_pre_activity(v1_activity)
-        r = self.map.spiking.max_rate
-        W = self.map.weights
-        dW = self.plasticity.expected_dw(r * a[None, :], r * np.asarray(pattern, dtype=float)[:, None],
-                                         duration=REWARD_WINDOW_S, t_reward=0.0, dopamine=dopamine,
-                                         horizon=REWARD_WINDOW_S + AFTER_REWARD_S, w=W)
-        new = np.clip(W + dW, 0.0, self.plasticity.w_max)
-        change = float(np.abs(new - W).sum())
-        W[...] = new
-        return change
+        return self.plasticity.reward_window(self.map, v1_activity, pattern, dopamine, realisation)

@@ -170,7 +170,7 @@ def _train_touch(args) -> int:
     _check_low(("--touch-events", args.touch_events, 1), ("--max-attempts", args.max_attempts, 1),
                ("--checkpoint-every", args.checkpoint_every, 0), ("--window", args.window, 1), ("--seed", args.seed, 0))
     fresh_only = {"--training": args.training, "--window": args.window, "--rpe": args.rpe,
-                  "--annealing": args.annealing}
+                  "--annealing": args.annealing, "--learning-rule": args.learning_rule}
     out = _check_outputs(args)
     ckpt = _checkpoint_for(args, out)        # before the (slower) agent build
     if args.from_path:
@@ -187,7 +187,7 @@ def _train_touch(args) -> int:
                                  args.codegen or "cython", joint_limits=world.geometry.limits,
                                  training=_given(args.training, "online"), window=_given(args.window, 50),
                                  rpe=_given(args.rpe, "positive"), annealing=_given(args.annealing, "confidence"),
-                                 world=wcfg)
+                                 world=wcfg, learning_rule=_given(args.learning_rule, "rate-outstar"))
     if agent.brain.backend == "spiking" and not args.quiet:
         from neurocausal.progress import spiking_notice
 
@@ -216,12 +216,17 @@ def _train_grasp(args) -> int:
         args, "grasp", "a stage-1 agent (neurocausal train --stage touch) or a grasp learner to continue",
         "--attempts N")
     if _check_from(args, "grasp") == "grasp_learner":
+        if args.learning_rule is not None:
+            raise CLIError("--learning-rule configures a new grasp learner; one given with --from keeps its own")
         learner = load_learner(args.from_path, backend=args.backend, codegen=args.codegen)
     else:
+        from neurocausal.circuits.f5 import PerturbationMapParams
+
         agent = load_agent(args.from_path, backend=args.backend, codegen=args.codegen)
         if agent.touch_events == 0:
             print(f"warning: {args.from_path} has no touch events (an untrained reach)", file=sys.stderr)
-        learner = GraspLearner(agent)
+        learner = GraspLearner(agent, f5_params=PerturbationMapParams(learning_rule=_given(args.learning_rule,
+                                                                                          "rate-outstar")))
     world = touch_world("tube", _world_for(args, learner.agent))
     res = train_grasp(learner, attempts=attempts, seed=args.seed, world=world, checkpoint=ckpt,
                       every=max(1, args.checkpoint_every), progress=not args.quiet)

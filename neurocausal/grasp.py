@@ -312,7 +312,16 @@ class GraspLearner:
         """Stage 2's learning from one attempt (`_learn`); nothing without a movement."""
         if result is not None:
             m = plan.memo
+            self._elapse_plastic(senses.time)
             self._learn(senses, ep, m["v1"], m["goal"], m["comps"], result.level, result.extra.get("felt"))
+
+    def _elapse_plastic(self, seconds: float) -> None:
+        # R-STDP in spikes (`PerturbationMapParams.learning_rule` "r-stdp"): the plan windows'
+        # eligibility decays over the movement, in which the maps are not run
+        for k in ("F2/F4", "F5.0", "F5.1"):
+            real = self.brain.realisation.get(k)
+            if getattr(real, "plasticity", None) is not None:
+                real.elapse(float(seconds))
 
     def finish(self, ep: Episode, plan) -> None:
         """Nothing is added to a grasp episode."""
@@ -338,7 +347,7 @@ Unstable grasps (0.5) teach F5 only while ``V < 0.5``.
         ep.add_phase("dopamine", "VTA", t, t, dopamine=da, expectation=expected)
         if level < STABLE and expected > r and self.params.failure_dip > 0:
             dip = -self.params.failure_dip * (expected - r)
-            self.f5.learn(goal, comps, dip)
+            self.f5.learn(goal, comps, dip, self.f5_realisations())
             ep.add_phase("learn", "F5", t, t, dopamine=dip)
         if level < UNSTABLE:
             return
@@ -346,7 +355,7 @@ Unstable grasps (0.5) teach F5 only while ``V < 0.5``.
                          "displacement": self.f5.displacement(goal, comps).tolist(),
                          "placement": list(ep.placement), "outcome": ep.outcome, "dopamine": da})
         if da > 0:
-            self.f5.learn(goal, comps, da)
+            self.f5.learn(goal, comps, da, self.f5_realisations())
             ep.learned = True
             ep.add_phase("learn", "F5", t, t, dopamine=da)
         if level == STABLE:
@@ -358,7 +367,8 @@ Unstable grasps (0.5) teach F5 only while ``V < 0.5``.
                 # V1 as seen at planning (the lift has moved the tube since), unless the
                 # target names another, taught the posture with the grasp's dopamine (§3.3)
                 q, v1_held = taught
-                self.brain.f2f4.learn(v1 if v1_held is None else v1_held, q, d_reach)
+                self.brain.f2f4.learn(v1 if v1_held is None else v1_held, q, d_reach,
+                                      self.brain.realisation.get("F2/F4"))
                 ep.add_phase("learn", "F2/F4", t, t, dopamine=d_reach)
 
     def _learn_grip(self, felt) -> None:

@@ -33,7 +33,12 @@ import numpy as np
 
 from .errors import ParameterError, check_finite, check_positive, check_range
 
-__all__ = ["ThreeFactorRule", "OutstarRule", "RewardModulatedSTDP"]
+__all__ = ["ThreeFactorRule", "OutstarRule", "RewardModulatedSTDP", "LEARNING_RULES", "REWARD_WINDOW_S",
+           "AFTER_REWARD_S"]
+
+LEARNING_RULES = ("rate-outstar", "r-stdp")   # how a map's plastic projection learns
+REWARD_WINDOW_S = 0.1   # the reward window of R-STDP learning: input and teaching population fire together
+AFTER_REWARD_S = 2.0    # the silence after it, in which c * d turns into weight
 
 
 def _vector(name: str, value, n: int | None = None) -> np.ndarray:
@@ -623,3 +628,26 @@ class RewardModulatedSTDP:
         out = self.learning_rate * D * rho * unit + D * np.asarray(c0, dtype=float) * from_c0
         return out if np.ndim(out) else float(out)
 
+    def reward_window(self, m, pre_activity, pattern, dopamine: float, realisation=None, *,
+                      duration: float = REWARD_WINDOW_S, after: float = AFTER_REWARD_S) -> float:
+        """One reward of R-STDP learning on the map ``m`` (a `PopulationMap`): the input
+        ``pre_activity`` and a teaching population over the output (``pattern``, e.g. the
+        posture or the executed component) fire for ``duration`` s, the VTA releasing
+        ``dopamine`` at the window's start; then ``after`` s of silence.
+
+        In ``realisation``'s spiking network when it has plastic synapses
+        (`SpikingMap.reward_window`), else this rule's mean field on the weights (the rate
+        twin): :math:`\\Delta W = E[\\Delta w](r_{max} p_j, r_{max} a_i)` (`expected_dw`),
+        clipped to ``[0, w_max]``. Both write ``m.weights``; returns :math:`\\sum |\\Delta W|`.
+        """
+        if getattr(realisation, "plasticity", None) is not None:
+            return realisation.reward_window(pre_activity, pattern, dopamine, duration=duration, after=after)
+        a = m.check_pre_activity(pre_activity)
+        r = m.spiking.max_rate
+        W = m.weights
+        dW = self.expected_dw(r * a[None, :], r * np.asarray(pattern, dtype=float)[:, None], duration=duration,
+                              t_reward=0.0, dopamine=dopamine, horizon=duration + after, w=W)
+        new = np.clip(W + dW, 0.0, self.w_max)
+        change = float(np.abs(new - W).sum())
+        W[...] = new
+        return change

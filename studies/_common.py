@@ -10,7 +10,10 @@ import os
 import pathlib
 import time
 
+import numpy as np
+
 from neurocausal.errors import ParameterError
+from neurocausal.plasticity import LEARNING_RULES
 from neurocausal.io import atomic_write_json
 from neurocausal.versions import versions
 
@@ -19,6 +22,7 @@ from neurocausal.versions import versions
 # numbers come from the report seeds, whose world and placement streams no tuning looked at.
 DEVELOPMENT_SEEDS = tuple(range(0, 5))
 REPORT_SEEDS = tuple(range(100, 105))
+TRAIN_BACKENDS = ("rate", "spiking")   # where the maps learn (`parser(train=True)`)
 
 
 def seed_set(seeds) -> str:
@@ -27,8 +31,9 @@ def seed_set(seeds) -> str:
     return "development" if s <= set(DEVELOPMENT_SEEDS) else "report" if s <= set(REPORT_SEEDS) else "other"
 
 
-def parser(description: str, default_seeds: int = 5, world: bool = False) -> argparse.ArgumentParser:
-    """The studies' common options; ``world``: the study runs in ``--world FILE.json``."""
+def parser(description: str, default_seeds: int = 5, world: bool = False, train: bool = False) -> argparse.ArgumentParser:
+    """The studies' common options; ``world``: the study runs in ``--world FILE.json``;
+    ``train``: ``--train-backend`` and ``--learning-rule`` (issue 19, item 5)."""
     ap = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=default_seeds, help=f"number of seeds (default {default_seeds})")
     ap.add_argument("--seed0", type=int, default=None,
@@ -44,6 +49,15 @@ def parser(description: str, default_seeds: int = 5, world: bool = False) -> arg
                     help="run the seeds on a Dask distributed cluster: the scheduler's address, e.g. "
                          "tcp://10.0.0.5:8786 (start one with `dask scheduler`, workers with "
                          "`dask worker ADDRESS --nthreads 1`); --jobs is then ignored")
+    if train:
+        ap.add_argument("--train-backend", choices=TRAIN_BACKENDS, default=None,
+                        help="the realisation the agent trains on (default: the study's, see its docstring); "
+                             "'spiking' with --learning-rule r-stdp learns in the brian2 networks during each "
+                             "attempt, and the rate twin is trained beside it for measured.agreement")
+        ap.add_argument("--learning-rule", choices=LEARNING_RULES, default="rate-outstar",
+                        help="the plastic maps' rule: 'rate-outstar' (default, on the weights after a reward) or "
+                             "'r-stdp' (reward-modulated STDP: in spikes when training on spiking, its mean field "
+                             "on the rate twin)")
     if world:
         ap.add_argument("--world", default=None, metavar="FILE.json",
                         help="the study's world, a JSON file of keys to override (`neurocausal world --json`); "
@@ -169,3 +183,20 @@ def fmt_rate(d: dict) -> str:
     lo, hi = max(0.0, d["ci_low"]), min(1.0, d["ci_high"])
     return (f"{100 * d['mean']:.1f}% [t95 {100 * lo:.1f}, {100 * hi:.1f}] "
             f"(pooled {d['successes']}/{d['trials']}, Wilson [{100 * d['wilson_low']:.1f}, {100 * d['wilson_high']:.1f}])")
+
+
+def agreement(spiking_trained: list, rate_trained: list) -> dict:
+    """Spiking-trained agents beside their rate-trained twin on the same placements (issue 19,
+    item 5): ``spiking_trained[s][i]``, ``rate_trained[s][i]`` the outcome (bool) of test ``i``
+    of seed ``s``. Pooled rates with Wilson intervals, their difference, the fraction of tests
+    with the same outcome, and whether the difference is within the issue's 3 points."""
+    from neurocausal.stats import pooled_rate
+
+    if len(spiking_trained) != len(rate_trained) or any(len(a) != len(b) for a, b in zip(spiking_trained, rate_trained)):
+        raise ParameterError("agreement.rate_trained", "outcome lists of other lengths", "the spiking-trained tests' shape")
+    a = pooled_rate([sum(x) for x in spiking_trained], [len(x) for x in spiking_trained])
+    b = pooled_rate([sum(x) for x in rate_trained], [len(x) for x in rate_trained])
+    same = [x == y for xs, ys in zip(spiking_trained, rate_trained) for x, y in zip(xs, ys)]
+    return {"spiking_trained": a, "rate_trained": b, "difference": a["mean"] - b["mean"],
+            "same_outcome": float(np.mean(same)) if same else float("nan"),
+            "within_3_points": bool(abs(a["mean"] - b["mean"]) <= 0.03)}

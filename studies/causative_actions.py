@@ -52,6 +52,7 @@ import copy
 import pathlib
 import sys
 import time
+from dataclasses import asdict
 
 import numpy as np
 
@@ -801,7 +802,7 @@ def main(argv=None) -> int:
               "params": {k: v for k, v in CausativeParams().__dict__.items()},
               "map_params": dict(CausativeMapParams().__dict__),
               "stage2": {"grasp": {k: v for k, v in STAGE2_PARAMS.__dict__.items() if k != "move"},
-                         "f5": dict(STAGE2_F5_PARAMS.__dict__)}}
+                         "f5": asdict(STAGE2_F5_PARAMS)}}
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     out = pathlib.Path(args.out) / NAME
     _common.write_result(out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,

@@ -22,17 +22,24 @@ grasp. Reproduced side by side with the thesis:
   same baselines, so that a constant perturbation has to fit every tube
   (``measured.varied``; the fixed-tube baselines are ``measured.baselines_fixed``).
 
-Training (stage 1 and stage 2) runs on the rate realisation; the tests run on ``--backend``
-(default spiking: V1 -> F2/F4 and both F5 stages as brian2 networks reading the same weights).
+Training (stage 1 and stage 2) runs on ``--train-backend`` (default rate) by
+``--learning-rule`` (default rate-outstar). With ``--train-backend spiking --learning-rule
+r-stdp`` V1 -> F2/F4 and both F5 stages learn by reward-modulated STDP in their brian2 networks
+during each attempt (issue 19); a spiking-trained run also trains the rate twin (the same rule
+on the rate realisation: for r-stdp its mean field) on the same streams and tests it on the
+same placements (``measured.agreement``). The tests run on ``--backend`` (default spiking: V1 -> F2/F4 and both
+F5 stages as brian2 networks reading the same weights).
 
     python studies/reach_to_grasp.py                       # 5 seeds, spiking tests
     python studies/reach_to_grasp.py --quick --backend rate --seeds 1 --out /tmp/q
+    python studies/reach_to_grasp.py --train-backend spiking --learning-rule r-stdp   # learning in spikes
 """
 from __future__ import annotations
 
 import pathlib
 import sys
 import time
+from dataclasses import asdict, replace
 
 import numpy as np
 
@@ -96,20 +103,37 @@ def _config(quick: bool) -> dict:
             "removal_distances": [0.02, 0.043, 0.064, 0.106, 0.17], "object_removal_distances": [0.1, 0.15, 0.2]}
 
 
-def train_stage1(world, seed: int, touches: int):
-    """Stage 1 with reach_to_touch's agent and loop (rate realisation)."""
-    agent = rt.make_agent(world, seed, "rate", "cython")
+RATE_TRAINING = ("rate", "rate-outstar", "cython")   # (train backend, learning rule, codegen)
+
+
+def train_stage1(world, seed: int, touches: int, train: tuple = RATE_TRAINING):
+    """Stage 1 with reach_to_touch's agent and loop: on the rate realisation, or with
+    ``train[0] == "spiking"`` by R-STDP in F2/F4's spiking network (``train``: see
+    `RATE_TRAINING`). The agent is left on the rate realisation (`_clone` reads its weights)."""
+    backend, rule, codegen = train
+    agent = rt.make_agent(world, seed, backend, codegen, learning_rule=rule)
     seeds = SeedTree(seed)
     k = 0
     while agent.touch_events < touches and agent.attempts < 20 * touches:
         world.reset(seed=int(seeds.child("train_world").int_seed(str(k))))
         k += 1
         agent.attempt_touch(world, "tube")
+    agent.brain.set_backend("rate")
     return agent
 
 
+def _learner(world, stage1, seed: int, params, train: tuple = RATE_TRAINING) -> GraspLearner:
+    """A stage-2 learner on a clone of ``stage1``, its F5 learning by ``train``'s rule; with a
+    spiking ``train`` its maps run on private plastic networks (it learns in spikes)."""
+    backend, rule, codegen = train
+    L = GraspLearner(_clone(world, stage1, seed), params, f5_params=replace(F5_PARAMS, learning_rule=rule))
+    if backend == "spiking":
+        L.brain.set_backend("spiking", codegen)
+    return L
+
+
 def _clone(world, agent, seed):
-    a = rt.make_agent(world, seed, "rate", "cython")
+    a = rt.make_agent(world, seed, "rate", "cython", learning_rule=agent.brain.f2f4.params.learning_rule)
     a.brain.f2f4.map.weights[...] = agent.brain.f2f4.weights
     a.brain.vta.v[...] = agent.brain.vta.v
     a.brain.body_schema.load_state(agent.brain.body_schema)
@@ -181,22 +205,17 @@ def _world(d):
     return World(objects=("tube",), config=world_from_dict(d or {}))
 
 
-def run_varied(stage1, seed: int, cfg: dict, varied: dict, backend: str, codegen: str) -> dict:
+def run_varied(stage1, seed: int, cfg: dict, varied: dict, backend: str, codegen: str,
+               train: tuple = RATE_TRAINING) -> dict:
     """The varied table: random and grid regimes trained on tubes drawn per placement, from
     the same stage-1 reach, tested on varied placements with the baselines (touch-only,
     untrained, random and constant perturbation), on ``backend``. Streams:
     ``SeedTree(seed).child('varied_train_random' | 'varied_train_grid')``,
     ``.rng('varied_test_placements')``."""
-    seeds = SeedTree(seed)
     world = _world(varied)
-    rand = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
-    grid = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
-    untrained = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
-    train_random(rand, world, seeds.child("varied_train_random"), cfg["random_attempts"])
-    train_grid(grid, world, seeds.child("varied_train_grid"), rt.grid_placements(world, cfg["grid_spacing_m"]),
-               max_attempts=cfg["grid_max_attempts"], rounds=cfg["grid_rounds"])
-    rng = seeds.rng("varied_test_placements")
-    test_p = [world.sample_placement(rng, "full", "tube") for _ in range(cfg["test_trials"])]
+    rand, grid = _regimes(world, stage1, seed, cfg, train, "varied_")
+    untrained = _learner(world, stage1, seed, GRASP_PARAMS, (RATE_TRAINING[0],) + train[1:])
+    test_p = _test_placements(world, seed, cfg, "varied_")
     _share((rand, grid, untrained), backend, codegen)
     res = {"random": evaluate(rand, world, test_p, 30_000), "grid": evaluate(grid, world, test_p, 30_000),
            "touch_only": evaluate(rand, world, test_p, 30_000, perturb="none"),
@@ -213,32 +232,68 @@ def run_varied(stage1, seed: int, cfg: dict, varied: dict, backend: str, codegen
             **{k + "_successes": sum(t["success"] for t in v) for k, v in res.items()}}
 
 
+def _regimes(world, stage1, seed: int, cfg: dict, train: tuple, prefix: str = "", params=None):
+    """The random and grid regimes trained from ``stage1`` on streams
+    ``SeedTree(seed).child(prefix + 'train_random' | prefix + 'train_grid')``; with ``params``
+    (a `GraspParams`) the grid regime only, with those parameters (fig 4.7's case). Returns
+    the learners; the random one carries ``training`` (its counters at the end of training:
+    they go on counting the tests), the grid one ``grid_info``."""
+    seeds = SeedTree(seed)
+    if params is None:
+        rand = _learner(world, stage1, seed, GRASP_PARAMS, train)
+        train_random(rand, world, seeds.child(prefix + "train_random"), cfg["random_attempts"])
+        rand.training = {"attempts": rand.attempts, "grasps": rand.grasps, "stable": rand.stable_grasps}
+    gp = rt.grid_placements(world, cfg["grid_spacing_m"])
+    grid = _learner(world, stage1, seed, params or GRASP_PARAMS, train)
+    grid.grid_info = {**train_grid(grid, world, seeds.child(prefix + "train_grid"), gp,
+                                   max_attempts=cfg["grid_max_attempts"], rounds=cfg["grid_rounds"]),
+                      "placements": len(gp)}
+    return grid if params is not None else (rand, grid)
+
+
+def _test_placements(world, seed: int, cfg: dict, prefix: str = "") -> list:
+    rng = SeedTree(seed).rng(prefix + "test_placements")
+    return [world.sample_placement(rng, "full", "tube") for _ in range(cfg["test_trials"])]
+
+
+def rate_twin(seed: int, cfg: dict, world, varied, rule: str, backend: str, codegen: str) -> dict:
+    """The rate-trained twin of a spiking-trained run (issue 19, item 5): stages 1 and 2
+    trained on the rate realisation by ``rule``'s mean field, on the same streams, both
+    regimes tested on ``backend`` on the same placements and world seeds as the
+    spiking-trained agents. Returns ``{"fixed.random": tests, ...}`` (also ``varied.*`` when
+    ``varied`` is given)."""
+    train = ("rate", rule, codegen)
+    stage1 = train_stage1(world, seed, cfg["touch_events"], train)
+    out = {}
+    tables = [("fixed", world, "", 10_000)] + ([("varied", _world(varied), "varied_", 30_000)] if varied else [])
+    for table, w, prefix, base in tables:
+        rand, grid = _regimes(w, stage1, seed, cfg, train, prefix)
+        test_p = _test_placements(w, seed, cfg, prefix)
+        _share((rand, grid), backend, codegen)
+        out[table + ".random"] = evaluate(rand, w, test_p, base)
+        out[table + ".grid"] = evaluate(grid, w, test_p, base)
+    return out
+
+
 def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True,
-        world: dict | None = None, varied: dict | None = None) -> dict:
+        world: dict | None = None, varied: dict | None = None, train_backend: str = "rate",
+        learning_rule: str = "rate-outstar") -> dict:
     cfg = _config(quick)
     t0 = time.perf_counter()
     seeds = SeedTree(seed)
     world = _world(world)
-    stage1 = train_stage1(world, seed, cfg["touch_events"])
+    train = (train_backend, learning_rule, codegen)
+    stage1 = train_stage1(world, seed, cfg["touch_events"], train)
     t1 = time.perf_counter() - t0
     # trial 1: random placements; trial 2: the grid regime; untrained F5 for the baseline.
     # One stage-1 agent per seed, cloned for each regime.
-    rand = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
-    grid = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
-    untrained = GraspLearner(_clone(world, stage1, seed), GRASP_PARAMS, f5_params=F5_PARAMS)
-    executed = GraspLearner(_clone(world, stage1, seed), MULTIMODAL_PARAMS, f5_params=F5_PARAMS)
-    train_random(rand, world, seeds.child("train_random"), cfg["random_attempts"])
-    # the learner's counters go on counting the test attempts: keep the training's
-    rand_training = {"attempts": rand.attempts, "grasps": rand.grasps, "stable": rand.stable_grasps}
-    gp = rt.grid_placements(world, cfg["grid_spacing_m"])
-    ginfo = train_grid(grid, world, seeds.child("train_grid"), gp, max_attempts=cfg["grid_max_attempts"],
-                       rounds=cfg["grid_rounds"])
-    # the same grid training draw for fig 4.7's case
-    train_grid(executed, world, seeds.child("train_grid"), gp, max_attempts=cfg["grid_max_attempts"],
-               rounds=cfg["grid_rounds"])
+    rand, grid = _regimes(world, stage1, seed, cfg, train)
+    rand_training, ginfo = rand.training, grid.grid_info
+    untrained = _learner(world, stage1, seed, GRASP_PARAMS, ("rate",) + train[1:])
+    # fig 4.7's case: the same grid training draw
+    executed = _regimes(world, stage1, seed, cfg, train, params=MULTIMODAL_PARAMS)
     t_train = time.perf_counter() - t0
-    rng = seeds.rng("test_placements")
-    test_p = [world.sample_placement(rng, "full", "tube") for _ in range(cfg["test_trials"])]
+    test_p = _test_placements(world, seed, cfg)
     # fig 4.7 vs 4.8 on one realisation (the rate twin), same training data, same tests;
     # the removal sweep on the rate twin too; the rest on `backend`
     res = {
@@ -282,7 +337,12 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     _baselines(res, rand, world, test_p)
     out = {k + "_successes": sum(t["success"] for t in v) for k, v in res.items()}
     t_fixed = time.perf_counter() - t0
-    varied_res = run_varied(stage1, seed, cfg, varied, backend, codegen) if varied is not None else None
+    varied_res = run_varied(stage1, seed, cfg, varied, backend, codegen, train) if varied is not None else None
+    t_varied = time.perf_counter() - t0 - t_fixed
+    twin = None
+    if train_backend == "spiking":
+        twin = {k: [t["success"] for t in v]
+                for k, v in rate_twin(seed, cfg, world, varied, learning_rule, backend, codegen).items()}
     return {
         "seed": seed, "backend": backend, "realisation": rand.brain.info(),
         "tests": res, "trials": len(test_p), **out,
@@ -294,10 +354,11 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         "fig49": fig49,
         "train_log_random": rand.log, "train_log_grid": grid.log,
         "random_training": rand_training,
-        "grid_training": {**ginfo, "placements": len(gp)},
+        "grid_training": ginfo,
         "physics_errors": rand.physics_errors + grid.physics_errors,
         "stage1_s": round(t1, 2), "train_s": round(t_train, 2), "rate_tests_s": round(t_rate - t_train, 2),
-        "fixed_s": round(t_fixed, 2), "varied": varied_res, "varied_s": round(time.perf_counter() - t0 - t_fixed, 2),
+        "fixed_s": round(t_fixed, 2), "varied": varied_res, "varied_s": round(t_varied, 2),
+        "train_backend": train_backend, "learning_rule": learning_rule, "rate_twin": twin,
         "elapsed_s": round(time.perf_counter() - t0, 2),
     }
 
@@ -368,6 +429,7 @@ def summarise(per_seed: list) -> dict:
         # on the fixed tube here, on the varied tubes in "baselines" (issue 18)
         "baselines_fixed": {k: m[k] for k in ("random_plan", "constant_plan", "touch_only", "untrained")},
         **_varied_summary(per_seed),
+        **_agreement(per_seed),
         "removal_rule": per_seed[0]["removal_rule"],
         "removal_sweep_rate_twin": sweep, "best_removal_distance": float(best),
         "removal_sensitivity": float(max(sweep.values()) - min(sweep.values())),
@@ -376,6 +438,22 @@ def summarise(per_seed: list) -> dict:
                           "executed_goal": modal("multimodality_executed")},
         "detail": {**m, "fig412": f412},
     }
+
+
+def _agreement(per_seed: list) -> dict:
+    """``agreement`` (issue 19, item 5): per table, the spiking-trained agents' stable grasps
+    beside their rate-trained twin's (`rate_twin`, the same placements), pooled with Wilson
+    intervals, the difference and the fraction of placements with the same outcome; empty
+    without a twin."""
+    if not all(r.get("rate_twin") for r in per_seed):
+        return {}
+    out = {}
+    for key in per_seed[0]["rate_twin"]:
+        table, regime = key.split(".")
+        spk = [[t["success"] for t in (r["tests"] if table == "fixed" else r["varied"]["tests"])[regime]]
+               for r in per_seed]
+        out[key] = _common.agreement(spk, [r["rate_twin"][key] for r in per_seed])
+    return {"agreement": out}
 
 
 VARIED_KEYS = ("random", "grid", "touch_only", "untrained", "constant_plan", "random_plan")
@@ -536,21 +614,24 @@ def plot(result: dict, out_dir) -> list:
 
 
 def main(argv=None) -> dict:
-    ap = _common.parser(__doc__, world=True)
+    ap = _common.parser(__doc__, world=True, train=True)
     args = ap.parse_args(argv)
     _common.check_args(args)
+    args.train_backend = args.train_backend or "rate"
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
     fixed_world, varied_world = _common.study_worlds(args)
     t0 = time.perf_counter()
     per_seed = _common.run_seeds(run, seeds, args.jobs, warmup=lambda: warmup(args.backend, args.codegen),
                                  quick=args.quick, backend=args.backend, codegen=args.codegen,
-                                 world=fixed_world, varied=varied_world)
+                                 world=fixed_world, varied=varied_world, train_backend=args.train_backend,
+                                 learning_rule=args.learning_rule)
     measured = summarise(per_seed)
-    config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
-              "quick": args.quick, "jobs": args.jobs, "training_realisation": "rate",
+    config = {"backend": args.backend, "codegen": args.codegen if "spiking" in (args.backend, args.train_backend) else None,
+              "quick": args.quick, "jobs": args.jobs, "train_backend": args.train_backend,
+              "learning_rule": args.learning_rule, "training_realisation": args.train_backend,
               "grasp": {k: v for k, v in GRASP_PARAMS.__dict__.items() if k != "move"},
               "grasp_fig4_7_case": {k: v for k, v in MULTIMODAL_PARAMS.__dict__.items() if k != "move"},
-              "f5": dict(F5_PARAMS.__dict__), "world": fixed_world, "varied_world": varied_world,
+              "f5": asdict(replace(F5_PARAMS, learning_rule=args.learning_rule)), "world": fixed_world, "varied_world": varied_world,
               **_config(args.quick)}
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
@@ -586,12 +667,17 @@ def main(argv=None) -> dict:
         ("  varied: constant / random perturbation, touch-only, untrained", "-",
          " / ".join(f"{100 * measured['baselines'][k]['mean']:.1f}%"
                     for k in ("constant_plan", "random_plan", "touch_only", "untrained"))),
+        *[(f"agreement {k}: spiking-trained / rate-trained twin", "-",
+           f"{100 * v['spiking_trained']['mean']:.1f}% / {100 * v['rate_trained']['mean']:.1f}% "
+           f"({100 * v['difference']:+.1f} points; same outcome {100 * v['same_outcome']:.0f}%)")
+          for k, v in measured.get("agreement", {}).items()],
         (f"removal sweep (retinal units), {measured['removal_rule']} rule (rate)", "fixed, arbitrary",
          " ".join(f"{float(k):.3g}:{100 * v:.0f}%" for k, v in measured["removal_sweep_rate_twin"].items())),
         ("removal near the object (thesis rule, rate)", "-",
          " ".join(f"{float(k):.3g}:{100 * v:.0f}%"
                   for k, v in measured["removal_sweep_object_rule_rate_twin"].items())),
-    ], f"Reach-to-grasp ({args.backend}, {len(seeds)} seeds, {elapsed:.0f} s) -> {path}")
+    ], f"Reach-to-grasp ({args.train_backend}-trained by {args.learning_rule}, {args.backend} tests, "
+       f"{len(seeds)} seeds, {elapsed:.0f} s) -> {path}")
     return result
 
 

@@ -126,27 +126,31 @@ def evaluate(agent, world, placements, seed_base: int) -> list:
 
 
 def make_agent(world, seed: int, backend: str, codegen: str, training: str = "online", window: int = 50,
-               rpe: str = "positive", annealing: str = "confidence") -> Agent:
+               rpe: str = "positive", annealing: str = "confidence", learning_rule: str = "rate-outstar") -> Agent:
     """The stage-1 agent with the study's options (defaults: online learning, positive-only
-    dopamine error, confidence-driven exploration; ``training="replay"`` is the thesis's)."""
+    dopamine error, confidence-driven exploration; ``training="replay"`` is the thesis's;
+    ``learning_rule="r-stdp"``: R-STDP in the spiking network with the spiking backend)."""
     from neurocausal.training import make_touch_agent
 
     return make_touch_agent(seed, backend, codegen, joint_limits=world.geometry.limits, training=training,
-                            window=window, rpe=rpe, annealing=annealing)
+                            window=window, rpe=rpe, annealing=annealing, learning_rule=learning_rule)
 
 
 def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython",
-        progress: bool = True, world: dict | None = None, **options) -> dict:
+        progress: bool = True, world: dict | None = None, train_backend: str | None = None, **options) -> dict:
     """Train one agent from scratch and test it (one seed). Returns a JSON-able dict.
 
-    ``options``: ``training`` ("replay" | "online"), ``window``, ``rpe`` ("positive" |
-    "signed"), ``annealing`` ("confidence" | "global") — see `make_agent`.
+    ``train_backend``: the realisation it trains on (default ``backend``); it is tested on
+    ``backend``. ``options``: ``training`` ("replay" | "online"), ``window``, ``rpe``
+    ("positive" | "signed"), ``annealing`` ("confidence" | "global"), ``learning_rule``
+    ("rate-outstar" | "r-stdp") — see `make_agent`.
     """
     cfg = _config(quick)
     t0 = time.perf_counter()
     seeds = SeedTree(seed)
     world = make_world(world)
-    agent = make_agent(world, seed, backend, codegen, **options)
+    train_backend = train_backend or backend
+    agent = make_agent(world, seed, train_backend, codegen, **options)
     heldout = heldout_set(world, seeds.child("prior_run"), cfg["heldout"])
     curve = {"touch_events": [], "test_error_m": [], "train_error_m": [], "attempts": []}
 
@@ -162,16 +166,27 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
                 progress=progress and sys.stderr.isatty(),
                 on_touch=lambda a: record() if a.touch_events % cfg["curve_every"] == 0 else None)
     t_train = time.perf_counter() - t0
+    if train_backend != backend:
+        agent.brain.set_backend(backend, codegen)
 
     rng = seeds.rng("test_placements")
     test_p = [world.sample_placement(rng, "full", "tube") for _ in range(cfg["test_trials"])]
     test = evaluate(agent, world, test_p, seed_base=10_000)
     grid = evaluate(agent, world, grid_placements(world, cfg["grid_spacing_m"]), seed_base=20_000)
+    twin = None
+    if train_backend == "spiking":
+        # the rate-trained twin (the same rule on the rate realisation), same streams, same tests
+        tw = make_agent(world, seed, "rate", codegen, **options)
+        train_touch(tw, touch_events=cfg["touch_events"], seed=seed, world=world, max_attempts=cfg["max_attempts"],
+                    progress=False)
+        tw.brain.set_backend(backend, codegen)
+        twin = {"test": [t["success"] for t in evaluate(tw, world, test_p, seed_base=10_000)],
+                "touch_events": tw.touch_events, "attempts": tw.attempts}
     # a physics blow-up has no distance: it is counted as a failure and reported apart
     misses = [t["miss_distance_m"] for t in test if not t["success"] and np.isfinite(t["miss_distance_m"])]
     return {
         "seed": seed,
-        "backend": backend,
+        "backend": backend, "train_backend": train_backend, "learning_rule": options.get("learning_rule", "rate-outstar"),
         "realisation": agent.brain.info(),
         "touch_events": agent.touch_events,
         "attempts": agent.attempts,
@@ -183,7 +198,7 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         "grid_successes": sum(t["success"] for t in grid),
         "miss_distances_cm": [100 * m for m in misses],
         "curve": curve,
-        "train_s": round(t_train, 2),
+        "train_s": round(t_train, 2), "rate_twin": twin,
         "elapsed_s": round(time.perf_counter() - t0, 2),
     }
 
@@ -208,6 +223,9 @@ def summarise(per_seed: list) -> dict:
         "physics_errors": int(sum(r["physics_errors_training"] + r["physics_errors_testing"] for r in per_seed)),
         "final_test_error_cm": mean_ci([100 * r["curve"]["test_error_m"][-1] for r in per_seed], bounds=(0.0, None)),
         "train_s_per_seed": mean_ci([r["train_s"] for r in per_seed], bounds=(0.0, None)),
+        **({"agreement": {"test": _common.agreement([[t["success"] for t in r["test"]] for r in per_seed],
+                                                    [r["rate_twin"]["test"] for r in per_seed])}}
+           if all(r.get("rate_twin") for r in per_seed) else {}),
     }
 
 
@@ -371,7 +389,7 @@ def warmup(backend: str, codegen: str):
 
 
 def main(argv=None) -> dict:
-    ap = _common.parser(__doc__, world=True)
+    ap = _common.parser(__doc__, world=True, train=True)
     ap.add_argument("--training", choices=("online", "replay"), default="online",
                     help="learn online from each touch (default) or replay a sliding window after each touch (thesis §4.1.1)")
     ap.add_argument("--window", type=int, default=50, help="replay window, experiences (default 50)")
@@ -386,15 +404,18 @@ def main(argv=None) -> dict:
 
         raise ParameterError("--window", args.window, ">= 1")
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
-    options = {"training": args.training, "window": args.window, "rpe": args.rpe, "annealing": args.annealing}
+    args.train_backend = args.train_backend or args.backend   # stage 1 trains on its tests' realisation
+    options = {"training": args.training, "window": args.window, "rpe": args.rpe, "annealing": args.annealing,
+               "learning_rule": args.learning_rule}
     fixed_world, _ = _common.study_worlds(args)   # the tube never varies in stage 1's table
     t0 = time.perf_counter()
     per_seed = _common.run_seeds(run, seeds, args.jobs, warmup=lambda: warmup(args.backend, args.codegen),
                                  quick=args.quick, backend=args.backend, codegen=args.codegen, world=fixed_world,
-                                 **options)
+                                 train_backend=args.train_backend, **options)
     measured = summarise(per_seed)
-    config = {"backend": args.backend, "codegen": args.codegen if args.backend == "spiking" else None,
-              "quick": args.quick, "jobs": args.jobs, "world": fixed_world, **options, **_config(args.quick)}
+    config = {"backend": args.backend, "codegen": args.codegen if "spiking" in (args.backend, args.train_backend) else None,
+              "quick": args.quick, "jobs": args.jobs, "world": fixed_world, "train_backend": args.train_backend,
+              **options, **_config(args.quick)}
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
@@ -409,6 +430,10 @@ def main(argv=None) -> dict:
         ("touch events", "200", f"{m['touch_events']:.0f}"),
         ("babbling attempts", "not reported", f"{m['attempts']:.0f} [t95 {m['attempts_ci']['ci_low']:.0f}, {m['attempts_ci']['ci_high']:.0f}]"),
         ("held-out error after training, cm", "SSE ~1.5 (joint units)", f"{m['final_test_error_cm']['mean']:.2f}"),
+        *[("agreement: spiking-trained / rate-trained twin", "-",
+           f"{100 * v['spiking_trained']['mean']:.1f}% / {100 * v['rate_trained']['mean']:.1f}% "
+           f"({100 * v['difference']:+.1f} points; same outcome {100 * v['same_outcome']:.0f}%)")
+          for v in m.get("agreement", {}).values()],
     ], f"Reach-to-touch ({args.backend}, {len(seeds)} seeds, {elapsed:.0f} s) -> {path}")
     return result
 

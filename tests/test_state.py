@@ -248,6 +248,7 @@ def test_a_file_from_main_loads_and_saves_back_the_same(main_learner, tmp_path):
     new = ["body_schema.gram", "body_schema.moment", "grasp.state.grip"]
     m1["brain_config"].pop("body_schema"), m1["training"].pop("watch_hand"), m1["training"].pop("babble")
     m1["brain_config"]["reach"].pop("learning_rule"), m1["brain_config"]["reach"].pop("rstdp")   # issue 19
+    m1["f5_params"].pop("learning_rule"), m1["f5_params"].pop("rstdp")   # issue 19, stage 2
     m1["grasp"]["state"].pop("grip_n")
     assert m1.pop("world_config") is None         # issue 18: the world record (None: the default world)
     # issue 18: the causative map's cIPS axis units; a file from before them has none

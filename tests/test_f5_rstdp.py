@@ -1,0 +1,81 @@
+"""Issue 19, item 5 (stage 2): the F5 perturbation map learns by reward-modulated STDP, in its
+spiking stages' networks, or as the rule's mean field on the rate twin.
+
+Small maps (goal code 8 x 8; 40 neurons per component, as F5) and the numpy codegen target.
+"""
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+pytest.importorskip("brian2")
+
+from neurocausal.backends.rate import RateMap  # noqa: E402
+from neurocausal.backends.spiking import SpikingMap  # noqa: E402
+from neurocausal.circuits.f5 import PerturbationMap, PerturbationMapParams  # noqa: E402
+from neurocausal.errors import ParameterError  # noqa: E402
+
+LIM = np.array([[-1.0, 1.0], [0.2, 2.0]])
+SMALL = PerturbationMapParams(input_shape=(8, 8), n=40, n_condition=3, frame="joint")
+GOAL, COMPS = np.array([0.1, 1.1]), np.array([0.5, -0.5])
+
+
+def _f5(rule: str) -> PerturbationMap:
+    return PerturbationMap(LIM, replace(SMALL, learning_rule=rule))
+
+
+def test_the_rule_is_chosen_by_name_and_a_bad_name_is_refused():
+    assert _f5("r-stdp").plasticity is SMALL.rstdp
+    assert _f5("rate-outstar").plasticity is None
+    with pytest.raises(ParameterError, match="PerturbationMapParams.learning_rule"):
+        replace(SMALL, learning_rule="backprop")
+    with pytest.raises(ParameterError, match="PerturbationMapParams.rstdp"):
+        replace(SMALL, rstdp=0.1)
+
+
+def test_the_rate_twin_learns_the_mean_field_of_r_stdp_in_every_stage():
+    """From zero weights, one reward at dopamine 1 leaves each stage (and the parallel map of
+    fig 4.7) with exactly the clipped expected dw of a 100 ms reward window (tolerance 1e-12);
+    the outstar map learns something else (its weights do not equal the mean field)."""
+    f5 = _f5("r-stdp")
+    rule, r = f5.plasticity, f5.maps[0].spiking.max_rate
+    change = f5.learn(GOAL, COMPS, 1.0, [RateMap(m) for m in f5.maps])
+    total = 0.0
+    g = np.clip(GOAL, f5.goal_code.low, f5.goal_code.high)
+    for k, m in enumerate(list(f5.maps) + [f5.parallel]):
+        a = f5._chain.stage_input_of(g, list(COMPS), min(k, 1)) if k < 2 else f5.goal_input(GOAL)
+        p = f5.component_code.encode(COMPS[min(k, 1)] if k < 2 else COMPS[1])
+        pred = np.clip(rule.expected_dw(r * a[None, :], r * p[:, None], duration=0.1, t_reward=0.0, horizon=2.1,
+                                        w=np.zeros_like(m.weights)), 0, rule.w_max)
+        np.testing.assert_allclose(m.weights, pred, atol=1e-12)
+        total += np.abs(pred).sum()
+    assert change == pytest.approx(total)
+    out = _f5("rate-outstar")
+    out.learn(GOAL, COMPS, 1.0)
+    assert not np.allclose(out.maps[0].weights, f5.maps[0].weights)
+
+
+def test_the_spiking_stages_learn_in_their_networks_and_then_decode_the_taught_components():
+    """Untrained stages (silent) learn in one reward window each, in spikes: afterwards both
+    stages fire for the goal and decode the taught components within two preferred-value
+    spacings of the 40-neuron code; the largest change of stage 0 is the mean field's within
+    25 % (as stage 1's test, `test_rstdp.py`)."""
+    f5 = _f5("r-stdp")
+    reals = [SpikingMap(m, seed=5 + k, codegen="numpy", plasticity=f5.plasticity) for k, m in enumerate(f5.maps)]
+    before = f5.propose(GOAL, reals)
+    assert np.isnan(before.components).all()           # nothing learned: the map is silent
+    w0 = [m.weights.copy() for m in f5.maps]
+    f5.learn(GOAL, COMPS, 1.0, reals)
+    dW = f5.maps[0].weights - w0[0]
+    assert all(np.abs(m.weights - w).sum() > 0 for m, w in zip(f5.maps, w0))
+    rule, r = f5.plasticity, f5.maps[0].spiking.max_rate
+    a, p = f5.goal_input(GOAL), f5.component_code.encode(COMPS[0])
+    pred = rule.expected_dw(r * a[None, :], r * p[:, None], duration=0.1, t_reward=0.0, horizon=2.1)
+    assert dW.max() == pytest.approx(pred.max(), rel=0.25)
+    after = f5.propose(GOAL, reals)
+    spacing = 2.0 / (SMALL.n - 1)
+    assert np.abs(after.components - COMPS).max() <= 2 * spacing
+    # a failure's dip (negative dopamine) weakens what the same pairing strengthened
+    w1 = f5.maps[0].weights.copy()
+    f5.learn(GOAL, COMPS, -1.0, reals)
+    assert (f5.maps[0].weights - w1)[np.argmax(p)].sum() < 0
