@@ -274,20 +274,23 @@ class SerialStages:
             acts.append(act)
         return decoded, acts
 
-    def learn(self, maps, rule, g, components, dopamine: float, extra=None, realisations=None) -> float:
+    def learn(self, maps, rule, g, components, dopamine: float, extra=None, realisations=None,
+              delay: float | None = None) -> float:
         """Teach every stage its component of a successful plan (thesis §4.3.4): stage ``k``
         associates its input with ``component_code.encode(c_k)``.
 
         ``rule`` an `OutstarRule` (on the weights), or a `RewardModulatedSTDP`: a reward
         window per stage in which the stage's input and a population coding the executed
         component fire, in ``realisations[k]``'s spiking network when it is plastic, else as
-        the rule's mean field (`RewardModulatedSTDP.reward_window`). Returns sum |dW|."""
+        the rule's mean field (`RewardModulatedSTDP.reward_window`; ``delay``: a distal
+        reward, released that long after the window). Returns sum |dW|."""
         n = 0.0
         for k, m in enumerate(maps):
             a = self.stage_input_of(g, components, k, extra)
             p = self.component_code.encode(components[k])
             if isinstance(rule, RewardModulatedSTDP):
-                n += rule.reward_window(m, a, p, dopamine, None if realisations is None else realisations[k])
+                n += rule.reward_window(m, a, p, dopamine, None if realisations is None else realisations[k],
+                                        delay=delay)
             else:
                 n += rule.update(m.weights, a, p, dopamine)
         return n

@@ -13,7 +13,7 @@ import numpy as np
 
 from neurocausal.errors import ParameterError, check_int, check_positive, check_range
 from neurocausal.population import GridCode
-from neurocausal.plasticity import OutstarRule
+from neurocausal.plasticity import LEARNING_RULES, OutstarRule, RewardModulatedSTDP
 from neurocausal.projection import WTAParams
 
 from .parietal import AxisCode
@@ -91,6 +91,17 @@ class CausativeMapParams:
         ``learn_threshold`` (0.4), so the gain also says how many axis units learn: at 0.5
         only each ring's peak (enough for two tilts at one place, not for two mountings of a
         lever), at 0.25 none (``docs/notes/2026-12-18-axis-gain.md``).
+    learning_rule : {"rate-outstar", "r-stdp"}
+        "rate-outstar" (default): the outstar rule on the weights. "r-stdp" (issue 19):
+        reward-modulated STDP — with the spiking backend in each stage's own plastic network,
+        with the rate one as its mean field (`neurocausal.plasticity.RewardModulatedSTDP.reward_window`).
+    rstdp : RewardModulatedSTDP
+        The rule for "r-stdp" (stage 1's, `ReachMapParams.rstdp`).
+    reward_delay : float or None, s
+        With "r-stdp": None, the recognised effect's dopamine is released while the plan's
+        components drive the stages (a teaching window at the recognition); a number, the plan
+        is held for the window at planning and the dopamine comes ``reward_delay`` s after it,
+        so only the eligibility trace credits the plan (the distal reward, issue 19 item 2).
 
     Notes
     -----
@@ -114,6 +125,9 @@ class CausativeMapParams:
     axis_direction: bool = True
     axis_gain: float = 0.5
     axis_place: tuple = (0, 0)
+    learning_rule: str = "rate-outstar"
+    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075)
+    reward_delay: float | None = None
 
     _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17
     _absent_fields = {"axis_units": 0, "axis_direction": False, "axis_gain": 1.0}   # what a file saved before a field existed had
@@ -145,6 +159,12 @@ class CausativeMapParams:
             raise ParameterError("CausativeMapParams.axis_place", self.axis_place,
                                  "(0, 0) or a pair of integers >= 2 (rows, cols of the coarse place grid)")
         object.__setattr__(self, "axis_place", tuple(int(v) for v in place))
+        if self.learning_rule not in LEARNING_RULES:
+            raise ParameterError("CausativeMapParams.learning_rule", self.learning_rule, f"one of {LEARNING_RULES}")
+        if not isinstance(self.rstdp, RewardModulatedSTDP):
+            raise ParameterError("CausativeMapParams.rstdp", self.rstdp, "a RewardModulatedSTDP")
+        if self.reward_delay is not None:
+            check_range("CausativeMapParams.reward_delay", self.reward_delay, 0.0, 60.0)
         acts = tuple(self.actions)
         if not acts or len(set(acts)) != len(acts) or not all(isinstance(a, str) and a for a in acts):
             raise ParameterError("CausativeMapParams.actions", self.actions, "distinct non-empty action names")
@@ -244,6 +264,8 @@ class CausativeMap(BodyFrame):
         self.actions = tuple(p.actions)
         self.maps = {a: chain.maps([f"F5c_{a}_{k}" for k in range(len(stages))], wta) for a in self.actions}
         self.rule = OutstarRule(learning_rate=p.learning_rate, pre_threshold=p.learn_threshold)
+        # the spiking realisation's plastic synapses (None: the rate outstar rule)
+        self.plasticity = p.rstdp if p.learning_rule == "r-stdp" else None
         self.realisation: dict = {}
         self.backend = None
         self._chain = chain
@@ -261,6 +283,15 @@ class CausativeMap(BodyFrame):
         if backend == "rate":
             sim = simulator()
             self.realisation = {k: sim.build("population_map", m, realisation="rate")
+                                for k, m in self._named_maps().items()}
+        elif self.plasticity is not None:
+            # learning in spikes: each stage of each action its own plastic network (its
+            # eligibility traces are its own; a shared network would mix them)
+            from neurocausal.backends.spiking import SpikingMap
+            from neurocausal.seeding import SeedTree
+
+            seeds = seeds or SeedTree(0)
+            self.realisation = {k: SpikingMap(m, seed=seeds.int_seed(k), codegen=codegen, plasticity=self.plasticity)
                                 for k, m in self._named_maps().items()}
         else:
             # one spiking network per stage structure in this process (two: the first stage
@@ -389,4 +420,16 @@ class CausativeMap(BodyFrame):
             posture = self.default_posture(context)
         comps = [float(np.clip(posture, -1.0, 1.0)) if st == POSTURE else float(w[st[0], st[1]])
                  for st in self.stages]
-        return self._chain.learn(self.maps[action], self.rule, g, comps, dopamine, self.shape_input(shape, context))
+        extra = self.shape_input(shape, context)
+        if self.plasticity is None:
+            return self._chain.learn(self.maps[action], self.rule, g, comps, dopamine, extra)
+        return self._chain.learn(self.maps[action], self.plasticity, g, comps, dopamine, extra,
+                                 realisations=[self.realisation.get(m.name) for m in self.maps[action]],
+                                 delay=self.params.reward_delay)
+
+    def elapse(self, seconds: float) -> None:
+        """``seconds`` pass for every plastic stage (the movement, in which the map is not
+        run): their eligibility decays (`SpikingMap.elapse`); nothing for the rate rule."""
+        for r in self.realisation.values():
+            if getattr(r, "plasticity", None) is not None:
+                r.elapse(float(seconds))

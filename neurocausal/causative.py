@@ -289,6 +289,7 @@ class CausativeLearner:
                 self.grasp.learn(ep, m["inner"], result, senses)
         elif m["plan"] != "touch" and result is not None:
             c = m["inner"].memo
+            self.cmap.elapse(senses.time)   # R-STDP in spikes: the plan's eligibility decays over the movement
             self._learn(ep, senses, ep.object_name, c["ctx"], c["ctx_in"], m["plan"], m["effect"], ep.reward,
                         c["w"], m["rec"], c["posture"], c.get("shape"))
         # A causative plan is labelled with the effect it caused (a squash plan that bent

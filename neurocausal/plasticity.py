@@ -629,7 +629,8 @@ class RewardModulatedSTDP:
         return out if np.ndim(out) else float(out)
 
     def reward_window(self, m, pre_activity, pattern, dopamine: float, realisation=None, *,
-                      duration: float = REWARD_WINDOW_S, after: float = AFTER_REWARD_S) -> float:
+                      duration: float = REWARD_WINDOW_S, after: float = AFTER_REWARD_S,
+                      delay: float | None = None) -> float:
         """One reward of R-STDP learning on the map ``m`` (a `PopulationMap`): the input
         ``pre_activity`` and a teaching population over the output (``pattern``, e.g. the
         posture or the executed component) fire for ``duration`` s, the VTA releasing
@@ -639,14 +640,21 @@ class RewardModulatedSTDP:
         (`SpikingMap.reward_window`), else this rule's mean field on the weights (the rate
         twin): :math:`\\Delta W = E[\\Delta w](r_{max} p_j, r_{max} a_i)` (`expected_dw`),
         clipped to ``[0, w_max]``. Both write ``m.weights``; returns :math:`\\sum |\\Delta W|`.
+
+        ``delay`` (s, None: the release at the window's start): a distal reward, released
+        ``delay`` s after the window's end, crediting only the window's eligibility.
         """
         if getattr(realisation, "plasticity", None) is not None:
-            return realisation.reward_window(pre_activity, pattern, dopamine, duration=duration, after=after)
+            return realisation.reward_window(pre_activity, pattern, dopamine, duration=duration, after=after,
+                                             delay=delay)
         a = m.check_pre_activity(pre_activity)
         r = m.spiking.max_rate
         W = m.weights
+        t_r = 0.0 if delay is None else duration + check_positive("RewardModulatedSTDP.reward_window.delay", delay,
+                                                                   allow_zero=True)
         dW = self.expected_dw(r * a[None, :], r * np.asarray(pattern, dtype=float)[:, None], duration=duration,
-                              t_reward=0.0, dopamine=dopamine, horizon=duration + after, w=W)
+                              t_reward=t_r, dopamine=dopamine, horizon=duration + after if delay is None else after,
+                              w=W)
         new = np.clip(W + dW, 0.0, self.w_max)
         change = float(np.abs(new - W).sum())
         W[...] = new

@@ -800,7 +800,7 @@ def main(argv=None) -> int:
     config = {"backend": args.backend, "codegen": args.codegen, "quick": args.quick, "jobs": args.jobs,
               **_config(args.quick), "training_backend": "rate", "world": fixed_world, "varied_world": varied_world,
               "params": {k: v for k, v in CausativeParams().__dict__.items()},
-              "map_params": dict(CausativeMapParams().__dict__),
+              "map_params": asdict(CausativeMapParams()), "train_backend": "rate", "learning_rule": "rate-outstar",
               "stage2": {"grasp": {k: v for k, v in STAGE2_PARAMS.__dict__.items() if k != "move"},
                          "f5": asdict(STAGE2_F5_PARAMS)}}
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}

@@ -663,12 +663,16 @@ class SpikingMap:
         self._log("dopamine", t=self.t, amount=float(amount))
 
     def reward_window(self, pre_activity, teach_activity, dopamine: float, duration: float = 0.1,
-                      after: float = 2.0) -> float:
+                      after: float = 2.0, delay: float | None = None) -> float:
         """Learning in spikes at a reward (issue 19, item 1): one window in which the input
         (e.g. V1 at the touch) and the proprioceptive population (``teach_activity``, the
         code of the posture) fire, the VTA releasing ``dopamine`` into every plastic synapse
         at the window's start (the moment of the touch); then ``after`` s of silence
         (`elapse`) in which c * d turns into weight. The weights are written back to the map.
+
+        With ``delay`` (s) the reward is *distal* (item 2): the window fires with the VTA
+        silent (the plan held while it is executed), then ``delay`` s pass before the release
+        and only the eligibility left by the window is credited (Izhikevich 2007).
 
         Parameters
         ----------
@@ -694,17 +698,23 @@ class SpikingMap:
         if not np.isfinite(da):
             raise ParameterError("SpikingMap.reward_window.dopamine", dopamine, "a finite number")
         after = check_positive("SpikingMap.reward_window.after", after, allow_zero=True)
+        if delay is not None:
+            delay = check_positive("SpikingMap.reward_window.delay", delay, allow_zero=True)
         self._write_weights()
         w0 = self.map.weights.copy()
-        self.vta.set_spikes(np.zeros(1, dtype=int), np.array([self.t]) * b2.second)
-        self.vta_syn.da = da
-        self._log("release", t=self.t, amount=da)
+        if delay is None:
+            self.vta.set_spikes(np.zeros(1, dtype=int), np.array([self.t]) * b2.second)
+            self.vta_syn.da = da
+            self._log("release", t=self.t, amount=da)
         self._teach_rates = teach * self.map.spiking.max_rate
         try:
             self.run(pre_activity, duration=duration)
         finally:
             self._teach_rates = None
             self.vta_syn.da = 0.0
+        if delay is not None:
+            self.elapse(delay)
+            self.deliver_dopamine(da)
         self.elapse(after)
         return float(np.abs(self.map.weights - w0).sum())
 
