@@ -82,3 +82,36 @@ def test_paired_readout_comparison_counts_discordant_tests():
     assert r["only_a"] == 7 and r["only_b"] == 0
     assert r["mcnemar_p"] == pytest.approx(2 * 0.5 ** 7)   # exact two-sided binomial on 7 discordant pairs
     assert rg.paired(per_seed, "a", "a")["mcnemar_p"] == 1.0   # no discordant pair: no evidence
+
+
+def test_recognition_delay_quick(tmp_path):
+    """Issue 19 item 2's stage-3 sweep: every condition is measured with its constant-plan
+    baseline; the record says the rule and where it was trained."""
+    _run("recognition_delay.py", "--quick", "--seeds", "1", "--jobs", "1", "--out", str(tmp_path))
+    rec = json.loads((tmp_path / "recognition_delay.json").read_text())
+    m = rec["measured"]
+    assert set(m["delay_sweep"]) == {"cofiring", "0.2", "0.5", "1", "2"}
+    for row in m["delay_sweep"].values():
+        for which in ("learned_forced", "constant_plan"):
+            assert set(row[which]) == {"grasp", "squash", "bend", "squash_bend"}
+            assert all(0.0 <= v["mean"] <= 1.0 for v in row[which].values())
+    assert set(m["drop_from_0.2s"]) == {"0.5", "1", "2"} and isinstance(m["within_5_points_at_1s"], bool)
+    assert rec["config"]["learning_rule"] == "r-stdp" and rec["config"]["train_backend"] == "rate"
+    assert (tmp_path / "fig_recognition_delay.png").stat().st_size > 1000
+
+
+def test_agreement_of_spiking_and_rate_trained_outcomes():
+    """`_common.agreement` pools both sides over seeds, counts same outcomes placement by
+    placement, and refuses outcome lists of another shape."""
+    sys.path.insert(0, str(STUDIES))
+    import _common
+
+    from neurocausal.errors import ParameterError
+
+    a = _common.agreement([[True, False], [True, True]], [[True, True], [False, True]])
+    assert a["spiking_trained"]["mean"] == a["rate_trained"]["mean"] == 0.75
+    assert a["difference"] == 0.0 and a["same_outcome"] == 0.5 and a["within_3_points"]
+    b = _common.agreement([[True, True]], [[False, False]])
+    assert b["difference"] == 1.0 and not b["within_3_points"] and b["same_outcome"] == 0.0
+    with pytest.raises(ParameterError, match="agreement"):
+        _common.agreement([[True, False]], [[True]])

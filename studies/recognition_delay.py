@@ -1,0 +1,192 @@
+"""Stage 3 with a distal reward: causative learning by R-STDP as the recognition of the effect is
+delayed (issue 19, item 2; Izhikevich 2007, "Solving the distal reward problem"; thesis §5.1.6
+for the stage).
+
+Each seed trains stages 1 and 2 once (rate, as `causative_actions`), then stage 3 in the
+restricted area once per condition, from the same stage-2 learner and on the same streams:
+
+* ``cofiring``: the recognised effect's dopamine is released while the plan's components drive
+  the causative map's stages (`CausativeMapParams.reward_delay` None);
+* ``0.2``, ``0.5``, ``1``, ``2`` s: the plan drives the stages for the reward window and the
+  dopamine comes that long after it, so only the eligibility trace (tau_c = 1 s) credits the
+  plan.
+
+The causative map learns by ``r-stdp``: on the rate twin as its mean field (``--train-backend
+rate``, the default) or in each stage's plastic brian2 network (``--train-backend spiking``).
+Tests: each object's afforded plan forced, 30 placements per object (the causative study's
+test stream), on the rate twin, beside the constant plan (the mean of the learned plans). The
+measure of where learning breaks: the first delay whose squash and bend success falls more
+than 5 points below the 0.2 s delay's.
+
+    python studies/recognition_delay.py --quick --seeds 1 --out /tmp/q
+    python studies/recognition_delay.py --report
+"""
+from __future__ import annotations
+
+import copy
+import pathlib
+import sys
+import time
+from dataclasses import asdict
+
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import _common  # noqa: E402
+import causative_actions as ca  # noqa: E402
+
+from neurocausal.causative import CausativeLearner, CausativeParams, train_causative  # noqa: E402
+from neurocausal.circuits.f5_causative import CausativeMapParams  # noqa: E402
+from neurocausal.grasp import GraspLearner  # noqa: E402
+from neurocausal.seeding import SeedTree  # noqa: E402
+from neurocausal.stats import pooled_rate  # noqa: E402
+from neurocausal.training import make_touch_agent, train_touch  # noqa: E402
+
+NAME = "recognition_delay"
+CONDITIONS = ("cofiring", "0.2", "0.5", "1", "2")
+THESIS = {"note": "not in the thesis (its stage 3 learns at once from the recognised effect); issue 19 "
+                  "target: with a 1 s recognition delay, stage-3 success within 5 points of the 0.2 s delay"}
+PLACEMENT_STREAMS = {"test": "SeedTree(seed).rng('test_placements') (causative_actions' test stream)",
+                     "stage1": "train_touch's default stream (as causative_actions)", "stage2": "SeedTree(seed).child('grasp_restricted')",
+                     "stage3": "SeedTree(seed).child('stage3_restricted'), the same for every condition"}
+
+
+def _config(quick: bool) -> dict:
+    c = ca._config(quick)
+    return {k: c[k] for k in ("touch_events", "grasp_attempts", "causative_attempts", "test_trials")}
+
+
+def map_params(condition: str) -> CausativeMapParams:
+    """The causative map of one condition: R-STDP, the reward co-firing or ``condition`` s late."""
+    if condition not in CONDITIONS:
+        from neurocausal.errors import ParameterError
+
+        raise ParameterError("condition", condition, f"one of {CONDITIONS}")
+    return CausativeMapParams(learning_rule="r-stdp", reward_delay=None if condition == "cofiring" else float(condition))
+
+
+def run(seed: int, quick: bool = False, train_backend: str = "rate", codegen: str = "cython", **_) -> dict:
+    """Every condition for one seed. Returns a JSON-able dict."""
+    cfg = _config(quick)
+    t0 = time.perf_counter()
+    seeds = SeedTree(seed)
+    stage1 = make_touch_agent(seed, "rate", codegen)
+    train_touch(stage1, touch_events=cfg["touch_events"])   # as causative_actions' stage 1
+    worlds = ca._worlds()
+    rng = seeds.rng("test_placements")
+    tests = {k: [worlds[k].sample_placement(rng, "restricted", k) for _ in range(cfg["test_trials"])] for k in ca.KINDS}
+    grasp = ca._stage2(stage1, seed, "restricted", cfg["grasp_attempts"])
+    out = {}
+    for cond in CONDITIONS:
+        t1 = time.perf_counter()
+        mp = map_params(cond)
+        L = CausativeLearner(copy.deepcopy(grasp), ca.KINDS, CausativeParams(), map_params=mp)
+        if train_backend == "spiking":
+            L.cmap.set_backend("spiking", codegen, L.agent.seeds.child("causative_map"))
+        train_causative(L, worlds, seeds.child("stage3_restricted"), cfg["causative_attempts"], "restricted")
+        untrained = CausativeLearner(GraspLearner(copy.deepcopy(stage1), ca.STAGE2_PARAMS,
+                                                  f5_params=ca.STAGE2_F5_PARAMS), ca.KINDS, CausativeParams(),
+                                     map_params=mp)
+        b = ca._baselines(L, untrained, worlds, tests, 10_000)
+        out[cond] = {k: {ACT: [bool(r["success"]) for r in rows] for ACT, rows in
+                         ((ca.ACTION[kind], rows) for kind, rows in v.items())}
+                     for k, v in b.items() if k in ("learned_forced", "constant_plan")}
+        out[cond]["train_s"] = round(time.perf_counter() - t1, 2)
+    return {"seed": seed, "train_backend": train_backend, "conditions": out,
+            "elapsed_s": round(time.perf_counter() - t0, 2)}
+
+
+def summarise(per_seed: list) -> dict:
+    """Per condition and action: pooled success (Wilson) of the learned and the constant plan;
+    the difference of each delay from 0.2 s (squash and bend pooled); where learning breaks."""
+    sweep = {}
+    for cond in CONDITIONS:
+        row = {}
+        for which in ("learned_forced", "constant_plan"):
+            row[which] = {}
+            for act in ("grasp", "squash", "bend"):
+                xs = [r["conditions"][cond][which][act] for r in per_seed]
+                row[which][act] = pooled_rate([sum(x) for x in xs], [len(x) for x in xs])
+            xs = [r["conditions"][cond][which][a] for r in per_seed for a in ("squash", "bend")]
+            row[which]["squash_bend"] = pooled_rate([sum(x) for x in xs], [len(x) for x in xs])
+        sweep[cond] = row
+    ref = sweep["0.2"]["learned_forced"]["squash_bend"]["mean"]
+    drop = {c: ref - sweep[c]["learned_forced"]["squash_bend"]["mean"] for c in CONDITIONS if c not in ("cofiring", "0.2")}
+    broken = [c for c in ("0.5", "1", "2") if drop[c] > 0.05]
+    return {"delay_sweep": sweep, "drop_from_0.2s": drop,
+            "within_5_points_at_1s": bool(drop["1"] <= 0.05), "breaks_at_s": float(broken[0]) if broken else None,
+            "detail": {"ref_0.2s_squash_bend": ref}}
+
+
+def plot(result: dict, out) -> list:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from neurocausal.io import atomic_savefig
+
+    out = pathlib.Path(out)
+    sweep = result["measured"]["delay_sweep"]
+    delays, keys = [0.2, 0.5, 1.0, 2.0], ["0.2", "0.5", "1", "2"]
+    fig, ax = plt.subplots(figsize=(5.2, 3.6))
+    for act, colour in (("squash", "tab:blue"), ("bend", "tab:orange"), ("grasp", "tab:green")):
+        for which, style in (("learned_forced", "-o"), ("constant_plan", ":x")):
+            r = [sweep[k][which][act] for k in keys]
+            m = [100 * x["mean"] for x in r]
+            lo = [100 * (x["mean"] - x["ci_low"]) for x in r]
+            hi = [100 * (x["ci_high"] - x["mean"]) for x in r]
+            ax.errorbar(delays, m, yerr=[lo, hi], fmt=style, color=colour, capsize=2,
+                        label=f"{act} ({'learned' if which == 'learned_forced' else 'constant plan'})")
+    ax.set_xscale("log")
+    ax.minorticks_off()
+    ax.set_xticks(delays)
+    ax.set_xticklabels([str(d) for d in delays])
+    ax.set_xlabel("recognition delay after the plan window, s")
+    ax.set_ylabel("success, % (Wilson 95 %)")
+    ax.set_ylim(0, 105)
+    ax.set_title(f"Stage 3 by R-STDP, distal reward ({result['config']['train_backend']}-trained, "
+                 f"{len(result['seeds'])} seeds)", fontsize=9)
+    ax.legend(fontsize=6, ncol=2)
+    path = out / "fig_recognition_delay.png"
+    atomic_savefig(fig, path)
+    plt.close(fig)
+    return [path]
+
+
+def main(argv=None) -> dict:
+    ap = _common.parser(__doc__, train=True)
+    args = ap.parse_args(argv)
+    _common.check_args(args)
+    args.train_backend = args.train_backend or "rate"
+    if args.learning_rule != "rate-outstar":   # the parser's default; this study's rule is fixed
+        if args.learning_rule != "r-stdp":
+            from neurocausal.errors import ParameterError
+
+            raise ParameterError("--learning-rule", args.learning_rule, "r-stdp (the rule whose delay is swept)")
+    seeds = list(range(args.seed0, args.seed0 + args.seeds))
+    t0 = time.perf_counter()
+    per_seed = _common.run_seeds(run, seeds, args.jobs, quick=args.quick, train_backend=args.train_backend,
+                                 codegen=args.codegen)
+    measured = summarise(per_seed)
+    config = {"train_backend": args.train_backend, "learning_rule": "r-stdp", "codegen": args.codegen,
+              "tests_backend": "rate", "quick": args.quick, "jobs": args.jobs, "conditions": list(CONDITIONS),
+              "map_params": asdict(map_params("1")), **_config(args.quick)}
+    elapsed = time.perf_counter() - t0
+    result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
+    path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
+                                per_seed=per_seed, elapsed_s=elapsed, placement_streams=PLACEMENT_STREAMS)
+    plot(result, args.out)
+    sw = measured["delay_sweep"]
+    _common.print_table([
+        (f"{c} {'s' if c != 'cofiring' else ''}: squash / bend / grasp, learned (constant plan)", "-",
+         " / ".join(f"{100 * sw[c]['learned_forced'][a]['mean']:.1f}% ({100 * sw[c]['constant_plan'][a]['mean']:.0f})"
+                    for a in ("squash", "bend", "grasp")))
+        for c in CONDITIONS
+    ] + [("1 s within 5 points of 0.2 s (squash+bend)", "target", str(measured["within_5_points_at_1s"])),
+         ("learning breaks at (first delay > 5 points below 0.2 s)", "-", str(measured["breaks_at_s"]))],
+        f"Recognition delay ({args.train_backend}-trained, {len(seeds)} seeds, {elapsed:.0f} s) -> {path}")
+    return result
+
+
+if __name__ == "__main__":
+    main()
