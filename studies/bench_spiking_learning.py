@@ -26,8 +26,16 @@ Keys contributed to ``studies/benchmark.py``'s JSON:
 ``touch_spiking_learning_s``
     wall seconds of stage-1 training in spikes from a fresh r-stdp agent until 200 touch
     events (quick: 10), Cython (``touch_spiking_learning_touches``, ``..._attempts``).
+``grasp_spiking_learning_attempt_s``, ``causative_spiking_learning_attempt_s``
+    median wall seconds of one stage-2 learning attempt (F5 learning by R-STDP in its two
+    stages' networks, `PerturbationMapParams.learning_rule`) and one stage-3 learning attempt
+    (the causative map's stages each in a plastic network, `CausativeMapParams.learning_rule`;
+    F2/F4 and F5 as shared networks, the recognition pathway in spikes), after warm-up
+    (``..._n`` attempts), on the stage-1 agent of ``trial_spiking_learning_s``.
 ``curriculum_spiking_s``
-    null: stages 2 and 3 have no spiking training yet (``curriculum_spiking_note``).
+    null: the whole spiking-trained curriculum is not run here; ``curriculum_spiking_s_estimate``
+    adds its parts: ``touch_spiking_learning_s`` + 600 stage-2 attempts + 900 stage-3
+    attempts (the causative study's restricted-area counts) at the medians above.
 
 Run with BLAS on one thread (`neurocausal.sweep.one_blas_thread`), as the studies' workers.
 """
@@ -37,10 +45,10 @@ import statistics
 import sys
 import time
 
-CURRICULUM_NOTE = ("no spiking-trained stage 2 or 3 exists: the F5 perturbation map (neurocausal.grasp) and the "
-                   "causative map (neurocausal.causative) learn by the rate OutstarRule on shared weights in every "
-                   "realisation (their SpikingMaps have no plasticity), so only stage 1 (200 touches) is measured in "
-                   "spikes: touch_spiking_learning_s")
+CURRICULUM_NOTE = ("not run whole: curriculum_spiking_s_estimate = touch_spiking_learning_s + 600 x "
+                   "grasp_spiking_learning_attempt_s + 900 x causative_spiking_learning_attempt_s (the causative "
+                   "study's stage-2 and stage-3 attempts in the restricted area)")
+GRASP_ATTEMPTS, CAUSATIVE_ATTEMPTS = 600, 900
 
 
 def _rate_trained(touches: int, seed: int = 0):
@@ -98,6 +106,42 @@ def spiking_sizes(brain, causative=None) -> dict:
             "sizes_detail": {k: {"neurons": v["neurons"], "synapses": v["synapses"]} for k, v in per.items()}}
 
 
+def _later_stages(agent, n: int, warm: int = 2) -> dict:
+    """Median seconds of stage-2 and stage-3 learning attempts in spikes, R-STDP everywhere."""
+    from neurocausal.causative import CausativeLearner, CausativeParams, _reset
+    from neurocausal.circuits.f5 import PerturbationMapParams
+    from neurocausal.circuits.f5_causative import CausativeMapParams
+    from neurocausal.grasp import GraspLearner
+    from neurocausal.seeding import SeedTree
+    from neurocausal.training import OBJECT_KINDS
+    from neurocausal.worlds import World
+
+    seeds = SeedTree(0).child("bench_later_stages")
+    gl = GraspLearner(agent, f5_params=PerturbationMapParams(learning_rule="r-stdp"))
+    assert gl.brain.realisation["F5.0"].plasticity is not None
+    world, ts = World(objects=("tube",)), []
+    for k in range(warm + n):
+        _reset(world, "tube", seeds.int_seed(f"g{k}"), "restricted")
+        t0 = time.perf_counter()
+        gl.attempt_grasp(world, "tube")
+        ts.append(time.perf_counter() - t0)
+    out = {"grasp_spiking_learning_attempt_s": round(statistics.median(ts[warm:]), 4),
+           "grasp_spiking_learning_attempt_n": n}
+    # on the spiking brain the learner builds its realisations in spikes (the map's stages plastic)
+    cl = CausativeLearner(gl, OBJECT_KINDS, CausativeParams(), map_params=CausativeMapParams(learning_rule="r-stdp"))
+    assert all(r.plasticity is not None for r in cl.cmap.realisation.values())
+    worlds, ts = {k: World(objects=(k,)) for k in OBJECT_KINDS}, []
+    for k in range(warm + n):
+        kind = OBJECT_KINDS[k % len(OBJECT_KINDS)]
+        _reset(worlds[kind], kind, seeds.int_seed(f"c{k}"), "restricted")
+        t0 = time.perf_counter()
+        cl.attempt(worlds[kind], kind)
+        ts.append(time.perf_counter() - t0)
+    out.update({"causative_spiking_learning_attempt_s": round(statistics.median(ts[warm:]), 4),
+                "causative_spiking_learning_attempt_n": n})
+    return out
+
+
 def _touch_training(touches: int) -> dict:
     from neurocausal.training import make_touch_agent, train_touch
 
@@ -130,6 +174,8 @@ def measure(quick: bool = False) -> dict:
             ts.append(time.perf_counter() - t0)
         out["elapse_f2f4_s"] = round(statistics.median(ts), 4)
         print(f"[spiking_learning] trials: {out}", file=sys.stderr, flush=True)
+        out.update(_later_stages(agent, 5 if quick else 30))
+        print(f"[spiking_learning] stages 2-3: {out}", file=sys.stderr, flush=True)
         # the other spiking maps of the model, for their sizes (built, not run)
         agent.brain.add_f5()
         agent.brain.add_selection(backend="spiking")
@@ -138,6 +184,9 @@ def measure(quick: bool = False) -> dict:
         out.update(spiking_sizes(agent.brain, cm))
         out["sizes_stage1_f2f4"] = real.sizes()
     out["curriculum_spiking_s"] = None
+    out["curriculum_spiking_s_estimate"] = round(out["touch_spiking_learning_s"]
+                                                 + GRASP_ATTEMPTS * out["grasp_spiking_learning_attempt_s"]
+                                                 + CAUSATIVE_ATTEMPTS * out["causative_spiking_learning_attempt_s"], 1)
     out["curriculum_spiking_note"] = CURRICULUM_NOTE
     out["spiking_learning_bench"] = {"codegen": "cython", "blas_threads": 1, "warm_up_trials": 2,
                                      "rate_pretraining_touches": 10 if quick else 40, "learning_rule": "r-stdp",

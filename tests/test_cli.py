@@ -125,6 +125,25 @@ def test_train_grasp_bad_arguments(agent_file, tmp_path):
                           "--out", tmp_path / "g.npz"), 2, "--attempts")
 
 
+def test_train_learning_rule_r_stdp_is_saved_and_refused_for_a_learner_that_has_one(grasp_file, agent_file,
+                                                                                     tmp_path):
+    """``--learning-rule r-stdp`` (issue 19, item 5): a new touch agent's F2/F4 and a new grasp
+    learner's F5 learn by R-STDP (here its mean field: rate), and the saved files say so; a
+    grasp learner given with --from keeps its rule (exit 2, one line)."""
+    out = nc("train", "--stage", "touch", "--seed", "2", "--backend", "rate", "--touch-events", "2",
+             "--learning-rule", "r-stdp", "--out", tmp_path / "a.npz")
+    assert out.returncode == 0, out.stderr
+    assert load_agent(tmp_path / "a.npz").brain.f2f4.params.learning_rule == "r-stdp"
+    out = nc("train", "--stage", "grasp", "--from", agent_file, "--attempts", "5", "--learning-rule", "r-stdp",
+             "--out", tmp_path / "g.npz")
+    assert out.returncode == 0, out.stderr
+    g = load_learner(tmp_path / "g.npz")
+    assert g.f5.params.learning_rule == "r-stdp" and g.f5.plasticity is not None
+    assert g.agent.brain.f2f4.params.learning_rule == "rate-outstar"
+    assert_clean_error(nc("train", "--stage", "grasp", "--from", grasp_file, "--attempts", "70", "--learning-rule",
+                          "r-stdp", "--out", tmp_path / "g2.npz"), 2, "--learning-rule")
+
+
 def test_evaluate_grasp(grasp_file, agent_file, tmp_path):
     js = tmp_path / "grasp.json"
     rec = evaluate_json(grasp_file, "grasp", 3, js, "stable grasps")
