@@ -50,9 +50,12 @@ PLACEMENT_STREAMS = {"test": "SeedTree(seed).rng('test_placements') (causative_a
                      "stage3": "SeedTree(seed).child('stage3_restricted'), the same for every condition"}
 
 
-def _config(quick: bool) -> dict:
+def _config(quick: bool, region: str = "restricted") -> dict:
     c = ca._config(quick)
-    return {k: c[k] for k in ("touch_events", "grasp_attempts", "causative_attempts", "test_trials")}
+    full = region == "full"   # the causative study's counts for the full workspace
+    return {"touch_events": c["touch_events"], "test_trials": c["test_trials"], "region": region,
+            "grasp_attempts": c["full_grasp_attempts" if full else "grasp_attempts"],
+            "causative_attempts": c["full_causative_attempts" if full else "causative_attempts"]}
 
 
 def map_params(condition: str) -> CausativeMapParams:
@@ -64,9 +67,10 @@ def map_params(condition: str) -> CausativeMapParams:
     return CausativeMapParams(learning_rule="r-stdp", reward_delay=None if condition == "cofiring" else float(condition))
 
 
-def run(seed: int, quick: bool = False, train_backend: str = "rate", codegen: str = "cython", **_) -> dict:
-    """Every condition for one seed. Returns a JSON-able dict."""
-    cfg = _config(quick)
+def run(seed: int, quick: bool = False, train_backend: str = "rate", codegen: str = "cython",
+        region: str = "restricted", conditions=CONDITIONS, **_) -> dict:
+    """Every condition for one seed, stages 2-3 and the tests in ``region``. Returns a JSON-able dict."""
+    cfg = _config(quick, region)
     t0 = time.perf_counter()
     seeds = SeedTree(seed)
     stage1 = make_touch_agent(seed, "rate", codegen)
@@ -74,15 +78,17 @@ def run(seed: int, quick: bool = False, train_backend: str = "rate", codegen: st
     worlds = ca._worlds()
     rng = seeds.rng("test_placements")
     tests = {k: [worlds[k].sample_placement(rng, "restricted", k) for _ in range(cfg["test_trials"])] for k in ca.KINDS}
-    grasp = ca._stage2(stage1, seed, "restricted", cfg["grasp_attempts"])
+    if region == "full":   # the causative study draws the full workspace's tests after the restricted ones
+        tests = {k: [worlds[k].sample_placement(rng, "full", k) for _ in range(cfg["test_trials"])] for k in ca.KINDS}
+    grasp = ca._stage2(stage1, seed, region, cfg["grasp_attempts"])
     out = {}
-    for cond in CONDITIONS:
+    for cond in conditions:
         t1 = time.perf_counter()
         mp = map_params(cond)
         L = CausativeLearner(copy.deepcopy(grasp), ca.KINDS, CausativeParams(), map_params=mp)
         if train_backend == "spiking":
             L.cmap.set_backend("spiking", codegen, L.agent.seeds.child("causative_map"))
-        train_causative(L, worlds, seeds.child("stage3_restricted"), cfg["causative_attempts"], "restricted")
+        train_causative(L, worlds, seeds.child(f"stage3_{region}"), cfg["causative_attempts"], region)
         untrained = CausativeLearner(GraspLearner(copy.deepcopy(stage1), ca.STAGE2_PARAMS,
                                                   f5_params=ca.STAGE2_F5_PARAMS), ca.KINDS, CausativeParams(),
                                      map_params=mp)
@@ -91,7 +97,7 @@ def run(seed: int, quick: bool = False, train_backend: str = "rate", codegen: st
                          ((ca.ACTION[kind], rows) for kind, rows in v.items())}
                      for k, v in b.items() if k in ("learned_forced", "constant_plan")}
         out[cond]["train_s"] = round(time.perf_counter() - t1, 2)
-    return {"seed": seed, "train_backend": train_backend, "conditions": out,
+    return {"seed": seed, "train_backend": train_backend, "region": region, "conditions": out,
             "elapsed_s": round(time.perf_counter() - t0, 2)}
 
 
@@ -99,7 +105,8 @@ def summarise(per_seed: list) -> dict:
     """Per condition and action: pooled success (Wilson) of the learned and the constant plan;
     the difference of each delay from 0.2 s (squash and bend pooled); where learning breaks."""
     sweep = {}
-    for cond in CONDITIONS:
+    conds = [c for c in CONDITIONS if c in per_seed[0]["conditions"]]
+    for cond in conds:
         row = {}
         for which in ("learned_forced", "constant_plan"):
             row[which] = {}
@@ -110,11 +117,11 @@ def summarise(per_seed: list) -> dict:
             row[which]["squash_bend"] = pooled_rate([sum(x) for x in xs], [len(x) for x in xs])
         sweep[cond] = row
     ref = sweep["0.2"]["learned_forced"]["squash_bend"]["mean"]
-    drop = {c: ref - sweep[c]["learned_forced"]["squash_bend"]["mean"] for c in CONDITIONS if c not in ("cofiring", "0.2")}
-    broken = [c for c in ("0.5", "1", "2") if drop[c] > 0.05]
+    drop = {c: ref - sweep[c]["learned_forced"]["squash_bend"]["mean"] for c in conds if c not in ("cofiring", "0.2")}
+    broken = [c for c in ("0.5", "1", "2") if c in drop and drop[c] > 0.05]
     return {"delay_sweep": sweep, "drop_from_0.2s": drop,
-            "within_5_points_at_1s": bool(drop["1"] <= 0.05), "breaks_at_s": float(broken[0]) if broken else None,
-            "detail": {"ref_0.2s_squash_bend": ref}}
+            "within_5_points_at_1s": bool(drop["1"] <= 0.05) if "1" in drop else None,
+            "breaks_at_s": float(broken[0]) if broken else None, "detail": {"ref_0.2s_squash_bend": ref}}
 
 
 def plot(result: dict, out) -> list:
@@ -127,7 +134,8 @@ def plot(result: dict, out) -> list:
 
     out = pathlib.Path(out)
     sweep = result["measured"]["delay_sweep"]
-    delays, keys = [0.2, 0.5, 1.0, 2.0], ["0.2", "0.5", "1", "2"]
+    pairs = [(d, k) for d, k in ((0.2, "0.2"), (0.5, "0.5"), (1.0, "1"), (2.0, "2")) if k in sweep]
+    delays, keys = [d for d, _ in pairs], [k for _, k in pairs]
     fig, ax = plt.subplots(figsize=(5.2, 3.6))
     for act, colour in (("squash", "tab:blue"), ("bend", "tab:orange"), ("grasp", "tab:green")):
         for which, style in (("learned_forced", "-o"), ("constant_plan", ":x")):
@@ -145,7 +153,7 @@ def plot(result: dict, out) -> list:
     ax.set_ylabel("success, % (Wilson 95 %)")
     ax.set_ylim(0, 105)
     ax.set_title(f"Stage 3 by R-STDP, distal reward ({result['config']['train_backend']}-trained, "
-                 f"{len(result['seeds'])} seeds)", fontsize=9)
+                 f"{result['config']['region']}, {len(result['seeds'])} seeds)", fontsize=9)
     ax.legend(fontsize=6, ncol=2)
     path = out / "fig_recognition_delay.png"
     atomic_savefig(fig, path)
@@ -155,7 +163,17 @@ def plot(result: dict, out) -> list:
 
 def main(argv=None) -> dict:
     ap = _common.parser(__doc__, train=True)
+    ap.add_argument("--region", choices=("restricted", "full"), default="restricted",
+                    help="where stages 2-3 train and test (default restricted, thesis §5.1.6; full: the whole "
+                         "workspace, where a constant plan fails)")
+    ap.add_argument("--conditions", default=",".join(CONDITIONS),
+                    help=f"comma-separated subset of {','.join(CONDITIONS)} (must include 0.2, the reference)")
     args = ap.parse_args(argv)
+    conditions = tuple(c.strip() for c in args.conditions.split(","))
+    if not conditions or "0.2" not in conditions or any(c not in CONDITIONS for c in conditions):
+        from neurocausal.errors import ParameterError
+
+        raise ParameterError("--conditions", args.conditions, f"a comma-separated subset of {CONDITIONS} with 0.2")
     _common.check_args(args)
     args.train_backend = args.train_backend or "rate"
     if args.learning_rule != "rate-outstar":   # the parser's default; this study's rule is fixed
@@ -166,11 +184,11 @@ def main(argv=None) -> dict:
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
     t0 = time.perf_counter()
     per_seed = _common.run_seeds(run, seeds, args.jobs, quick=args.quick, train_backend=args.train_backend,
-                                 codegen=args.codegen)
+                                 codegen=args.codegen, region=args.region, conditions=conditions)
     measured = summarise(per_seed)
     config = {"train_backend": args.train_backend, "learning_rule": "r-stdp", "codegen": args.codegen,
               "tests_backend": "rate", "quick": args.quick, "jobs": args.jobs, "conditions": list(CONDITIONS),
-              "map_params": asdict(map_params("1")), **_config(args.quick)}
+              "map_params": asdict(map_params("1")), **_config(args.quick, args.region)}
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
@@ -181,10 +199,10 @@ def main(argv=None) -> dict:
         (f"{c} {'s' if c != 'cofiring' else ''}: squash / bend / grasp, learned (constant plan)", "-",
          " / ".join(f"{100 * sw[c]['learned_forced'][a]['mean']:.1f}% ({100 * sw[c]['constant_plan'][a]['mean']:.0f})"
                     for a in ("squash", "bend", "grasp")))
-        for c in CONDITIONS
+        for c in conditions
     ] + [("1 s within 5 points of 0.2 s (squash+bend)", "target", str(measured["within_5_points_at_1s"])),
          ("learning breaks at (first delay > 5 points below 0.2 s)", "-", str(measured["breaks_at_s"]))],
-        f"Recognition delay ({args.train_backend}-trained, {len(seeds)} seeds, {elapsed:.0f} s) -> {path}")
+        f"Recognition delay ({args.train_backend}-trained, {args.region}, {len(seeds)} seeds, {elapsed:.0f} s) -> {path}")
     return result
 
 
