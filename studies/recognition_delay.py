@@ -141,8 +141,8 @@ def plot(result: dict, out) -> list:
         for which, style in (("learned_forced", "-o"), ("constant_plan", ":x")):
             r = [sweep[k][which][act] for k in keys]
             m = [100 * x["mean"] for x in r]
-            lo = [100 * (x["mean"] - x["ci_low"]) for x in r]
-            hi = [100 * (x["ci_high"] - x["mean"]) for x in r]
+            lo = [100 * (x["mean"] - x["wilson_low"]) for x in r]
+            hi = [100 * (x["wilson_high"] - x["mean"]) for x in r]
             ax.errorbar(delays, m, yerr=[lo, hi], fmt=style, color=colour, capsize=2,
                         label=f"{act} ({'learned' if which == 'learned_forced' else 'constant plan'})")
     ax.set_xscale("log")
@@ -155,6 +155,7 @@ def plot(result: dict, out) -> list:
     ax.set_title(f"Stage 3 by R-STDP, distal reward ({result['config']['train_backend']}-trained, "
                  f"{result['config']['region']}, {len(result['seeds'])} seeds)", fontsize=9)
     ax.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
     path = out / "fig_recognition_delay.png"
     atomic_savefig(fig, path)
     plt.close(fig)
