@@ -188,7 +188,7 @@ def main(argv=None) -> dict:
                                  codegen=args.codegen, region=args.region, conditions=conditions)
     measured = summarise(per_seed)
     config = {"train_backend": args.train_backend, "learning_rule": "r-stdp", "codegen": args.codegen,
-              "tests_backend": "rate", "quick": args.quick, "jobs": args.jobs, "conditions": list(CONDITIONS),
+              "tests_backend": "rate", "quick": args.quick, "jobs": args.jobs, "conditions": list(conditions),
               "map_params": asdict(map_params("1")), **_config(args.quick, args.region)}
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
