@@ -340,7 +340,8 @@ class PerturbationMapParams:
         fire, the VTA releasing the grasp's dopamine (`SerialStages.learn`); in the rate
         realisation the rule's mean field.
     rstdp : RewardModulatedSTDP
-        The rule for "r-stdp" (stage 1's, `ReachMapParams.rstdp`).
+        The rule for "r-stdp": stage 1's (`ReachMapParams.rstdp`) with teacher forcing
+        (`RewardModulatedSTDP.teacher_forcing`).
     Notes
     -----
     The measurements behind these defaults are in
@@ -357,7 +358,8 @@ class PerturbationMapParams:
     wta_threshold: float = 0.5
     radius: int = 2
     learning_rule: str = "rate-outstar"
-    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075)
+    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075,
+                                                     teacher_forcing=True)
 
     _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17
 

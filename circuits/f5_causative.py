@@ -96,7 +96,8 @@ class CausativeMapParams:
         reward-modulated STDP — with the spiking backend in each stage's own plastic network,
         with the rate one as its mean field (`neurocausal.plasticity.RewardModulatedSTDP.reward_window`).
     rstdp : RewardModulatedSTDP
-        The rule for "r-stdp" (stage 1's, `ReachMapParams.rstdp`).
+        The rule for "r-stdp": stage 1's (`ReachMapParams.rstdp`) with teacher forcing
+        (`RewardModulatedSTDP.teacher_forcing`).
     reward_delay : float or None, s
         With "r-stdp": None, the recognised effect's dopamine is released while the plan's
         components drive the stages (a teaching window at the recognition); a number, the plan
@@ -126,7 +127,8 @@ class CausativeMapParams:
     axis_gain: float = 0.5
     axis_place: tuple = (0, 0)
     learning_rule: str = "rate-outstar"
-    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075)
+    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075,
+                                                     teacher_forcing=True)
     reward_delay: float | None = None
 
     _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17

@@ -309,6 +309,15 @@ class RewardModulatedSTDP:
         "soft" (weight-dependent STDP, van Rossum et al. 2000; Gütig et al. 2003):
         potentiation of c scaled by (1 - w / w_max), depression by w / w_max, so a synapse
         whose own spikes cause the post spikes cannot run away to the bound.
+    teacher_forcing : bool
+        During a reward window (`SpikingMap.reward_window`) the plastic synapses do not drive
+        their outputs: only the teaching population fires them, while their pre spikes still
+        make STDP (acetylcholine's suppression of feedforward transmission while learning,
+        Hasselmo 1999). Without it the map's learned drive fires its earlier plans beside the
+        taught one and STDP strengthens them too; the mean field (`expected_dw`) counts only
+        the taught firing. Dev seed 0, stage 2, 1500 attempts in spikes: 88.3 % of spiking
+        tests with it, 75.0 % without, 95.0 % for the mean-field twin
+        (``docs/notes/2026-12-18-learning-in-spikes-stages-2-3.md``).
     """
 
     tau_c: float = 1.0
@@ -321,8 +330,11 @@ class RewardModulatedSTDP:
     w_max: float = 1.0
     c_max: float = 5.0
     bound: str = "hard"
+    teacher_forcing: bool = False
 
     def __post_init__(self):
+        if not isinstance(self.teacher_forcing, bool):
+            raise ParameterError("RewardModulatedSTDP.teacher_forcing", self.teacher_forcing, "True or False")
         if self.bound not in ("hard", "soft"):
             raise ParameterError("RewardModulatedSTDP.bound", self.bound, "'hard' or 'soft'")
         for name in ("tau_c", "tau_d", "tau_plus", "tau_minus", "learning_rate", "w_max", "c_max"):

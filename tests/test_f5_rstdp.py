@@ -131,3 +131,25 @@ def test_the_causative_map_learns_by_r_stdp_and_its_spiking_stages_are_plastic_n
         CausativeMapParams(learning_rule="hebb")
     with pytest.raises(ParameterError, match="CausativeMapParams.reward_delay"):
         CausativeMapParams(reward_delay=-1.0)
+
+
+@pytest.mark.parametrize("forcing", [True, False])
+def test_teacher_forcing_keeps_the_maps_own_plan_silent_during_a_reward_window(forcing):
+    """A stage that learned component -0.5 is taught +0.5: with teacher forcing
+    (`RewardModulatedSTDP.teacher_forcing`, F5's default) only the taught neurons fire in the
+    window, so the old plan's synapses are not strengthened; without it the learned drive fires
+    the old plan too (the runaway toward old plans, 75 % against 88 % in spikes, dev seed 0)."""
+    f5 = _f5("r-stdp")
+    m = f5.maps[0]
+    a = f5.goal_input(GOAL)
+    for _ in range(3):
+        f5.plasticity.reward_window(m, a, f5.component_code.encode(-0.5), 1.0)   # the mean field: a learned plan
+    rule = replace(f5.plasticity, teacher_forcing=forcing)
+    spk = SpikingMap(m, seed=3, codegen="numpy", plasticity=rule)
+    old, new = np.argmax(f5.component_code.encode(-0.5)), np.argmax(f5.component_code.encode(0.5))
+    w_old = m.weights[old].copy()
+    with spk.recording() as recs:
+        spk.reward_window(a, f5.component_code.encode(0.5), 1.0)
+    fired = recs[0]["out"]["i"]
+    assert np.abs(fired - new).max() <= 4 if forcing else np.any(np.abs(fired - old) <= 2)
+    assert (m.weights[old].sum() > w_old.sum()) is not forcing

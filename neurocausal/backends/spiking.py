@@ -707,11 +707,17 @@ class SpikingMap:
             self.vta_syn.da = da
             self._log("release", t=self.t, amount=da)
         self._teach_rates = teach * self.map.spiking.max_rate
+        forced = self.plasticity.teacher_forcing
+        if forced:   # the input's spikes make STDP but do not drive the outputs
+            self.syn.g = 0.0
         try:
             self.run(pre_activity, duration=duration)
         finally:
             self._teach_rates = None
             self.vta_syn.da = 0.0
+            if forced:   # the synaptic scaling of the (new) weights again
+                self._w_written = None
+                self._write_weights()
         if delay is not None:
             self.elapse(delay)
             self.deliver_dopamine(da)
