@@ -37,29 +37,40 @@ effect on the attended object is the reward that labels and teaches the plan. Re
   with stage 2 consolidated (the main agent, `CausativeParams.learn_grasp` off) and with
   grasp learning going on through stage 3 (the same attempts).
 
-All training runs on the rate realisation (as in ``reach_to_grasp``); table 5.1 in both
-regions is tested on ``--backend`` (default spiking: V1 -> F2/F4, both F5 perturbation
-stages, the ten causative-map stages and the STS -> PF -> F5m pathway as brian2
-networks reading the same weights). The ablation and dopamine comparisons are tested on
-the rate twin.
+The headline learners (stage 1, stage 2 in both regions and table 5.1's stage 3 in both
+regions) train on ``--train-backend`` (default rate) by ``--learning-rule`` (default
+rate-outstar). With ``--train-backend spiking`` F2/F4 and both F5 stages learn in their brian2
+networks during each attempt (by R-STDP with ``--learning-rule r-stdp``), and in stage 3 the
+causative map's stages do (the rest of the brain runs on the rate twin, as in
+``recognition_delay``); a rate-trained twin of these learners (the same rule on the rate
+realisation, the same streams) is then tested on the same placements
+(``measured.agreement``, per table and action). The ablation and dopamine learners (grasp
+learning going on, signed dopamine, no posture stage, the attention ablations) and the
+varied table's stages 2 and 3 always train on the rate realisation, by the same rule (R-STDP:
+its mean field). Table 5.1 in both regions is tested on ``--backend`` (default spiking:
+V1 -> F2/F4, both F5 perturbation stages, the ten causative-map stages and the STS -> PF ->
+F5m pathway as brian2 networks reading the same weights). The ablation and dopamine
+comparisons are tested on the rate twin.
 
     python studies/causative_actions.py                       # 5 seeds, spiking tests
     python studies/causative_actions.py --quick --backend rate --seeds 1 --out /tmp/q
+    python studies/causative_actions.py --train-backend spiking --learning-rule r-stdp   # learning in spikes
 """
 from __future__ import annotations
 
+import contextlib
 import copy
 import pathlib
 import sys
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 
 import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import _common  # noqa: E402
 
-from neurocausal.causative import (AFFORDED, CausativeLearner, CausativeParams, _reset,  # noqa: E402
+from neurocausal.causative import (CausativeLearner, CausativeParams, _reset,  # noqa: E402
                                    evaluate_causative, train_causative)
 from neurocausal.circuits.premotor import CausativeMapParams, PerturbationMapParams  # noqa: E402
 from neurocausal.grasp import GraspLearner, GraspParams  # noqa: E402
@@ -146,12 +157,36 @@ STAGE2_PARAMS = GraspParams(component_bound="reflect", failure_dip=1.0, refine_t
 STAGE2_F5_PARAMS = PerturbationMapParams(scale=0.34)   # retinal units, about 16 cm
 
 
-def _stage2(stage1, seed: int, region: str, attempts: int, probe=None, config=None, stream: str = "grasp"):
+RATE_TRAINING = ("rate", "rate-outstar", "cython")   # (train backend, learning rule, codegen)
+
+
+def _stage1(seed: int, cfg: dict, world: dict | None, fixed, train: tuple = RATE_TRAINING):
+    """Stage 1, the reach, in the fixed world ``fixed`` (``world``: its world-file dict, None
+    for the default world), on ``train``'s realisation by its rule (see `RATE_TRAINING`).
+    The agent is left on the rate realisation: the later stages copy it (`_stage2`)."""
+    from neurocausal.training import touch_world
+
+    backend, rule, codegen = train
+    agent = make_touch_agent(seed, backend, codegen, world=fixed if world else None, learning_rule=rule)
+    train_touch(agent, touch_events=cfg["touch_events"], world=touch_world("tube", fixed))
+    if agent.brain.backend != "rate":
+        agent.brain.set_backend("rate")
+    return agent
+
+
+def _stage2(stage1, seed: int, region: str, attempts: int, probe=None, config=None, stream: str = "grasp",
+            train: tuple = RATE_TRAINING):
     """Stage 2 in ``region`` on a copy of the stage-1 agent; ``probe(learner, k)`` after each
-    attempt; ``config`` the world (default the default one), ``stream`` names the seed stream."""
+    attempt; ``config`` the world (default the default one), ``stream`` names the seed stream;
+    F5 learns by ``train``'s rule, with a spiking ``train`` in its brian2 networks (F2/F4's
+    too: stage 2 teaches it the grasp posture). The learner is left on the rate realisation,
+    its private plastic networks dropped (stage 3 runs its brain there, and copies it)."""
     from neurocausal.worlds import World
 
-    gl = GraspLearner(copy.deepcopy(stage1), STAGE2_PARAMS, f5_params=STAGE2_F5_PARAMS)
+    backend, rule, codegen = train
+    gl = GraspLearner(copy.deepcopy(stage1), STAGE2_PARAMS, f5_params=replace(STAGE2_F5_PARAMS, learning_rule=rule))
+    if backend == "spiking":
+        gl.brain.set_backend("spiking", codegen)
     world = World(objects=("tube",), config=config)
     seeds = SeedTree(seed).child(f"{stream}_{region}")
     for k in range(attempts):
@@ -159,18 +194,74 @@ def _stage2(stage1, seed: int, region: str, attempts: int, probe=None, config=No
         gl.attempt_grasp(world, "tube")
         if probe is not None:
             probe(gl, k)
+    if gl.brain.backend != "rate":
+        gl.brain.set_backend("rate")
     return gl
+
+
+def _causative(grasp, train: tuple = RATE_TRAINING) -> CausativeLearner:
+    """A headline stage-3 learner (thesis settings) on the stage-2 learner ``grasp``, its
+    causative map learning by ``train``'s rule; with a spiking ``train`` the map's stages run
+    on brian2 networks (plastic ones for r-stdp: learning in spikes) and the rest of the
+    brain on the rate realisation, as in ``recognition_delay``."""
+    backend, rule, codegen = train
+    L = CausativeLearner(grasp, KINDS, CausativeParams(), map_params=CausativeMapParams(learning_rule=rule))
+    if backend == "spiking":
+        L.cmap.set_backend("spiking", codegen, L.agent.seeds.child("causative_map"))
+    return L
+
+
+@contextlib.contextmanager
+def _on_rate_twin(brain):
+    """Run ``brain`` on its rate twin for a while, then give it back its realisation. Not
+    `Brain.set_backend`: switching back would rebuild the plastic networks (a new compile,
+    their traces lost). The probes use it so that they neither leave eligibility in the
+    plastic networks of a learner training in spikes nor differ from its rate twin's."""
+    if brain.backend == "rate":
+        yield
+        return
+    saved = brain.backend, brain.realisation
+    brain.backend, brain.realisation = "rate", {k: brain.rate_twin(k) for k in saved[1]}
+    try:
+        yield
+    finally:
+        brain.backend, brain.realisation = saved
 
 
 def _grasp_probe(world, placements):
     """Forced grasps (no exploration, no learning) at fixed placements, rate twin."""
     def run(grasp_learner) -> float:
         ok = 0
-        for i, pl in enumerate(placements):
-            _reset(world, "tube", 50_000 + i, "full", placement=pl)
-            ok += grasp_learner.attempt_grasp(world, "tube", learn=False, explore=False, stage="test").success
+        with _on_rate_twin(grasp_learner.brain):
+            for i, pl in enumerate(placements):
+                _reset(world, "tube", 50_000 + i, "full", placement=pl)
+                ok += grasp_learner.attempt_grasp(world, "tube", learn=False, explore=False, stage="test").success
         return ok / len(placements)
     return run
+
+
+def _probe_every(cfg: dict, probe, out: list):
+    """Stage 2's hook (`_stage2`): the forced-grasp ``probe`` after every
+    ``grasp_probe_every``-th attempt, ``[attempts, success]`` appended to ``out``."""
+    def hook(gl, k):
+        if (k + 1) % cfg["grasp_probe_every"] == 0:
+            out.append([k + 1, probe(gl)])
+    return hook
+
+
+def _stage3_restricted(runs, worlds, seeds, cfg: dict, probe) -> None:
+    """Stage 3 in the restricted area for each ``(learner, history, probes)`` of ``runs``, on
+    the same streams, in chunks of ``grasp_probe_every`` attempts, the forced-grasp ``probe``
+    after each chunk (the transition, §7.3.2; the probe draws from the grasp learner's
+    generator, its rate realisation's noise, so a twin must be probed too). Histories and
+    probes are extended in place."""
+    n3, step = cfg["causative_attempts"], cfg["grasp_probe_every"]
+    for k0 in range(0, n3, step):
+        for L, hist, probes in runs:
+            h = train_causative(L, worlds, seeds.child("stage3_restricted").child(str(k0)), min(step, n3 - k0),
+                                "restricted")
+            hist.extend(h)
+            probes.append([cfg["grasp_attempts"] + k0 + len(h), probe(L.grasp)])
 
 
 def _poker(p_poke: float, rng, same_kind: bool = False):
@@ -289,11 +380,12 @@ def _aip_wrong(learner, worlds, placements) -> dict:
     return out
 
 
-def run_varied(stage1, seed: int, cfg: dict, varied: dict, backend: str, codegen: str) -> dict:
+def run_varied(stage1, seed: int, cfg: dict, varied: dict, backend: str, codegen: str,
+               learning_rule: str = "rate-outstar") -> dict:
     """The varied table: stages 2 and 3 (the main agent's settings) trained in both regions
     on objects drawn per placement (``varied``, a world-file dict), from the same stage-1
-    reach; table 5.1 tested on ``backend``, the forced-plan baselines on the rate twin, all on
-    varied test placements."""
+    reach, on the rate realisation by ``learning_rule``; table 5.1 tested on ``backend``, the
+    forced-plan baselines on the rate twin, all on varied test placements."""
     from neurocausal.worlds.worldfile import world_from_dict
 
     wcfg = world_from_dict(varied)
@@ -306,8 +398,9 @@ def run_varied(stage1, seed: int, cfg: dict, varied: dict, backend: str, codegen
     learners = {}
     for reg, n2, n3 in (("restricted", cfg["grasp_attempts"], cfg["causative_attempts"]),
                         ("full", cfg["full_grasp_attempts"], cfg["full_causative_attempts"])):
-        gl = _stage2(stage1, seed, reg, n2, config=wcfg, stream="varied_grasp")
-        L = CausativeLearner(gl, KINDS, CausativeParams())
+        train = ("rate", learning_rule, codegen)
+        gl = _stage2(stage1, seed, reg, n2, config=wcfg, stream="varied_grasp", train=train)
+        L = _causative(gl, train)
         train_causative(L, worlds, seeds.child(f"varied_stage3_{reg}"), n3, reg)
         learners[reg] = L
     untrained = CausativeLearner(GraspLearner(copy.deepcopy(stage1), STAGE2_PARAMS, f5_params=STAGE2_F5_PARAMS), KINDS,
@@ -329,23 +422,24 @@ def run_varied(stage1, seed: int, cfg: dict, varied: dict, backend: str, codegen
     return {"table": table, "baselines": baselines, "objects": dims}
 
 
-def _attention_training(base, seeds, cfg, config=None) -> dict:
+def _attention_training(base, seeds, cfg, config=None, map_params=None) -> dict:
     """The attention ablations' stage 3 from the stage-2 learner ``base``, rate twin: a
     distractor of another kind, gate on (True) vs off (False); and a same-kind twin beside
     the target at each unattended gain of `GAIN_SWEEP` ("sweep": {gain: (learner, history)}).
-    Gain 1 is the open gate: ``CausativeParams(gate=False)`` gives every site that gain."""
+    Gain 1 is the open gate: ``CausativeParams(gate=False)`` gives every site that gain.
+    ``map_params``: the causative map's (default `CausativeMapParams()`)."""
     dworlds = _worlds(distractor=True, config=config)
     abl = {}
     for gate in (True, False):
-        L = CausativeLearner(copy.deepcopy(base), KINDS, CausativeParams(gate=gate))
+        L = CausativeLearner(copy.deepcopy(base), KINDS, CausativeParams(gate=gate), map_params=map_params)
         h = train_causative(L, dworlds, seeds.child("stage3_distractor"), cfg["ablation_attempts"], "restricted",
                             external=_poker(cfg["p_poke"], seeds.rng(f"poke_{gate}")))
         abl[gate] = (L, h)
-    abl["sweep"] = _same_kind_sweep(base, seeds, cfg, config)
+    abl["sweep"] = _same_kind_sweep(base, seeds, cfg, config, map_params)
     return abl
 
 
-def _same_kind_sweep(base, seeds, cfg, config=None) -> dict:
+def _same_kind_sweep(base, seeds, cfg, config=None, map_params=None) -> dict:
     """Stage 3 from ``base`` with a same-kind twin beside the target, poked, at each
     unattended gain of `GAIN_SWEEP`: {gain: (learner, history)} (rate twin)."""
     from neurocausal.circuits.recognition import RecognitionParams
@@ -354,7 +448,7 @@ def _same_kind_sweep(base, seeds, cfg, config=None) -> dict:
     names = tuple(n for k in KINDS for n in (k, f"{k}_2"))
     sweep = {}
     for gu in GAIN_SWEEP:
-        L = CausativeLearner(copy.deepcopy(base), names, CausativeParams(),
+        L = CausativeLearner(copy.deepcopy(base), names, CausativeParams(), map_params=map_params,
                              recognition_params=RecognitionParams(unattended_gain=gu))
         h = train_causative(L, tworlds, seeds.child("stage3_same_kind"), cfg["ablation_attempts"], "restricted",
                             external=_poker(cfg["p_poke_same_kind"], seeds.rng("poke_same_kind"), same_kind=True),
@@ -414,18 +508,23 @@ def _gain_sweep(per_seed) -> list:
 
 
 def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True,
-        world: dict | None = None, varied: dict | None = None) -> dict:
-    from neurocausal.training import touch_world
+        world: dict | None = None, varied: dict | None = None, train_backend: str = "rate",
+        learning_rule: str = "rate-outstar") -> dict:
+    """One seed: every table, ablation and test (see the module docstring). The headline
+    learners train on ``train_backend`` by ``learning_rule``; the ablation learners on the rate
+    realisation by the same rule. A spiking-trained seed also trains and tests the rate twin
+    (``rate_trained_twin``, beside the table's own outcomes ``table_outcomes``)."""
     from neurocausal.worlds.worldfile import world_from_dict
 
     cfg = _config(quick)
     t0 = time.perf_counter()
     seeds = SeedTree(seed)
     timing = {}
+    train = (train_backend, learning_rule, codegen)
+    ablation_map = CausativeMapParams(learning_rule=learning_rule)   # the ablations: the rule on the rate realisation
     fixed = world_from_dict(world or {})   # the fixed table's world (--world's, objects that never vary)
-    # stage 1 (rate): the reach, in that world
-    stage1 = make_touch_agent(seed, "rate", codegen, world=fixed if world else None)
-    train_touch(stage1, touch_events=cfg["touch_events"], world=touch_world("tube", fixed))
+    # stage 1: the reach, in that world
+    stage1 = _stage1(seed, cfg, world, fixed, train)
     timing["stage1_s"] = round(time.perf_counter() - t0, 1)
     worlds = _worlds(config=fixed)
     rng = seeds.rng("test_placements")
@@ -437,46 +536,44 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     probe_rng = seeds.rng("grasp_probe")
     probe_pl = [probe_world.sample_placement(probe_rng, "restricted", "tube") for _ in range(cfg["grasp_probe_trials"])]
     probe = _grasp_probe(probe_world, probe_pl)
-    # stage 2 (rate) in each region; the restricted one records the transition curve
+    # stage 2 in each region; the restricted one records the transition curve
     transition = {"stage2_probe": [], "stage3_probe": [], "stage3_probe_grasp_learning": []}
-
-    def probe2(gl, k):
-        if (k + 1) % cfg["grasp_probe_every"] == 0:
-            transition["stage2_probe"].append([k + 1, probe(gl)])
-    gl_r = _stage2(stage1, seed, "restricted", cfg["grasp_attempts"], probe2, config=fixed)
-    gl_f = _stage2(stage1, seed, "full", cfg["full_grasp_attempts"], config=fixed)
+    gl_r = _stage2(stage1, seed, "restricted", cfg["grasp_attempts"],
+                   _probe_every(cfg, probe, transition["stage2_probe"]), config=fixed, train=train)
+    gl_f = _stage2(stage1, seed, "full", cfg["full_grasp_attempts"], config=fixed, train=train)
     timing["stage2_s"] = round(time.perf_counter() - t0 - timing["stage1_s"], 1)
-    base_r = copy.deepcopy(gl_r)   # the stage-2 learner every restricted condition starts from
+    # the stage-2 learner every restricted condition starts from (on the rate realisation,
+    # no plastic networks in the copies: `_stage2` left it there)
+    base_r = copy.deepcopy(gl_r)
     n3 = cfg["causative_attempts"]
     # stage 3, restricted, thesis settings (positive-only dopamine, gate on; stage 2
     # consolidated); and the same attempts with grasp learning going on (§7.3.2)
-    main = CausativeLearner(gl_r, KINDS, CausativeParams())
-    going_on = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(learn_grasp=True))
+    main = _causative(gl_r, train)
+    going_on = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(learn_grasp=True),
+                                map_params=ablation_map)
     hist_main, hist_going = [], []
-    step = cfg["grasp_probe_every"]
-    for k0 in range(0, n3, step):
-        for L, hist, key in ((main, hist_main, "stage3_probe"), (going_on, hist_going, "stage3_probe_grasp_learning")):
-            h = train_causative(L, worlds, seeds.child("stage3_restricted").child(str(k0)), min(step, n3 - k0),
-                                "restricted")
-            hist.extend(h)
-            transition[key].append([cfg["grasp_attempts"] + k0 + len(h), probe(L.grasp)])
+    _stage3_restricted(((main, hist_main, transition["stage3_probe"]),
+                        (going_on, hist_going, transition["stage3_probe_grasp_learning"])), worlds, seeds, cfg, probe)
     # stage 3, full workspace
-    full = CausativeLearner(gl_f, KINDS, CausativeParams())
+    full = _causative(gl_f, train)
     hist_full = train_causative(full, worlds, seeds.child("stage3_full"), cfg["full_causative_attempts"], "full")
     # signed dopamine
-    signed = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(rpe="signed"))
+    signed = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(rpe="signed"), map_params=ablation_map)
     hist_signed = train_causative(signed, worlds, seeds.child("stage3_restricted_signed"), n3, "restricted")
     # the thesis's map: no posture stage, every plan on the reach goal's arm branch; the
     # ablation of F1's branch-change synergy (measured.ablations.no_branch_change)
     flat = CausativeLearner(copy.deepcopy(base_r), KINDS, CausativeParams(),
-                            map_params=CausativeMapParams(posture=False))
+                            map_params=replace(ablation_map, posture=False))
     hist_flat = train_causative(flat, worlds, seeds.child("stage3_restricted_no_posture"), n3, "restricted")
     # attention ablation: a distractor the environment pokes, gate on vs off; and the
     # same-kind distractor beside the target, the unattended gain swept (issue 18)
-    abl = _attention_training(base_r, seeds, cfg, config=fixed)
+    abl = _attention_training(base_r, seeds, cfg, config=fixed, map_params=ablation_map)
     sweep = abl.pop("sweep")
     timing["stage3_s"] = round(time.perf_counter() - t0 - timing["stage1_s"] - timing["stage2_s"], 1)
-    # tests: the ablations and dopamine comparison on the rate twin
+    # tests: the ablations and dopamine comparison on the rate twin (a map that learned in
+    # spikes is moved there first)
+    if main.cmap.backend != "rate":
+        main.set_backend("rate")
     rate_tests = {
         "positive": evaluate_causative(main, worlds, tests["restricted"], 10_000),
         "signed": evaluate_causative(signed, worlds, tests["restricted"], 10_000),
@@ -500,8 +597,13 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
                  for r, L in (("restricted", main), ("full", full))}
     timing["baselines_s"] = round(time.perf_counter() - t_base, 1)
     t_var = time.perf_counter()
-    varied_res = run_varied(stage1, seed, cfg, varied, backend, codegen) if varied is not None else None
+    varied_res = run_varied(stage1, seed, cfg, varied, backend, codegen, learning_rule) if varied is not None else None
     timing["varied_s"] = round(time.perf_counter() - t_var, 1)
+    twin = None
+    if train_backend == "spiking":   # issue 19 item 5: the rate-trained twin, the same tests
+        t_twin = time.perf_counter()
+        twin = rate_twin(seed, cfg, world, fixed, worlds, tests, probe, learning_rule, backend, codegen)
+        timing["rate_trained_twin_s"] = round(time.perf_counter() - t_twin, 1)
     # transition: what the agent got on tube presentations, stage 2 then stage 3
     tube3 = [h["afforded"] for h in hist_main if h["kind"] == "tube"]
     tube3g = [h["afforded"] for h in hist_going if h["kind"] == "tube"]
@@ -515,6 +617,8 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     return {
         "seed": seed,
         "table": {r: _summary(v) for r, v in res.items()},
+        "table_outcomes": {k: v for r, rows in res.items() for k, v in _outcomes(r, rows).items()},
+        "train_backend": train_backend, "learning_rule": learning_rule, "rate_trained_twin": twin,
         "baselines": {r: {k: _summary(v) for k, v in b.items()} for r, b in baselines.items()},
         "rate_twin": {k: _summary(v) for k, v in rate_tests.items()},
         "curves": {"positive": _curve(hist_main, win), "signed": _curve(hist_signed, win),
@@ -541,6 +645,48 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         "timing": timing,
         "elapsed_s": round(time.perf_counter() - t0, 1),
     }
+
+
+def rate_twin(seed: int, cfg: dict, world: dict | None, fixed, worlds, tests, probe, rule: str, backend: str,
+              codegen: str) -> dict:
+    """The rate-trained twin of a spiking-trained seed (issue 19, item 5): the headline
+    learners (stage 1; stage 2 and table 5.1's stage 3 in both regions) trained on the rate
+    realisation by ``rule`` (r-stdp: its mean field) on `run`'s streams, with its probes
+    (``probe``: they draw from the grasp learner's generator), tested on ``backend`` on the
+    table's placements ``tests`` and world seeds. Trained by the rate-outstar rule it is
+    `run`'s own rate-trained table. Returns {"<region>.<action>": [success per test]}."""
+    train = ("rate", rule, codegen)
+    stage1 = _stage1(seed, cfg, world, fixed, train)
+    gl_r = _stage2(stage1, seed, "restricted", cfg["grasp_attempts"], _probe_every(cfg, probe, []), config=fixed,
+                   train=train)
+    gl_f = _stage2(stage1, seed, "full", cfg["full_grasp_attempts"], config=fixed, train=train)
+    main = _causative(gl_r, train)
+    _stage3_restricted(((main, [], []),), worlds, SeedTree(seed), cfg, probe)
+    full = _causative(gl_f, train)
+    train_causative(full, worlds, SeedTree(seed).child("stage3_full"), cfg["full_causative_attempts"], "full")
+    out = {}
+    for reg, L, base in (("restricted", main, 10_000), ("full", full, 20_000)):
+        L.set_backend(backend, codegen)
+        out.update(_outcomes(reg, evaluate_causative(L, worlds, tests[reg], base)))
+    return out
+
+
+def _outcomes(region: str, results: dict) -> dict:
+    """{"<region>.<action>": [success of each test, in test order]} from `evaluate_causative`'s
+    {kind: rows}: what `_agreement` pairs, test by test."""
+    return {f"{region}.{ACTION[kind]}": [bool(r["success"]) for r in rows] for kind, rows in results.items()}
+
+
+def _agreement(per_seed: list) -> dict:
+    """``agreement`` (issue 19, item 5): per table and action ("restricted.squash", ...), the
+    spiking-trained learners' test successes (``table_outcomes``) beside their rate-trained
+    twin's (``rate_trained_twin``, the same placements), by `_common.agreement`; empty
+    without a twin (rate training)."""
+    if not all(r.get("rate_trained_twin") for r in per_seed):
+        return {}
+    return {"agreement": {k: _common.agreement([r["table_outcomes"][k] for r in per_seed],
+                                               [r["rate_trained_twin"][k] for r in per_seed])
+                          for k in per_seed[0]["rate_trained_twin"]}}
 
 
 def _rate_stat(per_seed, region_path, key) -> dict:
@@ -703,14 +849,16 @@ def _mean(per_seed, *path):
 
 
 def main(argv=None) -> int:
-    ap = _common.parser(__doc__.split("\n")[0], world=True)
+    ap = _common.parser(__doc__.split("\n")[0], world=True, train=True)
     args = ap.parse_args(argv)
     _common.check_args(args)
+    args.train_backend = args.train_backend or "rate"   # this study's default
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
     t0 = time.perf_counter()
     fixed_world, varied_world = _common.study_worlds(args)
     per_seed = _common.run_seeds(run, seeds, args.jobs, quick=args.quick, backend=args.backend, codegen=args.codegen,
-                                 progress=False, world=fixed_world, varied=varied_world)
+                                 progress=False, world=fixed_world, varied=varied_world,
+                                 train_backend=args.train_backend, learning_rule=args.learning_rule)
     elapsed = time.perf_counter() - t0
     measured = {}
     for reg in ("restricted", "full"):
@@ -797,12 +945,14 @@ def main(argv=None) -> int:
         "tube_presentations_grasped_first_fifth_of_stage3": float(np.mean([t["tube_trials_stage3_first"] for t in tr])),
         "tube_presentations_grasped_last_fifth_of_stage3": float(np.mean([t["tube_trials_stage3_last"] for t in tr])),
     }
+    measured.update(_agreement(per_seed))   # spiking-trained beside the rate-trained twin (issue 19 item 5)
     config = {"backend": args.backend, "codegen": args.codegen, "quick": args.quick, "jobs": args.jobs,
-              **_config(args.quick), "training_backend": "rate", "world": fixed_world, "varied_world": varied_world,
-              "params": {k: v for k, v in CausativeParams().__dict__.items()},
-              "map_params": asdict(CausativeMapParams()), "train_backend": "rate", "learning_rule": "rate-outstar",
+              **_config(args.quick), "training_backend": args.train_backend, "world": fixed_world,
+              "varied_world": varied_world, "params": {k: v for k, v in CausativeParams().__dict__.items()},
+              "map_params": asdict(CausativeMapParams(learning_rule=args.learning_rule)),
+              "train_backend": args.train_backend, "learning_rule": args.learning_rule,
               "stage2": {"grasp": {k: v for k, v in STAGE2_PARAMS.__dict__.items() if k != "move"},
-                         "f5": asdict(STAGE2_F5_PARAMS)}}
+                         "f5": asdict(replace(STAGE2_F5_PARAMS, learning_rule=args.learning_rule))}}
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     out = pathlib.Path(args.out) / NAME
     _common.write_result(out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
@@ -857,7 +1007,12 @@ def main(argv=None) -> int:
     rows.append(("tube presentations grasped, stage 3 first -> last fifth", "drop (qualitative)",
                  f"{100 * t['tube_presentations_grasped_first_fifth_of_stage3']:.1f}% -> "
                  f"{100 * t['tube_presentations_grasped_last_fifth_of_stage3']:.1f}%"))
-    _common.print_table(rows, f"Causative actions (thesis table 5.1), {args.backend}, seeds {seeds[0]}-{seeds[-1]}, "
+    for k, v in measured.get("agreement", {}).items():
+        rows.append((f"agreement {k}: spiking-trained / rate-trained twin ({args.backend} tests)", "-",
+                     f"{100 * v['spiking_trained']['mean']:.1f}% / {100 * v['rate_trained']['mean']:.1f}% "
+                     f"({100 * v['difference']:+.1f} points; same outcome {100 * v['same_outcome']:.0f}%)"))
+    _common.print_table(rows, f"Causative actions (thesis table 5.1), {args.train_backend}-trained by "
+                              f"{args.learning_rule}, {args.backend} tests, seeds {seeds[0]}-{seeds[-1]}, "
                               f"{elapsed:.0f} s wall")
     return 0
 

@@ -115,3 +115,46 @@ def test_agreement_of_spiking_and_rate_trained_outcomes():
     assert b["difference"] == 1.0 and not b["within_3_points"] and b["same_outcome"] == 0.0
     with pytest.raises(ParameterError, match="agreement"):
         _common.agreement([[True, False]], [[True]])
+
+
+def test_causative_actions_parser_takes_the_training_options():
+    """Issue 19 item 5: the causative study takes --train-backend and --learning-rule (its
+    default training: rate, rate-outstar) and refuses a rule it does not know, naming it."""
+    sys.path.insert(0, str(STUDIES))
+    import _common
+
+    import causative_actions as ca
+
+    ap = _common.parser(ca.__doc__.split("\n")[0], world=True, train=True)
+    a = ap.parse_args(["--train-backend", "spiking", "--learning-rule", "r-stdp"])
+    assert (a.train_backend, a.learning_rule) == ("spiking", "r-stdp")
+    d = ap.parse_args([])
+    assert (d.train_backend, d.learning_rule) == (None, "rate-outstar")   # None: the study's default, rate
+    out = subprocess.run([sys.executable, str(STUDIES / "causative_actions.py"), "--learning-rule", "hebb"],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and "--learning-rule" in out.stderr and "invalid choice" in out.stderr
+
+
+def test_causative_agreement_pairs_each_table_and_action():
+    """`causative_actions._agreement` pairs each seed's table outcomes with its rate-trained
+    twin's, one entry per region and action, pooled over seeds; none without a twin."""
+    sys.path.insert(0, str(STUDIES))
+    import causative_actions as ca
+
+    def seed(spk, twin):
+        return {"table_outcomes": spk, "rate_trained_twin": twin}
+
+    s0 = seed({"restricted.squash": [True, True], "full.squash": [True, False]},
+              {"restricted.squash": [True, False], "full.squash": [True, False]})
+    s1 = seed({"restricted.squash": [False, True], "full.squash": [True, True]},
+              {"restricted.squash": [False, True], "full.squash": [True, True]})
+    m = ca._agreement([s0, s1])["agreement"]
+    assert set(m) == {"restricted.squash", "full.squash"}
+    r = m["restricted.squash"]
+    assert r["spiking_trained"]["successes"] == 3 and r["rate_trained"]["successes"] == 2
+    assert r["difference"] == pytest.approx(0.25) and r["same_outcome"] == 0.75 and not r["within_3_points"]
+    assert m["full.squash"]["difference"] == 0.0 and m["full.squash"]["same_outcome"] == 1.0
+    assert ca._agreement([s0, {"table_outcomes": {}, "rate_trained_twin": None}]) == {}   # a rate-trained seed
+    # outcomes are recorded per test, in test order, as plain bools
+    rows = {"lever": [{"success": True}, {"success": False}]}
+    assert ca._outcomes("full", rows) == {"full.bend": [True, False]}
