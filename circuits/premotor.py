@@ -75,7 +75,12 @@ class ReachMapParams:
         c ~ 30), eta 0.075 /s (a first touch at full dopamine adds ~0.25 at the bump's peak,
         as the outstar's first step of about half the pattern), hard bounds (in spikes the
         weights run away to w_max, which the independent-firing mean field does not; soft
-        bounds stopped that but trained worse on dev seed 0: docs/notes/2026-12-17-rstdp.md).
+        bounds stopped that but trained worse on dev seed 0: docs/notes/2026-12-17-rstdp.md);
+        teacher forcing on and no eligibility from the plan window (`recall_eligibility`
+        False): the touch's dopamine credits the taught posture only. Without the latter the
+        plan's eligibility made the weights run away (dev seeds 0 / 1, 100 touches, spiking
+        tests: 38 / 35 of 60 with teacher forcing alone, 50 / 57 with both; the outstar 56 / 57:
+        docs/notes/2026-12-18-stage-1-in-spikes.md).
     """
 
     shape: tuple = (40, 40)
@@ -85,7 +90,8 @@ class ReachMapParams:
     radius: int = 2
     learn_threshold: float = 0.3
     learning_rule: str = "rate-outstar"
-    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075)
+    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075,
+                                                     teacher_forcing=True, recall_eligibility=False)
 
     def __post_init__(self):
         if len(tuple(self.shape)) != 2:

@@ -318,6 +318,16 @@ class RewardModulatedSTDP:
         the taught firing. Dev seed 0, stage 2, 1500 attempts in spikes: 88.3 % of spiking
         tests with it, 75.0 % without, 95.0 % for the mean-field twin
         (``docs/notes/2026-12-18-learning-in-spikes-stages-2-3.md``).
+    recall_eligibility : bool
+        Whether STDP makes eligibility when the map is only read (`SpikingMap.run` without a
+        teaching population: a plan window). False: only a reward window makes eligibility,
+        as acetylcholine separates encoding from recall (Hasselmo 2006), so a reward credits
+        the taught pattern and not the map's own plan; the mean field (`expected_dw`) has no
+        plan term either. With it, the plan's eligibility (output fired by the map's strongest
+        synapses, a causal pre -> post correlation) is credited by the touch's dopamine
+        1-2 s later and F2/F4's weights run away to w_max (stage 1 in spikes, dev seed 1:
+        35/60 tests with it, 57/60 without; docs/notes/2026-12-18-stage-1-in-spikes.md).
+        In the brian2 synapses it is the shared flag ``stdp_off``.
     """
 
     tau_c: float = 1.0
@@ -331,10 +341,12 @@ class RewardModulatedSTDP:
     c_max: float = 5.0
     bound: str = "hard"
     teacher_forcing: bool = False
+    recall_eligibility: bool = True
 
     def __post_init__(self):
-        if not isinstance(self.teacher_forcing, bool):
-            raise ParameterError("RewardModulatedSTDP.teacher_forcing", self.teacher_forcing, "True or False")
+        for name in ("teacher_forcing", "recall_eligibility"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"RewardModulatedSTDP.{name}", getattr(self, name), "True or False")
         if self.bound not in ("hard", "soft"):
             raise ParameterError("RewardModulatedSTDP.bound", self.bound, "'hard' or 'soft'")
         for name in ("tau_c", "tau_d", "tau_plus", "tau_minus", "learning_rate", "w_max", "c_max"):
@@ -351,8 +363,9 @@ class RewardModulatedSTDP:
     STATE = ("w", "c", "d", "apre", "apost")
 
     def model(self) -> str:
-        """Variables of the brian2 ``Synapses`` model (no clock-driven equation)."""
-        return "w : 1\nc : 1\nd : 1\napre : 1\napost : 1\ntlast : second"
+        """Variables of the brian2 ``Synapses`` model (no clock-driven equation); ``stdp_off``
+        (shared, 0 until set) closes STDP's writes to c (``recall_eligibility``)."""
+        return "w : 1\nc : 1\nd : 1\napre : 1\napost : 1\ntlast : second\nstdp_off : 1 (shared)"
 
     def catch_up_code(self) -> str:
         """Exact integration from ``tlast`` to ``t``; run before any event's own changes."""
@@ -371,7 +384,7 @@ class RewardModulatedSTDP:
         return (
             self.catch_up_code()
             + "apre += rstdp_a_plus\n"
-            + f"c = clip(c + {dep}, -rstdp_c_max, rstdp_c_max)\n"
+            + f"c = clip(c + (1 - stdp_off) * {dep}, -rstdp_c_max, rstdp_c_max)\n"
             + transmit
         )
 
@@ -381,7 +394,7 @@ class RewardModulatedSTDP:
         return (
             self.catch_up_code()
             + "apost -= rstdp_a_minus\n"
-            + f"c = clip(c + {pot}, -rstdp_c_max, rstdp_c_max)\n"
+            + f"c = clip(c + (1 - stdp_off) * {pot}, -rstdp_c_max, rstdp_c_max)\n"
         )
 
     def on_dopamine(self) -> str:

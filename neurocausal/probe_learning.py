@@ -172,7 +172,8 @@ class LearningRecorder:
                         "replay_max_error": err, "traces": "replayed from the recorded spikes (exact closed form)",
                         "monitor": "brian2 StateMonitor of the random sample, corrected from tlast (when='start')",
                         "rule": {k: getattr(self.rule, k) for k in ("tau_c", "tau_d", "tau_plus", "tau_minus", "a_plus",
-                                                                    "a_minus", "learning_rate", "w_max", "c_max", "bound")}}}
+                                                                    "a_minus", "learning_rate", "w_max", "c_max", "bound",
+                                                                    "teacher_forcing", "recall_eligibility")}}}
         return rec
 
     # -- replay (the rule's event code in numpy, for one synapse) ----------------------------
@@ -208,6 +209,7 @@ class LearningRecorder:
                 catch_up(o["t_end"])
             elif o["kind"] == "run":
                 rec = o["rec"]
+                on = 1.0 if o.get("stdp", True) else 0.0   # a plan window without recall_eligibility
                 steps = lambda g, n: np.round(rec[g]["t"][rec[g]["i"] == n] / self.dt).astype(np.int64)  # noqa: E731
                 ev = ([(0, 0, "da")] if pending else []) + [(k, 1, "pre") for k in steps("inp", i)] \
                     + [(k, 2, "post") for k in steps("out", j)]
@@ -218,11 +220,11 @@ class LearningRecorder:
                     elif kind == "pre":
                         apre += R.a_plus
                         dep = apost * w / R.w_max if R.bound == "soft" else apost
-                        c = min(max(c + dep, -R.c_max), R.c_max)
+                        c = min(max(c + on * dep, -R.c_max), R.c_max)
                     else:
                         apost -= R.a_minus
                         pot = apre * (1 - w / R.w_max) if R.bound == "soft" else apre
-                        c = min(max(c + pot, -R.c_max), R.c_max)
+                        c = min(max(c + on * pot, -R.c_max), R.c_max)
                     times.append(tv)
                     states.append((w, c, d))
                 pending = 0.0

@@ -153,3 +153,25 @@ def test_teacher_forcing_keeps_the_maps_own_plan_silent_during_a_reward_window(f
     fired = recs[0]["out"]["i"]
     assert np.abs(fired - new).max() <= 4 if forcing else np.any(np.abs(fired - old) <= 2)
     assert (m.weights[old].sum() > w_old.sum()) is not forcing
+
+
+@pytest.mark.parametrize("recall", [True, False])
+def test_a_plan_window_makes_eligibility_only_with_recall_eligibility(recall):
+    """A learned stage is read (a plan window, no teacher): with ``recall_eligibility`` STDP
+    leaves eligibility on the synapses that drove the plan; without it (stage 1's default) c
+    stays exactly 0, so a later reward credits only its own window, which still makes
+    eligibility (the taught neurons fire with V1)."""
+    f5 = _f5("r-stdp")
+    m = f5.maps[0]
+    a = f5.goal_input(GOAL)
+    for _ in range(3):
+        f5.plasticity.reward_window(m, a, f5.component_code.encode(-0.5), 1.0)   # the mean field: a learned plan
+    spk = SpikingMap(m, seed=3, codegen="numpy", plasticity=replace(f5.plasticity, recall_eligibility=recall))
+    counts = spk.run(a)
+    assert counts.sum() > 0                                    # the plan fired either way
+    c = spk.traces()["c"]
+    assert (np.abs(c).max() > 0.1) if recall else np.all(c == 0.0)
+    spk.reward_window(a, f5.component_code.encode(0.5), 0.0)   # no dopamine: only the traces move
+    assert np.abs(spk.traces()["c"]).max() > 0.1
+    with pytest.raises(ParameterError, match="recall_eligibility"):
+        replace(f5.plasticity, recall_eligibility=1)

@@ -515,6 +515,8 @@ class SpikingMap:
         prev = b2.prefs.codegen.target
         b2.prefs.codegen.target = self.codegen
         record = record or self._recordings is not None
+        if self.plasticity is not None:   # a plan window makes eligibility only with recall_eligibility
+            self.syn.stdp_off = 0.0 if self._teach_rates is not None or self.plasticity.recall_eligibility else 1.0
         mons = self._add_monitors() if record else None
         t0 = self.t
         try:
@@ -533,7 +535,8 @@ class SpikingMap:
             self._freeze_code_objects()
         if self.plasticity is not None:
             self._read_back()
-            self._log("run", rec=rec if mons is not None else None, t0=t0, duration=dur)
+            self._log("run", rec=rec if mons is not None else None, t0=t0, duration=dur,
+                      stdp=bool(self.syn.stdp_off[:] == 0))
         return self.out.nspk_[:].astype(np.int64)
 
     def _set_input(self, rates, n_steps: int) -> bool:
