@@ -274,10 +274,12 @@ class CausativeMap(BodyFrame):
         self.set_backend("rate")
 
     # -- realisations -----------------------------------------------------------------------
-    def set_backend(self, backend: str, codegen: str = "cython", seeds=None) -> None:
+    def set_backend(self, backend: str, codegen: str = "cython", seeds=None, plastic: bool = True) -> None:
         """Run the stages as rates (`RateMap`) or spiking networks (`SpikingMap`); both read
         the same weight arrays (as `Brain.set_backend`). ``seeds``: a `SeedTree` for the
-        spiking networks (one stream per stage)."""
+        spiking networks (one stream per stage). ``plastic`` (with ``learning_rule="r-stdp"``):
+        each stage its own plastic network, to learn in spikes; False: the shared,
+        non-plastic networks (tests: no new compile per stage, no eligibility left behind)."""
         from neurocausal.backends.simulator import simulator
 
         if backend not in ("rate", "spiking"):
@@ -286,7 +288,7 @@ class CausativeMap(BodyFrame):
             sim = simulator()
             self.realisation = {k: sim.build("population_map", m, realisation="rate")
                                 for k, m in self._named_maps().items()}
-        elif self.plasticity is not None:
+        elif self.plasticity is not None and plastic:
             # learning in spikes: each stage of each action its own plastic network (its
             # eligibility traces are its own; a shared network would mix them)
             from neurocausal.backends.spiking import SpikingMap

@@ -180,7 +180,9 @@ class CausativeLearner:
 
     def set_backend(self, backend: str, codegen: str | None = None) -> None:
         """One realisation for every area: the brain's maps, the causative map and the
-        recognition pathway (weights are shared; learning carries over)."""
+        recognition pathway (weights are shared; learning carries over). Spiking maps are the
+        shared, non-plastic networks (as `share_spiking`): to learn in spikes, build the
+        causative map's plastic networks with ``cmap.set_backend("spiking", ...)``."""
         from neurocausal.circuits.recognition import ActionRecognition
 
         codegen = codegen or self.brain.config.codegen
@@ -190,7 +192,7 @@ class CausativeLearner:
             share_spiking(self.brain, codegen)   # one compiled network per map structure (`Simulator`)
         elif self.brain.backend != backend:
             self.brain.set_backend(backend, codegen)
-        self.cmap.set_backend(backend, codegen, self.agent.seeds.child("causative_map"))
+        self.cmap.set_backend(backend, codegen, self.agent.seeds.child("causative_map"), plastic=False)
         if self.recognition.backend != backend:
             self.recognition = ActionRecognition(self.object_names, self.recognition.params, backend=backend,
                                                  seeds=self.agent.seeds.child("stage3"), codegen=codegen)

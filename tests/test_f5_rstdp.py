@@ -127,6 +127,8 @@ def test_the_causative_map_learns_by_r_stdp_and_its_spiking_stages_are_plastic_n
     assert abs(prop.posture - 0.5) <= 2 * 2.0 / (p.n - 1)
     cm.set_backend("spiking", "numpy")
     assert all(r.plasticity is p.rstdp for r in cm.realisation.values())
+    cm.set_backend("spiking", "numpy", plastic=False)   # tests: the shared networks, nothing learns
+    assert not any(getattr(r, "plasticity", None) for r in cm.realisation.values())
     with pytest.raises(ParameterError, match="CausativeMapParams.learning_rule"):
         CausativeMapParams(learning_rule="hebb")
     with pytest.raises(ParameterError, match="CausativeMapParams.reward_delay"):
