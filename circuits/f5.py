@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from neurocausal.errors import ParameterError, check_int, check_positive, check_range
-from neurocausal.plasticity import LEARNING_RULES, OutstarRule, RewardModulatedSTDP
+from neurocausal.plasticity import LEARNING_RULES, TEACHING_RULE, OutstarRule, RewardModulatedSTDP
 from neurocausal.population import GridCode, PopulationCode
 from neurocausal.projection import PopulationMap, WTAParams
 
@@ -340,8 +340,9 @@ class PerturbationMapParams:
         fire, the VTA releasing the grasp's dopamine (`SerialStages.learn`); in the rate
         realisation the rule's mean field.
     rstdp : RewardModulatedSTDP
-        The rule for "r-stdp": stage 1's (`ReachMapParams.rstdp`) with teacher forcing
-        (`RewardModulatedSTDP.teacher_forcing`).
+        The rule for "r-stdp": `neurocausal.plasticity.TEACHING_RULE`, stage 1's (teacher
+        forcing, no eligibility from reading a plan: stage 2 in spikes, dev seeds 0 / 1,
+        91.7 / 98.3 % of spiking tests, 88.3 / 91.7 % with teacher forcing alone).
     Notes
     -----
     The measurements behind these defaults are in
@@ -358,8 +359,7 @@ class PerturbationMapParams:
     wta_threshold: float = 0.5
     radius: int = 2
     learning_rule: str = "rate-outstar"
-    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075,
-                                                     teacher_forcing=True)
+    rstdp: RewardModulatedSTDP = TEACHING_RULE
 
     _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17
 

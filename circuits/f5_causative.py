@@ -13,7 +13,7 @@ import numpy as np
 
 from neurocausal.errors import ParameterError, check_int, check_positive, check_range
 from neurocausal.population import GridCode
-from neurocausal.plasticity import LEARNING_RULES, OutstarRule, RewardModulatedSTDP
+from neurocausal.plasticity import LEARNING_RULES, TEACHING_RULE, OutstarRule, RewardModulatedSTDP
 from neurocausal.projection import WTAParams
 
 from .parietal import AxisCode
@@ -96,8 +96,9 @@ class CausativeMapParams:
         reward-modulated STDP — with the spiking backend in each stage's own plastic network,
         with the rate one as its mean field (`neurocausal.plasticity.RewardModulatedSTDP.reward_window`).
     rstdp : RewardModulatedSTDP
-        The rule for "r-stdp": stage 1's (`ReachMapParams.rstdp`) with teacher forcing
-        (`RewardModulatedSTDP.teacher_forcing`).
+        The rule for "r-stdp": `neurocausal.plasticity.TEACHING_RULE`, stage 1's (teacher
+        forcing, no eligibility from reading a plan; measured in stages 1 and 2, not yet in
+        stage 3: the distal window is a reward window, so ``reward_delay`` is unaffected).
     reward_delay : float or None, s
         With "r-stdp": None, the recognised effect's dopamine is released while the plan's
         components drive the stages (a teaching window at the recognition); a number, the plan
@@ -127,8 +128,7 @@ class CausativeMapParams:
     axis_gain: float = 0.5
     axis_place: tuple = (0, 0)
     learning_rule: str = "rate-outstar"
-    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075,
-                                                     teacher_forcing=True)
+    rstdp: RewardModulatedSTDP = TEACHING_RULE
     reward_delay: float | None = None
 
     _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17

@@ -15,7 +15,7 @@ import numpy as np
 
 from neurocausal.errors import ParameterError, check_int, check_positive, check_range
 from neurocausal.plasticity import (  # noqa: F401  (the window constants: older imports)
-    AFTER_REWARD_S, LEARNING_RULES, REWARD_WINDOW_S, OutstarRule, RewardModulatedSTDP)
+    AFTER_REWARD_S, LEARNING_RULES, REWARD_WINDOW_S, TEACHING_RULE, OutstarRule, RewardModulatedSTDP)
 from neurocausal.population import GridCode
 from neurocausal.projection import PopulationMap, WTAParams
 
@@ -90,8 +90,7 @@ class ReachMapParams:
     radius: int = 2
     learn_threshold: float = 0.3
     learning_rule: str = "rate-outstar"
-    rstdp: RewardModulatedSTDP = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075,
-                                                     teacher_forcing=True, recall_eligibility=False)
+    rstdp: RewardModulatedSTDP = TEACHING_RULE
 
     def __post_init__(self):
         if len(tuple(self.shape)) != 2:

@@ -33,7 +33,7 @@ import numpy as np
 
 from .errors import ParameterError, check_finite, check_positive, check_range
 
-__all__ = ["ThreeFactorRule", "OutstarRule", "RewardModulatedSTDP", "LEARNING_RULES", "REWARD_WINDOW_S",
+__all__ = ["ThreeFactorRule", "OutstarRule", "RewardModulatedSTDP", "TEACHING_RULE", "LEARNING_RULES", "REWARD_WINDOW_S",
            "AFTER_REWARD_S"]
 
 LEARNING_RULES = ("rate-outstar", "r-stdp")   # how a map's plastic projection learns
@@ -684,3 +684,14 @@ class RewardModulatedSTDP:
         change = float(np.abs(new - W).sum())
         W[...] = new
         return change
+
+
+# The R-STDP of every plastic map (F2/F4, the F5 stages, the causative map): a potentiating
+# window (A- 0.5: co-activity under dopamine strengthens, as the outstar's association), c_max
+# 100, eta 0.075 /s, hard bounds (`ReachMapParams` says why), and encoding apart from recall:
+# in a reward window only the teacher fires the map (teacher_forcing), and reading a plan
+# makes no eligibility (recall_eligibility). Dev seeds 0-1 in spikes: stage 1 50 / 57 of 60
+# tests (outstar 56 / 57), stage 2 91.7 / 98.3 % (mean-field twin 95.0 / 88.3 %);
+# docs/notes/2026-12-18-stage-1-in-spikes.md.
+TEACHING_RULE = RewardModulatedSTDP(a_minus=0.5, c_max=100.0, learning_rate=0.075, teacher_forcing=True,
+                                    recall_eligibility=False)
