@@ -27,8 +27,10 @@ Training (stage 1 and stage 2) runs on ``--train-backend`` (default rate) by
 r-stdp`` V1 -> F2/F4 and both F5 stages learn by reward-modulated STDP in their brian2 networks
 during each attempt (issue 19); a spiking-trained run also trains the rate twin (the same rule
 on the rate realisation: for r-stdp its mean field) on the same streams and tests it on the
-same placements (``measured.agreement``). The tests run on ``--backend`` (default spiking: V1 -> F2/F4 and both
-F5 stages as brian2 networks reading the same weights).
+same placements (``measured.agreement``). Fig 4.7's executed-goal regime, a readout comparison
+on the rate twin, always trains on the rate realisation (by the same rule). The tests run on
+``--backend`` (default spiking: V1 -> F2/F4 and both F5 stages as brian2 networks reading the
+same weights).
 
     python studies/reach_to_grasp.py                       # 5 seeds, spiking tests
     python studies/reach_to_grasp.py --quick --backend rate --seeds 1 --out /tmp/q
@@ -290,8 +292,10 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
     rand, grid = _regimes(world, stage1, seed, cfg, train)
     rand_training, ginfo = rand.training, grid.grid_info
     untrained = _learner(world, stage1, seed, GRASP_PARAMS, ("rate",) + train[1:])
-    # fig 4.7's case: the same grid training draw
-    executed = _regimes(world, stage1, seed, cfg, train, params=MULTIMODAL_PARAMS)
+    # fig 4.7's case: the same grid training draw; a readout comparison on the rate twin,
+    # so it trains there (by the same rule) even in a spiking-trained run: a third of the
+    # spiking training's attempts saved
+    executed = _regimes(world, stage1, seed, cfg, (RATE_TRAINING[0],) + train[1:], params=MULTIMODAL_PARAMS)
     t_train = time.perf_counter() - t0
     test_p = _test_placements(world, seed, cfg)
     # fig 4.7 vs 4.8 on one realisation (the rate twin), same training data, same tests;
