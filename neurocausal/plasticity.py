@@ -58,6 +58,27 @@ def _vector(name: str, value, n: int | None = None) -> np.ndarray:
 _scalar = check_finite  # one finite-number check for the core (errors.check_finite)
 
 
+def _decay(x, s, tau: float, dense: bool = False) -> None:
+    """``x *= exp(-s / tau)`` in place, bit for bit the elementwise product, at the cost of
+    the entries that change: the nonzero ones; with ``dense`` (a trace nonzero everywhere)
+    one exponential for every entry whose ``s`` is the largest and one per other entry."""
+    if not dense:
+        nz = np.flatnonzero(x)
+        if nz.size:
+            x[nz] = x[nz] * np.exp(-s[nz] / tau)
+        return
+    if not x.size:
+        return
+    s_max = s.max()
+    other = np.flatnonzero(s != s_max)
+    if other.size > x.size // 2:          # no common update: the plain product
+        x *= np.exp(-s / tau)
+        return
+    x_other = x[other] * np.exp(-s[other] / tau)
+    x *= np.exp(-np.full(1, s_max) / tau)[0]
+    x[other] = x_other
+
+
 def _rates(r_pre, r_post) -> np.ndarray:
     """Product of firing rates (Hz), broadcast; non-negative and finite."""
     a, b = np.asarray(r_pre, dtype=float), np.asarray(r_post, dtype=float)
@@ -442,12 +463,26 @@ class RewardModulatedSTDP:
             ``state``.
         """
         s = t - state["tlast"]
-        if np.any(s < -1e-12):
+        if s.size and s.min() < -1e-12:
             raise ParameterError("RewardModulatedSTDP.catch_up.t", t, ">= every synapse's last update")
-        w, c, d = self.advance(state["w"], state["c"], state["d"], s)
-        state["w"][...], state["c"][...], state["d"][...] = w, c, d
-        state["apre"][...] = state["apre"] * np.exp(-s / self.tau_plus)
-        state["apost"][...] = state["apost"] * np.exp(-s / self.tau_minus)
+        # Bit for bit the elementwise closed form (`advance`), computed where it changes
+        # something: a zero trace stays zero and a zero eligibility leaves w alone, and most
+        # traces are zero (a learned F2/F4: c on 0.5 % of 2.6 M synapses, apre on 16 %); the
+        # dense dopamine trace decays by one exponential for the synapses sharing the
+        # oldest update (most of them: the last release or silence touched every synapse).
+        w, c, d = state["w"], state["c"], state["d"]
+        nz = np.flatnonzero(c)
+        if nz.size:
+            sc = s[nz]
+            cd = c[nz]
+            tcd = self.tau_cd
+            w[nz] = w[nz] + self.learning_rate * cd * d[nz] * tcd * (1 - np.exp(-sc / tcd))
+            c[nz] = cd * np.exp(-sc / self.tau_c)
+        if w.size and (w.min() < 0.0 or w.max() > self.w_max):
+            np.clip(w, 0.0, self.w_max, out=w)
+        _decay(d, s, self.tau_d, dense=True)
+        _decay(state["apre"], s, self.tau_plus)
+        _decay(state["apost"], s, self.tau_minus)
         state["tlast"][...] = t
         return state
 

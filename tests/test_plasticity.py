@@ -93,6 +93,32 @@ def test_numpy_catch_up_matches_the_analytic_traces():
     assert dw == pytest.approx(np.trapezoid(0.8 * np.exp(-t / 1.0) * 0.5 * np.exp(-t / 0.2), t), rel=1e-6)
 
 
+
+@pytest.mark.parametrize("common", [True, False])
+def test_catch_up_is_bit_for_bit_the_dense_closed_form(common):
+    # catch_up computes only the entries that change (sparse traces, a shared update time):
+    # it must equal the elementwise closed form (`advance` and the trace decays) exactly, with
+    # weights pushed past both bounds, zero and signed traces, and mixed update times.
+    rule = RewardModulatedSTDP(learning_rate=5.0)
+    rng = np.random.default_rng(3)
+    n = 20000
+    sparse = lambda frac: np.where(rng.random(n) < frac, rng.normal(0, 3, n), 0.0)  # noqa: E731
+    st = {"w": rng.random(n), "c": sparse(0.01), "d": rng.normal(0, 1, n), "apre": sparse(0.2),
+          "apost": -np.abs(sparse(0.05)), "tlast": np.full(n, 1.25)}
+    st["c"][:50] = 80.0      # large eligibility: these weights run into a bound
+    st["d"][:25], st["d"][25:50] = 2.0, -2.0
+    touched = rng.random(n) < (0.1 if common else 0.9)
+    st["tlast"][touched] = 1.25 + rng.integers(1, 400, touched.sum()) * 5e-4
+    ref = {k: v.copy() for k, v in st.items()}
+    s = 1.6 - ref["tlast"]
+    w, c, d = rule.advance(ref["w"], ref["c"], ref["d"], s)
+    expected = {"w": w, "c": c, "d": d, "apre": ref["apre"] * np.exp(-s / rule.tau_plus),
+                "apost": ref["apost"] * np.exp(-s / rule.tau_minus), "tlast": np.full(n, 1.6)}
+    rule.catch_up(st, 1.6)
+    assert (expected["w"][:25] == rule.w_max).all() and (expected["w"][25:50] == 0).all()
+    for k in expected:
+        np.testing.assert_array_equal(st[k], expected[k], err_msg=k)
+
 def _net(pre_spikes, post_spikes, rule, n=2, dt=1e-3, w0=0.5):
     from neurocausal.backends.spiking import plastic_synapses
 

@@ -113,6 +113,12 @@ def _state(syn) -> dict:
     return {k: np.asarray(getattr(syn, k + "_")[:], dtype=float) for k in RewardModulatedSTDP.STATE + ("tlast",)}
 
 
+def _state_views(syn) -> dict:
+    # the synapses' own arrays (brian2's runtime device holds them; the code objects read
+    # them in place): a catch-up writes into them without a copy of 6 x 2.6 M floats
+    return {k: syn.variables[k].get_value() for k in RewardModulatedSTDP.STATE + ("tlast",)}
+
+
 def catch_up_synapses(syn, rule: RewardModulatedSTDP, t: float) -> dict:
     """Integrate every synapse of ``syn`` exactly to time ``t`` and write it back.
 
@@ -127,12 +133,10 @@ def catch_up_synapses(syn, rule: RewardModulatedSTDP, t: float) -> dict:
     Returns
     -------
     dict
-        The state (arrays ``w, c, d, apre, apost, tlast``), see `RewardModulatedSTDP.catch_up`.
+        The state (arrays ``w, c, d, apre, apost, tlast``), see `RewardModulatedSTDP.catch_up`:
+        the synapses' own arrays, valid until the network runs again (copy what you keep).
     """
-    st = rule.catch_up(_state(syn), float(t))
-    for k, v in st.items():
-        getattr(syn, k + "_")[:] = v
-    return st
+    return rule.catch_up(_state_views(syn), float(t))
 
 
 def deliver_dopamine(syn, rule: RewardModulatedSTDP, t: float, amount: float) -> None:
@@ -150,8 +154,7 @@ def deliver_dopamine(syn, rule: RewardModulatedSTDP, t: float, amount: float) ->
     amount = float(amount)
     if not np.isfinite(amount):
         raise ParameterError("deliver_dopamine.amount", amount, "a finite number")
-    st = catch_up_synapses(syn, rule, t)
-    syn.d_[:] = st["d"] + amount
+    catch_up_synapses(syn, rule, t)["d"][...] += amount
 
 
 def bump_mass(code) -> float:
@@ -735,10 +738,8 @@ class SpikingMap:
             raise ParameterError("SpikingMap.plasticity", None, "a RewardModulatedSTDP to elapse")
         seconds = check_positive("SpikingMap.elapse.seconds", seconds, allow_zero=True)
         self._write_weights()
-        st = self.plasticity.catch_up(_state(self.syn), self.t + seconds)
+        st = self.plasticity.catch_up(_state_views(self.syn), self.t + seconds)
         st["tlast"][...] = self.t      # the same state, on the network's clock
-        for k, v in st.items():
-            getattr(self.syn, k + "_")[:] = v
         self._read_back(st)    # already caught up to the network's time
         self._log("elapse", t=self.t, seconds=float(seconds))
 
