@@ -27,7 +27,7 @@ import importlib
 
 from ..errors import ParameterError
 
-__all__ = ["Simulator", "simulator", "quick_gc", "run_context", "keep_code_objects"]
+__all__ = ["Simulator", "simulator", "quick_gc", "run_context", "keep_code_objects", "keep_queue"]
 
 # modules whose import registers builders (imported on the first `Simulator.network` call)
 _BUILDER_MODULES = ("neurocausal.backends.networks",)
@@ -81,6 +81,21 @@ def keep_code_objects(run_namespace) -> None:
     """Replaces a brian2 object's ``create_code_objects`` once its code objects exist:
     nothing they depend on changes between our runs (structure, namespace constants of one
     parameter set, arrays written in place), so they are kept from the first run."""
+
+
+
+def keep_queue(pathway) -> None:
+    """After its first run, a brian2 synaptic pathway keeps its prepared spike queue.
+
+    brian2 prepares the queue before every run (one pass over every synapse: its source
+    and delay, 3 ms for F5.1's 330 k synapses, five pathways a window). Preparing again with
+    the same delays, dt and sources leaves the queue as it was (it never clears pending
+    spikes), so only the reference to the source's events is taken again.
+    """
+    def initialise_queue():
+        pathway.eventspace = pathway.source.variables[pathway.eventspace_name].get_value()
+
+    pathway.initialise_queue = initialise_queue
 
 
 class Simulator:

@@ -32,7 +32,7 @@ from ..errors import ParameterError, check_positive
 from ..plasticity import RewardModulatedSTDP
 from ..projection import PopulationMap
 from ..versions import versions
-from .simulator import keep_code_objects, quick_gc, simulator
+from .simulator import keep_code_objects, keep_queue, quick_gc, simulator
 
 # A realisation that is replaced before it ever ran (a brain switched to shared networks, an
 # agent loaded onto another backend) leaves brian2 objects that were never in a network:
@@ -85,7 +85,7 @@ def poisson_trains(rates, dt: float, n_steps: int, rng) -> tuple[np.ndarray, np.
 
 
 def plastic_synapses(source, target, rule: RewardModulatedSTDP, *, transmit: str = "", name: str | None = None,
-                     dt: float | None = None) -> "b2.Synapses":
+                     dt: float | None = None, clock=None) -> "b2.Synapses":
     """brian2 ``Synapses`` implementing `RewardModulatedSTDP` (not yet connected).
 
     Parameters
@@ -96,17 +96,25 @@ def plastic_synapses(source, target, rule: RewardModulatedSTDP, *, transmit: str
         Extra ``on_pre`` statement for transmission, e.g. ``"v_post += g * w"``.
     dt : float, s, optional
         Clock of the synapses (defaults to brian2's default clock).
+    clock : brian2.Clock, optional
+        A clock shared with other objects (instead of ``dt``).
 
     Pass ``rule.namespace()`` to the network's ``run``. Dopamine is delivered between runs by
     `deliver_dopamine`; read weights after `catch_up_synapses`.
     """
-    kw = {"dt": dt * b2.second} if dt is not None else {}
+    kw = _clock_kw(dt, clock)
     if name is not None:
         kw["name"] = name
     model = rule.model()
     if transmit and "g :" not in model and "g * w" in transmit:
         model += "\ng : 1 (shared)"
     return b2.Synapses(source, target, model=model, on_pre=rule.on_pre(transmit), on_post=rule.on_post(), **kw)
+
+
+def _clock_kw(dt, clock) -> dict:
+    if clock is not None:
+        return {"clock": clock}
+    return {"dt": dt * b2.second} if dt is not None else {}
 
 
 def _state(syn) -> dict:
@@ -184,7 +192,7 @@ def bump_mass(code) -> float:
 
 
 def dopamine_synapses(vta, syn, rule: RewardModulatedSTDP, *, release: float = 1.0, name: str | None = None,
-                      dt: float | None = None) -> "b2.Synapses":
+                      dt: float | None = None, clock=None) -> "b2.Synapses":
     """The VTA's projection onto plastic synapses: dopamine delivered *inside* the network.
 
     Every spike of ``vta`` releases ``release`` into the dopamine trace d of every synapse
@@ -211,7 +219,7 @@ def dopamine_synapses(vta, syn, rule: RewardModulatedSTDP, *, release: float = 1
     release = float(release)
     if not np.isfinite(release):
         raise ParameterError("dopamine_synapses.release", release, "a finite number")
-    kw = {"dt": dt * b2.second} if dt is not None else {}
+    kw = _clock_kw(dt, clock)
     if name is not None:
         kw["name"] = name
     proj = b2.Synapses(vta, syn, model="da : 1 (shared)", on_pre=rule.on_dopamine(), **kw)
@@ -413,7 +421,11 @@ class SpikingMap:
         # 8192 x 1000 of them per window for F5's conjunctive maps, where a population code
         # drives about 130 inputs (70 % of a window's cost, measured); the trains have the
         # same law (Bernoulli with p = rate * dt at every step).
-        self.inp = b2.SpikeGeneratorGroup(n_pre, np.zeros(0, dtype=int), np.zeros(0) * b2.second, dt=dt,
+        # One clock for every object of the network: brian2 then steps them in its
+        # single-clock loop (with a clock per object it looks for the next clocks at every
+        # step); the same dt, so the same dynamics.
+        self.clock = clk = b2.Clock(dt, name=f"clock_{uid}")
+        self.inp = b2.SpikeGeneratorGroup(n_pre, np.zeros(0, dtype=int), np.zeros(0) * b2.second, clock=clk,
                                           name=f"inp_{uid}")
         # The output neurons and the inhibitory pool are one NeuronGroup (`out` and `inh` are
         # its two subgroups) and their two all-to-all projections one Synapses (`wta`): the
@@ -421,22 +433,22 @@ class SpikingMap:
         # nothing projects there), with half the objects brian2 steps through at every dt
         # (its per-step Python overhead dominated a window; counts checked bit-identical).
         self.neurons = b2.NeuronGroup(n_post + p.n_inh, _OUT_EQS, threshold="v > 1", reset="v = 0\nnspk += 1",
-                                      refractory=p.refractory * b2.second, method="exponential_euler", dt=dt,
+                                      refractory=p.refractory * b2.second, method="exponential_euler", clock=clk,
                                       name=f"out_{uid}")
         self.out, self.inh = self.neurons[:n_post], self.neurons[n_post:]
         if self.plasticity is None:
             self.syn = b2.Synapses(self.inp, self.out, model="w : 1\ng : 1 (shared)", on_pre="v_post += g * w",
-                                   dt=dt, name=f"ff_{uid}")
+                                   clock=clk, name=f"ff_{uid}")
         else:
             self.syn = plastic_synapses(self.inp, self.out, self.plasticity, transmit="v_post += g * w",
-                                        name=f"ff_{uid}", dt=p.dt)
+                                        name=f"ff_{uid}", clock=clk)
             self.namespace.update(self.plasticity.namespace())
         # i-major order, so the synapse array is W.T.ravel() (W is (n_post, n_pre)).
         self.syn.connect(i=np.repeat(np.arange(n_pre), n_post), j=np.tile(np.arange(n_post), n_pre))
         # E -> I (every output neuron excites every pool neuron by j_ei) and I -> E (every pool
         # neuron adds j_ie to every output neuron's gi)
         self.wta = b2.Synapses(self.neurons, self.neurons, model="jv : 1 (constant)\njg : 1 (constant)",
-                               on_pre="v_post += jv\ngi_post += jg", dt=dt, name=f"wta_{uid}")
+                               on_pre="v_post += jv\ngi_post += jg", clock=clk, name=f"wta_{uid}")
         exc, inh = np.arange(n_post), n_post + np.arange(p.n_inh)
         self.wta.connect(i=np.concatenate([np.repeat(exc, p.n_inh), np.repeat(inh, n_post)]),
                          j=np.concatenate([np.tile(inh, n_post), np.tile(exc, p.n_inh)]))
@@ -452,20 +464,23 @@ class SpikingMap:
             # spike: the posture drives its F2/F4 neurons), and the VTA, whose spikes release
             # dopamine into every plastic synapse (`dopamine_synapses`). Silent outside
             # `reward_window`.
-            self.teach = b2.SpikeGeneratorGroup(n_post, np.zeros(0, dtype=int), np.zeros(0) * b2.second, dt=dt,
+            self.teach = b2.SpikeGeneratorGroup(n_post, np.zeros(0, dtype=int), np.zeros(0) * b2.second, clock=clk,
                                                 name=f"teach_{uid}")
             self.teach_syn = b2.Synapses(self.teach, self.out, model="jt : 1 (shared, constant)",
-                                         on_pre="v_post += jt", dt=dt, name=f"teachsyn_{uid}")
+                                         on_pre="v_post += jt", clock=clk, name=f"teachsyn_{uid}")
             self.teach_syn.connect(j="i")
             self.teach_syn.jt = self.teach_jump
             # one VTA spike, always (its arrays keep their size for the frozen code objects):
             # at t = 0 with release 0 until a reward moves it
-            self.vta = b2.SpikeGeneratorGroup(1, np.zeros(1, dtype=int), np.zeros(1) * b2.second, dt=dt,
+            self.vta = b2.SpikeGeneratorGroup(1, np.zeros(1, dtype=int), np.zeros(1) * b2.second, clock=clk,
                                               name=f"vta_{uid}")
-            self.vta_syn = dopamine_synapses(self.vta, self.syn, self.plasticity, release=0.0, dt=p.dt,
+            self.vta_syn = dopamine_synapses(self.vta, self.syn, self.plasticity, release=0.0, clock=clk,
                                              name=f"da_{uid}")
             self._teach_capacity = 0
             self.net.add(self.teach, self.teach_syn, self.vta, self.vta_syn)
+            # the teaching objects take part only in a reward window (outside one the
+            # proprioceptive population and the VTA are silent): inactive, brian2 skips them
+            self._teaching = (self.teach, self.teach_syn, self.vta, self.vta_syn)
         self._w_written = None
         self._write_weights()
 
@@ -511,7 +526,7 @@ class SpikingMap:
         a = self.map.check_pre_activity(pre_activity)
         self._write_weights()
         p = self.map.spiking
-        grown = self._set_input(a * p.max_rate, int(round(dur / p.dt)))
+        self._set_input(a * p.max_rate, int(round(dur / p.dt)))
         self.neurons.v_[:] = 0.0
         self.neurons.gi_[:] = 0.0
         self.neurons.nspk_[:] = 0.0
@@ -520,6 +535,8 @@ class SpikingMap:
         record = record or self._recordings is not None
         if self.plasticity is not None:   # a plan window makes eligibility only with recall_eligibility
             self.syn.stdp_off = 0.0 if self._teach_rates is not None or self.plasticity.recall_eligibility else 1.0
+            for obj in self._teaching:
+                obj.active = self._teach_rates is not None
         mons = self._add_monitors() if record else None
         t0 = self.t
         try:
@@ -534,7 +551,7 @@ class SpikingMap:
             self.last_record = rec
             if self._recordings is not None:
                 self._recordings.append(rec)
-        if self.reuse_code and (not self._code_frozen or grown):
+        if self.reuse_code:
             self._freeze_code_objects()
         if self.plasticity is not None:
             self._read_back()
@@ -552,9 +569,7 @@ class SpikingMap:
         made anew for that run.
         """
         grown = self._set_trains(self.inp, "_capacity", rates, n_steps, _run_seed(self.seed, self.n_runs))
-        if self.teach is not None and self._teach_rates is None:
-            grown |= self._set_trains(self.teach, "_teach_capacity", np.zeros(self.map.n_post), n_steps, 0)
-        elif self.teach is not None:
+        if self.teach is not None and self._teach_rates is not None:   # (inactive outside a reward window)
             grown |= self._set_trains(self.teach, "_teach_capacity", self._teach_rates, n_steps,
                                       _run_seed(self.seed + 1, self.n_runs))
         return grown
@@ -616,7 +631,9 @@ class SpikingMap:
 
     def _add_monitors(self) -> dict:
         mons = {}
-        for key in ("inp", "out", "inh") + (("teach",) if self.teach is not None else ()):
+        # (an inactive group's spike space holds its last spikes: the silent teaching
+        # population is not monitored, `_remove_monitors` records it empty)
+        for key in ("inp", "out", "inh") + (("teach",) if self.teach is not None and self.teach.active else ()):
             group = getattr(self, key)
             mons[key] = _monitor(b2.SpikeMonitor, f"probe_{key}_{self.net.name}", group, record=True)
         if self._learning is not None and len(self._learning.monitored):
@@ -637,6 +654,8 @@ class SpikingMap:
             rec[key] = {"i": np.asarray(mon.i[:], dtype=np.int64),
                         "t": np.asarray(mon.t_[:], dtype=float) - t0,
                         "n": int(getattr(self, key).N)}
+        if self.teach is not None and "teach" not in rec:
+            rec["teach"] = {"i": np.zeros(0, dtype=np.int64), "t": np.zeros(0), "n": int(self.teach.N)}
         mons.clear()
         return rec
 
@@ -648,9 +667,15 @@ class SpikingMap:
         # tests/test_backends.py checks the counts are bit-identical to regenerating.
         # The input's spike arrays keep one size (`_set_input`), so the arrays its code
         # objects hold stay the ones `set_spikes` writes into.
+        # Objects that did not run yet (inactive: the teaching ones before the first reward
+        # window) are frozen after their first run. A synaptic pathway's spike queue is
+        # likewise prepared once (`keep_queue`): its synapses and delays never change.
         for obj in self.net.sorted_objects:
-            if hasattr(obj, "create_code_objects"):
-                obj.create_code_objects = keep_code_objects
+            if obj.active and obj.__dict__.get("create_code_objects") is not keep_code_objects:
+                if hasattr(obj, "create_code_objects"):
+                    obj.create_code_objects = keep_code_objects
+                if hasattr(obj, "initialise_queue") and "initialise_queue" not in obj.__dict__:
+                    keep_queue(obj)
         self._code_frozen = True
 
     def _read_back(self, st: dict | None = None) -> None:
