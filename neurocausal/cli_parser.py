@@ -114,9 +114,10 @@ def _add_train(sub, fmt, handlers, train_stages, eval_tasks) -> None:
     g.add_argument("--annealing", choices=("confidence", "global"), default=None,
                    help="exploration noise shrinks with the map's local confidence (default) or globally")
     tr.add_argument("--learning-rule", choices=("rate-outstar", "r-stdp"), default=None,
-                    help="how a new map learns (touch: F2/F4 of a new agent; grasp: F5 of a new grasp learner): "
-                         "rate-outstar (default) or r-stdp, reward-modulated STDP in the brian2 networks with "
-                         "--backend spiking (its mean field with rate)")
+                    help="how a new map learns (touch: F2/F4 of a new agent; grasp: F5 of a new grasp learner; "
+                         "causative: the causative map of a new causative learner): r-stdp, reward-modulated "
+                         "STDP in the brian2 networks (default with --backend spiking; its mean field with "
+                         "rate), or rate-outstar (default with --backend rate)")
     tr.add_argument("--world", default=None, metavar="FILE.json",
                     help="the world to train in, a JSON file of keys to override (neurocausal world --json lists "
                          "them); saved with the agent; with --from, default the agent's own")

@@ -61,6 +61,12 @@ def _given(value, default):
     return default if value is None else value
 
 
+def _rule_for(args, backend: str) -> str:
+    """``--learning-rule``, by default the realisation's own (issue 19, item 5): R-STDP in the
+    brian2 networks on ``spiking``, the rate outstar on ``rate``."""
+    return _given(args.learning_rule, "r-stdp" if backend == "spiking" else "rate-outstar")
+
+
 def _checkpoint_for(args, out: pathlib.Path):
     """The checkpoint file of this run (None with ``--checkpoint-every 0``), after the
     ``--resume`` rule: an existing checkpoint is continued only with ``--resume``; without
@@ -183,11 +189,12 @@ def _train_touch(args) -> int:
     else:
         wcfg = _world_for(args)
         world = touch_world(config=wcfg)
-        agent = make_touch_agent(args.seed if args.seed is not None else 0, args.backend or "spiking",
+        backend = args.backend or "spiking"
+        agent = make_touch_agent(args.seed if args.seed is not None else 0, backend,
                                  args.codegen or "cython", joint_limits=world.geometry.limits,
                                  training=_given(args.training, "online"), window=_given(args.window, 50),
                                  rpe=_given(args.rpe, "positive"), annealing=_given(args.annealing, "confidence"),
-                                 world=wcfg, learning_rule=_given(args.learning_rule, "rate-outstar"))
+                                 world=wcfg, learning_rule=_rule_for(args, backend))
     if agent.brain.backend == "spiking" and not args.quiet:
         from neurocausal.progress import spiking_notice
 
@@ -225,8 +232,7 @@ def _train_grasp(args) -> int:
         agent = load_agent(args.from_path, backend=args.backend, codegen=args.codegen)
         if agent.touch_events == 0:
             print(f"warning: {args.from_path} has no touch events (an untrained reach)", file=sys.stderr)
-        learner = GraspLearner(agent, f5_params=PerturbationMapParams(learning_rule=_given(args.learning_rule,
-                                                                                          "rate-outstar")))
+        learner = GraspLearner(agent, f5_params=PerturbationMapParams(learning_rule=_rule_for(args, agent.brain.backend)))
     world = touch_world("tube", _world_for(args, learner.agent))
     res = train_grasp(learner, attempts=attempts, seed=args.seed, world=world, checkpoint=ckpt,
                       every=max(1, args.checkpoint_every), progress=not args.quiet)
@@ -251,10 +257,15 @@ def _train_causative(args) -> int:
         raise CLIError(f"{args.from_path}: a stage-1 agent; stage 3 builds on a grasp learner "
                        "(neurocausal train --stage grasp --from it first)")
     if kind == "causative_learner":
+        if args.learning_rule is not None:
+            raise CLIError("--learning-rule configures a new causative learner; one given with --from keeps its own")
         learner = load_causative(args.from_path, backend=args.backend, codegen=args.codegen)
     else:
-        learner = CausativeLearner(load_learner(args.from_path, backend=args.backend, codegen=args.codegen),
-                                   OBJECT_KINDS)
+        from neurocausal.circuits.f5_causative import CausativeMapParams
+
+        grasp = load_learner(args.from_path, backend=args.backend, codegen=args.codegen)
+        learner = CausativeLearner(grasp, OBJECT_KINDS,
+                                   map_params=CausativeMapParams(learning_rule=_rule_for(args, grasp.brain.backend)))
     _world_for(args, learner.agent)   # trained in the world its agent was (train_causative_stage builds it)
     res = train_causative_stage(learner, attempts=attempts, seed=args.seed, region=region, checkpoint=ckpt,
                                 every=max(1, args.checkpoint_every), progress=not args.quiet)

@@ -125,6 +125,19 @@ def test_train_grasp_bad_arguments(agent_file, tmp_path):
                           "--out", tmp_path / "g.npz"), 2, "--attempts")
 
 
+def test_train_learning_rule_defaults_to_the_realisation_s_own():
+    """Issue 19, item 5: ``train --backend spiking`` learns by R-STDP unless told otherwise;
+    ``--backend rate`` keeps the rate outstar; an explicit rule always wins."""
+    import argparse
+
+    from neurocausal.cli_train import _rule_for
+
+    assert _rule_for(argparse.Namespace(learning_rule=None), "spiking") == "r-stdp"
+    assert _rule_for(argparse.Namespace(learning_rule=None), "rate") == "rate-outstar"
+    assert _rule_for(argparse.Namespace(learning_rule="rate-outstar"), "spiking") == "rate-outstar"
+    assert "default with --backend spiking" in " ".join(nc("train", "--help").stdout.split())
+
+
 def test_train_learning_rule_r_stdp_is_saved_and_refused_for_a_learner_that_has_one(grasp_file, agent_file,
                                                                                      tmp_path):
     """``--learning-rule r-stdp`` (issue 19, item 5): a new touch agent's F2/F4 and a new grasp
