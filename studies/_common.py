@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import os
 import pathlib
+import sys
 import time
 
 import numpy as np
@@ -98,10 +99,24 @@ def check_args(args) -> None:
     if scheduler is not None and not str(scheduler).strip():
         raise ParameterError("--scheduler", scheduler, "a Dask scheduler address such as tcp://host:8786")
     _SWEEP["scheduler"] = scheduler
+    _SWEEP["out"] = getattr(args, "out", None)
 
 
 # What ran the last sweep of this process (`run_seeds`); `write_result` records it.
-_SWEEP: dict = {"scheduler": None, "last": None}
+_SWEEP: dict = {"scheduler": None, "last": None, "out": None}
+
+
+def source_hash() -> str:
+    """SHA-256 of the code a study runs (every ``.py`` file of ``neurocausal/``, ``circuits/``,
+    ``worlds/`` and ``studies/``): a seed's saved result is reused only by the same code."""
+    import hashlib
+
+    root = pathlib.Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for sub in ("neurocausal", "circuits", "worlds", "studies"):
+        for f in sorted((root / sub).rglob("*.py")):
+            h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
 
 
 def run_seeds(fn, seeds, jobs: int, warmup=None, scheduler=None, **kwargs) -> list:
@@ -116,26 +131,65 @@ def run_seeds(fn, seeds, jobs: int, warmup=None, scheduler=None, **kwargs) -> li
     workers write one cache).
 
     Each seed's numbers depend on the seed only, so every engine returns the serial results.
+
+    Each seed's result is saved as it finishes (``<--out>/seeds/seed_<N>.pkl``, written
+    atomically, with the study, its arguments and `source_hash`): a run stopped part-way and
+    started again with the same arguments on the same code reuses the seeds already done.
     """
     from neurocausal.sweep import run_tasks
 
     if scheduler is None:
         scheduler = _SWEEP.get("scheduler")
     info: dict = {}
-    out = run_tasks(_SeedCall(fn, kwargs), [{"seed": s} for s in seeds], jobs=jobs, scheduler=scheduler,
-                    warmup=warmup, info=info)
+    out_dir = _SWEEP.get("out")
+    call = _SeedCall(fn, kwargs, None if out_dir is None else str(pathlib.Path(out_dir) / "seeds"))
+    reused = [s for s in seeds if call.saved(s) is not None]
+    out = run_tasks(call, [{"seed": s} for s in seeds], jobs=jobs, scheduler=scheduler, warmup=warmup, info=info)
+    info["seeds_reused"] = reused
     _SWEEP["last"] = info
     return out
 
 
 class _SeedCall:
-    """``fn(seed, **kwargs)`` as a picklable callable of ``seed=`` (sent to workers)."""
+    """``fn(seed, **kwargs)`` as a picklable callable of ``seed=`` (sent to workers), saving
+    each seed's result in ``save_dir`` (see `run_seeds`)."""
 
-    def __init__(self, fn, kwargs):
-        self.fn, self.kwargs = fn, dict(kwargs)
+    def __init__(self, fn, kwargs, save_dir=None):
+        self.fn, self.kwargs, self.save_dir = fn, dict(kwargs), save_dir
+        self.key = {"study": f"{fn.__module__}.{fn.__qualname__}", "kwargs": repr(sorted(self.kwargs.items())),
+                    "source_sha256": source_hash()} if save_dir is not None else None
+
+    def _path(self, seed) -> pathlib.Path:
+        return pathlib.Path(self.save_dir) / f"seed_{int(seed)}.pkl"
+
+    def saved(self, seed):
+        """The saved record of ``seed`` (``key``, ``result``) when it matches this call, else None."""
+        import pickle
+
+        if self.save_dir is None or not self._path(seed).is_file():
+            return None
+        try:
+            rec = pickle.loads(self._path(seed).read_bytes())
+        except Exception:      # a file that does not load is not a result: run the seed again
+            return None
+        if not isinstance(rec, dict) or rec.get("key") != self.key:
+            return None
+        return rec
 
     def __call__(self, seed):
-        return self.fn(seed, **self.kwargs)
+        import pickle
+
+        from neurocausal.io import atomic_write_bytes
+
+        rec = self.saved(seed)
+        if rec is not None:
+            print(f"[run_seeds] seed {seed}: reusing {self._path(seed)}", file=sys.stderr, flush=True)
+            return rec["result"]
+        result = self.fn(seed, **self.kwargs)
+        if self.save_dir is not None:
+            self._path(seed).parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_bytes(self._path(seed), pickle.dumps({"key": self.key, "result": result}))
+        return result
 
 
 # Where each study's test placements come from, per seed (the placement streams).
@@ -162,6 +216,7 @@ def write_result(out_dir, name: str, *, thesis: dict, measured: dict, config: di
         record["sweep"] = dict(_SWEEP["last"])
     if extra:
         record.update(extra)
+    _SWEEP["out"] = None     # the study that parsed --out is done with it
     return atomic_write_json(pathlib.Path(out_dir) / f"{name}.json", record)
 
 

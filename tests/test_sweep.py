@@ -122,3 +122,27 @@ def test_bad_jobs():
 
     with pytest.raises(ParameterError, match="jobs"):
         run_tasks(_pid, [{}], jobs=0)
+
+
+_CALLS: list = []
+
+
+def _counted(seed, scale=1):
+    _CALLS.append(seed)
+    return {"seed": seed, "value": seed * scale}
+
+
+def test_run_seeds_saves_each_seed_and_reuses_it_on_the_same_call(tmp_path, monkeypatch):
+    """A study stopped part-way keeps the seeds it finished: each is saved under
+    ``<--out>/seeds``; the same study, arguments and code reuse them, anything else (another
+    argument, a file that does not load) runs the seed again."""
+    monkeypatch.setitem(_common._SWEEP, "out", str(tmp_path))
+    _CALLS.clear()
+    first = _common.run_seeds(_counted, [3, 4], 1, scale=2)
+    assert _CALLS == [3, 4] and sorted(p.name for p in (tmp_path / "seeds").iterdir()) == ["seed_3.pkl", "seed_4.pkl"]
+    assert _common.run_seeds(_counted, [3, 4, 5], 1, scale=2) == first + [{"seed": 5, "value": 10}]
+    assert _CALLS == [3, 4, 5] and _common._SWEEP["last"]["seeds_reused"] == [3, 4]
+    assert _common.run_seeds(_counted, [3], 1, scale=3) == [{"seed": 3, "value": 9}]   # other kwargs: run again
+    (tmp_path / "seeds" / "seed_4.pkl").write_bytes(b"not a pickle")
+    assert _common.run_seeds(_counted, [4], 1, scale=2) == [{"seed": 4, "value": 8}]
+    assert _CALLS == [3, 4, 5, 3, 4]
