@@ -58,24 +58,25 @@ def _vector(name: str, value, n: int | None = None) -> np.ndarray:
 _scalar = check_finite  # one finite-number check for the core (errors.check_finite)
 
 
-def _decay(x, s, tau: float, dense: bool = False) -> None:
-    """``x *= exp(-s / tau)`` in place, bit for bit the elementwise product, at the cost of
-    the entries that change: the nonzero ones; with ``dense`` (a trace nonzero everywhere)
-    one exponential for every entry whose ``s`` is the largest and one per other entry."""
+def _decay(x, t: float, tlast, tau: float, dense: bool = False) -> None:
+    """``x *= exp(-(t - tlast) / tau)`` in place, bit for bit the elementwise product, at the
+    cost of the entries that change: the nonzero ones; with ``dense`` (a trace nonzero
+    everywhere) one exponential for every entry updated last at the oldest ``tlast`` and one
+    per other entry (``t - tlast`` is monotone in ``tlast``, also in floating point)."""
     if not dense:
         nz = np.flatnonzero(x)
         if nz.size:
-            x[nz] = x[nz] * np.exp(-s[nz] / tau)
+            x[nz] = x[nz] * np.exp(-(t - tlast[nz]) / tau)
         return
     if not x.size:
         return
-    s_max = s.max()
-    other = np.flatnonzero(s != s_max)
+    oldest = tlast.min()
+    other = np.flatnonzero(tlast != oldest)
     if other.size > x.size // 2:          # no common update: the plain product
-        x *= np.exp(-s / tau)
+        x *= np.exp(-(t - tlast) / tau)
         return
-    x_other = x[other] * np.exp(-s[other] / tau)
-    x *= np.exp(-np.full(1, s_max) / tau)[0]
+    x_other = x[other] * np.exp(-(t - tlast[other]) / tau)
+    x *= np.exp(-(t - np.full(1, oldest)) / tau)[0]
     x[other] = x_other
 
 
@@ -462,8 +463,8 @@ class RewardModulatedSTDP:
         dict
             ``state``.
         """
-        s = t - state["tlast"]
-        if s.size and s.min() < -1e-12:
+        tl = state["tlast"]
+        if tl.size and t - tl.max() < -1e-12:
             raise ParameterError("RewardModulatedSTDP.catch_up.t", t, ">= every synapse's last update")
         # Bit for bit the elementwise closed form (`advance`), computed where it changes
         # something: a zero trace stays zero and a zero eligibility leaves w alone, and most
@@ -473,17 +474,17 @@ class RewardModulatedSTDP:
         w, c, d = state["w"], state["c"], state["d"]
         nz = np.flatnonzero(c)
         if nz.size:
-            sc = s[nz]
+            sc = t - tl[nz]
             cd = c[nz]
             tcd = self.tau_cd
             w[nz] = w[nz] + self.learning_rate * cd * d[nz] * tcd * (1 - np.exp(-sc / tcd))
             c[nz] = cd * np.exp(-sc / self.tau_c)
         if w.size and (w.min() < 0.0 or w.max() > self.w_max):
             np.clip(w, 0.0, self.w_max, out=w)
-        _decay(d, s, self.tau_d, dense=True)
-        _decay(state["apre"], s, self.tau_plus)
-        _decay(state["apost"], s, self.tau_minus)
-        state["tlast"][...] = t
+        _decay(d, t, tl, self.tau_d, dense=True)
+        _decay(state["apre"], t, tl, self.tau_plus)
+        _decay(state["apost"], t, tl, self.tau_minus)
+        tl[...] = t
         return state
 
     def advance(self, w, c, d, s):
