@@ -64,7 +64,7 @@ def _decay(x, t: float, tlast, tau: float, dense: bool = False) -> None:
     everywhere) one exponential for every entry updated last at the oldest ``tlast`` and one
     per other entry (``t - tlast`` is monotone in ``tlast``, also in floating point)."""
     if not dense:
-        nz = np.flatnonzero(x)
+        nz = np.flatnonzero(x != 0)   # (a bool mask: 2-4x faster than on floats)
         if nz.size:
             x[nz] = x[nz] * np.exp(-(t - tlast[nz]) / tau)
         return
@@ -444,7 +444,7 @@ class RewardModulatedSTDP:
         }
 
     # -- numpy twin of the event code (used between runs and as the test reference) --------
-    def catch_up(self, state: dict, t: float) -> dict:
+    def catch_up(self, state: dict, t: float, changed: list | None = None) -> dict:
         """Integrate the synapses' state exactly to time ``t`` with no spikes in between.
 
         With :math:`\\tau_{cd} = \\tau_c \\tau_d / (\\tau_c + \\tau_d)`, over :math:`s = t - t_{last}`:
@@ -457,6 +457,9 @@ class RewardModulatedSTDP:
             ``w, c, d, apre, apost, tlast`` (times in s); modified in place.
         t : float
             s, not before any synapse's ``tlast``.
+        changed : list, optional
+            Receives the indices of the weights that changed (an int array; None when any
+            may have: a weight outside ``[0, w_max]`` was clipped).
 
         Returns
         -------
@@ -472,15 +475,18 @@ class RewardModulatedSTDP:
         # dense dopamine trace decays by one exponential for the synapses sharing the
         # oldest update (most of them: the last release or silence touched every synapse).
         w, c, d = state["w"], state["c"], state["d"]
-        nz = np.flatnonzero(c)
+        nz = np.flatnonzero(c != 0)
         if nz.size:
             sc = t - tl[nz]
             cd = c[nz]
             tcd = self.tau_cd
             w[nz] = w[nz] + self.learning_rate * cd * d[nz] * tcd * (1 - np.exp(-sc / tcd))
             c[nz] = cd * np.exp(-sc / self.tau_c)
-        if w.size and (w.min() < 0.0 or w.max() > self.w_max):
+        clipped = bool(w.size and (w.min() < 0.0 or w.max() > self.w_max))
+        if clipped:
             np.clip(w, 0.0, self.w_max, out=w)
+        if changed is not None:
+            changed.append(None if clipped else nz)
         _decay(d, t, tl, self.tau_d, dense=True)
         _decay(state["apre"], t, tl, self.tau_plus)
         _decay(state["apost"], t, tl, self.tau_minus)

@@ -678,8 +678,16 @@ class SpikingMap:
                     keep_queue(obj)
         self._code_frozen = True
 
-    def _read_back(self, st: dict | None = None) -> None:
-        # the map's weights from the synapses' state (``st``: one already caught up to now)
+    def _read_back(self, st: dict | None = None, changed=None) -> None:
+        # the map's weights from the synapses' state (``st``: one already caught up to now);
+        # ``changed``: the only synapses whose weight changed since the weights were last
+        # written or read back (a catch-up's `RewardModulatedSTDP.catch_up` ``changed``)
+        if st is not None and changed is not None and self._w_written is not None:
+            i, j = np.divmod(changed, self.map.n_post)     # synapse k = i * n_post + j (i-major)
+            w = st["w"][changed]
+            self.map.weights[j, i] = w
+            self._w_written[j, i] = w
+            return
         st = catch_up_synapses(self.syn, self.plasticity, self.t) if st is None else st
         self.map.weights[...] = st["w"].reshape(self.map.n_pre, self.map.n_post).T
         self._w_written = self.map.weights.copy()
@@ -763,9 +771,10 @@ class SpikingMap:
             raise ParameterError("SpikingMap.plasticity", None, "a RewardModulatedSTDP to elapse")
         seconds = check_positive("SpikingMap.elapse.seconds", seconds, allow_zero=True)
         self._write_weights()
-        st = self.plasticity.catch_up(_state_views(self.syn), self.t + seconds)
+        changed: list = []
+        st = self.plasticity.catch_up(_state_views(self.syn), self.t + seconds, changed)
         st["tlast"][...] = self.t      # the same state, on the network's clock
-        self._read_back(st)    # already caught up to the network's time
+        self._read_back(st, changed[0])    # already caught up to the network's time
         self._log("elapse", t=self.t, seconds=float(seconds))
 
     def traces(self) -> dict:
