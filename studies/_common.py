@@ -135,6 +135,8 @@ def run_seeds(fn, seeds, jobs: int, warmup=None, scheduler=None, **kwargs) -> li
     Each seed's result is saved as it finishes (``<--out>/seeds/seed_<N>.pkl``, written
     atomically, with the study, its arguments and `source_hash`): a run stopped part-way and
     started again with the same arguments on the same code reuses the seeds already done.
+    With ``NEUROCAUSAL_REUSE_SEEDS=any-source`` a seed saved by other code is reused too (e.g.
+    after a fix to a study's summary); the record lists them (``sweep.seeds_reused_other_source``).
     """
     from neurocausal.sweep import run_tasks
 
@@ -143,9 +145,12 @@ def run_seeds(fn, seeds, jobs: int, warmup=None, scheduler=None, **kwargs) -> li
     info: dict = {}
     out_dir = _SWEEP.get("out")
     call = _SeedCall(fn, kwargs, None if out_dir is None else str(pathlib.Path(out_dir) / "seeds"))
-    reused = [s for s in seeds if call.saved(s) is not None]
+    saved = {s: call.saved(s) for s in seeds}
     out = run_tasks(call, [{"seed": s} for s in seeds], jobs=jobs, scheduler=scheduler, warmup=warmup, info=info)
-    info["seeds_reused"] = reused
+    info["seeds_reused"] = [s for s, r in saved.items() if r is not None]
+    other = {s: r["key"]["source_sha256"] for s, r in saved.items() if r is not None and r["key"] != call.key}
+    if other:
+        info["seeds_reused_other_source"] = other
     _SWEEP["last"] = info
     return out
 
@@ -172,9 +177,13 @@ class _SeedCall:
             rec = pickle.loads(self._path(seed).read_bytes())
         except Exception:      # a file that does not load is not a result: run the seed again
             return None
-        if not isinstance(rec, dict) or rec.get("key") != self.key:
+        if not isinstance(rec, dict) or not isinstance(rec.get("key"), dict):
             return None
-        return rec
+        same = rec["key"] == self.key
+        if not same and os.environ.get("NEUROCAUSAL_REUSE_SEEDS") == "any-source":
+            same = {k: v for k, v in rec["key"].items() if k != "source_sha256"} == \
+                {k: v for k, v in self.key.items() if k != "source_sha256"}
+        return rec if same else None
 
     def __call__(self, seed):
         import pickle

@@ -146,3 +146,18 @@ def test_run_seeds_saves_each_seed_and_reuses_it_on_the_same_call(tmp_path, monk
     (tmp_path / "seeds" / "seed_4.pkl").write_bytes(b"not a pickle")
     assert _common.run_seeds(_counted, [4], 1, scale=2) == [{"seed": 4, "value": 8}]
     assert _CALLS == [3, 4, 5, 3, 4]
+
+
+
+def test_run_seeds_reuses_a_seed_of_other_code_only_when_told(tmp_path, monkeypatch):
+    monkeypatch.setitem(_common._SWEEP, "out", str(tmp_path))
+    _CALLS.clear()
+    _common.run_seeds(_counted, [7], 1)          # saved with this code's hash
+    real = _common.source_hash()
+    monkeypatch.setattr(_common, "source_hash", lambda: "other code")
+    monkeypatch.setenv("NEUROCAUSAL_REUSE_SEEDS", "any-source")
+    assert _common.run_seeds(_counted, [7], 1) == [{"seed": 7, "value": 7}] and _CALLS == [7]
+    assert _common._SWEEP["last"]["seeds_reused_other_source"] == {7: real}
+    monkeypatch.delenv("NEUROCAUSAL_REUSE_SEEDS")
+    _common.run_seeds(_counted, [7], 1)          # other code, not told: run again
+    assert _CALLS == [7, 7]
