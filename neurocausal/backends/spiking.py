@@ -388,7 +388,7 @@ class SpikingMap:
         self.window = check_positive("SpikingMap.window", window)
         self.plasticity = plasticity
         self.teach_jump = check_positive("SpikingMap.teach_jump", teach_jump)
-        self.reuse_code, self._code_frozen = bool(reuse_code), False
+        self.reuse_code = bool(reuse_code)
         self.n_runs = 0
         prev = b2.prefs.codegen.target
         b2.prefs.codegen.target = codegen  # synapse creation runs generated code too
@@ -559,8 +559,8 @@ class SpikingMap:
                       stdp=bool(self.syn.stdp_off[:] == 0))
         return self.out.nspk_[:].astype(np.int64)
 
-    def _set_input(self, rates, n_steps: int) -> bool:
-        """This run's input trains into the SpikeGeneratorGroup; True when its arrays grew.
+    def _set_input(self, rates, n_steps: int) -> None:
+        """This run's input trains into the SpikeGeneratorGroup.
 
         The group's arrays keep a fixed length (``_capacity``): the spikes of this run, then
         padding spikes of neuron 0 one per step after the run's end, which are never played
@@ -568,15 +568,14 @@ class SpikingMap:
         valid; when a run needs more room the arrays grow and the input's code objects are
         made anew for that run.
         """
-        grown = self._set_trains(self.inp, "_capacity", rates, n_steps, _run_seed(self.seed, self.n_runs))
+        self._set_trains(self.inp, "_capacity", rates, n_steps, _run_seed(self.seed, self.n_runs))
         if self.teach is not None and self._teach_rates is not None:   # (inactive outside a reward window)
-            grown |= self._set_trains(self.teach, "_teach_capacity", self._teach_rates, n_steps,
-                                      _run_seed(self.seed + 1, self.n_runs))
-        return grown
+            self._set_trains(self.teach, "_teach_capacity", self._teach_rates, n_steps,
+                             _run_seed(self.seed + 1, self.n_runs))
 
     _teach_rates = None   # the proprioceptive population's rates during `reward_window`
 
-    def _set_trains(self, group, cap: str, rates, n_steps: int, seed: int) -> bool:
+    def _set_trains(self, group, cap: str, rates, n_steps: int, seed: int) -> None:
         dt = self.map.spiking.dt
         idx, steps = poisson_trains(rates, dt, n_steps, np.random.default_rng(seed))
         grown = idx.size > getattr(self, cap)
@@ -587,7 +586,6 @@ class SpikingMap:
         idx = np.concatenate([idx, np.zeros(pad, dtype=idx.dtype)])
         steps = np.concatenate([steps, n_steps + 1 + np.arange(pad)])
         group.set_spikes(idx, (self.t + steps * dt) * b2.second, sorted=True)
-        return grown
 
     # -- recording (opt-in, for probes) -----------------------------------------------------
     _recordings = None   # a list while inside `recording()`
@@ -676,7 +674,6 @@ class SpikingMap:
                     obj.create_code_objects = keep_code_objects
                 if hasattr(obj, "initialise_queue") and "initialise_queue" not in obj.__dict__:
                     keep_queue(obj)
-        self._code_frozen = True
 
     def _read_back(self, st: dict | None = None, changed=None) -> None:
         # the map's weights from the synapses' state (``st``: one already caught up to now);
