@@ -20,7 +20,10 @@ grasp. Reproduced side by side with the thesis:
 - the *varied* table (issue 18, not in the thesis): both regimes trained and tested on tubes
   whose radius is drawn per placement (``--world``'s variation, default +-30 %), beside the
   same baselines, so that a constant perturbation has to fit every tube
-  (``measured.varied``; the fixed-tube baselines are ``measured.baselines_fixed``).
+  (``measured.varied``; the fixed-tube baselines are ``measured.baselines_fixed``);
+- the constant-plan baselines: the mean of the learned map's proposals imposed on every test,
+  and, because a map can learn two modes (one way below the shoulder, another above) whose
+  mean works for neither, each mode too; ``constant_plan_best`` keeps the best per seed.
 
 Training (stage 1 and stage 2) runs on ``--train-backend`` (default rate) by
 ``--learning-rule`` (default rate-outstar). With ``--train-backend spiking --learning-rule
@@ -226,6 +229,7 @@ def run_varied(stage1, seed: int, cfg: dict, varied: dict, backend: str, codegen
     mean = np.mean(learned, axis=0) if learned else np.zeros(2)
     res["constant_plan"] = evaluate(rand, world, test_p, 30_000, components=mean)
     res["random_plan"] = evaluate(rand, world, test_p, 30_000, perturb="random")
+    res.update(mode_constant_tests(learned, rand, world, test_p, 30_000))
     radii = []
     for i, p in enumerate(test_p):   # the drawn radius of each test (records only)
         _, info = world.reset(seed=30_000 + i, options={"placements": {"tube": p}})
@@ -377,6 +381,36 @@ def _baselines(res: dict, learner, world, test_p) -> None:
     mean = np.mean(learned, axis=0) if learned else np.zeros(2)
     res["constant_plan"] = evaluate(learner, world, test_p, 10_000, components=mean)
     res["random_plan"] = evaluate(learner, world, test_p, 10_000, perturb="random")
+    res.update(mode_constant_tests(learned, learner, world, test_p, 10_000))   # after: the random plan's draws as before
+
+
+def plan_modes(learned, iters: int = 50) -> np.ndarray:
+    """The two modes of the learned perturbations (2 x 2): 2-means on the proposals, started
+    from the two proposals farthest apart (deterministic). A map that perturbs one way below
+    the shoulder and another way above it has two modes, and their mean lies between them,
+    where neither works: the mean alone is then a weak constant baseline."""
+    x = np.asarray(learned, float).reshape(-1, 2)
+    if len(x) == 0:
+        return np.zeros((2, 2))
+    d = np.linalg.norm(x[:, None] - x[None], axis=-1)
+    i, j = np.unravel_index(np.argmax(d), d.shape)
+    centres = x[[i, j]].copy()
+    for _ in range(iters):
+        near = np.argmin(np.linalg.norm(x[:, None] - centres[None], axis=-1), axis=1)
+        new = np.array([x[near == k].mean(axis=0) if np.any(near == k) else centres[k] for k in (0, 1)])
+        if np.allclose(new, centres):
+            break
+        centres = new
+    return centres
+
+
+def mode_constant_tests(learned, learner, world, test_p, seed_base: int) -> dict:
+    """Each mode of the learned perturbations (`plan_modes`) imposed as one constant plan on
+    every test placement: ``constant_mode_0``, ``constant_mode_1``. The summary keeps the best
+    of these and the mean per seed (``constant_plan_best``): a constant chosen on the tests,
+    a bound the learned map has to beat rather than a fair draw."""
+    modes = plan_modes(learned)
+    return {f"constant_mode_{k}": evaluate(learner, world, test_p, seed_base, components=modes[k]) for k in (0, 1)}
 
 
 def paired(per_seed: list, a: str, b: str) -> dict:
@@ -431,7 +465,8 @@ def summarise(per_seed: list) -> dict:
         "fig412_success_rate": f412["mean"],
         # the learned random-regime map's baselines, same placements and realisation (issue 17);
         # on the fixed tube here, on the varied tubes in "baselines" (issue 18)
-        "baselines_fixed": {k: m[k] for k in ("random_plan", "constant_plan", "touch_only", "untrained")},
+        "baselines_fixed": {**{k: m[k] for k in ("random_plan", "constant_plan", "touch_only", "untrained")},
+                            **_best_constant(per_seed)},
         **_varied_summary(per_seed),
         **_agreement(per_seed),
         "removal_rule": per_seed[0]["removal_rule"],
@@ -472,7 +507,23 @@ def _varied_summary(per_seed: list) -> dict:
     m = {k: pooled_rate([r[k + "_successes"] for r in runs], [r["trials"] for r in runs]) for k in VARIED_KEYS}
     return {"varied": {"random_success_rate": m["random"]["mean"], "grid_success_rate": m["grid"]["mean"],
                        "constant_gap": m["random"]["mean"] - m["constant_plan"]["mean"], "detail": m},
-            "baselines": {k: m[k] for k in ("random_plan", "constant_plan", "touch_only", "untrained")}}
+            "baselines": {**{k: m[k] for k in ("random_plan", "constant_plan", "touch_only", "untrained")},
+                          **_best_constant(runs)}}
+
+
+def _best_constant(runs: list) -> dict:
+    """``constant_plan_best``: per seed the best of three constant plans, the mean of the
+    learned proposals and its two modes (`mode_constant_tests`), pooled with a Wilson
+    interval, over the seeds that measured the modes (seeds saved before they were are
+    reused without them: ``seeds_measured`` says how many did); empty when none did."""
+    runs = [r for r in runs if "constant_mode_0_successes" in r]
+    if not runs:
+        return {}
+    best = [max(r[k + "_successes"] for k in CONSTANT_PLANS) for r in runs]
+    return {"constant_plan_best": {**pooled_rate(best, [r["trials"] for r in runs]), "seeds_measured": len(runs)}}
+
+
+CONSTANT_PLANS = ("constant_plan", "constant_mode_0", "constant_mode_1")   # `_best_constant` picks per seed
 
 
 def _rolling(x, w: int) -> np.ndarray:
@@ -664,6 +715,8 @@ def main(argv=None) -> dict:
         ("baseline: untrained F5", "-", _common.fmt_rate(d["untrained"])),
         ("baseline: random perturbation", "-", _common.fmt_rate(d["random_plan"])),
         ("baseline: constant perturbation (mean of the learned)", "-", _common.fmt_rate(d["constant_plan"])),
+        *[("baseline: best constant (mean or a mode of the learned)", "-", _common.fmt_rate(v))
+          for v in [measured["baselines_fixed"].get("constant_plan_best")] if v],
         ("fig 4.12 grid (grid-regime agent)", "right and middle", _common.fmt_rate(d["fig412"])),
         ("varied tubes: random / grid regime", "-",
          f"{_common.fmt_rate(measured['varied']['detail']['random'])} / "
@@ -671,6 +724,8 @@ def main(argv=None) -> dict:
         ("  varied: constant / random perturbation, touch-only, untrained", "-",
          " / ".join(f"{100 * measured['baselines'][k]['mean']:.1f}%"
                     for k in ("constant_plan", "random_plan", "touch_only", "untrained"))),
+        *[("  varied: best constant (mean or a mode of the learned)", "-", _common.fmt_rate(v))
+          for v in [measured["baselines"].get("constant_plan_best")] if v],
         *[(f"agreement {k}: spiking-trained / rate-trained twin", "-",
            f"{100 * v['spiking_trained']['mean']:.1f}% / {100 * v['rate_trained']['mean']:.1f}% "
            f"({100 * v['difference']:+.1f} points; same outcome {100 * v['same_outcome']:.0f}%)")

@@ -5,6 +5,7 @@ import pathlib
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 STUDIES = pathlib.Path(__file__).resolve().parent.parent / "studies"
@@ -56,7 +57,11 @@ def test_reach_to_grasp_quick(tmp_path):
     assert 0.0 <= m["executed_goal_serial_success_rate"] <= 1.0
     assert set(m["readout_paired"]) == {"random", "grid", "executed_goal"}
     # issue 17: the learned map's baselines, same placements; the seed set and placement streams named
-    assert set(m["baselines"]) == set(m["baselines_fixed"]) == {"random_plan", "constant_plan", "touch_only", "untrained"}
+    assert set(m["baselines"]) == set(m["baselines_fixed"]) == {"random_plan", "constant_plan", "touch_only", "untrained",
+                                                                 "constant_plan_best"}
+    seed0 = rec["per_seed"][0]
+    assert m["baselines_fixed"]["constant_plan_best"]["successes"] == max(
+        seed0[k + "_successes"] for k in ("constant_plan", "constant_mode_0", "constant_mode_1"))
     assert all(0.0 <= b["mean"] <= 1.0 and b["trials"] == m["detail"]["random"]["trials"]
                for b in (*m["baselines"].values(), *m["baselines_fixed"].values()))
     # issue 18: the varied table (tube radius drawn per placement), its baselines in "baselines"
@@ -98,6 +103,31 @@ def test_recognition_delay_quick(tmp_path):
     assert set(m["drop_from_0.2s"]) == {"0.5", "1", "2"} and isinstance(m["within_5_points_at_1s"], bool)
     assert rec["config"]["learning_rule"] == "r-stdp" and rec["config"]["train_backend"] == "rate"
     assert (tmp_path / "fig_recognition_delay.png").stat().st_size > 1000
+
+
+def test_plan_modes_finds_both_modes_of_a_bimodal_map():
+    """Perturbations learned one way below the shoulder and another above: the two modes come
+    back (to 0.01), while the mean lies between them, far from both; one mode gives one centre twice."""
+    sys.path.insert(0, str(STUDIES))
+    import reach_to_grasp as rg
+
+    rng = np.random.default_rng(0)
+    a, b = np.array([-0.8, 0.3]), np.array([0.05, 0.4])
+    learned = np.vstack([a + 0.03 * rng.standard_normal((27, 2)), b + 0.03 * rng.standard_normal((33, 2))])
+    modes = rg.plan_modes(rng.permutation(learned))
+    modes = modes[np.argsort(modes[:, 0])]
+    assert np.allclose(modes, [a, b], atol=0.02)
+    assert min(np.linalg.norm(learned.mean(0) - m) for m in (a, b)) > 0.35
+    one = rg.plan_modes(np.tile(a, (5, 1)))
+    assert np.allclose(one, [a, a])
+    runs = [{"constant_plan_successes": 5, "constant_mode_0_successes": 3, "constant_mode_1_successes": 7, "trials": 10},
+            {"constant_plan_successes": 4, "constant_mode_0_successes": 9, "constant_mode_1_successes": 2, "trials": 10},
+            {"constant_plan_successes": 8, "constant_mode_0_successes": 6, "constant_mode_1_successes": 6, "trials": 10}]
+    assert rg._best_constant(runs)["constant_plan_best"]["successes"] == 7 + 9 + 8
+    old = {"constant_plan_successes": 10, "trials": 10}   # a seed saved before the modes were measured
+    assert rg._best_constant([old]) == {}
+    both = rg._best_constant([old] + runs)["constant_plan_best"]
+    assert both["successes"] == 24 and both["trials"] == 30 and both["seeds_measured"] == 3
 
 
 def test_agreement_of_spiking_and_rate_trained_outcomes():
