@@ -132,7 +132,7 @@ def run_seeds(fn, seeds, jobs: int, warmup=None, scheduler=None, **kwargs) -> li
 
     Each seed's numbers depend on the seed only, so every engine returns the serial results.
 
-    Each seed's result is saved as it finishes (``<--out>/seeds/seed_<N>.pkl``, written
+    Each seed's result is saved as it finishes (``<--out>/seeds/<study>/seed_<N>.pkl``, written
     atomically, with the study, its arguments and `source_hash`): a run stopped part-way and
     started again with the same arguments on the same code reuses the seeds already done.
     With ``NEUROCAUSAL_REUSE_SEEDS=any-source`` a seed saved by other code is reused too (e.g.
@@ -165,16 +165,33 @@ class _SeedCall:
                     "source_sha256": source_hash()} if save_dir is not None else None
 
     def _path(self, seed) -> pathlib.Path:
-        return pathlib.Path(self.save_dir) / f"seed_{int(seed)}.pkl"
+        # one folder per study script: studies sharing an --out (the default results/) keep
+        # their own seeds
+        return pathlib.Path(self.save_dir) / self.study_dir / f"seed_{int(seed)}.pkl"
+
+    @property
+    def study_dir(self) -> str:
+        import inspect
+
+        try:
+            return pathlib.Path(inspect.getfile(self.fn)).stem
+        except TypeError:
+            return self.fn.__module__
 
     def saved(self, seed):
-        """The saved record of ``seed`` (``key``, ``result``) when it matches this call, else None."""
+        """The saved record of ``seed`` (``key``, ``result``) when it matches this call, else
+        None; also looked for where records saved before the per-study folders put it
+        (``<save_dir>/seed_<N>.pkl``), the key telling whose it is."""
         import pickle
 
-        if self.save_dir is None or not self._path(seed).is_file():
+        if self.save_dir is None:
+            return None
+        path = next((p for p in (self._path(seed), pathlib.Path(self.save_dir) / f"seed_{int(seed)}.pkl")
+                     if p.is_file()), None)
+        if path is None:
             return None
         try:
-            rec = pickle.loads(self._path(seed).read_bytes())
+            rec = pickle.loads(path.read_bytes())
         except Exception:      # a file that does not load is not a result: run the seed again
             return None
         if not isinstance(rec, dict) or not isinstance(rec.get("key"), dict):
@@ -192,7 +209,7 @@ class _SeedCall:
 
         rec = self.saved(seed)
         if rec is not None:
-            print(f"[run_seeds] seed {seed}: reusing {self._path(seed)}", file=sys.stderr, flush=True)
+            print(f"[run_seeds] seed {seed}: reusing its saved result in {self.save_dir}", file=sys.stderr, flush=True)
             return rec["result"]
         result = self.fn(seed, **self.kwargs)
         if self.save_dir is not None:

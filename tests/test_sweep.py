@@ -139,13 +139,17 @@ def test_run_seeds_saves_each_seed_and_reuses_it_on_the_same_call(tmp_path, monk
     monkeypatch.setitem(_common._SWEEP, "out", str(tmp_path))
     _CALLS.clear()
     first = _common.run_seeds(_counted, [3, 4], 1, scale=2)
-    assert _CALLS == [3, 4] and sorted(p.name for p in (tmp_path / "seeds").iterdir()) == ["seed_3.pkl", "seed_4.pkl"]
+    saved = tmp_path / "seeds" / "test_sweep"   # one folder per study script
+    assert _CALLS == [3, 4] and sorted(p.name for p in saved.iterdir()) == ["seed_3.pkl", "seed_4.pkl"]
     assert _common.run_seeds(_counted, [3, 4, 5], 1, scale=2) == first + [{"seed": 5, "value": 10}]
     assert _CALLS == [3, 4, 5] and _common._SWEEP["last"]["seeds_reused"] == [3, 4]
     assert _common.run_seeds(_counted, [3], 1, scale=3) == [{"seed": 3, "value": 9}]   # other kwargs: run again
-    (tmp_path / "seeds" / "seed_4.pkl").write_bytes(b"not a pickle")
+    (saved / "seed_4.pkl").write_bytes(b"not a pickle")
     assert _common.run_seeds(_counted, [4], 1, scale=2) == [{"seed": 4, "value": 8}]
     assert _CALLS == [3, 4, 5, 3, 4]
+    # a seed saved before the per-study folders (<out>/seeds/seed_N.pkl) is still found
+    (saved / "seed_5.pkl").rename(tmp_path / "seeds" / "seed_5.pkl")
+    assert _common.run_seeds(_counted, [5], 1, scale=2) == [{"seed": 5, "value": 10}] and _CALLS == [3, 4, 5, 3, 4]
 
 
 
