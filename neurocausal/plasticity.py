@@ -444,7 +444,8 @@ class RewardModulatedSTDP:
         }
 
     # -- numpy twin of the event code (used between runs and as the test reference) --------
-    def catch_up(self, state: dict, t: float, changed: list | None = None) -> dict:
+    def catch_up(self, state: dict, t: float, changed: list | None = None, bounded: bool = False,
+                 stamp: float | None = None) -> dict:
         """Integrate the synapses' state exactly to time ``t`` with no spikes in between.
 
         With :math:`\\tau_{cd} = \\tau_c \\tau_d / (\\tau_c + \\tau_d)`, over :math:`s = t - t_{last}`:
@@ -460,6 +461,13 @@ class RewardModulatedSTDP:
         changed : list, optional
             Receives the indices of the weights that changed (an int array; None when any
             may have: a weight outside ``[0, w_max]`` was clipped).
+        bounded : bool
+            The caller knows every weight is in ``[0, w_max]`` (the spiking network's code
+            clips each update): only the weights this catch-up moves are checked and
+            clipped, which gives what clipping all of them would.
+        stamp : float, optional
+            The time written into ``tlast`` (default ``t``; `SpikingMap.elapse` writes the
+            network's clock, which a silence does not advance).
 
         Returns
         -------
@@ -482,15 +490,21 @@ class RewardModulatedSTDP:
             tcd = self.tau_cd
             w[nz] = w[nz] + self.learning_rate * cd * d[nz] * tcd * (1 - np.exp(-sc / tcd))
             c[nz] = cd * np.exp(-sc / self.tau_c)
-        clipped = bool(w.size and (w.min() < 0.0 or w.max() > self.w_max))
-        if clipped:
-            np.clip(w, 0.0, self.w_max, out=w)
+        if bounded:   # the rest is in bounds already: clip what moved
+            wn = w[nz]
+            if nz.size and (wn.min() < 0.0 or wn.max() > self.w_max):
+                w[nz] = np.clip(wn, 0.0, self.w_max)
+            clipped = False
+        else:
+            clipped = bool(w.size and (w.min() < 0.0 or w.max() > self.w_max))
+            if clipped:
+                np.clip(w, 0.0, self.w_max, out=w)
         if changed is not None:
             changed.append(None if clipped else nz)
         _decay(d, t, tl, self.tau_d, dense=True)
         _decay(state["apre"], t, tl, self.tau_plus)
         _decay(state["apost"], t, tl, self.tau_minus)
-        tl[...] = t
+        tl[...] = t if stamp is None else stamp
         return state
 
     def advance(self, w, c, d, s):

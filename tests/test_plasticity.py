@@ -114,10 +114,18 @@ def test_catch_up_is_bit_for_bit_the_dense_closed_form(common):
     w, c, d = rule.advance(ref["w"], ref["c"], ref["d"], s)
     expected = {"w": w, "c": c, "d": d, "apre": ref["apre"] * np.exp(-s / rule.tau_plus),
                 "apost": ref["apost"] * np.exp(-s / rule.tau_minus), "tlast": np.full(n, 1.6)}
+    again = {k: v.copy() for k, v in st.items()}
     rule.catch_up(st, 1.6)
     assert (expected["w"][:25] == rule.w_max).all() and (expected["w"][25:50] == 0).all()
     for k in expected:
         np.testing.assert_array_equal(st[k], expected[k], err_msg=k)
+    # ``bounded`` (every weight in [0, w_max], as the network's code keeps them): only what
+    # moves is checked and clipped, the same result; ``stamp`` writes another tlast
+    changed = []
+    rule.catch_up(again, 1.6, changed, bounded=True, stamp=1.25)
+    for k in expected:
+        np.testing.assert_array_equal(again[k], expected[k] if k != "tlast" else np.full(n, 1.25), err_msg=k)
+    assert set(changed[0]) == set(np.flatnonzero(ref["c"]))
 
 def _net(pre_spikes, post_spikes, rule, n=2, dt=1e-3, w0=0.5):
     from neurocausal.backends.spiking import plastic_synapses

@@ -488,8 +488,13 @@ class SpikingMap:
         W = self.map.weights
         if self._w_written is not None and np.array_equal(W, self._w_written):
             return
-        self.syn.w_[:] = W.T.ravel()
-        self._w_written = W.copy()
+        flat = W.T.ravel()   # synapse k = i * n_post + j (i-major)
+        self.syn.w_[:] = flat
+        self._w_written, self._w_flat = W.copy(), flat
+        # the network's code clips every update to [0, w_max]: once the written weights are
+        # in bounds they stay so, and a catch-up need only check what it moves
+        self._w_bounded = self.plasticity is not None and bool(
+            not W.size or (W.min() >= 0.0 and W.max() <= self.plasticity.w_max))
         # Synaptic scaling (`SpikingParams`): efficacies in units of a fully learned synapse,
         # all scaled down together once the strongest passes it; it follows learning (a
         # weight change), not the input.
@@ -675,28 +680,47 @@ class SpikingMap:
                 if hasattr(obj, "initialise_queue") and "initialise_queue" not in obj.__dict__:
                     keep_queue(obj)
 
+    def _catch_up(self, t: float, changed: list | None = None, stamp: float | None = None) -> dict:
+        # every synapse integrated to ``t`` in its own arrays (`RewardModulatedSTDP.catch_up`)
+        st = self.plasticity.catch_up(_state_views(self.syn), t, changed, bounded=self._w_bounded, stamp=stamp)
+        self._w_bounded = True   # what it moved was clipped, or (not bounded) every weight
+        return st
+
     def _read_back(self, st: dict | None = None, changed=None) -> None:
         # the map's weights from the synapses' state (``st``: one already caught up to now);
         # ``changed``: the only synapses whose weight changed since the weights were last
-        # written or read back (a catch-up's `RewardModulatedSTDP.catch_up` ``changed``)
-        if st is not None and changed is not None and self._w_written is not None:
+        # written or read back (a catch-up's `RewardModulatedSTDP.catch_up` ``changed``).
+        # Without them (after a run, whose spikes moved weights too) the synapses that
+        # differ from the last written or read weights are found by comparison: the same
+        # weights as a full read, without transposing 2.6 M of them.
+        if st is None:
+            st = self._catch_up(self.t)
+            if self._w_written is not None:
+                changed = np.flatnonzero(st["w"] != self._w_flat)
+        if changed is not None and self._w_written is not None:
             i, j = np.divmod(changed, self.map.n_post)     # synapse k = i * n_post + j (i-major)
             w = st["w"][changed]
             self.map.weights[j, i] = w
             self._w_written[j, i] = w
+            self._w_flat[changed] = w
             return
-        st = catch_up_synapses(self.syn, self.plasticity, self.t) if st is None else st
         self.map.weights[...] = st["w"].reshape(self.map.n_pre, self.map.n_post).T
         self._w_written = self.map.weights.copy()
+        self._w_flat = st["w"].copy()
 
     def deliver_dopamine(self, amount: float) -> None:
         """A dopamine pulse now (between runs) into every plastic synapse."""
         if self.plasticity is None:
             raise ParameterError("SpikingMap.plasticity", None, "a RewardModulatedSTDP to deliver dopamine")
         self._write_weights()
-        deliver_dopamine(self.syn, self.plasticity, self.t, amount)
-        self._read_back()
-        self._log("dopamine", t=self.t, amount=float(amount))
+        amount = float(amount)
+        if not np.isfinite(amount):
+            raise ParameterError("SpikingMap.deliver_dopamine.amount", amount, "a finite number")
+        changed: list = []
+        st = self._catch_up(self.t, changed)   # as `deliver_dopamine`, reading back what moved
+        st["d"][...] += amount
+        self._read_back(st, changed[0])
+        self._log("dopamine", t=self.t, amount=amount)
 
     def reward_window(self, pre_activity, teach_activity, dopamine: float, duration: float = 0.1,
                       after: float = 2.0, delay: float | None = None) -> float:
@@ -769,8 +793,8 @@ class SpikingMap:
         seconds = check_positive("SpikingMap.elapse.seconds", seconds, allow_zero=True)
         self._write_weights()
         changed: list = []
-        st = self.plasticity.catch_up(_state_views(self.syn), self.t + seconds, changed)
-        st["tlast"][...] = self.t      # the same state, on the network's clock
+        # the same state stamped with the network's clock (a silence does not advance it)
+        st = self._catch_up(self.t + seconds, changed, stamp=self.t)
         self._read_back(st, changed[0])    # already caught up to the network's time
         self._log("elapse", t=self.t, seconds=float(seconds))
 
@@ -778,7 +802,9 @@ class SpikingMap:
         """Current eligibility ``c`` and dopamine ``d`` as (n_post, n_pre) arrays (caught up)."""
         if self.plasticity is None:
             raise ParameterError("SpikingMap.plasticity", None, "a RewardModulatedSTDP to have traces")
-        st = catch_up_synapses(self.syn, self.plasticity, self.t)
+        changed: list = []
+        st = self._catch_up(self.t, changed)
+        self._read_back(st, changed[0])   # the catch-up moved weights: the map holds them too
         shape = (self.map.n_pre, self.map.n_post)
         return {"c": st["c"].reshape(shape).T.copy(), "d": st["d"].reshape(shape).T.copy()}
 
