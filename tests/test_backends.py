@@ -145,6 +145,32 @@ def test_reward_modulated_stdp_on_a_spiking_map_writes_back_to_the_shared_weight
     assert not np.array_equal(rate.run(a), y0)  # the rate twin sees the learned weights
 
 
+def test_plastic_map_weights_follow_the_synapses_through_runs_dopamine_and_silences(small):
+    """The map's weights are read back from the synapses by what moved (`SpikingMap._read_back`):
+    after every step they equal a full read of the caught-up synapses, also when the weights
+    were rewritten from outside in between (as a rate update does), above w_max included."""
+    from neurocausal.backends.spiking import _state
+
+    m = PopulationMap(small.pre, small.post, np.clip(small.weights, 0.0, 0.9), name="plastic_follow")
+    rule = RewardModulatedSTDP(learning_rate=2.0)
+    spk = SpikingMap(m, seed=0, codegen="numpy", plasticity=rule)
+    a = m.pre.encode([0.3, 0.3])
+
+    def full_read():
+        st = rule.catch_up(_state(spk.syn), spk.t)
+        return st["w"].reshape(m.n_pre, m.n_post).T
+
+    w0 = m.weights.copy()
+    steps = [lambda: spk.run(a), lambda: spk.deliver_dopamine(1.5), lambda: spk.run(a, duration=0.3),
+             lambda: spk.elapse(0.4), lambda: m.weights.__setitem__(slice(None), np.clip(m.weights * 1.3, 0, None)),
+             lambda: spk.run(a), lambda: spk.deliver_dopamine(-0.5), lambda: spk.elapse(1.0)]
+    for k, step in enumerate(steps):
+        step()
+        if k != 4:   # (step 4 writes the map; the synapses take it at the next step)
+            np.testing.assert_array_equal(m.weights, full_read(), err_msg=f"step {k}")
+    assert m.weights.max() <= rule.w_max and not np.array_equal(m.weights, w0)
+
+
 @pytest.mark.parametrize(
     "call, name",
     [
