@@ -127,8 +127,10 @@ def _later_stages(agent, n: int, warm: int = 2) -> dict:
         ts.append(time.perf_counter() - t0)
     out = {"grasp_spiking_learning_attempt_s": round(statistics.median(ts[warm:]), 4),
            "grasp_spiking_learning_attempt_n": n}
-    # on the spiking brain the learner builds its realisations in spikes (the map's stages plastic)
+    # the learner runs the causative map on shared non-plastic networks; learning in spikes
+    # asks for its plastic ones, as the causative study does
     cl = CausativeLearner(gl, OBJECT_KINDS, CausativeParams(), map_params=CausativeMapParams(learning_rule="r-stdp"))
+    cl.cmap.set_backend("spiking", "cython", cl.agent.seeds.child("causative_map"))
     assert all(r.plasticity is not None for r in cl.cmap.realisation.values())
     worlds, ts = {k: World(objects=(k,)) for k in OBJECT_KINDS}, []
     for k in range(warm + n):
