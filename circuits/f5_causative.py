@@ -76,6 +76,10 @@ class CausativeMapParams:
     axis_direction : bool
         As many units again coding where the axis points (the thin end, from the percept's
         skew: which way a lever is mounted), `AxisCode.direction`.
+    axis_across : bool
+        As many units again coding on which side of the axis a thin part sticks out (from
+        the percept's ``skew_across``: where a lever's stop stands, so which way it bends),
+        `AxisCode.across`.
     axis_place : (int, int)
         (0, 0): the axis block is heard beside the goal context, the same for every place
         (additive). (rows, cols): a basis-function block instead, units tuned jointly to a
@@ -127,12 +131,13 @@ class CausativeMapParams:
     axis_direction: bool = True
     axis_gain: float = 0.5
     axis_place: tuple = (0, 0)
+    axis_across: bool = False
     learning_rule: str = "rate-outstar"
     rstdp: RewardModulatedSTDP = TEACHING_RULE
     reward_delay: float | None = None
 
     _retired_fields = ("upper_length", "fore_length")   # the given link lengths of files before 2026-12-17
-    _absent_fields = {"axis_units": 0, "axis_direction": False, "axis_gain": 1.0}   # what a file saved before a field existed had
+    _absent_fields = {"axis_units": 0, "axis_direction": False, "axis_gain": 1.0, "axis_across": False}   # what a file saved before a field existed had
 
     def __post_init__(self):
         if len(tuple(self.input_shape)) != 2:
@@ -154,6 +159,8 @@ class CausativeMapParams:
         check_positive("CausativeMapParams.axis_kappa", self.axis_kappa)
         if not isinstance(self.axis_direction, bool):
             raise ParameterError("CausativeMapParams.axis_direction", self.axis_direction, "True or False")
+        if not isinstance(self.axis_across, bool):
+            raise ParameterError("CausativeMapParams.axis_across", self.axis_across, "True or False")
         check_range("CausativeMapParams.axis_gain", self.axis_gain, 1e-6, 1.0)
         place = tuple(self.axis_place)
         if len(place) != 2 or not all(isinstance(v, (int, np.integer)) for v in place) or (
@@ -249,7 +256,7 @@ class CausativeMap(BodyFrame):
         # the object's axis as cIPS sees it (None: the goal context only)
         conj = bool(p.axis_units) and p.axis_place != (0, 0)
         self.axis = AxisCode(p.axis_units, p.axis_kappa, direction=p.axis_direction, gain=p.axis_gain,
-                             exclusive=conj) if p.axis_units else None
+                             exclusive=conj, across=p.axis_across) if p.axis_units else None
         # the basis-function block's coarse place code (None: the additive block)
         self.place_code = GridCode(p.axis_place, self.joint_limits[:, 0], self.joint_limits[:, 1]) if conj else None
         extra_n, extra_mass = (0, 0.0) if self.axis is None else (self.axis.n, self.axis.mass)

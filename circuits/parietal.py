@@ -152,7 +152,7 @@ class AxisCode:
     Parameters
     ----------
     units : int >= 4
-        Units per ring (``n`` is ``units``, or ``2 units`` with ``direction``).
+        Units per ring (``n`` is ``units`` times 1 + ``direction`` + ``across``).
     kappa : float > 0
         Tuning sharpness (2: about five units respond to one axis).
     e0 : float > 0
@@ -160,6 +160,11 @@ class AxisCode:
     direction : bool
     s0 : float > 0
         |skew| at which the direction ring responds fully.
+    across : bool
+        ``units`` more code on which side of the axis a thin part sticks out (the direction
+        :math:`\theta \pm \pi/2`, by the sign of the percept's ``skew_across``, von Mises on
+        the full circle and scaled by :math:`\min(1, |s_\perp| / s_0)`): where a lever's stop
+        stands, under or above its rod, which decides the way it can bend.
     exclusive : bool
         With ``direction``: the axis ring fades as the direction ring takes over (by
         :math:`1 - \min(1, |s| / s_0)`), so a skewed object (a lever) is coded by where it
@@ -174,7 +179,7 @@ class AxisCode:
     _state = ("n",)   # persisted by its owner (the code's geometry)
 
     def __init__(self, units: int = 16, kappa: float = 2.0, e0: float = 0.08, direction: bool = False,
-                 s0: float = 0.3, gain: float = 1.0, exclusive: bool = False):
+                 s0: float = 0.3, gain: float = 1.0, exclusive: bool = False, across: bool = False):
         self.units = check_int("AxisCode.units", units, low=4, high=1000)
         self.kappa = check_positive("AxisCode.kappa", kappa)
         self.e0 = check_positive("AxisCode.e0", e0)
@@ -182,7 +187,8 @@ class AxisCode:
         self.gain = check_range("AxisCode.gain", gain, 1e-6, 1.0)
         self.direction = bool(direction)
         self.exclusive = bool(exclusive) and self.direction
-        self.n = self.units * (2 if self.direction else 1)
+        self.across = bool(across)
+        self.n = self.units * (1 + self.direction + self.across)
         self.preferred = np.arange(self.units) * 2 * np.pi / self.units   # in 2θ, and in ψ
         # the summed activity of one ring's full response (an elongated object's axis)
         self.mass = self.gain * float(np.exp(self.kappa * (np.cos(self.preferred) - 1.0)).sum())
@@ -202,9 +208,14 @@ class AxisCode:
         if self.direction and s is not None and np.isfinite(s) and s != 0.0:
             psi = float(theta) + (np.pi if s < 0 else 0.0)
             m = min(1.0, abs(float(s)) / self.s0)
-            out[self.units:] = r * m * np.exp(self.kappa * (np.cos(psi - self.preferred) - 1.0))
+            out[self.units:2 * self.units] = r * m * np.exp(self.kappa * (np.cos(psi - self.preferred) - 1.0))
             if self.exclusive:
                 out[:self.units] *= 1.0 - m
+        s = features.get("skew_across", 0.0)
+        if self.across and s is not None and np.isfinite(s) and s != 0.0:
+            psi = float(theta) + (0.5 * np.pi if s > 0 else -0.5 * np.pi)
+            m = min(1.0, abs(float(s)) / self.s0)
+            out[-self.units:] = r * m * np.exp(self.kappa * (np.cos(psi - self.preferred) - 1.0))
         return out
 
 

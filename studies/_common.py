@@ -26,6 +26,28 @@ REPORT_SEEDS = tuple(range(100, 105))
 TRAIN_BACKENDS = ("rate", "spiking")   # where the maps learn (`parser(train=True)`)
 
 
+def plan_modes(learned, iters: int = 50) -> np.ndarray:
+    """The two modes of a set of learned plans (2 x d, each plan flattened to d numbers):
+    2-means started from the two plans farthest apart (deterministic). A map that perturbs
+    one way below the shoulder and another above it, or bends a lever up in one pose and down
+    in another, has two modes, and their mean lies between them, where neither works: the mean
+    alone is then a weak constant baseline, so the studies test each mode as well."""
+    x = np.asarray(learned, float)
+    x = x.reshape(len(x), -1) if x.size else np.zeros((0, 2))
+    if len(x) == 0:
+        return np.zeros((2, 2))
+    d = np.linalg.norm(x[:, None] - x[None], axis=-1)
+    i, j = np.unravel_index(np.argmax(d), d.shape)
+    centres = x[[i, j]].copy()
+    for _ in range(iters):
+        near = np.argmin(np.linalg.norm(x[:, None] - centres[None], axis=-1), axis=1)
+        new = np.array([x[near == k].mean(axis=0) if np.any(near == k) else centres[k] for k in (0, 1)])
+        if np.allclose(new, centres):
+            break
+        centres = new
+    return centres
+
+
 def seed_set(seeds) -> str:
     """"development" (all in 0-4), "report" (all in 100-104) or "other"."""
     s = set(int(x) for x in seeds)

@@ -323,11 +323,39 @@ def _baselines(learner, untrained, worlds, placements, seed_base: int) -> dict:
                            "posture": float(np.mean(ps)) if ps else None}
     zero = {k: ({"perturb": "none"} if ACTION[k] == "grasp" else {"waypoints": np.zeros((2, 2))}) for k in placements}
     rand = {k: ({"perturb": "random"} if ACTION[k] == "grasp" else {"waypoints": "random"}) for k in placements}
-    return {"learned_forced": learned,
-            "constant_plan": evaluate_causative(learner, worlds, placements, seed_base, forced=True, per_kind=const),
-            "touch_only": evaluate_causative(learner, worlds, placements, seed_base, forced=True, per_kind=zero),
-            "random_plan": evaluate_causative(learner, worlds, placements, seed_base, forced=True, per_kind=rand),
-            "untrained": evaluate_causative(untrained, worlds, placements, seed_base, forced=True)}
+    out = {"learned_forced": learned,
+           "constant_plan": evaluate_causative(learner, worlds, placements, seed_base, forced=True, per_kind=const),
+           "touch_only": evaluate_causative(learner, worlds, placements, seed_base, forced=True, per_kind=zero),
+           "random_plan": evaluate_causative(learner, worlds, placements, seed_base, forced=True, per_kind=rand),
+           "untrained": evaluate_causative(untrained, worlds, placements, seed_base, forced=True)}
+    # after the random plan (its draws as before): each mode of the learned plans as a constant
+    for m, plans in enumerate(_mode_plans(learned)):
+        out[f"constant_mode_{m}"] = evaluate_causative(learner, worlds, placements, seed_base, forced=True, per_kind=plans)
+    return out
+
+
+def _mode_plans(learned: dict) -> tuple:
+    """The two modes of each kind's learned plans (`_common.plan_modes` on the grasp
+    components, or on the waypoints and posture flattened), as two forced-plan dicts: a map
+    that bends a lever up in one pose and down in another has two modes, and their mean (the
+    ``constant_plan``) lies between them. The best of mean and modes is a constant chosen on
+    the tests: a bound the learned map has to beat."""
+    plans = ({}, {})
+    for kind, rows in learned.items():
+        if ACTION[kind] == "grasp":
+            comps = [r["components"] for r in rows if r.get("components") is not None]
+            modes = _common.plan_modes(comps) if comps else np.zeros((2, 2))
+            for m in (0, 1):
+                plans[m][kind] = {"components": modes[m]}
+            continue
+        ok = [r for r in rows if r.get("waypoints") is not None]
+        has_posture = bool(ok) and all(r.get("posture") is not None for r in ok)
+        x = [np.append(np.ravel(r["waypoints"]), r["posture"] if has_posture else []) for r in ok]
+        modes = _common.plan_modes(x) if x else np.zeros((2, 4))
+        for m in (0, 1):
+            plans[m][kind] = {"waypoints": np.reshape(modes[m][:4], (2, 2)),
+                              "posture": float(modes[m][4]) if has_posture else None}
+    return plans
 
 
 def _curve(hist, window: int) -> dict:
@@ -837,6 +865,25 @@ def plot(result: dict, out) -> list:
     return paths
 
 
+CONSTANT_MODES = ("constant_mode_0", "constant_mode_1")
+
+
+def _add_best_constant(per_seed) -> tuple:
+    """Per seed, region and action, the best constant (``constant_plan_best``): the mean of
+    the learned plans or one of their two modes (`_mode_plans`), whichever succeeded more on
+    that seed's tests. Added in place beside the others; returns the baseline keys every seed
+    has (seeds saved before the modes were measured have the mean only)."""
+    keys = ["learned_forced", "random_plan", "constant_plan", "touch_only", "untrained"]
+    holders = [r["baselines"] for r in per_seed] + [r["varied"]["baselines"] for r in per_seed if r.get("varied")]
+    if holders and all(m in b[reg] for b in holders for reg in b for m in CONSTANT_MODES):
+        for b in holders:
+            for reg, d in b.items():
+                best = {a: max(d[k][a] for k in ("constant_plan", *CONSTANT_MODES)) for a in ("grasp", "squash", "bend")}
+                d["constant_plan_best"] = {**best, "trials": d["constant_plan"]["trials"]}
+        keys += [*CONSTANT_MODES, "constant_plan_best"]
+    return tuple(keys)
+
+
 def _mean(per_seed, *path):
     v = []
     for r in per_seed:
@@ -868,10 +915,11 @@ def main(argv=None) -> int:
         d["stats"] = {a: _rate_stat(per_seed, ("table", reg), a) for a in ("grasp", "squash", "bend")}
         measured[reg] = d
     # issue 17: the learned plans beside their baselines, forced, same placements, rate twin
+    base_keys = _add_best_constant(per_seed)
     measured["baselines_fixed"] = {
         reg: {k: {**{a: _mean(per_seed, "baselines", reg, k, a) for a in ("grasp", "squash", "bend")},
                   "stats": {a: _rate_stat(per_seed, ("baselines", reg, k), a) for a in ("grasp", "squash", "bend")}}
-              for k in ("learned_forced", "random_plan", "constant_plan", "touch_only", "untrained")}
+              for k in base_keys}
         for reg in ("restricted", "full")}
     # issue 18: the varied objects' table and its baselines ("baselines": on the varied objects)
     vt = {reg: {a: _mean(per_seed, "varied", "table", reg, a) for a in ("grasp", "squash", "bend", "choice_accuracy")}
@@ -884,11 +932,15 @@ def main(argv=None) -> int:
         reg: {k: {**{a: _mean(per_seed, "varied", "baselines", reg, k, a) for a in ("grasp", "squash", "bend")},
                   "stats": {a: _rate_stat(per_seed, ("varied", "baselines", reg, k), a)
                             for a in ("grasp", "squash", "bend")}}
-              for k in ("learned_forced", "random_plan", "constant_plan", "touch_only", "untrained")}
+              for k in base_keys}
         for reg in ("restricted", "full")}
     measured["varied"]["constant_gap"] = {
         reg: {a: measured["baselines"][reg]["learned_forced"][a] - measured["baselines"][reg]["constant_plan"][a]
               for a in ("squash", "bend")} for reg in ("restricted", "full")}
+    if "constant_plan_best" in base_keys:   # the gap to the best constant (mean or a mode), per seed
+        measured["varied"]["constant_gap_best"] = {
+            reg: {a: measured["baselines"][reg]["learned_forced"][a] - measured["baselines"][reg]["constant_plan_best"][a]
+                  for a in ("squash", "bend")} for reg in ("restricted", "full")}
     measured["dopamine"] = {mode: {**{a: _mean(per_seed, "rate_twin", mode, a) for a in ("grasp", "squash", "bend")},
                                    "choice_accuracy": _mean(per_seed, "rate_twin", mode, "choice_accuracy"),
                                    "final_training_success": _mean(per_seed, "final_training_success", mode)}
@@ -972,7 +1024,9 @@ def main(argv=None) -> int:
                 v = measured["varied"][reg]
                 rows.append((f"varied objects, {reg}: grasp / squash / bend ({args.backend})", "-",
                              " / ".join(_common.fmt_rate(v["stats"][a]) for a in ("grasp", "squash", "bend"))))
-            for k in ("learned_forced", "constant_plan", "random_plan", "touch_only", "untrained"):
+            for k in ("learned_forced", "constant_plan", "constant_plan_best", "random_plan", "touch_only", "untrained"):
+                if k not in measured[key][reg]:
+                    continue
                 d = measured[key][reg][k]
                 rows.append((f"{label} {reg}, forced plan: {k.replace('_', ' ')} (rate twin)", "-",
                              f"grasp {100 * d['grasp']:.1f}% squash {100 * d['squash']:.1f}% bend {100 * d['bend']:.1f}%"))

@@ -384,24 +384,7 @@ def _baselines(res: dict, learner, world, test_p) -> None:
     res.update(mode_constant_tests(learned, learner, world, test_p, 10_000))   # after: the random plan's draws as before
 
 
-def plan_modes(learned, iters: int = 50) -> np.ndarray:
-    """The two modes of the learned perturbations (2 x 2): 2-means on the proposals, started
-    from the two proposals farthest apart (deterministic). A map that perturbs one way below
-    the shoulder and another way above it has two modes, and their mean lies between them,
-    where neither works: the mean alone is then a weak constant baseline."""
-    x = np.asarray(learned, float).reshape(-1, 2)
-    if len(x) == 0:
-        return np.zeros((2, 2))
-    d = np.linalg.norm(x[:, None] - x[None], axis=-1)
-    i, j = np.unravel_index(np.argmax(d), d.shape)
-    centres = x[[i, j]].copy()
-    for _ in range(iters):
-        near = np.argmin(np.linalg.norm(x[:, None] - centres[None], axis=-1), axis=1)
-        new = np.array([x[near == k].mean(axis=0) if np.any(near == k) else centres[k] for k in (0, 1)])
-        if np.allclose(new, centres):
-            break
-        centres = new
-    return centres
+plan_modes = _common.plan_modes   # the two modes of the learned perturbations (2 x 2)
 
 
 def mode_constant_tests(learned, learner, world, test_p, seed_base: int) -> dict:

@@ -313,8 +313,13 @@ def test_study_quick(tmp_path):
     for reg in ("restricted", "full"):
         for key in ("baselines", "baselines_fixed"):     # issue 18: "baselines" on the varied objects
             b = rec["measured"][key][reg]
-            assert {"random_plan", "constant_plan", "touch_only", "untrained"} <= set(b)
+            assert {"random_plan", "constant_plan", "touch_only", "untrained", "constant_mode_0", "constant_mode_1",
+                    "constant_plan_best"} <= set(b)
             assert all(0.0 <= b[k][a] <= 1.0 for k in b for a in ("grasp", "squash", "bend") if k != "stats")
+            # the best constant is at least the mean of the learned plans and each of its modes
+            assert all(b["constant_plan_best"][a] >= max(b[k][a] for k in ("constant_plan", "constant_mode_0",
+                                                                         "constant_mode_1")) - 1e-9
+                       for a in ("grasp", "squash", "bend"))
     v = rec["measured"]["varied"]
     assert all(0.0 <= v[a] <= 1.0 and 0.0 <= v["full"][a] <= 1.0 for a in ("grasp", "squash", "bend"))
     tilts = [o["tilt"] for o in rec["per_seed"][0]["varied"]["objects"]["restricted"]["squashable"]]

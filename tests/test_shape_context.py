@@ -125,3 +125,21 @@ def test_two_mountings_at_one_place_need_the_full_gain(place):
         errors[gain] = max(np.abs(m.propose(GOAL, "bend", shape=MOUNT[k]).waypoints - PLAN["left" if k == 1 else "right"]).max()
                            for k in (1, -1))
     assert errors[1.0] < 0.1 and errors[0.5] > 0.5, errors
+
+
+def test_the_across_ring_codes_which_side_of_the_axis_a_stop_stands():
+    """`AxisCode.across`: a ring on the side of the axis where a thin part sticks out (a lever's
+    stop under or above its rod, the percept's ``skew_across``); the axis ring is shared."""
+    code = AxisCode(16, direction=True, across=True)
+    assert code.n == 48 and AxisCode(16, direction=True).n == 32
+    under, above = (code.encode({"elongation": 0.5, "orientation": 0.0, "skew": -0.2, "skew_across": s})
+                    for s in (-0.3, 0.3))
+    assert np.allclose(under[:32], above[:32])                  # the same axis and direction
+    assert np.argmax(under[32:]) == 12 and np.argmax(above[32:]) == 4   # -pi/2 (down), +pi/2 (up)
+    assert np.minimum(under[32:], above[32:]).max() < 0.15      # no unit that learns (> 0.4) is shared
+    assert code.encode({"elongation": 0.5, "orientation": 0.0, "skew_across": 0.0})[32:].max() == 0.0
+    # a map built with it hears it; files written before it have no such ring
+    m = CausativeMap(LIMITS, CausativeMapParams(axis_units=16, axis_across=True))
+    assert m.axis.n == 48 and CausativeMapParams._absent_fields["axis_across"] is False
+    with pytest.raises(ParameterError, match="axis_across"):
+        CausativeMapParams(axis_across=1)

@@ -188,3 +188,22 @@ def test_causative_agreement_pairs_each_table_and_action():
     # outcomes are recorded per test, in test order, as plain bools
     rows = {"lever": [{"success": True}, {"success": False}]}
     assert ca._outcomes("full", rows) == {"full.bend": [True, False]}
+
+
+def test_causative_mode_plans_split_bends_up_from_bends_down():
+    """`causative_actions._mode_plans`: a lever bent up in one pose and down in another gives
+    two modes of waypoints and posture (to 0.02), each a forced plan; the grasp's components too."""
+    sys.path.insert(0, str(STUDIES))
+    import causative_actions as ca
+
+    rng = np.random.default_rng(1)
+    up, down = np.array([[-0.7, 0.9], [-0.1, -0.3]]), np.array([[0.5, 0.2], [0.6, 0.7]])
+    rows = [{"waypoints": (up if k % 3 else down) + 0.01 * rng.standard_normal((2, 2)), "posture": -0.67 if k % 3 else 0.67}
+            for k in range(30)]
+    tube = [{"components": np.array([0.1, -0.2]) + 0.01 * rng.standard_normal(2)} for _ in range(10)]
+    plans = ca._mode_plans({"lever": rows, "tube": tube})
+    got = sorted((p["lever"] for p in plans), key=lambda p: p["posture"])
+    assert np.allclose(got[0]["waypoints"], up, atol=0.02) and got[0]["posture"] == pytest.approx(-0.67)
+    assert np.allclose(got[1]["waypoints"], down, atol=0.02) and got[1]["posture"] == pytest.approx(0.67)
+    assert all(np.allclose(p["tube"]["components"], [0.1, -0.2], atol=0.02) for p in plans)
+    assert ca._mode_plans({"lever": [{"waypoints": up, "posture": None}]})[0]["lever"]["posture"] is None

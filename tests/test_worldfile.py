@@ -146,3 +146,33 @@ def test_an_agent_trained_in_a_world_records_it_and_is_tested_there(tmp_path):
     f2.write_text("{}")
     out = nc("train", "--stage", "touch", "--from", a, "--touch-events", "3", "--world", f2, "--out", tmp_path / "b.npz")
     assert_clean_error(out, 2, "arm.fore_length", "evaluate --world")
+
+
+def test_a_lever_with_a_stop_bends_one_way_only_and_the_eye_sees_the_stop():
+    """`LeverConfig.stop` (issue 18: bending up and bending down become different plans): the
+    stop holds the rod on its side, the other way bends as before, and the stop block makes
+    the percept's ``skew_across`` say which side it stands on, whatever the rest angle."""
+    from neurocausal.worlds.objects import LeverConfig
+
+    for side in (1, -1):
+        for rest in (-0.6, 0.0, 0.6):
+            for stop in (1, -1):
+                w = World(objects=("lever",), config=WorldConfig(lever=LeverConfig(side=side, stop=stop, rest_angle=rest)))
+                w.reset(seed=0)
+                w.run(0.1)
+                across = w.percept("lever").skew_across
+                assert np.sign(across) == -stop and abs(across) > 0.1, (side, rest, stop, across)
+                bends = {}
+                for d in (-1.0, 1.0):
+                    w.reset(seed=0)
+                    w.run(0.1)
+                    w.poke("lever", direction=d, impulse=0.1)   # 0.1 N s bends a free lever either way
+                    w.run(0.5)
+                    bends[d] = [e.value for e in w.events if e.kind == "bend"]
+                free = 1.0 if stop == 1 else -1.0               # a stop under the rod: only up
+                assert bends[free] == [free] and bends[-free] == [], (side, rest, stop, bends)
+    stops = World(objects=("lever",), config=WorldConfig(variation=ObjectVariation(lever_stop=1.0)))
+    drawn = [stops.reset(seed=s)[1]["objects"]["lever"]["stop"] for s in range(30)]
+    assert set(drawn) == {1, -1}
+    with pytest.raises(ParameterError, match="LeverConfig.stop"):
+        LeverConfig(stop=2)

@@ -59,7 +59,9 @@ class VisualPercept:
     the mask, in [0, 1]; orientation : rad of the major axis in (-pi/2, pi/2]; skew : the
     mask's third standardised moment along the major axis (its direction ``orientation``):
     > 0 when the bulk lies toward -axis and a thin tail toward +axis (a lever's box on one
-    side of its rod), 0 for a symmetric shape.
+    side of its rod), 0 for a symmetric shape; skew_across : the same moment across the
+    major axis (along the direction +90 deg from ``orientation``, up for a level axis): > 0
+    when a thin part sticks out on that side, < 0 on the other (a lever's stop under its rod).
     """
 
     centroid: np.ndarray
@@ -67,6 +69,7 @@ class VisualPercept:
     elongation: float
     orientation: float
     skew: float = 0.0
+    skew_across: float = 0.0
 
     @property
     def visible(self) -> bool:
@@ -180,7 +183,10 @@ class Camera:
         u = (x - mx) * math.cos(theta) + (y - my) * math.sin(theta)   # along the major axis
         m2 = float((u * u).mean())
         skew = float((u ** 3).mean() / m2 ** 1.5) if m2 > 0 else 0.0
-        return VisualPercept(centroid, area, float(elong), float(theta), skew)
+        v = -(x - mx) * math.sin(theta) + (y - my) * math.cos(theta)   # across it (+90 deg)
+        v2 = float((v * v).mean())
+        across = float((v ** 3).mean() / v2 ** 1.5) if v2 > 0 else 0.0
+        return VisualPercept(centroid, area, float(elong), float(theta), skew, across)
 
 
 def _inside(s, X, Y) -> np.ndarray:

@@ -106,6 +106,7 @@ class LeverConfig:
     friction: float = 0.8
     rest_angle: float = 0.0  # rad, the pose the spring holds (+ = end down); bends count from it
     side: int = 1  # 1: the rod points toward the body (-x), its box beyond; -1: mounted the other way
+    stop: int = 0  # 0: it turns both ways; 1: a stop under the rod (its end can only go up); -1: above (only down)
 
     def __post_init__(self):
         for n in ("length", "radius", "mass", "box_half", "stiffness"):
@@ -120,6 +121,11 @@ class LeverConfig:
 
             raise ParameterError("LeverConfig.side", self.side, "1 (the rod toward the body) or -1 (away)")
         object.__setattr__(self, "side", int(self.side))
+        if self.stop not in (0, 1, -1):
+            from neurocausal.errors import ParameterError
+
+            raise ParameterError("LeverConfig.stop", self.stop, "0 (no stop), 1 (under the rod) or -1 (above it)")
+        object.__setattr__(self, "stop", int(self.stop))
 
 
 @dataclass(frozen=True)
@@ -140,6 +146,9 @@ class ObjectVariation:
         (`SquashableConfig.tilt`: a tilted squashable hangs on a wall bracket).
     lever_flip : probability in [0, 1] that a lever is mounted the other way
         (`LeverConfig.side` -1: its rod points away from the body).
+    lever_stop : probability in [0, 1] that a lever has a stop on one side (which side,
+        under or above the rod, drawn 50/50; `LeverConfig.stop`): it bends one way only, so
+        that bending it up and bending it down are different plans.
     """
 
     tube_radius: float = 0.0
@@ -150,6 +159,7 @@ class ObjectVariation:
     lever_rest_angle: float = 0.0  # rad
     squashable_tilt: float = 0.0  # rad
     lever_flip: float = 0.0  # probability
+    lever_stop: float = 0.0  # probability
 
     RELATIVE = ("tube_radius", "squashable_width", "squashable_height", "lever_length", "lever_pivot_height")
 
@@ -159,11 +169,12 @@ class ObjectVariation:
         check_range("ObjectVariation.lever_rest_angle", self.lever_rest_angle, 0.0, 1.0)
         check_range("ObjectVariation.squashable_tilt", self.squashable_tilt, 0.0, 1.2)
         check_range("ObjectVariation.lever_flip", self.lever_flip, 0.0, 1.0)
+        check_range("ObjectVariation.lever_stop", self.lever_stop, 0.0, 1.0)
 
     @property
     def any(self) -> bool:
         return (any(getattr(self, n) > 0 for n in self.RELATIVE) or self.lever_rest_angle > 0
-                or self.squashable_tilt > 0 or self.lever_flip > 0)
+                or self.squashable_tilt > 0 or self.lever_flip > 0 or self.lever_stop > 0)
 
     def draw(self, kind: str, cfg, rng: np.random.Generator):
         """The configuration of one object of ``kind`` for one placement (``cfg`` itself
@@ -182,12 +193,16 @@ class ObjectVariation:
             return replace(cfg, half_width=cfg.half_width * w, gap=cfg.gap * h, thickness=cfg.thickness * h,
                            tilt=min(1.2, max(-1.2, tilt)))
         if kind == "lever" and (self.lever_length > 0 or self.lever_pivot_height > 0 or self.lever_rest_angle > 0
-                                or self.lever_flip > 0):
+                                or self.lever_flip > 0 or self.lever_stop > 0):
             ln, ph = scale(self.lever_length), scale(self.lever_pivot_height)
             rest = cfg.rest_angle + float(rng.uniform(-self.lever_rest_angle, self.lever_rest_angle))
             side = -cfg.side if (self.lever_flip > 0 and rng.random() < self.lever_flip) else cfg.side
+            stop = cfg.stop
+            if self.lever_stop > 0:   # drawn after the rest (the streams without a stop are unchanged)
+                has, under = rng.random() < self.lever_stop, rng.random() < 0.5
+                stop = (1 if under else -1) if has else 0
             return replace(cfg, length=cfg.length * ln, box_half=cfg.box_half * ph,
-                           rest_angle=min(1.0, max(-1.0, rest)), side=side)
+                           rest_angle=min(1.0, max(-1.0, rest)), side=side, stop=stop)
         return cfg
 
 
@@ -385,9 +400,24 @@ class Lever(WorldObject):
         r0 = self._a0
         # Chipmunk springs hold (a.angle - b.angle) at their rest angle: -r0 holds the rod at +r0.
         spring = pymunk.DampedRotarySpring(static, self.rod, -r0, cfg.stiffness, cfg.damping)
-        limit = pymunk.RotaryLimitJoint(static, self.rod, r0 - cfg.max_angle, r0 + cfg.max_angle)
+        # the rod's range from rest, in angle()'s sense (+ = end down); a stop closes one side
+        lo, hi = -cfg.max_angle, cfg.max_angle
+        if cfg.stop == 1:
+            hi = STOP_CLEARANCE
+        elif cfg.stop == -1:
+            lo = -STOP_CLEARANCE
+        # RotaryLimitJoint holds (b.angle - a.angle), the rod's body angle, in [min, max]
+        limit = pymunk.RotaryLimitJoint(static, self.rod, *sorted((r0 + sd * lo, r0 + sd * hi)))
         space.add(box, self.rod, rod, pivot, spring, limit)
         self.shapes, self.bodies, self.static_shapes = [rod, box], [self.rod], []
+        if cfg.stop:
+            # the stop: a block beside the rod's middle, on the side it cannot turn to. It is
+            # what the eye sees of the stop (the percept's skew across the axis); the limit
+            # joint is what holds the rod, so the rod never sinks into it.
+            block = pymunk.Poly(space.static_body, [tuple(p) for p in _stop_corners(cfg, (x, y))])
+            block.friction, block.filter = cfg.friction, self.filter
+            space.add(block)
+            self.shapes.append(block)
         self._armed = True
         self.max_abs_angle = 0.0
 
@@ -442,6 +472,29 @@ class Lever(WorldObject):
         return np.array([[x, y], [x - sd * cfg.length * math.cos(a), y - cfg.length * math.sin(a)]], dtype=float)
 
 
+STOP_CLEARANCE = 0.03  # rad: how far a lever with a stop turns toward it (the rod's play)
+STOP_GAP = 0.004       # m between the rod and its stop block
+STOP_HEIGHT = 0.025  # m, the block's depth across the rod (deep enough that its skew outweighs the box's)
+
+
+def _stop_corners(cfg: LeverConfig, pivot) -> np.ndarray:
+    """The four corners of a lever's stop block (world, m): along the rod from 5 to 35 % of
+    its length from the pivot, just clear of the rod, under it (``stop`` 1) or above it (-1)
+    in the rest pose. Near the pivot, so that the hand can still push the free way at the
+    rod's outer part (a block at the rod's middle left no room: no bend was learned)."""
+    a, sd = cfg.rest_angle, cfg.side
+    d = np.array([-sd * math.cos(a), -math.sin(a)])   # pivot -> rod end, at rest
+    n = np.array([-d[1], d[0]])
+    if n[1] < 0:
+        n = -n                                           # the normal that points up
+    side = -float(cfg.stop)                              # under the rod: -n
+    near = cfg.radius + STOP_GAP
+    p = np.asarray(pivot, dtype=float)
+    a0, a1 = p + d * cfg.length * 0.05, p + d * cfg.length * 0.35
+    return np.array([a0 + side * n * near, a1 + side * n * near,
+                     a1 + side * n * (near + STOP_HEIGHT), a0 + side * n * (near + STOP_HEIGHT)])
+
+
 def _lever_pivot(cfg: LeverConfig, xy) -> tuple:
     """The pivot of a lever placed at ``xy``. The placement is the pivot of a lever mounted
     as usual (its rod toward the body). One mounted the other way keeps the rod where it was:
@@ -465,5 +518,6 @@ def object_dims(cfg) -> dict:
     if isinstance(cfg, SquashableConfig):
         return {"width": 2.0 * cfg.half_width, "height": cfg.gap + cfg.thickness, "tilt": cfg.tilt}
     if isinstance(cfg, LeverConfig):
-        return {"length": cfg.length, "pivot_height": cfg.box_half, "rest_angle": cfg.rest_angle, "side": cfg.side}
+        return {"length": cfg.length, "pivot_height": cfg.box_half, "rest_angle": cfg.rest_angle, "side": cfg.side,
+                "stop": cfg.stop}
     raise TypeError(f"not an object configuration: {cfg!r}")

@@ -64,6 +64,7 @@ WORLD_KEYS = {
               "pivot_height": (*_field("lever", "box_half"), "number"),
               "rest_angle": (*_field("lever", "rest_angle"), "number"),
               "side": (*_field("lever", "side"), "number"),
+              "stop": (*_field("lever", "stop"), "number"),
               "stiffness": (*_field("lever", "stiffness"), "number")},
     "variation": {k: (*_field("variation", k), "number") for k in ObjectVariation.__dataclass_fields__},
 }
