@@ -279,3 +279,34 @@ def test_the_input_layer_plays_exactly_the_drawn_trains(small, reuse):
         assert np.array_equal(rec["i"][got], idx)
         assert np.array_equal(np.rint(rec["t"][got] / p.dt).astype(int), steps)
     assert spk._capacity > 0
+
+
+def test_maps_share_their_brian2_names_and_keep_their_own_state(small):
+    """Every `SpikingMap` names its brian2 objects alike (one compiled module per structure,
+    not one per instance): two plastic maps run in turn give what each gives alone."""
+    def build(seed):
+        m = PopulationMap(small.pre, small.post, np.clip(small.weights, 0, 0.9), name=f"names_{seed}")
+        return m, SpikingMap(m, seed=seed, codegen="numpy", plasticity=RewardModulatedSTDP(learning_rate=2.0))
+
+    xs = [(0.1, 0.2), (-0.5, 0.4)]
+
+    def steps(m, spk, x):
+        out = spk.run(m.pre.encode(x))
+        spk.deliver_dopamine(0.5)
+        return out
+
+    alone = []
+    for seed in (3, 4):
+        m, spk = build(seed)
+        alone.append([steps(m, spk, x) for x in xs] + [m.weights.copy()])
+    (m3, s3), (m4, s4) = build(3), build(4)
+    assert s3.net.name == s4.net.name and s3.syn.name == s4.syn.name
+    turns = [[], []]
+    for x in xs:
+        turns[0].append(steps(m3, s3, x))
+        turns[1].append(steps(m4, s4, x))
+    turns[0].append(m3.weights.copy())
+    turns[1].append(m4.weights.copy())
+    for a, b in zip(alone, turns):
+        assert all(np.array_equal(u, v) for u, v in zip(a, b))
+    assert not np.array_equal(turns[0][0], turns[1][0])   # two seeds, two results: the test can fail

@@ -147,8 +147,9 @@ class Simulator:
         return self._builder(kind, realisation)(*args, index=None, **kw)
 
     def next_index(self, kind: str) -> int:
-        """A counter per kind for networks that are not shared (e.g. a brain's private
-        `SpikingMap`): the ``k``-th one of the process gets ``k`` (stable brian2 names)."""
+        """A counter per kind for networks that are not shared: the ``k``-th one of the
+        process gets ``k``. (`SpikingMap` no longer uses it: its names are one constant,
+        `spiking.POPMAP_UID`, so that every map of a structure shares one compiled module.)"""
         k = self._counters.get(kind, 0)
         self._counters[kind] = k + 1
         return k

@@ -32,7 +32,7 @@ from ..errors import ParameterError, check_positive
 from ..plasticity import RewardModulatedSTDP
 from ..projection import PopulationMap
 from ..versions import versions
-from .simulator import keep_code_objects, keep_queue, quick_gc, simulator
+from .simulator import keep_code_objects, keep_queue, quick_gc
 
 # A realisation that is replaced before it ever ran (a brain switched to shared networks, an
 # agent loaded onto another backend) leaves brian2 objects that were never in a network:
@@ -341,6 +341,9 @@ def _monitor(cls, name: str, *args, **kw):
             return cls(*args, name=name + "*", **kw)
 
 
+POPMAP_UID = "popmap"   # the names of every SpikingMap's brian2 objects end with it
+
+
 class SpikingMap:
     """Run a `PopulationMap` as a spiking network (brian2).
 
@@ -402,11 +405,13 @@ class SpikingMap:
         m, p = self.map, self.map.spiking
         dt = p.dt * b2.second
         n_pre, n_post = m.n_pre, m.n_post
-        # Stable names: brian2 writes object names into the generated code, so names that
-        # depend only on the instance count in this process (not on id() or the map's name)
-        # let the Cython cache hit across processes and across maps of the same structure.
-        k = simulator().next_index("popmap")
-        uid = "popmap" if k == 0 else f"popmap{k}"
+        # One set of names for every map: brian2 writes object names into the generated code,
+        # so names that never change let every map of the same structure (sizes are run-time
+        # values) use one compiled Cython module, in this process and the next. brian2 wants
+        # names unique only within a Network, and each map owns its own. (Names from an
+        # instance counter made every new plastic network compile anew: 15 per causative
+        # learner, several minutes per seed and condition.)
+        uid = POPMAP_UID
         self.namespace = {
             "tau_m": p.tau_m * b2.second,
             "tau_inh": p.tau_inh * b2.second,
