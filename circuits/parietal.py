@@ -203,20 +203,22 @@ class AxisCode:
         if e is None or theta is None or not (np.isfinite(e) and np.isfinite(theta)):
             return out
         r = self.gain * min(1.0, max(0.0, float(e)) / self.e0)
-        out[:self.units] = r * np.exp(self.kappa * (np.cos(2.0 * float(theta) - self.preferred) - 1.0))
+        out[:self.units] = self._ring(2.0 * float(theta), r)
         s = features.get("skew", 0.0)
         if self.direction and s is not None and np.isfinite(s) and s != 0.0:
-            psi = float(theta) + (np.pi if s < 0 else 0.0)
             m = min(1.0, abs(float(s)) / self.s0)
-            out[self.units:2 * self.units] = r * m * np.exp(self.kappa * (np.cos(psi - self.preferred) - 1.0))
+            out[self.units:2 * self.units] = self._ring(float(theta) + (np.pi if s < 0 else 0.0), r * m)
             if self.exclusive:
                 out[:self.units] *= 1.0 - m
         s = features.get("skew_across", 0.0)
         if self.across and s is not None and np.isfinite(s) and s != 0.0:
-            psi = float(theta) + (0.5 * np.pi if s > 0 else -0.5 * np.pi)
             m = min(1.0, abs(float(s)) / self.s0)
-            out[-self.units:] = r * m * np.exp(self.kappa * (np.cos(psi - self.preferred) - 1.0))
+            out[-self.units:] = self._ring(float(theta) + (0.5 * np.pi if s > 0 else -0.5 * np.pi), r * m)
         return out
+
+    def _ring(self, angle: float, peak: float) -> np.ndarray:
+        # one ring's von Mises response to ``angle`` (rad, on the ring's circle), peak ``peak``
+        return peak * np.exp(self.kappa * (np.cos(angle - self.preferred) - 1.0))
 
 
 @dataclass(frozen=True)
