@@ -257,6 +257,7 @@ def test_a_file_from_main_loads_and_saves_back_the_same(main_learner, tmp_path):
     assert m1["causative"]["map_params"].pop("axis_direction") is False
     assert m1["causative"]["map_params"].pop("axis_gain") == 1.0   # meaningless without axis units
     assert m1["causative"]["map_params"].pop("axis_place") == [0, 0]
+    assert m1["causative"]["map_params"].pop("axis_across") is False   # issue 18: the stop's side ring
     assert m1["causative"]["map_params"].pop("learning_rule") == "rate-outstar"   # issue 19, stage 3
     m1["causative"]["map_params"].pop("rstdp"), m1["causative"]["map_params"].pop("reward_delay")
     m1["grasp"]["array_state"] = [n for n in m1["grasp"]["array_state"] if n != "grip"]
