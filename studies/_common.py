@@ -33,9 +33,9 @@ def plan_modes(learned, iters: int = 50) -> np.ndarray:
     in another, has two modes, and their mean lies between them, where neither works: the mean
     alone is then a weak constant baseline, so the studies test each mode as well."""
     x = np.asarray(learned, float)
-    x = x.reshape(len(x), -1) if x.size else np.zeros((0, 2))
-    if len(x) == 0:
+    if x.size == 0:
         return np.zeros((2, 2))
+    x = x.reshape(len(x), -1)
     d = np.linalg.norm(x[:, None] - x[None], axis=-1)
     i, j = np.unravel_index(np.argmax(d), d.shape)
     centres = x[[i, j]].copy()

@@ -181,12 +181,14 @@ class Camera:
         if theta <= -math.pi / 2:
             theta += math.pi
         u = (x - mx) * math.cos(theta) + (y - my) * math.sin(theta)   # along the major axis
-        m2 = float((u * u).mean())
-        skew = float((u ** 3).mean() / m2 ** 1.5) if m2 > 0 else 0.0
-        v = -(x - mx) * math.sin(theta) + (y - my) * math.cos(theta)   # across it (+90 deg)
-        v2 = float((v * v).mean())
-        across = float((v ** 3).mean() / v2 ** 1.5) if v2 > 0 else 0.0
-        return VisualPercept(centroid, area, float(elong), float(theta), skew, across)
+        v = -(x - mx) * math.sin(theta) + (y - my) * math.cos(theta)  # across it (+90 deg)
+        return VisualPercept(centroid, area, float(elong), float(theta), _skew(u), _skew(v))
+
+
+def _skew(u) -> float:
+    """The third standardised moment of the coordinates ``u`` (0 for a point)."""
+    m2 = float((u * u).mean())
+    return float((u ** 3).mean() / m2 ** 1.5) if m2 > 0 else 0.0
 
 
 def _inside(s, X, Y) -> np.ndarray:
