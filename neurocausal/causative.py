@@ -182,7 +182,7 @@ class CausativeLearner:
         """One realisation for every area: the brain's maps, the causative map and the
         recognition pathway (weights are shared; learning carries over). Spiking maps are the
         shared, non-plastic networks (as `share_spiking`): to learn in spikes, build the
-        causative map's plastic networks with ``cmap.set_backend("spiking", ...)``."""
+        causative map's plastic networks with `learn_in_spikes`."""
         from neurocausal.circuits.recognition import ActionRecognition
 
         codegen = codegen or self.brain.config.codegen
@@ -196,6 +196,16 @@ class CausativeLearner:
         if self.recognition.backend != backend:
             self.recognition = ActionRecognition(self.object_names, self.recognition.params, backend=backend,
                                                  seeds=self.agent.seeds.child("stage3"), codegen=codegen)
+
+    def learn_in_spikes(self, codegen: str | None = None) -> bool:
+        """With the map's rule R-STDP (``CausativeMapParams.learning_rule="r-stdp"``): each
+        stage of the causative map its own plastic brian2 network, so that stage 3 learns in
+        spikes (issue 19); the rest of the brain stays where it is. Returns whether it did
+        (False for the rate outstar rule, which has no spiking form)."""
+        if self.cmap.plasticity is None:
+            return False
+        self.cmap.set_backend("spiking", codegen or self.brain.config.codegen, self.agent.seeds.child("causative_map"))
+        return True
 
     # -- one attempt (the trial's hooks, `neurocausal.trial.run_trial`) ----------------------
     stage = "causative"

@@ -267,6 +267,8 @@ def _train_causative(args) -> int:
         learner = CausativeLearner(grasp, OBJECT_KINDS,
                                    map_params=CausativeMapParams(learning_rule=_rule_for(args, grasp.brain.backend)))
     _world_for(args, learner.agent)   # trained in the world its agent was (train_causative_stage builds it)
+    if learner.brain.backend == "spiking":
+        learner.learn_in_spikes(args.codegen)   # R-STDP in the map's own plastic networks (issue 19)
     res = train_causative_stage(learner, attempts=attempts, seed=args.seed, region=region, checkpoint=ckpt,
                                 every=max(1, args.checkpoint_every), progress=not args.quiet)
     resumed = _save_trained(learner, ckpt, out, res)

@@ -130,7 +130,7 @@ def _later_stages(agent, n: int, warm: int = 2) -> dict:
     # the learner runs the causative map on shared non-plastic networks; learning in spikes
     # asks for its plastic ones, as the causative study does
     cl = CausativeLearner(gl, OBJECT_KINDS, CausativeParams(), map_params=CausativeMapParams(learning_rule="r-stdp"))
-    cl.cmap.set_backend("spiking", "cython", cl.agent.seeds.child("causative_map"))
+    cl.learn_in_spikes("cython")
     assert all(r.plasticity is not None for r in cl.cmap.realisation.values())
     worlds, ts = {k: World(objects=(k,)) for k in OBJECT_KINDS}, []
     for k in range(warm + n):

@@ -6,6 +6,7 @@ Progress goes to stderr so stdout stays one JSON object.
 
     python studies/benchmark.py            # all figures
     python studies/benchmark.py --only world
+    python studies/benchmark.py --only curriculum   # opt-in groups (OPT_IN) run only when named
 """
 from __future__ import annotations
 
@@ -28,6 +29,9 @@ def _modules(only: str | None):
         spec = importlib.util.spec_from_file_location(f"_bench_{name}", path)
         mod = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(mod)
+        if getattr(mod, "OPT_IN", False) and not only:   # an hour-long group runs only when named
+            print(f"[benchmark] {name}: skipped (opt-in: --only {name})", file=sys.stderr, flush=True)
+            continue
         yield name, mod
 
 

@@ -207,7 +207,7 @@ def _causative(grasp, train: tuple = RATE_TRAINING) -> CausativeLearner:
     backend, rule, codegen = train
     L = CausativeLearner(grasp, KINDS, CausativeParams(), map_params=CausativeMapParams(learning_rule=rule))
     if backend == "spiking":
-        L.cmap.set_backend("spiking", codegen, L.agent.seeds.child("causative_map"))
+        L.learn_in_spikes(codegen)
     return L
 
 

@@ -87,7 +87,7 @@ def run(seed: int, quick: bool = False, train_backend: str = "rate", codegen: st
         mp = map_params(cond)
         L = CausativeLearner(copy.deepcopy(grasp), ca.KINDS, CausativeParams(), map_params=mp)
         if train_backend == "spiking":
-            L.cmap.set_backend("spiking", codegen, L.agent.seeds.child("causative_map"))
+            L.learn_in_spikes(codegen)
         train_causative(L, worlds, seeds.child(f"stage3_{region}"), cfg["causative_attempts"], region)
         untrained = CausativeLearner(GraspLearner(copy.deepcopy(stage1), ca.STAGE2_PARAMS,
                                                   f5_params=ca.STAGE2_F5_PARAMS), ca.KINDS, CausativeParams(),

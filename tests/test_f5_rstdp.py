@@ -177,3 +177,26 @@ def test_a_plan_window_makes_eligibility_only_with_recall_eligibility(recall):
     assert np.abs(spk.traces()["c"]).max() > 0.1
     with pytest.raises(ParameterError, match="recall_eligibility"):
         replace(f5.plasticity, recall_eligibility=1)
+
+
+@pytest.mark.parametrize("rule", ["r-stdp", "rate-outstar"])
+def test_a_causative_learner_learns_in_spikes_only_by_r_stdp(rule):
+    """`CausativeLearner.learn_in_spikes` (the study's, the benchmark's and `neurocausal train
+    --stage causative --backend spiking`'s one way to stage 3 in spikes): with R-STDP every
+    stage of the causative map gets its own plastic network and the brain stays on its
+    realisation; the rate outstar rule has no spiking form, so nothing changes."""
+    from neurocausal.causative import CausativeLearner
+    from neurocausal.circuits.f5_causative import CausativeMapParams
+    from neurocausal.grasp import GraspLearner
+    from neurocausal.training import make_touch_agent
+
+    learner = CausativeLearner(GraspLearner(make_touch_agent(0, "rate")), ("squashable", "lever"),
+                               map_params=CausativeMapParams(learning_rule=rule))
+    before = dict(learner.cmap.realisation)
+    assert learner.learn_in_spikes("numpy") is (rule == "r-stdp")
+    if rule == "r-stdp":
+        assert all(isinstance(r, SpikingMap) and r.plasticity is learner.cmap.plasticity
+                   for r in learner.cmap.realisation.values())
+    else:
+        assert learner.cmap.realisation == before
+    assert learner.brain.backend == "rate"
