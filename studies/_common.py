@@ -106,6 +106,19 @@ def study_worlds(args) -> tuple[dict, dict]:
     return world_to_dict(replace(base, variation=ObjectVariation())), world_to_dict(varied)
 
 
+def script(main) -> None:
+    """A study's ``__main__``: run ``main()``; bad arguments or files (`ParameterError`,
+    `FileFormatError`, a missing file) end it with one line on stderr and exit 2, as the
+    ``neurocausal`` CLI does, before anything long has run."""
+    from neurocausal.errors import FileFormatError
+
+    try:
+        main()
+    except (ParameterError, FileFormatError, FileNotFoundError) as err:
+        print(f"{pathlib.Path(sys.argv[0]).name}: error: {err}", file=sys.stderr)
+        sys.exit(2)
+
+
 def check_args(args) -> None:
     """Refuse bad common arguments (`ParameterError`), and remember ``--scheduler`` so that
     `run_seeds` uses it for the study that parsed it."""

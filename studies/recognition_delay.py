@@ -18,8 +18,13 @@ test stream), on the rate twin, beside the constant plan (the mean of the learne
 measure of where learning breaks: the first delay whose squash and bend success falls more
 than 5 points below the 0.2 s delay's.
 
+``--extend RECORD.json`` adds conditions to a finished record of the same seeds and settings
+(its conditions are taken from it, the new ones run here; each condition depends only on the
+seed, so the merged record is the one a run of all of them gives).
+
     python studies/recognition_delay.py --quick --seeds 1 --out /tmp/q
     python studies/recognition_delay.py --report
+    python studies/recognition_delay.py --report --conditions 2 --extend docs/results/recognition_delay/report/recognition_delay.json
 """
 from __future__ import annotations
 
@@ -101,6 +106,15 @@ def run(seed: int, quick: bool = False, train_backend: str = "rate", codegen: st
             "elapsed_s": round(time.perf_counter() - t0, 2)}
 
 
+def merge_seed(earlier: dict, new: dict) -> dict:
+    """One seed's result with ``earlier``'s conditions and ``new``'s (same seed, backend, region)."""
+    for key in ("seed", "train_backend", "region"):
+        if earlier.get(key) != new[key]:
+            raise ValueError(f"seed {new['seed']}: {key} {earlier.get(key)!r} in the extended record, {new[key]!r} here")
+    return {**new, "conditions": {**earlier["conditions"], **new["conditions"]},
+            "elapsed_s": round(earlier.get("elapsed_s", 0.0) + new["elapsed_s"], 2)}
+
+
 def summarise(per_seed: list) -> dict:
     """Per condition and action: pooled success (Wilson) of the learned and the constant plan;
     the difference of each delay from 0.2 s (squash and bend pooled); where learning breaks."""
@@ -162,16 +176,53 @@ def plot(result: dict, out) -> list:
     return [path]
 
 
+def read_extended(path, *, seeds: list, config: dict, conditions: tuple) -> dict:
+    """The per-seed results of the earlier record ``path`` that ``--extend`` adds ``conditions``
+    to, checked to be of this study, the same seeds and the same settings (``config`` without
+    its conditions and jobs), and to hold none of ``conditions``. Returns seed -> per-seed result."""
+    import json
+
+    from neurocausal.errors import FileFormatError, ParameterError
+
+    path = pathlib.Path(path)
+    try:
+        rec = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ParameterError("--extend", str(path), "an existing recognition_delay record (JSON)") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise FileFormatError(f"{path}: not valid JSON ({err})") from None
+    if not isinstance(rec, dict) or rec.get("study") != NAME or not isinstance(rec.get("per_seed"), list):
+        raise ParameterError("--extend", str(path), f"a record of the {NAME} study")
+    if rec.get("seeds") != seeds:
+        raise ParameterError("--extend", str(path), f"a record of the seeds {seeds} (it has {rec.get('seeds')})")
+    ignore = ("conditions", "jobs", "extended_from")
+    theirs = {k: v for k, v in rec.get("config", {}).items() if k not in ignore}
+    ours = json.loads(json.dumps({k: v for k, v in config.items() if k not in ignore}))
+    differ = sorted(k for k in set(theirs) | set(ours) if theirs.get(k) != ours.get(k))
+    if differ:
+        raise ParameterError("--extend", str(path), f"a record with this run's settings (differs in {', '.join(differ)})")
+    both = sorted(set(rec["config"].get("conditions", [])) & set(conditions))
+    if both:
+        raise ParameterError("--conditions", ",".join(conditions), f"conditions not already in {path.name} ({', '.join(both)} are)")
+    if "0.2" not in set(rec["config"].get("conditions", [])) | set(conditions):
+        raise ParameterError("--conditions", ",".join(conditions), f"a set with 0.2 (the reference; {path.name} has none)")
+    return {r["seed"]: r for r in rec["per_seed"]}
+
+
 def main(argv=None) -> dict:
     ap = _common.parser(__doc__, train=True)
     ap.add_argument("--region", choices=("restricted", "full"), default="restricted",
                     help="where stages 2-3 train and test (default restricted, thesis §5.1.6; full: the whole "
                          "workspace, where a constant plan fails)")
     ap.add_argument("--conditions", default=",".join(CONDITIONS),
-                    help=f"comma-separated subset of {','.join(CONDITIONS)} (must include 0.2, the reference)")
+                    help=f"comma-separated subset of {','.join(CONDITIONS)} (must include 0.2, the reference, "
+                         "unless --extend's record has it)")
+    ap.add_argument("--extend", default=None, metavar="RECORD.json",
+                    help="a finished record of the same seeds and settings: run only --conditions and write "
+                         "the record of its conditions and these")
     args = ap.parse_args(argv)
     conditions = tuple(c.strip() for c in args.conditions.split(","))
-    if not conditions or "0.2" not in conditions or any(c not in CONDITIONS for c in conditions):
+    if not conditions or any(c not in CONDITIONS for c in conditions) or ("0.2" not in conditions and not args.extend):
         from neurocausal.errors import ParameterError
 
         raise ParameterError("--conditions", args.conditions, f"a comma-separated subset of {CONDITIONS} with 0.2")
@@ -183,13 +234,20 @@ def main(argv=None) -> dict:
 
             raise ParameterError("--learning-rule", args.learning_rule, "r-stdp (the rule whose delay is swept)")
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
-    t0 = time.perf_counter()
-    per_seed = _common.run_seeds(run, seeds, args.jobs, quick=args.quick, train_backend=args.train_backend,
-                                 codegen=args.codegen, region=args.region, conditions=conditions)
-    measured = summarise(per_seed)
     config = {"train_backend": args.train_backend, "learning_rule": "r-stdp", "codegen": args.codegen,
               "tests_backend": "rate", "quick": args.quick, "jobs": args.jobs, "conditions": list(conditions),
               "map_params": asdict(map_params("1")), **_config(args.quick, args.region)}
+    earlier = read_extended(args.extend, seeds=seeds, config=config, conditions=conditions) if args.extend else None
+    t0 = time.perf_counter()
+    per_seed = _common.run_seeds(run, seeds, args.jobs, quick=args.quick, train_backend=args.train_backend,
+                                 codegen=args.codegen, region=args.region, conditions=conditions)
+    if earlier is not None:
+        per_seed = [merge_seed(earlier[r["seed"]], r) for r in per_seed]
+        ran = conditions
+        conditions = tuple(c for c in CONDITIONS if c in per_seed[0]["conditions"])
+        config.update(conditions=list(conditions),
+                      extended_from={"record": str(args.extend), "conditions_run_here": list(ran)})
+    measured = summarise(per_seed)
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,
@@ -208,4 +266,4 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    _common.script(main)

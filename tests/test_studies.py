@@ -38,7 +38,7 @@ def test_reach_to_touch_quick(tmp_path):
 def test_study_refuses_bad_arguments(tmp_path):
     out = subprocess.run([sys.executable, str(STUDIES / "reach_to_touch.py"), "--seeds", "0", "--out", str(tmp_path)],
                          capture_output=True, text=True, timeout=60)
-    assert out.returncode != 0 and "--seeds" in out.stderr
+    assert out.returncode == 2 and "--seeds" in out.stderr and "Traceback" not in out.stderr, out.stderr
 
 
 def test_benchmark_prints_one_json_object():
@@ -91,9 +91,25 @@ def test_paired_readout_comparison_counts_discordant_tests():
 
 def test_recognition_delay_quick(tmp_path):
     """Issue 19 item 2's stage-3 sweep: every condition is measured with its constant-plan
-    baseline; the record says the rule and where it was trained."""
-    _run("recognition_delay.py", "--quick", "--seeds", "1", "--jobs", "1", "--out", str(tmp_path))
+    baseline; the record says the rule and where it was trained. Run in two parts, the second
+    extending the first's record (``--extend``): the merged record keeps the first's numbers,
+    and a condition the record has already is refused before anything runs."""
+    first = tmp_path / "first"
+    _run("recognition_delay.py", "--quick", "--seeds", "1", "--jobs", "1", "--conditions", "cofiring,0.2,1",
+         "--out", str(first))
+    old = json.loads((first / "recognition_delay.json").read_text())
+    assert old["config"]["conditions"] == ["cofiring", "0.2", "1"]
+    again = subprocess.run([sys.executable, str(STUDIES / "recognition_delay.py"), "--quick", "--seeds", "1",
+                            "--conditions", "1,2", "--extend", str(first / "recognition_delay.json"),
+                            "--out", str(tmp_path / "bad")], capture_output=True, text=True, timeout=60)
+    assert again.returncode == 2 and "--conditions" in again.stderr and "1 are" in again.stderr, again.stderr
+    _run("recognition_delay.py", "--quick", "--seeds", "1", "--jobs", "1", "--conditions", "0.5,2",
+         "--extend", str(first / "recognition_delay.json"), "--out", str(tmp_path))
     rec = json.loads((tmp_path / "recognition_delay.json").read_text())
+    assert rec["config"]["extended_from"]["conditions_run_here"] == ["0.5", "2"]
+    for c in ("cofiring", "0.2", "1"):
+        assert rec["per_seed"][0]["conditions"][c] == old["per_seed"][0]["conditions"][c]
+        assert rec["measured"]["delay_sweep"][c] == old["measured"]["delay_sweep"][c]
     m = rec["measured"]
     assert set(m["delay_sweep"]) == {"cofiring", "0.2", "0.5", "1", "2"}
     for row in m["delay_sweep"].values():
