@@ -18,7 +18,7 @@ test stream), on the rate twin, beside the constant plan (the mean of the learne
 measure of where learning breaks: the first delay whose squash and bend success falls more
 than 5 points below the 0.2 s delay's.
 
-``--extend RECORD.json`` adds conditions to a finished record of the same seeds and settings
+``--extend RECORD.json`` adds conditions to a finished record of these seeds (or more) and settings
 (its conditions are taken from it, the new ones run here; each condition depends only on the
 seed, so the merged record is the one a run of all of them gives).
 
@@ -178,7 +178,7 @@ def plot(result: dict, out) -> list:
 
 def read_extended(path, *, seeds: list, config: dict, conditions: tuple) -> dict:
     """The per-seed results of the earlier record ``path`` that ``--extend`` adds ``conditions``
-    to, checked to be of this study, the same seeds and the same settings (``config`` without
+    to, checked to be of this study, to hold every seed of ``seeds``, the same settings (``config`` without
     its conditions and jobs), and to hold none of ``conditions``. Returns seed -> per-seed result."""
     import json
 
@@ -193,8 +193,9 @@ def read_extended(path, *, seeds: list, config: dict, conditions: tuple) -> dict
         raise FileFormatError(f"{path}: not valid JSON ({err})") from None
     if not isinstance(rec, dict) or rec.get("study") != NAME or not isinstance(rec.get("per_seed"), list):
         raise ParameterError("--extend", str(path), f"a record of the {NAME} study")
-    if rec.get("seeds") != seeds:
-        raise ParameterError("--extend", str(path), f"a record of the seeds {seeds} (it has {rec.get('seeds')})")
+    missing = sorted(set(seeds) - {r.get("seed") for r in rec["per_seed"]})
+    if missing:   # a record of more seeds is fine: a seed run alone takes its own from it
+        raise ParameterError("--extend", str(path), f"a record of the seeds {seeds} (it lacks {missing})")
     ignore = ("conditions", "jobs", "extended_from")
     theirs = {k: v for k, v in rec.get("config", {}).items() if k not in ignore}
     ours = json.loads(json.dumps({k: v for k, v in config.items() if k not in ignore}))

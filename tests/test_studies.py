@@ -103,6 +103,10 @@ def test_recognition_delay_quick(tmp_path):
                             "--conditions", "1,2", "--extend", str(first / "recognition_delay.json"),
                             "--out", str(tmp_path / "bad")], capture_output=True, text=True, timeout=60)
     assert again.returncode == 2 and "--conditions" in again.stderr and "1 are" in again.stderr, again.stderr
+    other = subprocess.run([sys.executable, str(STUDIES / "recognition_delay.py"), "--quick", "--seeds", "1",
+                            "--seed0", "5", "--conditions", "2", "--extend", str(first / "recognition_delay.json"),
+                            "--out", str(tmp_path / "bad")], capture_output=True, text=True, timeout=60)
+    assert other.returncode == 2 and "lacks [5]" in other.stderr, other.stderr
     _run("recognition_delay.py", "--quick", "--seeds", "1", "--jobs", "1", "--conditions", "0.5,2",
          "--extend", str(first / "recognition_delay.json"), "--out", str(tmp_path))
     rec = json.loads((tmp_path / "recognition_delay.json").read_text())
