@@ -177,6 +177,31 @@ def test_spiking_gate_silences_pf_and_is_reproducible(spiking_pair):
     assert not np.array_equal(s.spikes["STS"][0], s3.spikes["STS"][0])
 
 
+@pytest.mark.parametrize("codegen", ["numpy", "cython"])
+def test_the_spiking_pathway_simulates_only_where_it_can_fire(monkeypatch, codegen):
+    """`SpikingPathway.trim_silence`: the run skips the rest before the first STS spike and
+    stops `settle_steps` after the last; its PF and F5m spikes are exactly those of a run over
+    the whole observation (same neurons, same steps), and with no event nothing runs."""
+    from neurocausal.backends.networks import SpikingPathway
+
+    late = dict(BEND, time=2.2)
+    out = {}
+    for trim in (True, False):
+        monkeypatch.setattr(SpikingPathway, "trim_silence", trim)
+        rec = ActionRecognition(OBJECTS, backend="spiking", seeds=SeedTree(6), codegen=codegen)
+        out[trim] = [rec.observe(evs, attend_at=HERE, t_end=t, gate=False)
+                     for evs, t in (([SQUASH, late], 3.0), ([], 1.0), ([SQUASH], 0.62))]
+    dt = RecognitionParams().dt
+    for a, b in zip(out[True], out[False]):
+        for area in ("STS", "PF", "F5m"):
+            np.testing.assert_array_equal(a.spikes[area][0], b.spikes[area][0])
+            np.testing.assert_array_equal(np.rint(a.spikes[area][1] / dt), np.rint(b.spikes[area][1] / dt))
+            np.testing.assert_array_equal(a.rates[area], b.rates[area])
+        assert [r["onset"] for r in a.reports] == [r["onset"] for r in b.reports]
+    assert out[True][0].spikes["PF"][0].size > 0 and out[True][1].spikes["PF"][0].size == 0
+    assert out[True][0].spikes["PF"][1].max() > late["time"]   # the late event's spikes are kept
+
+
 @pytest.mark.parametrize("kw, name", [
     ({"n_sts": 0}, "n_sts"), ({"latency": -0.1}, "latency"), ({"tau_decay": 0.01}, "tau_decay"),
     ({"unattended_gain": 1.5}, "unattended_gain"), ({"threshold": 0.0}, "threshold"),

@@ -86,15 +86,35 @@ class SpikingPathway:
         for area, size in (("PF", p.n_pf), ("F5m", p.n_f5m)):
             i, ts = spikes[area]
             counts = np.zeros((steps, sizes[area] // size))
-            np.add.at(counts, (np.minimum((ts / p.dt).astype(int), steps - 1), i // size), 1.0)
+            np.add.at(counts, (np.minimum(np.rint(ts / p.dt).astype(int), steps - 1), i // size), 1.0)
             pools[area] = counts / (size * p.dt)
         return pools, spikes
 
+    # Simulate only the span in which the pathway can fire: before the first STS spike every
+    # neuron is at rest (the reset state), and a while after the last no neuron can reach
+    # threshold (membranes only decay without input). The spikes are those of a run over all
+    # ``steps``, for a fraction of the cost: a causative attempt's looks and its observation
+    # are mostly silence before the hand reaches the object.
+    trim_silence = True
+
+    @staticmethod
+    def settle_steps(p) -> int:
+        """Steps after the last STS spike in which the pathway can still fire: an input's jump
+        lands in the step of the spike and crosses threshold at the next; a neuron refractory
+        then fires when it ends (v is held, ``unless refractory``); twice, for PF and F5m."""
+        return 2 * (int(np.ceil(p.refractory / p.dt)) + 2) + 2
+
     def run(self, idx, step_i, gain, steps: int, p) -> dict:
         b2 = self.b2
+        step_i = np.asarray(step_i, dtype=np.int64)
+        lo, hi = 0, steps
+        if self.trim_silence:
+            if not len(step_i):   # no input: a network at rest stays silent
+                return {area: (np.zeros(0, dtype=np.int64), np.zeros(0)) for area in ("PF", "F5m")}
+            lo, hi = int(step_i.min()), min(steps, int(step_i.max()) + self.settle_steps(p))
         t0 = float(self.net.t_)
         s0 = int(round(t0 / p.dt))
-        self.sts.set_spikes(np.asarray(idx, dtype=int), (s0 + np.asarray(step_i)) * p.dt * b2.second)
+        self.sts.set_spikes(np.asarray(idx, dtype=int), (s0 + step_i - lo) * p.dt * b2.second)
         self.pf.v_[:] = 0.0
         self.pf.gain_[:] = gain
         self.f5.v_[:] = 0.0
@@ -106,7 +126,7 @@ class SpikingPathway:
         ns = {"tau_m": p.tau_m * b2.second, "t_ref": p.refractory * b2.second,
               "j_sts_pf": p.j_sts_pf / p.p_connect, "j_pf_f5m": p.j_pf_f5m / p.p_connect}
         with run_context(self.codegen):
-            self.net.run(steps * p.dt * b2.second, namespace=ns)
+            self.net.run((hi - lo) * p.dt * b2.second, namespace=ns)
         if self.reuse_code and not self._frozen:
             # As `SpikingMap`: keep the code objects from the first run (tests check
             # identical spikes).
@@ -118,7 +138,9 @@ class SpikingPathway:
             self._frozen = True
         out = {}
         for area, m in (("PF", self.m_pf), ("F5m", self.m_f5)):
-            out[area] = (np.asarray(m.i[:], dtype=np.int64), np.asarray(m.t_[:], dtype=float) - t0)
+            # times from the observation's start, on its step grid (spikes fall on steps)
+            step = np.rint((np.asarray(m.t_[:], dtype=float) - t0) / p.dt) + lo
+            out[area] = (np.asarray(m.i[:], dtype=np.int64), step * p.dt)
         return out
 
 
