@@ -32,10 +32,11 @@ Keys contributed to ``studies/benchmark.py``'s JSON:
     (the causative map's stages each in a plastic network, `CausativeMapParams.learning_rule`;
     F2/F4 and F5 as shared networks, the recognition pathway in spikes), after warm-up
     (``..._n`` attempts), on the stage-1 agent of ``trial_spiking_learning_s``.
-``curriculum_spiking_s``
-    null: the whole spiking-trained curriculum is not run here; ``curriculum_spiking_s_estimate``
-    adds its parts: ``touch_spiking_learning_s`` + 600 stage-2 attempts + 900 stage-3
-    attempts (the causative study's restricted-area counts) at the medians above.
+``curriculum_spiking_s_estimate``
+    the whole spiking-trained curriculum projected from its parts: ``touch_spiking_learning_s``
+    + 600 stage-2 attempts + 900 stage-3 attempts (the causative study's restricted-area
+    counts) at the medians above. The curriculum run whole is the opt-in group
+    ``studies/bench_curriculum.py`` (``--only curriculum``, ``curriculum_spiking_s``).
 
 Run with BLAS on one thread (`neurocausal.sweep.one_blas_thread`), as the studies' workers.
 """
@@ -45,9 +46,10 @@ import statistics
 import sys
 import time
 
-CURRICULUM_NOTE = ("not run whole: curriculum_spiking_s_estimate = touch_spiking_learning_s + 600 x "
+CURRICULUM_NOTE = ("curriculum_spiking_s_estimate = touch_spiking_learning_s + 600 x "
                    "grasp_spiking_learning_attempt_s + 900 x causative_spiking_learning_attempt_s (the causative "
-                   "study's stage-2 and stage-3 attempts in the restricted area)")
+                   "study's stage-2 and stage-3 attempts in the restricted area); run whole: "
+                   "benchmark.py --only curriculum")
 GRASP_ATTEMPTS, CAUSATIVE_ATTEMPTS = 600, 900
 
 
@@ -185,7 +187,6 @@ def measure(quick: bool = False) -> dict:
         cm.set_backend("spiking", codegen="cython")
         out.update(spiking_sizes(agent.brain, cm))
         out["sizes_stage1_f2f4"] = real.sizes()
-    out["curriculum_spiking_s"] = None
     out["curriculum_spiking_s_estimate"] = round(out["touch_spiking_learning_s"]
                                                  + GRASP_ATTEMPTS * out["grasp_spiking_learning_attempt_s"]
                                                  + CAUSATIVE_ATTEMPTS * out["causative_spiking_learning_attempt_s"], 1)
