@@ -29,6 +29,27 @@ from neurocausal.seeding import SeedTree  # noqa: E402
 PAIRS = [(3, 7, +1), (5, 2, -1), (1, 1, +1)]
 
 
+def test_the_dopamine_projection_does_not_warn_but_other_order_warnings_do():
+    """brian2's "order of execution" warning is dropped for the dopamine projection (one VTA
+    neuron writes each plastic synapse) and for nothing else: a synapse code that writes a
+    target neuron's variable from many sources still warns."""
+    from brian2.utils.logger import catch_logs
+
+    with catch_logs() as logs:
+        distal_reward_network(RewardModulatedSTDP(), PAIRS[:1], 0.2, horizon=0.5)
+    assert not [m for m in logs if "order of execution" in m[2]], logs
+    g = b2.NeuronGroup(3, "v : 1", threshold="True", reset="")
+    s = b2.Synapses(g, g, "w : 1", on_pre="v_post = v_post * w + 1")
+    s.connect()
+    prev, b2.prefs.codegen.target = b2.prefs.codegen.target, "numpy"
+    try:
+        with catch_logs() as logs:
+            b2.Network(g, s).run(1 * b2.ms, namespace={})
+    finally:
+        b2.prefs.codegen.target = prev
+    assert [m for m in logs if "order of execution" in m[2]], logs
+
+
 # -- item 2: distal reward ----------------------------------------------------------------------
 @pytest.mark.parametrize("delay", [0.5, 1.0, 2.0])
 def test_dopamine_seconds_later_changes_exactly_the_eligible_synapses(delay):

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import logging
 
 import numpy as np
 
@@ -33,6 +34,21 @@ from ..plasticity import RewardModulatedSTDP
 from ..projection import PopulationMap
 from ..versions import versions
 from .simulator import keep_code_objects, keep_queue, quick_gc
+
+
+class _OneDopamineWriter(logging.Filter):
+    """Drops brian2's "order of execution" warning for the VTA -> plastic synapse projection
+    only (`dopamine_synapses`, whose code updates the target synapse's ``w``, ``c`` and ``d``):
+    each plastic synapse there is written by the one VTA neuron of its map, so the order of
+    the writes cannot matter (docs/notes/2026-12-17-rstdp.md). Brian2 would print it once per
+    plastic network, hundreds of times in a study log. Every other warning passes."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        msg = record.getMessage()
+        return not ("order of execution" in msg and "d_post" in msg and "w_post" in msg)
+
+
+logging.getLogger("brian2.codegen.generators.base").addFilter(_OneDopamineWriter())
 
 # A realisation that is replaced before it ever ran (a brain switched to shared networks, an
 # agent loaded onto another backend) leaves brian2 objects that were never in a network:
