@@ -179,7 +179,8 @@ def plot(result: dict, out) -> list:
 def read_extended(path, *, seeds: list, config: dict, conditions: tuple) -> dict:
     """The per-seed results of the earlier record ``path`` that ``--extend`` adds ``conditions``
     to, checked to be of this study, to hold every seed of ``seeds``, the same settings (``config`` without
-    its conditions and jobs), and to hold none of ``conditions``. Returns seed -> per-seed result."""
+    its conditions and jobs), and to hold none of ``conditions``. Returns its per-seed results
+    (seed -> result), its conditions and the record's own history (``extended_from``)."""
     import json
 
     from neurocausal.errors import FileFormatError, ParameterError
@@ -207,7 +208,13 @@ def read_extended(path, *, seeds: list, config: dict, conditions: tuple) -> dict
         raise ParameterError("--conditions", ",".join(conditions), f"conditions not already in {path.name} ({', '.join(both)} are)")
     if "0.2" not in set(rec["config"].get("conditions", [])) | set(conditions):
         raise ParameterError("--conditions", ",".join(conditions), f"a set with 0.2 (the reference; {path.name} has none)")
-    return {r["seed"]: r for r in rec["per_seed"]}
+    return {"per_seed": {r["seed"]: r for r in rec["per_seed"]}, "conditions": list(rec["config"].get("conditions", [])),
+            "extended_from": _steps(rec["config"].get("extended_from"))}
+
+
+def _steps(history) -> list:
+    """A record's ``extended_from`` as a list of steps (None: made in one run; a dict: one step)."""
+    return [] if history is None else [history] if isinstance(history, dict) else list(history)
 
 
 def main(argv=None) -> dict:
@@ -243,11 +250,14 @@ def main(argv=None) -> dict:
     per_seed = _common.run_seeds(run, seeds, args.jobs, quick=args.quick, train_backend=args.train_backend,
                                  codegen=args.codegen, region=args.region, conditions=conditions)
     if earlier is not None:
-        per_seed = [merge_seed(earlier[r["seed"]], r) for r in per_seed]
+        per_seed = [merge_seed(earlier["per_seed"][r["seed"]], r) for r in per_seed]
         ran = conditions
         conditions = tuple(c for c in CONDITIONS if c in per_seed[0]["conditions"])
         config.update(conditions=list(conditions),
-                      extended_from={"record": str(args.extend), "conditions_run_here": list(ran)})
+                      # every step of the record's making: the runs it was extended from, then this one
+                      extended_from=earlier["extended_from"] + [{"record": str(args.extend),
+                                                                "conditions_in_it": earlier["conditions"],
+                                                                "conditions_run_here": list(ran)}])
     measured = summarise(per_seed)
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}

@@ -110,7 +110,8 @@ def test_recognition_delay_quick(tmp_path):
     _run("recognition_delay.py", "--quick", "--seeds", "1", "--jobs", "1", "--conditions", "0.5,2",
          "--extend", str(first / "recognition_delay.json"), "--out", str(tmp_path))
     rec = json.loads((tmp_path / "recognition_delay.json").read_text())
-    assert rec["config"]["extended_from"]["conditions_run_here"] == ["0.5", "2"]
+    step = rec["config"]["extended_from"][-1]
+    assert step["conditions_run_here"] == ["0.5", "2"] and step["conditions_in_it"] == ["cofiring", "0.2", "1"]
     for c in ("cofiring", "0.2", "1"):
         assert rec["per_seed"][0]["conditions"][c] == old["per_seed"][0]["conditions"][c]
         assert rec["measured"]["delay_sweep"][c] == old["measured"]["delay_sweep"][c]
