@@ -41,15 +41,11 @@ def _stamp(out: dict, stage: str, t0: float) -> None:
     print(f"[curriculum] {stage}: {out['curriculum_spiking_stage_s'][stage]} s", file=sys.stderr, flush=True)
 
 
-def _cached_modules() -> int | None:
-    """Compiled modules in brian2's Cython cache (None: brian2's internals moved)."""
-    import pathlib
+def _cached_modules() -> int:
+    """Compiled modules in brian2's Cython cache (`neurocausal.sweep.brian2_cache_dir`)."""
+    from neurocausal.sweep import brian2_cache_dir
 
-    try:
-        from brian2.codegen.runtime.cython_rt.extension_manager import get_cython_cache_dir
-    except ImportError:
-        return None
-    return len(list(pathlib.Path(get_cython_cache_dir()).glob("*.so")))
+    return len(list(brian2_cache_dir().glob("*.so")))
 
 
 def measure(quick: bool = False) -> dict:
