@@ -105,6 +105,16 @@ class TouchTraining:
         the joint range, watched by the eye to learn the body schema only (F2/F4 learns
         nothing from them and a touch is not counted), so the eye sees the hand in postures
         of both arm branches.
+    max_displacement : float or None
+        Retinal units (0.1: about 5 cm). A touch after which the eye sees the object farther
+        than this from where it saw it when planning, or no longer sees it, is a knock, not a
+        touch: the hand
+        scooped or carried the object away, and its posture belongs to a place where no
+        object lies at the start of a reach. A knock teaches F2/F4 nothing and counts no
+        touch event; the critic learns it as a miss. Without this a longer arm can settle
+        into a reach that scoops the tube upward and learn touches only where the tube
+        was carried to (docs/notes/2026-12-22-stage-1-knocks.md). None: no check (agent
+        files written before it).
     """
 
     replay: bool = False
@@ -113,9 +123,14 @@ class TouchTraining:
     move: MoveParams = field(default_factory=MoveParams)
     watch_hand: int = 2
     babble: int = 0
+    max_displacement: float | None = 0.1
+
+    _absent_fields = {"max_displacement": None}   # files written before it: no check
 
     def __post_init__(self):
         check_int("TouchTraining.babble", self.babble, low=0)
+        if self.max_displacement is not None:
+            check_positive("TouchTraining.max_displacement", self.max_displacement)
         check_int("TouchTraining.window", self.window, low=1)
         check_int("TouchTraining.watch_hand", self.watch_hand, low=0)
         check_range("TouchTraining.min_score", self.min_score, 0.0, 1.0)
@@ -390,12 +405,19 @@ class Agent:
         in_spikes = getattr(real, "plasticity", None) is not None
         if in_spikes:
             real.elapse(float(np.nan_to_num(mv.touch_time)) if mv.touched else t_end)
-        if mv.touched and mv.touch_score > tr.min_score:
+        seen = np.asarray(senses.percept(ep.object_name).centroid, dtype=float) if mv.touched else None
+        # a knock: the object seen when planning is now far from there, or out of view (carried
+        # out of the eye's field: it cannot be where it was, or the eye would see it)
+        shift = float(np.linalg.norm(seen - centroid)) if mv.touched else 0.0
+        knock = (mv.touched and tr.max_displacement is not None and np.all(np.isfinite(centroid))
+                 and not shift <= tr.max_displacement)
+        if knock:
+            ep.add_phase("knock", "V1", mv.touch_time, t_end, displacement=shift if np.isfinite(shift) else None)
+        if mv.touched and mv.touch_score > tr.min_score and not knock:
             self.touch_events += 1
             # Associate what the eye sees *at the touch*: a sweeping arm may have pushed the
-            # object since the plan was made, and the posture belongs to where it is now.
-            seen = np.asarray(senses.percept(ep.object_name).centroid, dtype=float)
-            if np.all(np.isfinite(seen)):      # (out of view: keep the planning percept)
+            # object a little since the plan was made, and the posture belongs to where it is now.
+            if np.all(np.isfinite(seen)):      # (out of view, with no check: the planning percept)
                 centroid, v1 = seen, brain.v1.encode(seen)
             da, expected = brain.vta.respond(mv.touch_score, v1)
             ep.dopamine, ep.expectation = da, expected

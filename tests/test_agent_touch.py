@@ -77,3 +77,45 @@ def test_bad_parameters_are_named():
         ExplorationParams(annealing="sometimes")
     with pytest.raises(ParameterError, match="window"):
         TouchTraining(window=0)
+
+
+class _Seen:
+    """Senses that report the object at one retinal place (NaN: out of view)."""
+
+    def __init__(self, centroid):
+        self.centroid = np.asarray(centroid, dtype=float)
+
+    def percept(self, name):
+        return self
+
+
+class _Touch:
+    touched, touch_time, touch_score, trajectory = True, 0.4, 1.0, {}
+    q_touch = np.array([0.3, 1.8])
+
+
+@pytest.mark.parametrize("seen, max_displacement, learned", [
+    ((0.12, 0.02), 0.1, True),          # pushed 2 cm: a touch, learned where it is now
+    ((0.10, 0.45), 0.1, False),         # carried 20 cm up: a knock
+    ((np.nan, np.nan), 0.1, False),     # carried out of the eye's field: a knock
+    ((0.10, 0.45), None, True),         # no check (files written before it)
+])
+def test_a_knock_is_not_learned_as_a_touch(seen, max_displacement, learned):
+    """A touch after which the object is seen far from where it was planned on (or not at
+    all) teaches F2/F4 nothing and counts no touch event (TouchTraining.max_displacement)."""
+    from neurocausal.episode import Episode
+
+    agent = Agent(((-2.2, 2.0), (-2.6, 2.6)), seed=0, backend="rate",
+                  training=TouchTraining(max_displacement=max_displacement))
+    planned = np.array([0.1, 0.0])
+    v1 = agent.brain.v1.encode(planned)
+    ep = Episode("touch", 0, "tube", "tube", (0.4, 0.0))
+    w0 = agent.brain.f2f4.weights.copy()
+    agent._learn_touch(_Seen(seen), ep, v1, planned, _Touch(), 0.5)
+    assert (agent.touch_events == 1) == learned
+    assert (not np.array_equal(agent.brain.f2f4.weights, w0)) == learned
+    assert bool(ep.phases(name="knock")) == (not learned)
+    from neurocausal import ParameterError
+
+    with pytest.raises(ParameterError, match="max_displacement"):
+        TouchTraining(max_displacement=-0.1)
