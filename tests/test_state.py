@@ -247,6 +247,7 @@ def test_a_file_from_main_loads_and_saves_back_the_same(main_learner, tmp_path):
             d.pop(k)
     new = ["body_schema.gram", "body_schema.moment", "grasp.state.grip"]
     m1["brain_config"].pop("body_schema"), m1["training"].pop("watch_hand"), m1["training"].pop("babble")
+    assert m1["training"].pop("max_displacement") is None   # the knock check: off for a file that predates it
     m1["brain_config"]["reach"].pop("learning_rule"), m1["brain_config"]["reach"].pop("rstdp")   # issue 19
     m1["f5_params"].pop("learning_rule"), m1["f5_params"].pop("rstdp")   # issue 19, stage 2
     m1["grasp"]["state"].pop("grip_n")
