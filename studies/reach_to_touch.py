@@ -84,10 +84,13 @@ def heldout_set(world, seeds: SeedTree, n: int) -> list:
     return out
 
 
-def hand_error(agent, pairs) -> float:
-    """Median palm-position distance (m) between predicted and recorded postures (rate twin);
-    a silent map (no prediction) counts as its distance from the rest posture."""
-    from neurocausal.worlds.kinematics import forward
+def hand_error(agent, pairs, geometry=None) -> float:
+    """Median palm-position distance (m) between predicted and recorded postures (rate twin),
+    through the arm's ``geometry`` (the experimenter's: the world's; default the default
+    arm); a silent map (no prediction) counts as its distance from the rest posture."""
+    from neurocausal.worlds.kinematics import DEFAULT_GEOMETRY, forward
+
+    geometry = geometry or DEFAULT_GEOMETRY
 
     twin = agent.brain.rate_twin("F2/F4")
     errs = []
@@ -95,7 +98,7 @@ def hand_error(agent, pairs) -> float:
         v1 = agent.brain.v1.encode(c)
         prop = agent.plan_reach(v1, realisation=twin)
         qp = prop.goal if not np.isnan(prop.goal).any() else np.asarray(agent_rest(agent))
-        errs.append(float(np.linalg.norm(forward(qp) - forward(q))))
+        errs.append(float(np.linalg.norm(forward(qp, geometry) - forward(q, geometry))))
     return float(np.median(errs)) if errs else float("nan")
 
 
@@ -115,14 +118,35 @@ def grid_placements(world, spacing: float) -> np.ndarray:
 
 
 def evaluate(agent, world, placements, seed_base: int) -> list:
-    """Test trials (no exploration, no learning) at the given placements."""
+    """Test trials (no exploration, no learning) at the given placements.
+
+    Each test also records ``goal_error_m``: how far the palm of F2/F4's proposed goal posture
+    is from the tube's centre (the experimenter's measure, through the world's arm; NaN for a
+    silent map). A touch scores any contact on the way, so a reach that swings through the
+    tube counts as a success; its goal error shows it (docs/notes/2026-12-22-stage-1-knocks.md).
+    """
+    from neurocausal.worlds.kinematics import forward
+
     out = []
     for i, p in enumerate(placements):
         world.reset(seed=seed_base + i, options={"placements": {"tube": tuple(p)}})
         ep = agent.attempt_touch(world, "tube", learn=False, explore=False, stage="test")
+        goal = np.asarray(ep.goal, dtype=float) if ep.goal is not None else np.full(2, np.nan)
+        err = float(np.linalg.norm(forward(goal, world.geometry) - np.asarray(p, dtype=float))) if np.all(np.isfinite(goal)) else float("nan")
         out.append({"x": float(p[0]), "y": float(p[1]), "success": bool(ep.success),
-                    "miss_distance_m": float(ep.miss_distance), "outcome": ep.outcome})
+                    "miss_distance_m": float(ep.miss_distance), "outcome": ep.outcome, "goal_error_m": err})
     return out
+
+
+def goal_errors(per_seed: list) -> dict:
+    """The reach goals' palm error over the new-placement tests, cm: pooled median and 90th
+    percentile, and each seed's median (a seed whose map learned swings stands out)."""
+    per = [[100 * t["goal_error_m"] for t in r["test"] if np.isfinite(t.get("goal_error_m", np.nan))] for r in per_seed]
+    pooled = [e for p in per for e in p]
+    if not pooled:
+        return {"median": float("nan"), "p90": float("nan"), "per_seed_median": []}
+    return {"median": float(np.median(pooled)), "p90": float(np.percentile(pooled, 90)),
+            "per_seed_median": [float(np.median(p)) if p else float("nan") for p in per]}
 
 
 def make_agent(world, seed: int, backend: str, codegen: str, training: str = "online", window: int = 50,
@@ -158,8 +182,8 @@ def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str =
         train_pairs = [(e.info["centroid"], e.info["q"]) for e in agent.memory]
         curve["touch_events"].append(agent.touch_events)
         curve["attempts"].append(agent.attempts)
-        curve["test_error_m"].append(hand_error(agent, heldout))
-        curve["train_error_m"].append(hand_error(agent, train_pairs) if train_pairs else float("nan"))
+        curve["test_error_m"].append(hand_error(agent, heldout, world.geometry))
+        curve["train_error_m"].append(hand_error(agent, train_pairs, world.geometry) if train_pairs else float("nan"))
 
     record()
     train_touch(agent, touch_events=cfg["touch_events"], seed=seed, world=world, max_attempts=cfg["max_attempts"],
@@ -216,6 +240,7 @@ def summarise(per_seed: list) -> dict:
         "miss_distance_cm_mean": float(np.mean(misses)) if misses else 0.0,
         "miss_distance_cm_std": float(np.std(misses, ddof=1)) if len(misses) > 1 else 0.0,
         "misses": len(misses),
+        "goal_error_cm": goal_errors(per_seed),
         "touch_events": float(np.mean([r["touch_events"] for r in per_seed])),
         "attempts": float(np.mean([r["attempts"] for r in per_seed])),
         # a count: at least one attempt per touch event
@@ -427,6 +452,9 @@ def main(argv=None) -> dict:
         ("grid success", "clusters fail (fig 4.6)", _common.fmt_rate(m["grid_success"])),
         ("miss distance, cm", "3.55 +- 1.3 (mean, sd)",
          f"median {m['miss_distance_cm_median']:.2f}, mean {m['miss_distance_cm_mean']:.2f} +- {m['miss_distance_cm_std']:.2f} ({m['misses']} misses)"),
+        ("reach goal's palm from the tube, cm", "-",
+         f"median {m['goal_error_cm']['median']:.1f}, p90 {m['goal_error_cm']['p90']:.1f}; "
+         f"worst seed's median {max(m['goal_error_cm']['per_seed_median'], default=float('nan')):.1f}"),
         ("touch events", "200", f"{m['touch_events']:.0f}"),
         ("babbling attempts", "not reported", f"{m['attempts']:.0f} [t95 {m['attempts_ci']['ci_low']:.0f}, {m['attempts_ci']['ci_high']:.0f}]"),
         ("held-out error after training, cm", "SSE ~1.5 (joint units)", f"{m['final_test_error_cm']['mean']:.2f}"),

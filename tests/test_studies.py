@@ -30,6 +30,11 @@ def test_reach_to_touch_quick(tmp_path):
         assert key in m
     assert 0.0 <= m["test_success_rate"] <= 1.0 and 0.0 <= m["grid_success_rate"] <= 1.0
     assert m["touch_events"] == 40 and m["attempts"] >= 40
+    # the reach goal's palm error: a distance per test, a seed's median each (cm; a palm
+    # touching a 2 cm tube sits at least ~2 cm from its centre)
+    ge = m["goal_error_cm"]
+    assert 1.0 < ge["median"] <= ge["p90"] < 200 and len(ge["per_seed_median"]) == 2
+    assert all(np.isfinite(t["goal_error_m"]) or t["outcome"] == "NONE" for r in rec["per_seed"] for t in r["test"])
     assert rec["seeds"] == [0, 1] and rec["config"]["backend"] == "rate"
     for png in ("fig4_4_test_error.png", "fig4_5_train_error.png", "fig4_6_grid_success.png"):
         assert (tmp_path / png).stat().st_size > 1000
