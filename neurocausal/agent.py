@@ -108,13 +108,12 @@ class TouchTraining:
     max_displacement : float or None
         Retinal units (0.1: about 5 cm). A touch after which the eye sees the object farther
         than this from where it saw it when planning, or no longer sees it, is a knock, not a
-        touch: the hand
-        scooped or carried the object away, and its posture belongs to a place where no
-        object lies at the start of a reach. A knock teaches F2/F4 nothing and counts no
-        touch event; the critic learns it as a miss. Without this a longer arm can settle
-        into a reach that scoops the tube upward and learn touches only where the tube
-        was carried to (docs/notes/2026-12-22-stage-1-knocks.md). None: no check (agent
-        files written before it).
+        touch: the hand scooped or carried the object away, and its posture belongs to a
+        place where no object lies at the start of a reach. A knock teaches F2/F4 nothing and
+        counts no touch event; the critic learns it as a miss. Without this a longer arm can
+        settle into a reach that scoops the tube upward and learn touches only where the
+        tube was carried to (docs/notes/2026-12-22-stage-1-knocks.md). None: no check
+        (agent files written before it).
     """
 
     replay: bool = False
