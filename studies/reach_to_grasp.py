@@ -38,6 +38,7 @@ same weights).
     python studies/reach_to_grasp.py                       # 5 seeds, spiking tests
     python studies/reach_to_grasp.py --quick --backend rate --seeds 1 --out /tmp/q
     python studies/reach_to_grasp.py --train-backend spiking --learning-rule r-stdp   # learning in spikes
+    python studies/reach_to_grasp.py --report --f5-frame cartesian   # F5 in the thesis's frame
 """
 from __future__ import annotations
 
@@ -281,9 +282,19 @@ def rate_twin(seed: int, cfg: dict, world, varied, rule: str, backend: str, code
     return out
 
 
+def use_frame(frame: str) -> None:
+    """Set F5's perturbation frame for this process's learners (`PerturbationMapParams.frame`):
+    ``"hand"`` (the study's default: the hand's axes at the goal, so one displacement means one
+    approach everywhere) or ``"cartesian"`` (the thesis's §4.3.1: a shift of where the object
+    is seen, so the perturbation that grasps differs from place to place)."""
+    global F5_PARAMS
+    F5_PARAMS = replace(F5_PARAMS, frame=frame)
+
+
 def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True,
         world: dict | None = None, varied: dict | None = None, train_backend: str = "rate",
-        learning_rule: str = "rate-outstar") -> dict:
+        learning_rule: str = "rate-outstar", f5_frame: str = "hand") -> dict:
+    use_frame(f5_frame)   # each seed's worker process sets it (workers do not share globals)
     cfg = _config(quick)
     t0 = time.perf_counter()
     seeds = SeedTree(seed)
@@ -653,7 +664,11 @@ def plot(result: dict, out_dir) -> list:
 
 def main(argv=None) -> dict:
     ap = _common.parser(__doc__, world=True, train=True)
+    ap.add_argument("--f5-frame", choices=("hand", "cartesian"), default="hand",
+                    help="F5's perturbation frame (default hand; cartesian: the thesis's, where a "
+                         "constant perturbation cannot fit every place)")
     args = ap.parse_args(argv)
+    use_frame(args.f5_frame)
     _common.check_args(args)
     args.train_backend = args.train_backend or "rate"
     seeds = list(range(args.seed0, args.seed0 + args.seeds))
@@ -662,7 +677,8 @@ def main(argv=None) -> dict:
     per_seed = _common.run_seeds(run, seeds, args.jobs, warmup=lambda: warmup(args.backend, args.codegen),
                                  quick=args.quick, backend=args.backend, codegen=args.codegen,
                                  world=fixed_world, varied=varied_world, train_backend=args.train_backend,
-                                 learning_rule=args.learning_rule)
+                                 learning_rule=args.learning_rule,
+                                 **({"f5_frame": args.f5_frame} if args.f5_frame != "hand" else {}))
     measured = summarise(per_seed)
     config = {"backend": args.backend, "codegen": args.codegen if "spiking" in (args.backend, args.train_backend) else None,
               "quick": args.quick, "jobs": args.jobs, "train_backend": args.train_backend,
