@@ -156,6 +156,22 @@ def test_plan_modes_finds_both_modes_of_a_bimodal_map():
     assert both["successes"] == 24 and both["trials"] == 30 and both["seeds_measured"] == 3
 
 
+def test_f5_frame_reaches_the_learners():
+    """`--f5-frame cartesian`: the study's learners get F5 in that frame (set per process, as
+    each seed's worker does in `run`), and the hand frame comes back when asked."""
+    sys.path.insert(0, str(STUDIES))
+    import reach_to_grasp as rg
+
+    world = rg._world(None)
+    stage1 = rg.rt.make_agent(world, 0, "rate", "cython")
+    try:
+        rg.use_frame("cartesian")
+        assert rg._learner(world, stage1, 0, rg.GRASP_PARAMS).f5.params.frame == "cartesian"
+    finally:
+        rg.use_frame("hand")
+    assert rg._learner(world, stage1, 0, rg.GRASP_PARAMS).f5.params.frame == "hand"
+
+
 def test_agreement_of_spiking_and_rate_trained_outcomes():
     """`_common.agreement` pools both sides over seeds, counts same outcomes placement by
     placement, and refuses outcome lists of another shape."""
