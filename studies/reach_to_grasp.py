@@ -678,6 +678,8 @@ def main(argv=None) -> dict:
                                  quick=args.quick, backend=args.backend, codegen=args.codegen,
                                  world=fixed_world, varied=varied_world, train_backend=args.train_backend,
                                  learning_rule=args.learning_rule,
+                                 # only when not the default: saved seeds are keyed by the
+                                 # kwargs, and hand-frame seeds saved before the option stay valid
                                  **({"f5_frame": args.f5_frame} if args.f5_frame != "hand" else {}))
     measured = summarise(per_seed)
     config = {"backend": args.backend, "codegen": args.codegen if "spiking" in (args.backend, args.train_backend) else None,
