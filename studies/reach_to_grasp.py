@@ -38,7 +38,7 @@ same weights).
     python studies/reach_to_grasp.py                       # 5 seeds, spiking tests
     python studies/reach_to_grasp.py --quick --backend rate --seeds 1 --out /tmp/q
     python studies/reach_to_grasp.py --train-backend spiking --learning-rule r-stdp   # learning in spikes
-    python studies/reach_to_grasp.py --report --f5-frame cartesian   # F5 in the thesis's frame
+    python studies/reach_to_grasp.py --report --f5-frame hand   # F5 in the hand's axes
 """
 from __future__ import annotations
 
@@ -55,14 +55,22 @@ import reach_to_touch as rt  # noqa: E402
 
 from neurocausal.grasp import GraspLearner, GraspParams, evaluate, share_spiking, train_grid, train_random  # noqa: E402
 from neurocausal.circuits.premotor import PerturbationMapParams  # noqa: E402
+from neurocausal.errors import ParameterError  # noqa: E402
 from neurocausal.seeding import SeedTree  # noqa: E402
 from neurocausal.stats import pooled_rate  # noqa: E402
 
 NAME = "reach_to_grasp"
-# F5 of this study: a 16 cm perturbation range (PerturbationMapParams.scale in the body
-# schema's retinal units; the package default 0.25 is about 12 cm; chosen by measurement:
-# see docs/notes/2026-12-17-docstring-history.md)
-F5_PARAMS = PerturbationMapParams(scale=0.34)   # retinal units, about 16 cm
+# F5 of this study, per perturbation frame (`--f5-frame`): a 16 cm range (PerturbationMapParams.
+# scale in the body schema's retinal units; the package default 0.25 is about 12 cm; see
+# docs/notes/2026-12-17-docstring-history.md). The default is the thesis's cartesian frame: in
+# the hand frame one constant perturbation grasps nearly everywhere (the hand's axes carry the
+# answer), so nothing learned would show. The cartesian map learns from more local experience
+# (learn_threshold 0.2: the goal code within about 1.8 tuning widths), chosen on development
+# seeds 0-4 (docs/notes/2026-12-22-cartesian-f5.md).
+F5_FRAMES = {"cartesian": PerturbationMapParams(frame="cartesian", scale=0.34, learn_threshold=0.2),
+             "hand": PerturbationMapParams(frame="hand", scale=0.34)}
+F5_FRAME = "cartesian"
+F5_PARAMS = F5_FRAMES[F5_FRAME]
 # Stage 2's learning in this study (the package's GraspParams defaults too, which keep F5's
 # 12 cm range): exploration noise reflected at the code's edge, a dopamine dip for failures
 # the critic expected to succeed (GraspParams.failure_dip), and a stable grasp teaching F2/F4
@@ -283,17 +291,19 @@ def rate_twin(seed: int, cfg: dict, world, varied, rule: str, backend: str, code
 
 
 def use_frame(frame: str) -> None:
-    """Set F5's perturbation frame for this process's learners (`PerturbationMapParams.frame`):
-    ``"hand"`` (the study's default: the hand's axes at the goal, so one displacement means one
-    approach everywhere) or ``"cartesian"`` (the thesis's §4.3.1: a shift of where the object
-    is seen, so the perturbation that grasps differs from place to place)."""
+    """Set F5 for this process's learners to ``F5_FRAMES[frame]``: ``"cartesian"`` (the default,
+    the thesis's §4.3.1: a shift of where the object is seen, so the perturbation that grasps
+    differs from place to place) or ``"hand"`` (the hand's axes at the goal, so one displacement
+    means one approach everywhere)."""
     global F5_PARAMS
-    F5_PARAMS = replace(F5_PARAMS, frame=frame)
+    if frame not in F5_FRAMES:
+        raise ParameterError("f5_frame", frame, f"one of {tuple(F5_FRAMES)}")
+    F5_PARAMS = F5_FRAMES[frame]
 
 
 def run(seed: int, quick: bool = False, backend: str = "spiking", codegen: str = "cython", progress: bool = True,
         world: dict | None = None, varied: dict | None = None, train_backend: str = "rate",
-        learning_rule: str = "rate-outstar", f5_frame: str = "hand") -> dict:
+        learning_rule: str = "rate-outstar", f5_frame: str = F5_FRAME) -> dict:
     use_frame(f5_frame)   # each seed's worker process sets it (workers do not share globals)
     cfg = _config(quick)
     t0 = time.perf_counter()
@@ -664,9 +674,9 @@ def plot(result: dict, out_dir) -> list:
 
 def main(argv=None) -> dict:
     ap = _common.parser(__doc__, world=True, train=True)
-    ap.add_argument("--f5-frame", choices=("hand", "cartesian"), default="hand",
-                    help="F5's perturbation frame (default hand; cartesian: the thesis's, where a "
-                         "constant perturbation cannot fit every place)")
+    ap.add_argument("--f5-frame", choices=tuple(F5_FRAMES), default=F5_FRAME,
+                    help=f"F5's perturbation frame (default {F5_FRAME}, the thesis's, where a constant "
+                         "perturbation cannot fit every place; hand: the hand's axes at the goal)")
     args = ap.parse_args(argv)
     use_frame(args.f5_frame)
     _common.check_args(args)
@@ -677,10 +687,7 @@ def main(argv=None) -> dict:
     per_seed = _common.run_seeds(run, seeds, args.jobs, warmup=lambda: warmup(args.backend, args.codegen),
                                  quick=args.quick, backend=args.backend, codegen=args.codegen,
                                  world=fixed_world, varied=varied_world, train_backend=args.train_backend,
-                                 learning_rule=args.learning_rule,
-                                 # only when not the default: saved seeds are keyed by the
-                                 # kwargs, and hand-frame seeds saved before the option stay valid
-                                 **({"f5_frame": args.f5_frame} if args.f5_frame != "hand" else {}))
+                                 learning_rule=args.learning_rule, f5_frame=args.f5_frame)
     measured = summarise(per_seed)
     config = {"backend": args.backend, "codegen": args.codegen if "spiking" in (args.backend, args.train_backend) else None,
               "quick": args.quick, "jobs": args.jobs, "train_backend": args.train_backend,

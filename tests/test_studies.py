@@ -157,19 +157,26 @@ def test_plan_modes_finds_both_modes_of_a_bimodal_map():
 
 
 def test_f5_frame_reaches_the_learners():
-    """`--f5-frame cartesian`: the study's learners get F5 in that frame (set per process, as
-    each seed's worker does in `run`), and the hand frame comes back when asked."""
+    """`--f5-frame`: the study's learners get F5 in the frame asked for, with that frame's
+    parameters (set per process, as each seed's worker does in `run`); the default is the
+    thesis's cartesian frame, and an unknown frame is refused by name."""
     sys.path.insert(0, str(STUDIES))
     import reach_to_grasp as rg
+    from neurocausal.errors import ParameterError
 
     world = rg._world(None)
     stage1 = rg.rt.make_agent(world, 0, "rate", "cython")
+    assert rg.F5_FRAME == "cartesian" and rg.F5_PARAMS.frame == "cartesian"
     try:
-        rg.use_frame("cartesian")
-        assert rg._learner(world, stage1, 0, rg.GRASP_PARAMS).f5.params.frame == "cartesian"
-    finally:
         rg.use_frame("hand")
-    assert rg._learner(world, stage1, 0, rg.GRASP_PARAMS).f5.params.frame == "hand"
+        f5 = rg._learner(world, stage1, 0, rg.GRASP_PARAMS).f5.params
+        assert f5.frame == "hand" and f5.learn_threshold == rg.F5_FRAMES["hand"].learn_threshold
+        with pytest.raises(ParameterError, match="f5_frame"):
+            rg.use_frame("polar")
+    finally:
+        rg.use_frame(rg.F5_FRAME)
+    f5 = rg._learner(world, stage1, 0, rg.GRASP_PARAMS).f5.params
+    assert f5.frame == "cartesian" and f5.learn_threshold == 0.2
 
 
 def test_agreement_of_spiking_and_rate_trained_outcomes():
