@@ -4,8 +4,9 @@ A `GraspLearner` composes a trained stage-1 `Agent` (V1 -> F2/F4 -> F1) with the
 perturbation map (`neurocausal.circuits.premotor.PerturbationMap`). One attempt:
 
 1. V1 sees the tube, F2/F4 proposes the goal motor state (the learned reach);
-2. F5 proposes a perturbation of that goal (or, exploring, a random one around it), in the
-   hand's object-centred frame (`PerturbationMapParams.frame`);
+2. F5 proposes a perturbation of that goal (or, exploring, a random one around it), in an
+   object-centred frame (`PerturbationMapParams.frame`: the hand's axes by default; the
+   grasp study uses the thesis's cartesian frame);
 3. F1 applies it at movement onset and removes it once the hand is within
    ``removal_distance`` of its target (§4.3.2): by default the via point the perturbation
    sends the hand to (``removal="via"``), or the object (``"object"``, the thesis's rule),

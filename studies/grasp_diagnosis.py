@@ -1,8 +1,8 @@
 """What limits reach-to-grasp (thesis §4.3.2, §4.3.4, fig 4.12): exhaustive perturbations.
 
-At placements over the full workspace, every perturbation of a 9 x 9 grid of components
-(F5's hand frame, `PerturbationMapParams.frame`) is tried once on the rate realisation, with
-no learning, and its outcome recorded (nothing, touch, unstable grasp, stable grasp). Two
+At placements over the full workspace, every perturbation of a 9 x 9 grid of components (in
+the frame of `reach_to_grasp.F5_PARAMS`, the thesis's cartesian one) is tried once on the rate
+realisation, with no learning, and its outcome recorded (nothing, touch, unstable grasp, stable grasp). Two
 removal rules of F1 (`MotorParams.removal`): near the object (the thesis, 5 cm) and at the
 via point (2 cm); two goals: the stage-1 reach (the learned touch goal) and the grasp
 posture (the palm 2.5 cm short of the tube's centre along the forearm, body-schema inverse
