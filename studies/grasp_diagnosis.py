@@ -2,9 +2,9 @@
 
 At placements over the full workspace, every perturbation of a 9 x 9 grid of components (in
 the frame of `reach_to_grasp.F5_PARAMS`, the thesis's cartesian one) is tried once on the rate
-realisation, with no learning, and its outcome recorded (nothing, touch, unstable grasp, stable grasp). Two
-removal rules of F1 (`MotorParams.removal`): near the object (the thesis, 5 cm) and at the
-via point (2 cm); two goals: the stage-1 reach (the learned touch goal) and the grasp
+realisation, with no learning, and its outcome recorded (nothing, touch, unstable grasp,
+stable grasp). Two removal rules of F1 (`MotorParams.removal`): near the object (the thesis,
+5 cm) and at the via point (2 cm); two goals: the stage-1 reach (the learned touch goal) and the grasp
 posture (the palm 2.5 cm short of the tube's centre along the forearm, body-schema inverse
 kinematics). It answers: where do grasps fail, with which outcome, and does *any*
 perturbation give a stable grasp there (is the limit the physics or the model)?
