@@ -1,13 +1,13 @@
 """What limits reach-to-grasp (thesis §4.3.2, §4.3.4, fig 4.12): exhaustive perturbations.
 
-At placements over the full workspace, every perturbation of a 9 x 9 grid of components (in
-the frame of `reach_to_grasp.F5_PARAMS`, the thesis's cartesian one) is tried once on the rate
-realisation, with no learning, and its outcome recorded (nothing, touch, unstable grasp,
-stable grasp). Two removal rules of F1 (`MotorParams.removal`): near the object (the thesis,
-5 cm) and at the via point (2 cm); two goals: the stage-1 reach (the learned touch goal) and the grasp
+At placements over the full workspace, every perturbation of a 9 x 9 grid of components (in the
+frame of `reach_to_grasp.F5_PARAMS`, the thesis's cartesian one) is tried once on the rate
+realisation, with no learning, and its outcome recorded (nothing, touch, unstable grasp, stable
+grasp). Two removal rules of F1 (`MotorParams.removal`): near the object (the thesis, 5 cm) and
+at the via point (2 cm); two goals: the stage-1 reach (the learned touch goal) and the grasp
 posture (the palm 2.5 cm short of the tube's centre along the forearm, body-schema inverse
-kinematics). It answers: where do grasps fail, with which outcome, and does *any*
-perturbation give a stable grasp there (is the limit the physics or the model)?
+kinematics). It answers: where do grasps fail, with which outcome, and does *any* perturbation
+give a stable grasp there (is the limit the physics or the model)?
 
 With ``--trained`` it diagnoses a *trained* agent instead (why a seed plateaus): the study's
 random regime is trained (rate), tested at random placements, and at each failing test
