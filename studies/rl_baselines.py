@@ -7,8 +7,8 @@ same tasks, the same held-out placements and the same seeds:
   spiking circuits, sharing their weights; chosen here for speed), trained by its own loops:
   touch with `neurocausal.training.train_touch` (thesis §4.2.3), grasp with stage 1 (200
   touch events) then `neurocausal.training.train_grasp` with `studies/reach_to_grasp.py`'s
-  `GRASP_PARAMS` and `F5_PARAMS` (§4.3; the palm refinement and F1's via-point removal use
-  the ``Senses.oracle_*`` members that the README lists: the baselines get no oracle).
+  `GRASP_PARAMS` and `F5_PARAMS` (§4.3; the thesis's cartesian frame since 2026-12-22, the
+  hand's axes in the record of 2026-12-17). Neither side reads an oracle.
   Attempts count every reach of the world, stage 1 included for grasp;
 - ``sac_goal``, ``ppo_goal``: one goal per attempt, the model's own setting (issue 21 (a)):
   `ReachEnv` with ``max_steps=1`` and the goal held for ``GOAL_CONTROL_STEPS`` control steps
