@@ -194,35 +194,42 @@ class _SeedCall:
     """``fn(seed, **kwargs)`` as a picklable callable of ``seed=`` (sent to workers), saving
     each seed's result in ``save_dir`` (see `run_seeds`)."""
 
+    # where runs with --jobs > 1 saved their seeds before 2026-12-22: workers named the folder
+    # after the file of the function they were sent, which cloudpickle calls "<dynamic-code>"
+    _OLD_WORKER_DIR = "<dynamic-code>"
+
     def __init__(self, fn, kwargs, save_dir=None):
         self.fn, self.kwargs, self.save_dir = fn, dict(kwargs), save_dir
         self.key = {"study": f"{fn.__module__}.{fn.__qualname__}", "kwargs": repr(sorted(self.kwargs.items())),
                     "source_sha256": source_hash()} if save_dir is not None else None
+        # one folder per study script (studies sharing an --out, the default results/, keep
+        # their own seeds), named here in the study's process and sent to the workers with
+        # the call: a worker sent a script's function by value cannot tell its file
+        self.study_dir = self._study_name(fn)
 
-    def _path(self, seed) -> pathlib.Path:
-        # one folder per study script: studies sharing an --out (the default results/) keep
-        # their own seeds
-        return pathlib.Path(self.save_dir) / self.study_dir / f"seed_{int(seed)}.pkl"
-
-    @property
-    def study_dir(self) -> str:
+    @staticmethod
+    def _study_name(fn) -> str:
         import inspect
 
         try:
-            return pathlib.Path(inspect.getfile(self.fn)).stem
+            return pathlib.Path(inspect.getfile(fn)).stem
         except TypeError:
-            return self.fn.__module__
+            return fn.__module__
+
+    def _path(self, seed) -> pathlib.Path:
+        return pathlib.Path(self.save_dir) / self.study_dir / f"seed_{int(seed)}.pkl"
 
     def saved(self, seed):
         """The saved record of ``seed`` (``key``, ``result``) when it matches this call, else
-        None; also looked for where records saved before the per-study folders put it
-        (``<save_dir>/seed_<N>.pkl``), the key telling whose it is."""
+        None; also looked for where older code put it (``<save_dir>/seed_<N>.pkl``, before the
+        per-study folders, and ``_OLD_WORKER_DIR``), the key telling whose it is."""
         import pickle
 
         if self.save_dir is None:
             return None
-        path = next((p for p in (self._path(seed), pathlib.Path(self.save_dir) / f"seed_{int(seed)}.pkl")
-                     if p.is_file()), None)
+        name = f"seed_{int(seed)}.pkl"
+        old = (pathlib.Path(self.save_dir) / name, pathlib.Path(self.save_dir) / self._OLD_WORKER_DIR / name)
+        path = next((p for p in (self._path(seed),) + old if p.is_file()), None)
         if path is None:
             return None
         try:

@@ -165,3 +165,28 @@ def test_run_seeds_reuses_a_seed_of_other_code_only_when_told(tmp_path, monkeypa
     monkeypatch.delenv("NEUROCAUSAL_REUSE_SEEDS")
     _common.run_seeds(_counted, [7], 1)          # other code, not told: run again
     assert _CALLS == [7, 7]
+
+
+def test_seed_folder_is_named_in_the_study_process(tmp_path, monkeypatch):
+    """A worker sent a script's function by value (cloudpickle, ``--jobs 2``) sees its file as
+    "<dynamic-code>". The folder is named where the call is made, so every engine saves where
+    the same command looks; seeds that older workers saved under that name are still found."""
+    import inspect
+    import types
+
+    call = _common._SeedCall(_counted, {}, str(tmp_path))
+    # the worker's view of the function it was sent
+    call.fn = types.FunctionType(_counted.__code__.replace(co_filename="<dynamic-code>"), _counted.__globals__,
+                                 argdefs=_counted.__defaults__)
+    assert inspect.getfile(call.fn) == "<dynamic-code>"
+    _CALLS.clear()
+    assert call(3) == {"seed": 3, "value": 3}
+    assert (tmp_path / "test_sweep" / "seed_3.pkl").is_file() and not (tmp_path / "<dynamic-code>").exists()
+    # a seed saved by an older worker in <out>/seeds/<dynamic-code>/ is reused
+    monkeypatch.setitem(_common._SWEEP, "out", str(tmp_path / "run"))
+    _common.run_seeds(_counted, [5], 1)
+    seeds = tmp_path / "run" / "seeds"
+    (seeds / "<dynamic-code>").mkdir()
+    (seeds / "test_sweep" / "seed_5.pkl").rename(seeds / "<dynamic-code>" / "seed_5.pkl")
+    assert _common.run_seeds(_counted, [5], 1) == [{"seed": 5, "value": 5}]
+    assert _CALLS == [3, 5] and _common._SWEEP["last"]["seeds_reused"] == [5]
