@@ -64,9 +64,9 @@ NAME = "reach_to_grasp"
 # scale in the body schema's retinal units; the package default 0.25 is about 12 cm; see
 # docs/notes/2026-12-17-docstring-history.md). The default is the thesis's cartesian frame: in
 # the hand frame one constant perturbation grasps nearly everywhere (the hand's axes carry the
-# answer), so nothing learned would show. The cartesian map learns from more local experience
-# (learn_threshold 0.2: the goal code within about 1.8 tuning widths), chosen on development
-# seeds 0-4 (docs/notes/2026-12-22-cartesian-f5.md).
+# answer), so nothing learned would show. The cartesian map's learn_threshold 0.2 (the goal
+# code within about 1.8 tuning widths) led on development seeds 0-4's fixed-tube tables, but
+# over all four tables it is no better than 0.1 (docs/notes/2026-12-22-cartesian-f5.md).
 F5_FRAMES = {"cartesian": PerturbationMapParams(frame="cartesian", scale=0.34, learn_threshold=0.2),
              "hand": PerturbationMapParams(frame="hand", scale=0.34)}
 F5_FRAME = "cartesian"
