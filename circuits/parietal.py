@@ -3,14 +3,20 @@ model to select different causative actions"; §5.1.4; §2.2.1: the dorsal "gras
 Sakata et al. 1995, Murata et al. 2000; Fagg & Arbib 1998).
 
 cIPS receives the camera's visual routine (`neurocausal.worlds.camera.VisualPercept`: area,
-elongation, orientation of the attended object's mask; `neurocausal.agent.Agent.perceive`
-returns them as a dict) and codes the object's shape as a 3-D Gaussian population over
-(log10 area, e cos 2θ, e sin 2θ), e the elongation and θ the orientation of the major axis:
-the elongation as an axial vector, so that a round blob (the tube; its orientation is
-arbitrary, its elongation pixel noise) sits near the origin in every direction, while the
-squashable's plates (elongated along x, θ = 0) and the lever's rod sit on the positive axis.
-With (log area, elongation) only, tubes and squashables overlap on the world's camera
-(see docs/notes/2026-12-17-docstring-history.md).
+elongation, orientation and dispersion of the attended object's mask;
+`neurocausal.agent.Agent.perceive` returns them as a dict) and codes the object's shape as a
+4-D Gaussian population over (log10 area, e cos 2θ, e sin 2θ, log10 dispersion), e the
+elongation and θ the orientation of the major axis: the elongation as an axial vector, so that
+a round blob (the tube; its orientation is arbitrary, its elongation pixel noise) sits near the
+origin in every direction, while the squashable's plates (elongated along x, θ = 0) and the
+lever's rod sit on the positive axis. With (log area, elongation) only, tubes and squashables
+overlap on the world's camera (see docs/notes/2026-12-17-docstring-history.md); with sizes
+varied per placement they overlap in all three of those axes (a quarter of the varied
+squashables are less elongated than 0.1). The dispersion, Hu's first moment invariant
+(`VisualPercept.dispersion`), tells a solid round shape (0.159, the disc's) from two plates
+with a gap (0.62-0.76) whatever their size or tilt (docs/notes/2026-12-22-cips-dispersion.md):
+cIPS and AIP neurons tell rings, plates and cylinders apart (Sakata et al. 1995; Murata et al.
+2000). A `CIPSParams` with three axes is the code without it (agent files saved before it).
 
 AIP holds, per candidate plan, a linear read of the cIPS population: the affordance of plan
 p for a shape is
@@ -39,36 +45,52 @@ import numpy as np
 
 from neurocausal.errors import ParameterError, check_finite, check_int, check_positive, check_range
 
-__all__ = ["PLANS", "CIPSParams", "AffordanceParams", "CIPS", "Affordances", "AxisCode", "shape_vector"]
+__all__ = ["PLANS", "SHAPE_KEYS", "AXES", "CIPSParams", "CIPS_WITHOUT_DISPERSION", "AffordanceParams", "CIPS",
+           "Affordances", "AxisCode", "shape_vector"]
 
 PLANS = ("touch", "grasp", "squash", "bend")
 
 
-def shape_vector(features) -> np.ndarray:
-    """(log10 area [m^2], e cos 2θ, e sin 2θ) from a percept dict (``Agent.perceive``: keys
-    area, elongation, orientation), a `VisualPercept`, or a 3-vector already in those units."""
+SHAPE_KEYS = ("area", "elongation", "orientation", "dispersion")
+
+
+def shape_vector(features, n: int = 4) -> np.ndarray:
+    """(log10 area [m^2], e cos 2θ, e sin 2θ, log10 dispersion), the first ``n`` (3 or 4),
+    from a percept dict (``Agent.perceive``: keys area, elongation, orientation,
+    dispersion), a `VisualPercept`, or an ``n``-vector already in those units."""
+    if n not in (3, 4):
+        raise ParameterError("shape_vector.n", n, "3 or 4 (the axes of the cIPS code)")
+    keys = SHAPE_KEYS[:n]
     if isinstance(features, dict):
-        area, elong, theta = (features.get(k) for k in ("area", "elongation", "orientation"))
-    elif all(hasattr(features, k) for k in ("area", "elongation", "orientation")):
-        area, elong, theta = features.area, features.elongation, features.orientation
+        vals = [features.get(k) for k in keys]
+    elif all(hasattr(features, k) for k in keys):
+        vals = [getattr(features, k) for k in keys]
     else:
         try:
             v = np.asarray(features, dtype=float).ravel()
         except (TypeError, ValueError):
             v = np.zeros(0)
-        if v.shape != (3,) or not np.all(np.isfinite(v)):
+        if v.shape != (n,) or not np.all(np.isfinite(v)):
             raise ParameterError("shape_features", features,
-                                 "a percept dict, a VisualPercept or (log10 area, e cos 2θ, e sin 2θ)")
+                                 f"a percept dict, a VisualPercept or ({', '.join(AXES[:n])})")
         return v
-    for key, val in (("area", area), ("elongation", elong), ("orientation", theta)):
+    for key, val in zip(keys, vals):
         if val is None:
             raise ParameterError(f"shape_features.{key}", features, f"a percept with '{key}'")
-    area = check_finite("shape_features.area", area)
-    elong = check_finite("shape_features.elongation", elong)
-    theta = check_finite("shape_features.orientation", theta)
+    vals = [check_finite(f"shape_features.{k}", v) for k, v in zip(keys, vals)]
+    area, elong, theta = vals[:3]
     if area <= 0:
         raise ParameterError("shape_features.area", area, "> 0 (the object is not in view)")
-    return np.array([np.log10(area), elong * np.cos(2 * theta), elong * np.sin(2 * theta)])
+    out = [np.log10(area), elong * np.cos(2 * theta), elong * np.sin(2 * theta)]
+    if n == 4:
+        # a disc's 1 / (2 pi) is the least any shape has; below it is a broken percept
+        if vals[3] < 0.15:
+            raise ParameterError("shape_features.dispersion", vals[3], ">= 1 / (2 pi) (a disc's, the least of any shape)")
+        out.append(np.log10(vals[3]))
+    return np.array(out)
+
+
+AXES = ("log10 area", "e cos 2θ", "e sin 2θ", "log10 dispersion")
 
 
 @dataclass(frozen=True)
@@ -77,31 +99,39 @@ class CIPSParams:
     on the foveal image (default chosen by measurement:
     see docs/notes/2026-12-17-docstring-history.md).
 
-    shape : (int, int, int)
-        Neurons along log10 area, e cos 2θ and e sin 2θ.
-    low, high : (float, float, float)
-        Span of each axis (shapes outside saturate at the edge).
+    shape : (int, int, int, int)
+        Neurons along log10 area, e cos 2θ, e sin 2θ and log10 dispersion (three: the code
+        without dispersion, as in agent files saved before it).
+    low, high : tuples of as many floats
+        Span of each axis (shapes outside saturate at the edge). The dispersion axis spans
+        the disc's 0.14 to 1.26 (a long thin rod): the tube sits on its lowest unit, the
+        squashable five units up (0.136 in log10 per unit).
     sigma_spacings : float
         Tuning width in grid spacings.
     """
 
-    shape: tuple = (16, 36, 9)
-    low: tuple = (-3.1, -0.3, -0.3)
-    high: tuple = (-2.3, 1.0, 0.3)
+    shape: tuple = (16, 36, 9, 8)
+    low: tuple = (-3.1, -0.3, -0.3, -0.85)
+    high: tuple = (-2.3, 1.0, 0.3, 0.1)
     sigma_spacings: float = 1.0
 
     def __post_init__(self):
-        if len(tuple(self.shape)) != 3:
-            raise ParameterError("CIPSParams.shape", self.shape, "three integers")
+        n = len(tuple(self.shape))
+        if n not in (3, 4):
+            raise ParameterError("CIPSParams.shape", self.shape, "three or four integers")
         for d, s in enumerate(self.shape):
             check_int(f"CIPSParams.shape[{d}]", s, low=2, high=1000)
-        if len(tuple(self.low)) != 3 or len(tuple(self.high)) != 3:
-            raise ParameterError("CIPSParams.low/high", (self.low, self.high), "two triples")
-        for d in range(3):
+        if len(tuple(self.low)) != n or len(tuple(self.high)) != n:
+            raise ParameterError("CIPSParams.low/high", (self.low, self.high), f"two tuples of {n} floats (one per axis)")
+        for d in range(n):
             lo = check_finite(f"CIPSParams.low[{d}]", self.low[d])
             if not check_finite(f"CIPSParams.high[{d}]", self.high[d]) > lo:
                 raise ParameterError("CIPSParams.low/high", (self.low, self.high), "low < high on every axis")
         check_positive("CIPSParams.sigma_spacings", self.sigma_spacings)
+
+
+# The code before the dispersion axis (agent files saved before it; the ablation)
+CIPS_WITHOUT_DISPERSION = CIPSParams(shape=(16, 36, 9), low=(-3.1, -0.3, -0.3), high=(-2.3, 1.0, 0.3))
 
 
 class CIPS:
@@ -122,10 +152,13 @@ class CIPS:
 
     def encode(self, features) -> np.ndarray:
         """cIPS activity (n,) in [0, 1] for one object's shape features: separable Gaussian
-        tuning, neuron (i, j, k) flat in C order."""
-        x = np.clip(shape_vector(features), self.low, self.high)   # out-of-range shapes saturate
-        e = [np.exp(-0.5 * ((x[d] - self.axes[d]) / self.sigma[d]) ** 2) for d in range(3)]
-        return np.einsum("i,j,k->ijk", *e).ravel()
+        tuning, neuron (i, j, k[, l]) flat in C order."""
+        dims = len(self.axes)
+        x = np.clip(shape_vector(features, dims), self.low, self.high)   # out-of-range shapes saturate
+        out = np.ones(1)
+        for d in range(dims):
+            out = np.multiply.outer(out, np.exp(-0.5 * ((x[d] - self.axes[d]) / self.sigma[d]) ** 2)).ravel()
+        return out
 
 
 class AxisCode:
@@ -260,7 +293,7 @@ class Affordances:
     Examples
     --------
     >>> aip = Affordances()
-    >>> f = {"area": 1.25e-3, "elongation": 0.08, "orientation": 0.3}
+    >>> f = {"area": 1.25e-3, "elongation": 0.08, "orientation": 0.3, "dispersion": 0.16}
     >>> dw = aip.learn(f, "grasp", aip.error(f, "grasp", reward=1.0))
     >>> int(np.argmax(aip.bias(f))) == PLANS.index("grasp")
     True

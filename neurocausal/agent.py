@@ -248,14 +248,14 @@ class Agent:
         v1 : ndarray
             V1's population activity for it (Gaussian receptive fields on a grid).
         features : dict
-            ``centroid``, ``area``, ``elongation``, ``orientation``, ``skew``, ``skew_across``
-            (JSON-able; cIPS's
+            ``centroid``, ``area``, ``elongation``, ``orientation``, ``skew``, ``skew_across``,
+            ``dispersion`` (JSON-able; cIPS's
             input).
         """
         p = senses.percept(target)
         feats = {"centroid": np.asarray(p.centroid).tolist(), "area": p.area,
                  "elongation": p.elongation, "orientation": p.orientation, "skew": getattr(p, "skew", 0.0),
-                 "skew_across": getattr(p, "skew_across", 0.0)}
+                 "skew_across": getattr(p, "skew_across", 0.0), "dispersion": getattr(p, "dispersion", 0.0)}
         return np.asarray(p.centroid, dtype=float), self.brain.v1.encode(p.centroid), feats
 
     def confidence(self, v1) -> float:

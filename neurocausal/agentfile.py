@@ -487,7 +487,11 @@ def restore_causative(cl, path) -> dict:
     if meta["kind"] != "causative_learner":
         raise FileFormatError(f"{path}: a {meta['kind'].replace('_', ' ')}, not a stage-3 checkpoint")
     c = meta.get("causative") or {}
-    if c.get("params") != json.loads(json.dumps(_to_jsonable(cl.params))):
+    try:   # the file's parameters as this version reads them (fields it predates: `_absent_fields`)
+        saved = _from_dict(type(cl.params), c.get("params"), f"{path}: causative.params")
+    except FileFormatError:
+        saved = None
+    if saved != cl.params:
         raise FileFormatError(f"{path}: saved from a learner with other CausativeParams; remove the file or use the "
                               "matching parameters")
     cfg = _sections.grasp_configs(meta, path)

@@ -83,6 +83,9 @@ class CausativeParams:
         of §7.3.2, measured in ``studies/causative_actions.py``).
     grasp_value : the reward of a grasp plan for AIP is its stage-2 reward times this
         (§4.1.2: a grasp rewards less than an effect caused on the object).
+    shape_dispersion : cIPS codes the shape's dispersion too (`CIPSParams`: four axes), so
+        that AIP tells varied tubes from varied squashables; False: the three-axis code
+        (`CIPS_WITHOUT_DISPERSION`, agent files saved before it).
     """
 
     rpe: str = "positive"
@@ -100,6 +103,9 @@ class CausativeParams:
     after_effect: float = 0.2
     learn_grasp: bool = False
     grasp_value: float = 0.5
+    shape_dispersion: bool = True
+
+    _absent_fields = {"shape_dispersion": False}   # what a file saved before the field had
 
     def __post_init__(self):
         if self.rpe not in RPE_MODES:
@@ -118,6 +124,8 @@ class CausativeParams:
         check_positive("CausativeParams.timeout", self.timeout)
         check_positive("CausativeParams.after_effect", self.after_effect, allow_zero=True)
         check_range("CausativeParams.grasp_value", self.grasp_value, 0.0, 1.0)
+        if not isinstance(self.shape_dispersion, (bool, np.bool_)):
+            raise ParameterError("CausativeParams.shape_dispersion", self.shape_dispersion, "True or False")
 
 
 class CausativeLearner:
@@ -150,7 +158,7 @@ class CausativeLearner:
     def __init__(self, grasp, object_names=("tube", "squashable", "lever"), params: CausativeParams | None = None,
                  map_params=None, recognition_params=None):
         from neurocausal.circuits.dopamine import VTA, VTAParams
-        from neurocausal.circuits.parietal import AffordanceParams, Affordances
+        from neurocausal.circuits.parietal import CIPS_WITHOUT_DISPERSION, AffordanceParams, Affordances, CIPSParams
         from neurocausal.circuits.prefrontal import ActionSelection
         from neurocausal.circuits.premotor import CausativeMap
         from neurocausal.circuits.recognition import ActionRecognition, AttentionGate
@@ -162,7 +170,8 @@ class CausativeLearner:
         self.cmap = CausativeMap(brain.joint_limits, map_params, body=brain.body_schema)
         self.critic = {e: VTA(self.cmap.goal_code.n, VTAParams(mode=p.rpe, critic_rate=p.critic_rate))
                        for e in self.cmap.actions}
-        self.aip = Affordances(AffordanceParams(learning_rate=p.aip_rate), PLANS)
+        cips = CIPSParams() if p.shape_dispersion else CIPS_WITHOUT_DISPERSION
+        self.aip = Affordances(AffordanceParams(learning_rate=p.aip_rate, cips=cips), PLANS)
         self.dlpfc = ActionSelection(PLANS, rng=self.agent.seeds.rng("dlpfc"))
         self.object_names = tuple(object_names)
         self.recognition = ActionRecognition(self.object_names, recognition_params, backend="rate",

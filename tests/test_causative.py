@@ -355,3 +355,16 @@ def test_imposed_plans_run_as_given():
     with pytest.raises(ParameterError):
         world.reset(seed=3)
         L.attempt(world, "squashable", plan="squash", learn=False, explore=False, waypoints="constant")
+
+
+def test_aip_reads_the_dispersion_axis_unless_told_not_to():
+    """Issue 18: cIPS's fourth axis (the shape's dispersion) by default; the three-axis code
+    for ``shape_dispersion=False`` (files saved before the axis) and a bad flag refused."""
+    from neurocausal.circuits.parietal import CIPS_WITHOUT_DISPERSION, CIPS
+
+    agent = make_touch_agent(0, "rate")
+    on = CausativeLearner(GraspLearner(agent), ("tube",), CausativeParams())
+    off = CausativeLearner(GraspLearner(agent), ("tube",), CausativeParams(shape_dispersion=False))
+    assert on.aip.cips.n == CIPS().n == 8 * CIPS(CIPS_WITHOUT_DISPERSION).n == 8 * off.aip.cips.n
+    with pytest.raises(ParameterError, match="shape_dispersion"):
+        CausativeParams(shape_dispersion=1)

@@ -3,7 +3,7 @@ the mPFC expected effect (thesis §5.1.4, §5.1.6)."""
 import numpy as np
 import pytest
 
-from neurocausal.circuits.parietal import PLANS, CIPS, AffordanceParams, Affordances, CIPSParams, shape_vector
+from neurocausal.circuits.parietal import PLANS, CIPS, CIPS_WITHOUT_DISPERSION, AffordanceParams, Affordances, CIPSParams, shape_vector
 from neurocausal.circuits.prefrontal import ActionSelection, ExpectedEffect, Selection, SelectionParams
 from neurocausal.errors import ParameterError
 from neurocausal.reward import RewardPredictionError
@@ -24,9 +24,38 @@ def shapes():
         for s in range(30):
             w.reset(seed=1000 + s)
             p = w.percept(kind)
-            feats.append({"area": p.area, "elongation": p.elongation, "orientation": p.orientation})
+            feats.append({"area": p.area, "elongation": p.elongation, "orientation": p.orientation,
+                          "dispersion": p.dispersion})
         out[kind] = feats
     return out
+
+
+def test_dispersion_tells_varied_tubes_from_squashables():
+    """Sizes and tilts drawn per placement (`VARIED`): without the dispersion axis some tube
+    and squashable codes nearly coincide; with it, no pair is alike (cosine < 0.1)."""
+    from dataclasses import replace
+
+    from neurocausal.worlds import World, WorldConfig
+    from neurocausal.worlds.objects import VARIED
+
+    feats = {}
+    for kind in ("tube", "squashable"):
+        w = World(objects=(kind,), config=replace(WorldConfig(), variation=VARIED))
+        feats[kind] = []
+        for s in range(40):
+            w.reset(seed=2000 + s)
+            feats[kind].append(w.percept(kind))
+    assert max(p.dispersion for p in feats["tube"]) < 0.17 < 0.5 < min(p.dispersion for p in feats["squashable"])
+
+    def worst(code):
+        t = np.array([code.encode(p) for p in feats["tube"]])
+        q = np.array([code.encode(p) for p in feats["squashable"]])
+        t /= np.linalg.norm(t, axis=1, keepdims=True)
+        q /= np.linalg.norm(q, axis=1, keepdims=True)
+        return float((t @ q.T).max())
+
+    assert worst(CIPS(CIPS_WITHOUT_DISPERSION)) > 0.5
+    assert worst(CIPS()) < 0.1
 
 
 def reward_of(kind, plan):
@@ -80,7 +109,7 @@ def test_wta_holds_one_winner_through_execution():
 
 def test_mpfc_expected_effect_feeds_vta():
     cips = CIPS()
-    a = cips.encode({"area": 1.7e-3, "elongation": 0.14, "orientation": 0.0})
+    a = cips.encode({"area": 1.7e-3, "elongation": 0.14, "orientation": 0.0, "dispersion": 0.63})
     for mode in ("positive", "signed"):
         mpfc = ExpectedEffect(cips.n, rpe=RewardPredictionError(mode))
         assert mpfc.effect("squash") == "squash"
@@ -92,22 +121,33 @@ def test_mpfc_expected_effect_feeds_vta():
 
 
 def test_shape_vector_and_parameters():
-    assert shape_vector({"area": 1e-3, "elongation": 0.5, "orientation": np.pi / 4}) == pytest.approx([-3.0, 0.0, 0.5])
-    tube = CIPS().encode({"area": 1.19e-3, "elongation": 0.15, "orientation": np.pi / 2})
-    squashable = CIPS().encode({"area": 1.29e-3, "elongation": 0.13, "orientation": 0.0})
+    f = {"area": 1e-3, "elongation": 0.5, "orientation": np.pi / 4, "dispersion": 1.0}
+    assert shape_vector(f) == pytest.approx([-3.0, 0.0, 0.5, 0.0])
+    assert shape_vector(f, 3) == pytest.approx([-3.0, 0.0, 0.5])
+    old = CIPS_WITHOUT_DISPERSION   # files before dispersion
+    assert CIPS(old).n == 16 * 36 * 9 and CIPS().n == 16 * 36 * 9 * 8
+    assert CIPS(old).encode({k: v for k, v in f.items() if k != "dispersion"}).shape == (CIPS(old).n,)
+    cips3 = CIPS(old)
+    tube = cips3.encode({"area": 1.19e-3, "elongation": 0.15, "orientation": np.pi / 2})
+    squashable = cips3.encode({"area": 1.29e-3, "elongation": 0.13, "orientation": 0.0})
     assert tube @ squashable / np.linalg.norm(tube) / np.linalg.norm(squashable) < 0.2   # an axial elongation
+    g = {"area": 1e-3, "elongation": 0.1, "orientation": 0.0, "dispersion": 0.3}
     for bad, name in [
         (lambda: shape_vector({"area": 0.0, "elongation": 0.1, "orientation": 0.0}), "area"),
         (lambda: shape_vector({"elongation": 0.1, "orientation": 0.0}), "area"),
         (lambda: shape_vector({"area": 1e-3, "elongation": 0.1}), "orientation"),
         (lambda: shape_vector([1.0, 2.0]), "shape_features"),
+        (lambda: shape_vector({"area": 1e-3, "elongation": 0.1, "orientation": 0.0}), "dispersion"),
+        (lambda: shape_vector({**g, "dispersion": 0.1}), "dispersion"),
+        (lambda: shape_vector(g, 5), "shape_vector.n"),
+        (lambda: CIPSParams(shape=(5, 5, 5, 5), low=(0, 0, 0), high=(1, 1, 1)), "low/high"),
         (lambda: CIPSParams(shape=(1, 5, 5)), "shape"),
         (lambda: CIPSParams(shape=(5, 5)), "shape"),
-        (lambda: CIPSParams(low=(-2.0, 0.0, 0.0), high=(-3.0, 1.0, 1.0)), "low/high"),
+        (lambda: CIPSParams(low=(-2.0, 0.0, 0.0, 0.0), high=(-3.0, 1.0, 1.0, 1.0)), "low/high"),
         (lambda: AffordanceParams(learning_rate=0.0), "learning_rate"),
         (lambda: AffordanceParams(initial=2.0), "initial"),
-        (lambda: Affordances().learn({"area": 1e-3, "elongation": 0.1, "orientation": 0.0}, "kick", 1.0), "plan"),
-        (lambda: Affordances().learn({"area": 1e-3, "elongation": 0.1, "orientation": 0.0}, "grasp", float("nan")), "dopamine"),
+        (lambda: Affordances().learn(g, "kick", 1.0), "plan"),
+        (lambda: Affordances().learn(g, "grasp", float("nan")), "dopamine"),
         (lambda: SelectionParams(self_excitation=0.9), "self_excitation"),
         (lambda: SelectionParams(dt=0.05), "dt"),
         (lambda: SelectionParams(win_rate=0.3), "win_rate"),

@@ -61,7 +61,12 @@ class VisualPercept:
     > 0 when the bulk lies toward -axis and a thin tail toward +axis (a lever's box on one
     side of its rod), 0 for a symmetric shape; skew_across : the same moment across the
     major axis (along the direction +90 deg from ``orientation``, up for a level axis): > 0
-    when a thin part sticks out on that side, < 0 on the other (a lever's stop under its rod).
+    when a thin part sticks out on that side, < 0 on the other (a lever's stop under its rod);
+    dispersion : Hu's first moment invariant of the mask, (mu20 + mu02) / mu00^2, the spread
+    of the mask about its centroid per unit area: 1 / (2 pi) = 0.159 for a disc (the least of
+    any shape), about 0.17 for a square, more for a shape with a hole or a thin part (the
+    squashable's two plates, the lever's rod), whatever the object's size and orientation.
+    0 when not in view.
     """
 
     centroid: np.ndarray
@@ -70,6 +75,7 @@ class VisualPercept:
     orientation: float
     skew: float = 0.0
     skew_across: float = 0.0
+    dispersion: float = 0.0
 
     @property
     def visible(self) -> bool:
@@ -182,7 +188,7 @@ class Camera:
             theta += math.pi
         u = (x - mx) * math.cos(theta) + (y - my) * math.sin(theta)   # along the major axis
         v = -(x - mx) * math.sin(theta) + (y - my) * math.cos(theta)  # across it (+90 deg)
-        return VisualPercept(centroid, area, float(elong), float(theta), _skew(u), _skew(v))
+        return VisualPercept(centroid, area, float(elong), float(theta), _skew(u), _skew(v), float(tr / area))
 
 
 def _skew(u) -> float:
