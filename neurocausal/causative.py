@@ -72,6 +72,11 @@ class CausativeParams:
         expects no reward / a sure reward from its best plan.
     sigma_goal : rad, exploratory noise on the reach goal of a causative attempt.
     critic_rate : learning rate of mPFC's expectation (per effect, over the goal context).
+    critic_sees_shape : mPFC's expectation reads the cIPS axis units (`CausativeMap.axis`) beside
+        the goal context: what it expects of a plan depends on the object's seen axis as well
+        as on where it is, so that a place where levers turned one way bend does not stop the
+        exploration of levers turned the other way (issue 18; off by default until measured
+        on report seeds: docs/notes/2026-12-22-cips-dispersion.md).
     aip_rate : learning rate of the AIP affordances (`AffordanceParams.learning_rate`).
     waypoint_timeout : s, F1 gives a waypoint up if the hand has not reached it by then.
     timeout : s, the longest causative movement.
@@ -104,6 +109,7 @@ class CausativeParams:
     learn_grasp: bool = False
     grasp_value: float = 0.5
     shape_dispersion: bool = True
+    critic_sees_shape: bool = False
 
     _absent_fields = {"shape_dispersion": False}   # what a file saved before the field had
 
@@ -124,8 +130,9 @@ class CausativeParams:
         check_positive("CausativeParams.timeout", self.timeout)
         check_positive("CausativeParams.after_effect", self.after_effect, allow_zero=True)
         check_range("CausativeParams.grasp_value", self.grasp_value, 0.0, 1.0)
-        if not isinstance(self.shape_dispersion, (bool, np.bool_)):
-            raise ParameterError("CausativeParams.shape_dispersion", self.shape_dispersion, "True or False")
+        for name in ("shape_dispersion", "critic_sees_shape"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ParameterError(f"CausativeParams.{name}", getattr(self, name), "True or False")
 
 
 class CausativeLearner:
@@ -145,7 +152,7 @@ class CausativeLearner:
     ----------
     cmap : CausativeMap (F5)
     critic : dict effect -> VTA over the causative map's goal-context code (mPFC's expected
-        effect; VTA's error)
+        effect; VTA's error), and the cIPS axis units with ``critic_sees_shape``
     aip : neurocausal.circuits.parietal.Affordances (cIPS shape features -> AIP)
     dlpfc : neurocausal.circuits.prefrontal.ActionSelection (WTA over the plans, held)
     recognition : ActionRecognition; gate : AttentionGate
@@ -168,7 +175,13 @@ class CausativeLearner:
         self.params = p = params or CausativeParams()
         brain = self.agent.brain
         self.cmap = CausativeMap(brain.joint_limits, map_params, body=brain.body_schema)
-        self.critic = {e: VTA(self.cmap.goal_code.n, VTAParams(mode=p.rpe, critic_rate=p.critic_rate))
+        n_critic = self.cmap.goal_code.n
+        if p.critic_sees_shape:
+            if self.cmap.axis is None:
+                raise ParameterError("CausativeParams.critic_sees_shape", True,
+                                     "False for a causative map without cIPS axis units (axis_units 0)")
+            n_critic += self.cmap.axis.n
+        self.critic = {e: VTA(n_critic, VTAParams(mode=p.rpe, critic_rate=p.critic_rate))
                        for e in self.cmap.actions}
         cips = CIPSParams() if p.shape_dispersion else CIPS_WITHOUT_DISPERSION
         self.aip = Affordances(AffordanceParams(learning_rate=p.aip_rate, cips=cips), PLANS)
@@ -372,6 +385,8 @@ class CausativeLearner:
         ctx, grasp_comps = self.goal_context(goal)
         ep.add_phase("plan_perturbation", "F5", t_plan, 0.0, components=grasp_comps.tolist(), role="goal context")
         ctx_in = cmap.context_input(ctx)
+        if p.critic_sees_shape:   # mPFC's context: where, and the object's seen axis
+            ctx_in = np.concatenate([ctx_in, cmap.axis.encode(feats)])
         w, posture, source, expected, drive = self._waypoints(ctx, ctx_in, plan, explore, feats)
         if given_w is not None:
             w, posture, source = self._given(given_w, given_posture, posture)

@@ -368,3 +368,29 @@ def test_aip_reads_the_dispersion_axis_unless_told_not_to():
     assert on.aip.cips.n == CIPS().n == 8 * CIPS(CIPS_WITHOUT_DISPERSION).n == 8 * off.aip.cips.n
     with pytest.raises(ParameterError, match="shape_dispersion"):
         CausativeParams(shape_dispersion=1)
+
+
+def test_critic_sees_the_axis_when_asked():
+    """``critic_sees_shape``: mPFC's expectation over the goal context and the cIPS axis
+    units, so that after a rewarded bend it expects more of a lever with that axis than of
+    one turned the other way at the same place; refused for a map without axis units."""
+    from neurocausal.worlds import World
+
+    agent = make_touch_agent(0, "rate")
+    L = CausativeLearner(GraspLearner(agent), ("lever",), CausativeParams(critic_sees_shape=True))
+    goal_only = CausativeLearner(GraspLearner(agent), ("lever",), CausativeParams())
+    n_goal = L.cmap.goal_code.n
+    assert L.critic["bend"].v.shape == (n_goal + L.cmap.axis.n,) and goal_only.critic["bend"].v.shape == (n_goal,)
+    ctx = L.cmap.context_input(np.array([0.3, 1.2]))
+    up, down = ({"elongation": 0.8, "orientation": a, "skew": 0.5} for a in (0.7, -0.7))   # levers at +-40 deg
+    a_up, a_down = (np.concatenate([ctx, L.cmap.axis.encode(f)]) for f in (up, down))
+    for _ in range(5):
+        L.critic["bend"].respond(1.0, a_up)
+    assert L.critic["bend"].expectation(a_up) > L.critic["bend"].expectation(a_down) + 0.05   # measured 0.41 vs 0.31
+    with pytest.raises(ParameterError, match="critic_sees_shape"):
+        CausativeLearner(GraspLearner(agent), ("lever",), CausativeParams(critic_sees_shape=True),
+                         map_params=CausativeMapParams(axis_units=0))
+    world = World(objects=("lever",))   # an attempt plans and learns with that context
+    world.reset(seed=3)
+    L.attempt(world, "lever", plan="bend")
+    assert L.attempts == 1 and np.isfinite(L.critic["bend"].v).all()
