@@ -254,6 +254,8 @@ def test_a_file_from_main_loads_and_saves_back_the_same(main_learner, tmp_path):
     assert m1.pop("world_config") is None         # issue 18: the world record (None: the default world)
     # issue 18: cIPS's dispersion axis; a file from before it has the three-axis code
     assert m1["causative"]["params"].pop("shape_dispersion") is False and cl.aip.cips.n == 16 * 36 * 9
+    # issue 18: mPFC's critic over the goal context only (the option to add the axis units is off)
+    assert m1["causative"]["params"].pop("critic_sees_shape") is False and cl.critic["squash"].v.shape == (1024,)
     # issue 18: the causative map's cIPS axis units; a file from before them has none
     assert m1["causative"]["map_params"].pop("axis_units") == 0
     m1["causative"]["map_params"].pop("axis_kappa")
