@@ -75,8 +75,9 @@ class CausativeParams:
     critic_sees_shape : mPFC's expectation reads the cIPS axis units (`CausativeMap.axis`) beside
         the goal context: what it expects of a plan depends on the object's seen axis as well
         as on where it is, so that a place where levers turned one way bend does not stop the
-        exploration of levers turned the other way (issue 18; off by default until measured
-        on report seeds: docs/notes/2026-12-22-cips-dispersion.md).
+        exploration of levers turned the other way (issue 18; off by default: on the
+        development seeds it helped the full workspace's bend and not the restricted region,
+        docs/notes/2026-12-22-cips-dispersion.md).
     aip_rate : learning rate of the AIP affordances (`AffordanceParams.learning_rate`).
     waypoint_timeout : s, F1 gives a waypoint up if the hand has not reached it by then.
     timeout : s, the longest causative movement.
