@@ -1,0 +1,25 @@
+"""Dev seeds only: the varied table with CausativeMapParams(axis_kappa=K) and
+CausativeParams(critic_sees_shape=True), both regions. usage: both_ab.py K seed [seed ...]"""
+import functools, json, sys, time, types
+sys.path.insert(0, "studies")   # run from the repository root
+import causative_actions as ca
+import _common
+from neurocausal.causative import CausativeParams
+from neurocausal.worlds.worldfile import world_from_dict
+
+K = float(sys.argv[1]); flag = True
+from neurocausal.circuits.premotor import CausativeMapParams
+ca.CausativeMapParams = functools.partial(CausativeMapParams, axis_kappa=K)
+ca.CausativeParams = functools.partial(CausativeParams, critic_sees_shape=True)
+args = types.SimpleNamespace(world=None)
+fixed, varied = _common.study_worlds(args)
+cfg = ca._config(False)
+for s in map(int, sys.argv[2:]):
+    assert s < 100, "development seeds only"
+    t = time.time()
+    st1 = ca._stage1(s, cfg, None, world_from_dict(fixed))
+    r = ca.run_varied(st1, s, cfg, varied, "spiking", "cython")
+    out = {reg: {a: round(100 * r["table"][reg][a], 1) for a in ("grasp", "squash", "bend", "choice_accuracy")}
+           for reg in ("restricted", "full")}
+    out["baselines_full_constant"] = {a: round(100 * r["baselines"]["full"]["constant_plan"][a], 1) for a in ("grasp", "squash", "bend")}
+    print(json.dumps({"seed": s, "axis_kappa": K, "critic_sees_shape": True, **out, "s": round(time.time() - t)}), flush=True)
