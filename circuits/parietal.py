@@ -51,7 +51,8 @@ __all__ = ["PLANS", "SHAPE_KEYS", "AXES", "CIPSParams", "CIPS_WITHOUT_DISPERSION
 PLANS = ("touch", "grasp", "squash", "bend")
 
 
-SHAPE_KEYS = ("area", "elongation", "orientation", "dispersion")
+SHAPE_KEYS = ("area", "elongation", "orientation", "dispersion")   # the percept's features
+AXES = ("log10 area", "e cos 2θ", "e sin 2θ", "log10 dispersion")   # the code's axes, from them
 
 
 def shape_vector(features, n: int = 4) -> np.ndarray:
@@ -83,14 +84,14 @@ def shape_vector(features, n: int = 4) -> np.ndarray:
         raise ParameterError("shape_features.area", area, "> 0 (the object is not in view)")
     out = [np.log10(area), elong * np.cos(2 * theta), elong * np.sin(2 * theta)]
     if n == 4:
-        # a disc's 1 / (2 pi) is the least any shape has; below it is a broken percept
+        # a disc's 1 / (2 pi) = 0.159 is the least any shape has (0.15: room for pixel error);
+        # below it is a broken percept
         if vals[3] < 0.15:
-            raise ParameterError("shape_features.dispersion", vals[3], ">= 1 / (2 pi) (a disc's, the least of any shape)")
+            raise ParameterError("shape_features.dispersion", vals[3],
+                                 ">= 0.15 (a disc's 1 / (2 pi) = 0.159 is the least of any shape)")
         out.append(np.log10(vals[3]))
     return np.array(out)
 
-
-AXES = ("log10 area", "e cos 2θ", "e sin 2θ", "log10 dispersion")
 
 
 @dataclass(frozen=True)
