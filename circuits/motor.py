@@ -87,6 +87,43 @@ class MotorCortex:
         return False
 
 
+def hand_line(body, q_from, q_to, speed: float, dt: float, joint_limits=None) -> np.ndarray:
+    """F1's change from one setpoint to the next as a virtual trajectory (an
+    equilibrium-point path: Flash & Hogan 1985): one posture per control step of ``dt`` s that
+    moves the hand, as the learned body schema ``body`` predicts it, along the straight line
+    from where ``q_from`` puts it to where ``q_to`` puts it, at ``speed`` retinal units/s
+    (reaching hands move on nearly straight paths, Morasso 1981). A jumped setpoint leaves
+    the path to the arm's joint dynamics instead: with the fingers on a lever's end, the
+    hand can rise off it on the way (docs/notes/2026-12-22-hand-line.md).
+
+    Each posture is the schema's inverse (`BodySchema.inverse`) from the previous one, on
+    ``q_to``'s arm branch; where there is none (the point out of reach) it is interpolated in
+    joint space. The last posture is ``q_to`` itself; ``joint_limits`` (2, 2) clip.
+
+    Returns
+    -------
+    (n, 2) array of postures, rad, n >= 1
+    """
+    check_positive("hand_line.speed", speed)
+    check_positive("hand_line.dt", dt)
+    a, b = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
+    if a.shape != (2,) or b.shape != (2,) or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise ParameterError("hand_line.q", (q_from, q_to), "two finite (shoulder, elbow) pairs in rad")
+    h0, h1 = body.forward(a), body.forward(b)
+    n = max(1, int(np.ceil(float(np.hypot(*(h1 - h0))) / (speed * dt))))
+    out, q = np.empty((n, 2)), a
+    for i in range(1, n):
+        s = i / n
+        qi = body.inverse(h0 + (h1 - h0) * s, q, elbow_sign=b[1])
+        q = a + (b - a) * s if qi is None else qi
+        out[i - 1] = q
+    out[-1] = b
+    if joint_limits is not None:
+        lim = np.asarray(joint_limits, dtype=float)
+        out = np.clip(out, lim[:, 0], lim[:, 1])
+    return out
+
+
 # F1's branch-change synergy: how far toward the elbow's stop the arm folds (a fraction of
 # the way from straight to the limit on its branch) and how fast the ramps between the via
 # postures go. Generic motor constants of the arm's own range, not of any object's place.

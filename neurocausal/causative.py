@@ -80,6 +80,10 @@ class CausativeParams:
         docs/notes/2026-12-22-cips-dispersion.md).
     aip_rate : learning rate of the AIP affordances (`AffordanceParams.learning_rate`).
     waypoint_timeout : s, F1 gives a waypoint up if the hand has not reached it by then.
+    hand_speed : retinal units/s (1: about 0.47 m/s). F1 moves from one setpoint to the next
+        (a waypoint removed, the return to the goal) along a straight line of the hand, as the
+        learned body schema predicts it (`neurocausal.circuits.motor.hand_line`); 0: the
+        setpoint jumps (the thesis's F1; agent files saved before the field).
     timeout : s, the longest causative movement.
     after_effect : s the movement goes on after the attended effect (then it ends).
     learn_grasp : a grasp plan still teaches F5's perturbation map and the reach (stage 2
@@ -105,6 +109,7 @@ class CausativeParams:
     critic_rate: float = 0.2
     aip_rate: float = 0.1
     waypoint_timeout: float = 1.2
+    hand_speed: float = 0.0
     timeout: float = 3.2
     after_effect: float = 0.2
     learn_grasp: bool = False
@@ -112,7 +117,7 @@ class CausativeParams:
     shape_dispersion: bool = True
     critic_sees_shape: bool = False
 
-    _absent_fields = {"shape_dispersion": False}   # what a file saved before the field had
+    _absent_fields = {"shape_dispersion": False, "hand_speed": 0.0}   # what a file saved before a field had
 
     def __post_init__(self):
         if self.rpe not in RPE_MODES:
@@ -128,6 +133,7 @@ class CausativeParams:
         check_range("CausativeParams.critic_rate", self.critic_rate, 0.0, 1.0)
         check_range("CausativeParams.aip_rate", self.aip_rate, 1e-6, 1.0)
         check_positive("CausativeParams.waypoint_timeout", self.waypoint_timeout)
+        check_positive("CausativeParams.hand_speed", self.hand_speed, allow_zero=True)
         check_positive("CausativeParams.timeout", self.timeout)
         check_positive("CausativeParams.after_effect", self.after_effect, allow_zero=True)
         check_range("CausativeParams.grasp_value", self.grasp_value, 0.0, 1.0)
@@ -444,16 +450,22 @@ class CausativeLearner:
         """F1 runs the waypoints from the plan's branch goal ``home`` (§7.3.1); the movement
         ends on the recognition pathway's report of an effect (`_effect_watch`), attention
         on the path ``attend_at`` of the object's percept (rows t, u, v)."""
-        from neurocausal.circuits.motor import MotorCortex, MotorParams
+        from neurocausal.circuits.motor import MotorCortex, MotorParams, hand_line
 
         from .movement import CausativeMovement
 
         p, cmap = self.params, self.cmap
         f1 = MotorCortex(MotorParams(removal_distance=cmap.params.reach_distance))
         setpoint = f1.start(home, deltas)
+        lim = self.brain.joint_limits
+        body = cmap._body()
+
+        def line(q_from, q_to, dt):   # F1's virtual trajectory between setpoints
+            return hand_line(body, q_from, q_to, p.hand_speed, dt, lim)
+        path = line if p.hand_speed > 0 else None
         return CausativeMovement(f1, setpoint, target, cmap.distance, p.timeout, p.waypoint_timeout,
                                  p.after_effect, recognised=self._effect_watch(attend_at, target),
-                                 joint_limits=self.brain.joint_limits)
+                                 joint_limits=lim, path=path)
 
     def _effect_watch(self, attend_at, target=None):
         """What tells a causative movement that its effect came: ``recognised(senses)`` ->

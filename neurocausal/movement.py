@@ -215,7 +215,12 @@ class CausativeMovement:
     ``recognised(senses)`` is the learner's recognition pathway watching the event reports
     (`neurocausal.causative.CausativeLearner._effect_watch`): the time (s) of its report of
     an effect that passes the attention gate, or None; it is asked only on the steps when
-    new event reports came. None (no pathway): the movement runs to its timeout."""
+    new event reports came. None (no pathway): the movement runs to its timeout.
+
+    ``path(q_from, q_to, dt)`` -> (n, 2) postures: how F1 moves from one setpoint to the next
+    (a waypoint removed, the return to the goal), one posture per control step
+    (`neurocausal.circuits.motor.hand_line`: the hand on a straight line); None: the setpoint
+    jumps (the thesis's F1, §7.3.1)."""
 
     f1: object
     setpoint: np.ndarray
@@ -226,6 +231,7 @@ class CausativeMovement:
     after_effect: float
     recognised: object = None     # senses -> onset (s) of a recognised effect, or None
     joint_limits: object = None   # (2, 2) rad, proprioception's range (posture_route)
+    path: object = None           # (q_from, q_to, dt) -> postures between setpoints, or None: a jump
 
     def run(self, world, external=None) -> MovementResult:
         from neurocausal.circuits.motor import posture_route
@@ -244,7 +250,10 @@ class CausativeMovement:
                 k += 1
         world.set_goal(self.setpoint)
         t_wp, t_effect = world.time, None
+        ahead = []   # the postures still to come on the way to the current setpoint
         for _ in range(max(1, int(round(self.timeout / dt)))):
+            if ahead:
+                world.set_goal(ahead.pop(0))
             world.step()
             if external is not None:
                 external(world, k)
@@ -262,7 +271,10 @@ class CausativeMovement:
                         f1.active += 1   # given up: not reached in time
                     removed_at.append(round(world.time, 3))
                     t_wp = world.time
-                    world.set_goal(f1.setpoint())
+                    if self.path is None:
+                        world.set_goal(f1.setpoint())
+                    else:
+                        ahead = list(self.path(senses.motor_goal(), f1.setpoint(), dt))
         touched = any(e.kind == "touch" and e.object == self.target and e.part != "arm"
                       for e in senses.hand_reports())
         return MovementResult(int(touched), world.time, {"setpoint": np.asarray(self.setpoint).tolist(),

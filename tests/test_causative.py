@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from neurocausal.causative import CausativeLearner, CausativeParams, _reset, evaluate_causative, train_causative
-from neurocausal.circuits.motor import MotorCortex, MotorParams
+from neurocausal.circuits.motor import MotorCortex, MotorParams, hand_line
 from neurocausal.circuits.premotor import CausativeMap, CausativeMapParams
 from neurocausal.errors import ParameterError
 from neurocausal.grasp import GraspLearner
@@ -110,6 +110,57 @@ def test_posture_change_folds_the_arm_first():
         posture_route([0.0, 1.0], [0.0, -1.0], None)
     with pytest.raises(ParameterError):
         posture_route([0.0, 1.0], [0.0, -1.0], [[-2.2, 2.0], [0.1, 2.6]])   # one branch only
+
+
+def test_hand_line_moves_the_hand_on_a_straight_line():
+    """F1's virtual trajectory between two setpoints: the hand (true two-link kinematics, the
+    eye's frame) stays within 0.002 retinal units (1 mm) of the straight line, where joint-space
+    interpolation bows 0.026-0.15 away; one posture per control step at the asked speed, on
+    the target's arm branch, ending at the target."""
+    from _body import trained_schema, two_link_retina
+
+    body = trained_schema(LIMITS)
+    for a, b in (([1.19, -1.79], [0.47, -0.51]), ([0.3, 1.2], [-0.2, 0.5]), ([1.0, -1.5], [1.4, -0.4])):
+        a, b = np.array(a), np.array(b)
+        path = hand_line(body, a, b, 1.0, 0.01, LIMITS)
+        h0, h1 = two_link_retina(a)[0], two_link_retina(b)[0]
+        across = np.array([h0[1] - h1[1], h1[0] - h0[0]]) / np.linalg.norm(h1 - h0)
+        assert abs(len(path) - np.linalg.norm(h1 - h0) / 0.01) <= 3           # speed x dt per step
+        assert np.allclose(path[-1], b) and np.all(np.sign(path[:, 1]) == np.sign(b[1]))
+        assert np.abs((two_link_retina(path) - h0) @ across).max() < 0.002
+        joint = a + (b - a) * np.linspace(0.0, 1.0, 50)[:, None]
+        assert np.abs((two_link_retina(joint) - h0) @ across).max() > 0.02
+        assert np.abs(np.diff(np.vstack([a, path]), axis=0)).max() < 0.1       # no jump on the way
+    with pytest.raises(ParameterError, match="hand_line.speed"):
+        hand_line(body, [0.0, 1.0], [0.2, 1.0], 0.0, 0.01)
+    with pytest.raises(ParameterError, match="hand_line.q"):
+        hand_line(body, [0.0, np.nan], [0.2, 1.0], 1.0, 0.01)
+
+
+def test_causative_movement_ramps_between_setpoints_with_a_path():
+    """With ``path`` F1 goes from a removed waypoint back to the goal by the path's postures
+    (each control step a small change); without it the setpoint jumps (the thesis's F1)."""
+    from _body import trained_schema
+
+    from neurocausal.movement import CausativeMovement
+    from neurocausal.worlds import World
+
+    world = World(objects=("squashable",))
+    body = trained_schema(world.geometry.limits)
+    steps = {}
+    for name, path in (("jump", None),
+                       ("line", lambda a, b, dt: hand_line(body, a, b, 1.0, dt, world.geometry.limits))):
+        world.reset(seed=2)
+        home = world.joint_angles().copy()
+        f1 = MotorCortex(MotorParams())
+        sp = f1.start(home, [np.array([0.3, -0.4])])
+        goals = []
+        mv = CausativeMovement(f1, sp, "squashable", lambda q, s: 0.0, 0.8, 1.2, 0.2,   # reached at once
+                               joint_limits=world.geometry.limits, path=path)
+        mv.run(world, lambda w, k: goals.append(w.goal.copy()))
+        assert np.allclose(goals[-1], home)
+        steps[name] = np.abs(np.diff(np.array(goals), axis=0)).max()
+    assert steps["jump"] >= 0.4 - 1e-9 and steps["line"] < 0.1
 
 
 def _still_movement(world, recognised, timeout=2.0):

@@ -256,6 +256,8 @@ def test_a_file_from_main_loads_and_saves_back_the_same(main_learner, tmp_path):
     assert m1["causative"]["params"].pop("shape_dispersion") is False and cl.aip.cips.n == 16 * 36 * 9
     # issue 18: mPFC's critic over the goal context only (the option to add the axis units is off)
     assert m1["causative"]["params"].pop("critic_sees_shape") is False and cl.critic["squash"].v.shape == (1024,)
+    # F1's straight hand line between setpoints; a file from before it jumps them (0)
+    assert m1["causative"]["params"].pop("hand_speed") == 0.0 and cl.params.hand_speed == 0.0
     # issue 18: the causative map's cIPS axis units; a file from before them has none
     assert m1["causative"]["map_params"].pop("axis_units") == 0
     m1["causative"]["map_params"].pop("axis_kappa")
