@@ -7,7 +7,7 @@ posture and waypoints (as the experimenter's hand positions, true kinematics, re
 lever's end), the first contact of the hand on the rod (where along it, which hand part, the
 hand's velocity there), the largest rod angle reached, and the outcome.
 usage: diag_bend_moves.py SEED [--n N]   (run from the repository root)"""
-import argparse, json, math, pickle, sys, types
+import argparse, json, pickle, sys, types
 from pathlib import Path
 import numpy as np
 sys.path.insert(0, "studies")
@@ -76,13 +76,9 @@ for i, xy in enumerate(tests["lever"]):
         if parts:
             rec["n"] += 1
     ep = run_trial(w, L, "lever", learn=False, explore=False, stage="test", plan="bend", external=watch)
-    pts = []
-    for pq in ep.perturbations:
-        pass
     g = np.asarray(ep.executed_goal, dtype=float)
     home = L.cmap.branch_goal(g, ep.perturbations[0]["posture"]) if ep.perturbations else g
     wps = []
-    q = home.copy()
     for pq in ep.perturbations:
         q = home + np.asarray(pq["delta"])   # F1: each waypoint is a change of the home goal
         wps.append(np.round((forward(q, w.geometry) - end0) / c.length, 3).tolist())

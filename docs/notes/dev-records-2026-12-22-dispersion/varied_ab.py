@@ -3,7 +3,7 @@ stage 3's parameters changed, and the forced constant plan of the full workspace
 
 usage (from the repository root):
     python docs/notes/dev-records-2026-12-22-dispersion/varied_ab.py [--critic-sees-shape]
-        [--axis-kappa K] [--hand-speed V] SEED [SEED ...]
+        [--axis-kappa K] [--hand-speed V] [--rpe {positive,signed}] SEED [SEED ...]
 """
 import argparse, functools, json, sys, time, types
 
@@ -19,12 +19,13 @@ ap.add_argument("--critic-sees-shape", action="store_true")
 ap.add_argument("--axis-kappa", type=float, default=CausativeMapParams().axis_kappa)
 ap.add_argument("--hand-speed", type=float, default=0.0,
                 help="CausativeParams.hand_speed (0: jumped setpoints, what the runs of 2026-12-22's morning had)")
+ap.add_argument("--rpe", choices=("positive", "signed"), default="positive", help="CausativeParams.rpe")
 ap.add_argument("seeds", type=int, nargs="+")
 args = ap.parse_args()
 if any(s >= 100 for s in args.seeds):
     sys.exit("varied_ab.py: development seeds only (0-99); report seeds are 100-104")
 ca.CausativeParams = functools.partial(CausativeParams, critic_sees_shape=args.critic_sees_shape,
-                                       hand_speed=args.hand_speed)
+                                       hand_speed=args.hand_speed, rpe=args.rpe)
 ca.CausativeMapParams = functools.partial(CausativeMapParams, axis_kappa=args.axis_kappa)
 fixed, varied = _common.study_worlds(types.SimpleNamespace(world=None))
 cfg = ca._config(False)
@@ -37,5 +38,5 @@ for s in args.seeds:
     out["baselines_full_constant"] = {a: round(100 * r["baselines"]["full"]["constant_plan"][a], 1)
                                       for a in ("grasp", "squash", "bend")}
     print(json.dumps({"seed": s, "critic_sees_shape": args.critic_sees_shape, "axis_kappa": args.axis_kappa,
-                      "hand_speed": args.hand_speed, **out,
+                      "hand_speed": args.hand_speed, "rpe": args.rpe, **out,
                       "s": round(time.time() - t)}), flush=True)
