@@ -1,5 +1,5 @@
 """Dev seed only: which varied squashables/levers the restricted learner fails on (rate twin tests).
-usage: diag_restricted.py seed"""
+usage: diag_restricted.py seed [world.json]   (the study's --world; default the default world)"""
 import json, sys, types
 import numpy as np
 sys.path.insert(0, "studies")   # run from the repository root
@@ -10,7 +10,7 @@ from neurocausal.seeding import SeedTree
 from neurocausal.worlds.worldfile import world_from_dict
 
 s = int(sys.argv[1]); assert s < 100
-fixed, varied = _common.study_worlds(types.SimpleNamespace(world=None))
+fixed, varied = _common.study_worlds(types.SimpleNamespace(world=sys.argv[2] if len(sys.argv) > 2 else None))
 cfg = ca._config(False)
 st1 = ca._stage1(s, cfg, None, world_from_dict(fixed))
 wcfg = world_from_dict(varied)
