@@ -93,7 +93,6 @@ def shape_vector(features, n: int = 4) -> np.ndarray:
     return np.array(out)
 
 
-
 @dataclass(frozen=True)
 class CIPSParams:
     """cIPS shape population (thesis §5.1.3, §2.2.1). The ranges cover the world's objects
