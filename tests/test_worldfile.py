@@ -43,12 +43,50 @@ def test_the_world_file_names_the_issue_keys_in_metres_and_round_trips():
     ({"arm": {"elbow_limits": [0.1]}}, "world.arm.elbow_limits: must be a [low, high] pair"),
     ({"arm": {"elbow_limits": [0.1, 0.5]}}, "q0"),                  # the rest posture falls outside
     ({"variation": {"tube_radius": 0.9}}, "world.variation.tube_radius: must be a finite number in [0.0, 0.6]"),
+    ({"workspace": {"restricted_r": [0.2, 0.4]}}, "world.workspace.restricted_r: must be a (low, high) pair with 0.34"),
+    ({"workspace": {"r_min": 0.5}}, "world.workspace.r_min: must be a value the world accepts"),   # above r_max
+    ({"workspace": {"r_max": [0.4, 0.5]}}, "world.workspace.r_max: must be a finite number"),
     ([], "world: must be a JSON object"),
 ])
 def test_bad_world_dicts_name_the_key(d, needle):
     with pytest.raises(ParameterError) as err:
         world_from_dict(d)
     assert needle in str(err.value)
+
+
+LONG_WORKSPACE = {"r_min": 0.391, "r_max": 0.5405, "restricted_r": [0.414, 0.5405]}   # the default's, x 1.15
+
+
+def test_the_workspace_section_moves_the_whole_annulus_and_placements_follow_it():
+    c = world_from_dict({**LONG, "workspace": LONG_WORKSPACE})   # r_min above the default r_max: set together
+    assert (c.workspace.r_min, c.workspace.r_max, c.workspace.restricted_r) == (0.391, 0.5405, (0.414, 0.5405))
+    assert world_from_dict(world_to_dict(c)) == c
+    assert world_differences(None, world_to_dict(c))[-3:] == ["workspace.r_max", "workspace.r_min",
+                                                             "workspace.restricted_r"]
+    w = World(objects=("tube",), config=c)
+    rng = np.random.default_rng(0)
+    for region, (lo, hi) in (("full", (0.391, 0.5405)), ("restricted", (0.414, 0.5405))):
+        r = [math.hypot(*w.sample_placement(rng, region, "tube")) for _ in range(50)]
+        assert lo <= min(r) and max(r) <= hi and max(r) > 0.47   # beyond the default workspace
+
+
+def test_a_longer_upper_arm_sweeps_through_objects_that_the_default_workspace_places_near_it():
+    """Why a longer arm needs its own workspace: the scripted squash (elbow up, folded by the
+    face) swings the upper arm through the workspace's angles. The default upper arm (0.30 m,
+    radius 0.02 m) ends inside r_min 0.34 m; one 15 % longer (0.345 m) reaches an object at
+    0.39 m, and not one at 0.44 m."""
+    from neurocausal.worlds import plans
+
+    def arm_touched(d, r):
+        w = World(objects=("squashable",), config=world_from_dict(d))
+        w.reset(seed=1, options={"placements": {"squashable": (r * math.cos(0.15), r * math.sin(0.15))}})
+        res = plans.run_plan(w, "squash", "squashable")
+        assert "squash" in res.kinds("squashable")
+        return any(e.part == "arm" for e in res.events)
+
+    assert not arm_touched({}, 0.39)
+    assert arm_touched(LONG, 0.39)
+    assert not arm_touched(LONG, 0.44)
 
 
 def test_objects_vary_per_placement_within_their_ranges_and_fixed_worlds_draw_nothing():

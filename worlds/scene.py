@@ -117,8 +117,10 @@ class WorkspaceConfig:
     Radii in m, angles in rad from +x.
     """
 
-    # r_min clears the elbow (always 0.30 m from the shoulder, link radius 0.02 m) so a
-    # sweeping upper arm never hits an object.
+    # r_min clears the default arm's elbow (0.30 m from the shoulder, link radius 0.02 m) so a
+    # sweeping upper arm never hits an object. A longer upper arm needs a workspace of its own
+    # (the world file's "workspace" section): with links 15 % longer and this one, the scripted
+    # squash fails on objects nearer than 0.37 m (docs/notes/2026-12-23-long-arm-workspace.md).
     r_min: float = 0.34
     r_max: float = 0.47
     angle_min: float = -0.87  # rad (-50 deg)
@@ -134,6 +136,12 @@ class WorkspaceConfig:
         check_range("WorkspaceConfig.angle_min", self.angle_min, -math.pi, math.pi)
         check_range("WorkspaceConfig.angle_max", self.angle_max, self.angle_min + 1e-3, math.pi)
         check_int("WorkspaceConfig.arc_points", self.arc_points, 2, 1000)
+        for key, (lo, hi) in (("restricted_r", (self.r_min, self.r_max)),
+                              ("restricted_angle", (self.angle_min, self.angle_max))):
+            v = tuple(getattr(self, key))
+            if len(v) != 2 or not all(math.isfinite(float(x)) for x in v) or not lo <= v[0] < v[1] <= hi:
+                raise ParameterError(f"WorkspaceConfig.{key}", getattr(self, key),
+                                     f"a (low, high) pair with {lo:g} <= low < high <= {hi:g} (inside the full region)")
 
 
 def _sector(r0, r1, a0, a1, n) -> np.ndarray:

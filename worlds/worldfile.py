@@ -7,12 +7,16 @@ The file is a nested object of sections and keys, SI units (m, rad, kg, N/m)::
      "tube": {"radius": 0.02},
      "squashable": {"width": 0.09, "height": 0.055},
      "lever": {"length": 0.12, "pivot_height": 0.02, "rest_angle": 0.0},
-     "variation": {"tube_radius": 0.3}}
+     "variation": {"tube_radius": 0.3},
+     "workspace": {"r_min": 0.34, "r_max": 0.47, "restricted_r": [0.36, 0.47]}}
 
 Any key may be left out (it keeps its default), none may be unknown. ``variation`` holds the
 per-placement half-ranges of `ObjectVariation`. The keys name what a person measures (a
 squashable's outer width and height), and `WorldConfig` holds what the physics builds from
-(half width; gap and plate thickness, scaled together).
+(half width; gap and plate thickness, scaled together). ``workspace`` is where the experimenter
+places objects (radii from the shoulder, m); its keys are set together, so a file may move the
+whole annulus outward. A longer arm needs a workspace of its own: the default one clears the
+default arm's elbow, and the upper arm of a longer one sweeps through objects placed near it.
 """
 from __future__ import annotations
 
@@ -67,7 +71,11 @@ WORLD_KEYS = {
               "stop": (*_field("lever", "stop"), "number"),
               "stiffness": (*_field("lever", "stiffness"), "number")},
     "variation": {k: (*_field("variation", k), "number") for k in ObjectVariation.__dataclass_fields__},
+    "workspace": {"r_min": (*_field("workspace", "r_min"), "number"), "r_max": (*_field("workspace", "r_max"), "number"),
+                  "restricted_r": (lambda c: c.workspace.restricted_r, None, "pair")},   # set with the section
 }
+# sections whose keys constrain each other: all their keys are set in one step (r_min below r_max)
+_JOINT_SECTIONS = ("workspace",)
 
 
 def world_to_dict(config: WorldConfig | None = None) -> dict:
@@ -105,23 +113,34 @@ def world_from_dict(d, base: WorldConfig | None = None, where: str = "world") ->
             raise ParameterError(f"{where}.{section}", "an unknown section", f"sections among {sorted(WORLD_KEYS)}")
         if not isinstance(keys, dict):
             raise ParameterError(f"{where}.{section}", keys, f"an object of keys among {sorted(WORLD_KEYS[section])}")
+        values = {}
         for key, v in keys.items():
             name = f"{where}.{section}.{key}"
             if key not in WORLD_KEYS[section]:
                 raise ParameterError(name, "an unknown key", f"keys among {sorted(WORLD_KEYS[section])}")
-            _, put, kind = WORLD_KEYS[section][key]
-            if kind == "pair":
+            if WORLD_KEYS[section][key][2] == "pair":
                 if not isinstance(v, (list, tuple)) or len(v) != 2:
                     raise ParameterError(name, v, "a [low, high] pair of numbers")
                 v = (_number(name, v[0]), _number(name, v[1]))
             else:
                 v = _number(name, v)
+            values[key] = v
+        if section in _JOINT_SECTIONS and values:
             try:
-                c = put(c, v)   # a new WorldConfig: its own checks run (the rest posture within the limits, ...)
+                c = replace(c, **{section: replace(getattr(c, section), **values)})
+            except ParameterError as err:
+                named = [k for k in values if err.name.endswith("." + k)]
+                key = named[0] if named else next(iter(values))
+                allowed = err.allowed if named else f"a value the world accepts ({err})"
+                raise ParameterError(f"{where}.{section}.{key}", values[key], allowed) from None
+            continue
+        for key, v in values.items():
+            try:
+                c = WORLD_KEYS[section][key][1](c, v)   # a new WorldConfig: its own checks run (the rest posture within the limits, ...)
             except ParameterError as err:
                 # the world's own rule, named by the file's key (the value is the file's)
                 allowed = err.allowed if err.value == v else f"a value the world accepts ({err})"
-                raise ParameterError(name, v, allowed) from None
+                raise ParameterError(f"{where}.{section}.{key}", v, allowed) from None
     return c
 
 

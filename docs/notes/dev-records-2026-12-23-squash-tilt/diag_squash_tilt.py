@@ -34,7 +34,7 @@ def row(ep, info, kind, phase="train", k=None):
             "waypoints": np.round(np.asarray(d.get("waypoints", np.zeros((2, 2)))), 3).tolist(),
             "expectation": d.get("expectation"), "outcome": ep.outcome, "success": bool(ep.success),
             "dopamine": round(float(ep.dopamine), 3), "learned": bool(ep.learned),
-            "points": [np.round(p["point"], 3).tolist() for p in ep.perturbations],
+            "points": [np.round(p["point"], 3).tolist() for p in ep.perturbations if "point" in p],
             "hand_min_y": round(float(hand[:, 1].min()), 3) if len(hand) else None}
 
 
