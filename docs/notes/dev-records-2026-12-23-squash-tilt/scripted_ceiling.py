@@ -1,5 +1,6 @@
 """What the scripted plans (analytic IK from the true object, `neurocausal.worlds.plans`) achieve
-in the causative study's worlds: default arm and links +15 %, fixed and varied objects, both
+in the causative study's worlds: default arm, links +15 % (the default workspace, and the
+workspace scaled with the body), fixed and varied objects, both
 regions. A physical ceiling for plans of this kind, not a learner. Bend: either scripted
 direction (an upper bound of the pair). Also whether an arm link touched the object before
 the effect, and the object's nearest key point from the shoulder (m).
@@ -14,7 +15,8 @@ from neurocausal.worlds.objects import OBJECT_CLASSES
 from neurocausal.worlds import plans
 
 N = int(sys.argv[1]) if len(sys.argv) > 1 else 60
-ARMS = {"default": None, "links15": "docs/results/reach_to_touch/report_links15/long_arm.json"}
+ARMS = {"default": None, "links15": "docs/results/reach_to_touch/report_links15/long_arm.json",
+        "links15_workspace": "docs/results/reach_to_touch/report_links15_workspace/long_arm.json"}
 PLAN = {"tube": ("grasp",), "squashable": ("squash",), "lever": ("bend_down", "bend_up")}
 EFFECT = {"tube": "grasp", "squashable": "squash", "lever": "bend"}
 for arm, path in ARMS.items():
