@@ -120,7 +120,7 @@ class WorkspaceConfig:
     # r_min clears the default arm's elbow (0.30 m from the shoulder, link radius 0.02 m) so a
     # sweeping upper arm never hits an object. A longer upper arm needs a workspace of its own
     # (the world file's "workspace" section): with links 15 % longer and this one, the scripted
-    # squash fails on objects nearer than 0.37 m (docs/notes/2026-12-23-long-arm-workspace.md).
+    # squash fails on objects nearer than 0.37 m (docs/notes/2026-12-22-long-arm-workspace.md).
     r_min: float = 0.34
     r_max: float = 0.47
     angle_min: float = -0.87  # rad (-50 deg)
