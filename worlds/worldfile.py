@@ -54,7 +54,8 @@ def _squash_height():
     return get, put
 
 
-# section -> key -> (get, set, kind); kind "number" or "pair" (a (low, high) of numbers).
+# section -> key -> (get, set, kind); kind "number" or "pair" (a (low, high) of numbers);
+# set None for the keys of a section in _JOINT_SECTIONS.
 WORLD_KEYS = {
     "arm": {"upper_length": (*_geom("upper_length"), "number"), "fore_length": (*_geom("fore_length"), "number"),
             "shoulder_limits": (*_geom("shoulder_limits"), "pair"), "elbow_limits": (*_geom("elbow_limits"), "pair"),
@@ -71,8 +72,10 @@ WORLD_KEYS = {
               "stop": (*_field("lever", "stop"), "number"),
               "stiffness": (*_field("lever", "stiffness"), "number")},
     "variation": {k: (*_field("variation", k), "number") for k in ObjectVariation.__dataclass_fields__},
-    "workspace": {"r_min": (*_field("workspace", "r_min"), "number"), "r_max": (*_field("workspace", "r_max"), "number"),
-                  "restricted_r": (lambda c: c.workspace.restricted_r, None, "pair")},   # set with the section
+    # no setter: `world_from_dict` sets the section's keys together (r_min and r_max bound each other)
+    "workspace": {"r_min": (lambda c: c.workspace.r_min, None, "number"),
+                  "r_max": (lambda c: c.workspace.r_max, None, "number"),
+                  "restricted_r": (lambda c: c.workspace.restricted_r, None, "pair")},
 }
 # sections whose keys constrain each other: all their keys are set in one step (r_min below r_max)
 _JOINT_SECTIONS = ("workspace",)
