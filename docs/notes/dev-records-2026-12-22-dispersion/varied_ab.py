@@ -3,7 +3,7 @@ stage 3's parameters changed, and the forced constant plan of the full workspace
 
 usage (from the repository root):
     python docs/notes/dev-records-2026-12-22-dispersion/varied_ab.py [--critic-sees-shape]
-        [--axis-kappa K] [--axis-place R,C] [--axis-gain G] [--hand-speed V] [--rpe {positive,signed}]
+        [--axis-kappa K] [--axis-place R,C] [--axis-gain G] [--hand-speed V] [--rpe {positive,signed}] [--all-baselines]
         SEED [SEED ...]
 """
 import argparse, functools, json, sys, time, types
@@ -24,6 +24,8 @@ ap.add_argument("--axis-gain", type=float, default=CausativeMapParams().axis_gai
 ap.add_argument("--hand-speed", type=float, default=0.0,
                 help="CausativeParams.hand_speed (0: jumped setpoints, what the runs of 2026-12-22's morning had)")
 ap.add_argument("--rpe", choices=("positive", "signed"), default="positive", help="CausativeParams.rpe")
+ap.add_argument("--all-baselines", action="store_true",
+                help="also print the forced learned and constant plans of both regions")
 ap.add_argument("seeds", type=int, nargs="+")
 args = ap.parse_args()
 if any(s >= 100 for s in args.seeds):
@@ -43,6 +45,10 @@ for s in args.seeds:
            for reg in ("restricted", "full")}
     out["baselines_full_constant"] = {a: round(100 * r["baselines"]["full"]["constant_plan"][a], 1)
                                       for a in ("grasp", "squash", "bend")}
+    if args.all_baselines:   # forced on the rate twin, both regions
+        out["baselines"] = {reg: {k: {a: round(100 * r["baselines"][reg][k][a], 1) for a in ("grasp", "squash", "bend")}
+                                  for k in ("learned_forced", "constant_plan", "constant_plan_best")}
+                            for reg in ("restricted", "full")}
     print(json.dumps({"seed": s, "critic_sees_shape": args.critic_sees_shape, "axis_kappa": args.axis_kappa,
                       "axis_place": list(place), "axis_gain": args.axis_gain,
                       "hand_speed": args.hand_speed, "rpe": args.rpe, **out,
