@@ -47,7 +47,7 @@ for s in args.seeds:
                                       for a in ("grasp", "squash", "bend")}
     if args.all_baselines:   # forced on the rate twin, both regions
         out["baselines"] = {reg: {k: {a: round(100 * r["baselines"][reg][k][a], 1) for a in ("grasp", "squash", "bend")}
-                                  for k in ("learned_forced", "constant_plan", "constant_plan_best")}
+                                  for k in ("learned_forced", "constant_plan") if k in r["baselines"][reg]}
                             for reg in ("restricted", "full")}
     print(json.dumps({"seed": s, "critic_sees_shape": args.critic_sees_shape, "axis_kappa": args.axis_kappa,
                       "axis_place": list(place), "axis_gain": args.axis_gain,
