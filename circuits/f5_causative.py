@@ -350,13 +350,14 @@ class CausativeMap(BodyFrame):
             return g.copy()
         return np.clip(q, self.joint_limits[:, 0], self.joint_limits[:, 1])
 
-    def deltas(self, goal, waypoints, posture=None) -> list:
+    def deltas(self, goal, waypoints, posture=None, branch_goal=None) -> list:
         """The waypoints as changes (rad), one (2,) per waypoint, of the goal motor state on
         the plan's branch (`branch_goal`: with ``posture`` None, the goal's own branch); a
         point out of reach is pulled back toward the object until it is reachable
-        (`pulled_back_delta`), and joint limits clip."""
+        (`pulled_back_delta`), and joint limits clip. ``branch_goal``: that goal when the
+        caller has it already (its inverse search is most of a plan's cost)."""
         p = self.params
-        g = self.branch_goal(goal, posture)
+        g = self.branch_goal(goal, posture) if branch_goal is None else np.asarray(branch_goal, dtype=float)
         body = self._body()
         h = body.forward(g)
         w = np.clip(np.asarray(waypoints, dtype=float).reshape(2, 2), -1.0, 1.0)

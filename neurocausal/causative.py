@@ -397,7 +397,8 @@ class CausativeLearner:
         w, posture, source, expected, drive = self._waypoints(ctx, ctx_in, plan, explore, feats)
         if given_w is not None:
             w, posture, source = self._given(given_w, given_posture, posture)
-        deltas = cmap.deltas(goal, w, posture)
+        on_branch = cmap.branch_goal(goal, posture)
+        deltas = cmap.deltas(goal, w, posture, branch_goal=on_branch)
         ep.perturbations = [{"waypoint": k, "components": w[k].tolist(), "delta": deltas[k].tolist(),
                              "point": cmap.points(goal, w)[k].tolist(), "posture": posture} for k in range(2)]
         ep.add_phase("plan_causative", "F5", t_plan, 0.0, action=plan, waypoints=w.tolist(), source=source,
@@ -405,7 +406,7 @@ class CausativeLearner:
                      elbow="up" if _elbow_sign(posture) < 0 else "down")
         if attend_at is None:
             attend_at = [[0.0, *np.asarray(feats["centroid"], dtype=float).tolist()]]
-        return Plan(self._movement(ep.object_name, cmap.branch_goal(goal, posture), deltas, attend_at),
+        return Plan(self._movement(ep.object_name, on_branch, deltas, attend_at),
                     {"ctx": ctx, "ctx_in": ctx_in, "w": w, "posture": posture, "shape": feats})
 
     def _waypoints(self, ctx, ctx_in, plan, explore, shape=None):
