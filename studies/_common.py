@@ -308,11 +308,30 @@ def fmt_rate(d: dict) -> str:
             f"(pooled {d['successes']}/{d['trials']}, Wilson [{100 * d['wilson_low']:.1f}, {100 * d['wilson_high']:.1f}])")
 
 
-def agreement(spiking_trained: list, rate_trained: list) -> dict:
+def fmt_agreement(v: dict) -> str:
+    """'80.7% / 88.3% (-7.7 points, t95 [-25.4, +10.1] over seeds; same outcome 80%)' from an
+    `agreement` dict (records written before the interval existed print without it)."""
+    ci = v.get("difference_ci")
+    span = f", t95 [{100 * ci[0]:+.1f}, {100 * ci[1]:+.1f}] over seeds" if ci else ""
+    return (f"{100 * v['spiking_trained']['mean']:.1f}% / {100 * v['rate_trained']['mean']:.1f}% "
+            f"({100 * v['difference']:+.1f} points{span}; same outcome {100 * v['same_outcome']:.0f}%)")
+
+
+def agreement(spiking_trained: list, rate_trained: list, margin: float = 0.03) -> dict:
     """Spiking-trained agents beside their rate-trained twin on the same placements (issue 19,
     item 5): ``spiking_trained[s][i]``, ``rate_trained[s][i]`` the outcome (bool) of test ``i``
     of seed ``s``. Pooled rates with Wilson intervals, their difference, the fraction of tests
-    with the same outcome, and whether the difference is within the issue's 3 points."""
+    with the same outcome, and whether the difference is within the issue's 3 points
+    (``margin``).
+
+    The seeds are the independent units (a seed's tests share its learned maps, so they are
+    not independent draws): ``difference_ci`` is the Student-t 95 % interval of the per-seed
+    differences (``difference_per_seed``), and ``equivalent_within_3_points`` the two one-sided
+    tests at 5 % (the 90 % interval inside +-``margin``), which a point estimate near zero does
+    not show: ``within_3_points`` only says where the estimate fell. With one seed both are
+    None."""
+    from scipy.stats import t as student_t
+
     from neurocausal.stats import pooled_rate
 
     if len(spiking_trained) != len(rate_trained) or any(len(a) != len(b) for a, b in zip(spiking_trained, rate_trained)):
@@ -320,6 +339,16 @@ def agreement(spiking_trained: list, rate_trained: list) -> dict:
     a = pooled_rate([sum(x) for x in spiking_trained], [len(x) for x in spiking_trained])
     b = pooled_rate([sum(x) for x in rate_trained], [len(x) for x in rate_trained])
     same = [x == y for xs, ys in zip(spiking_trained, rate_trained) for x, y in zip(xs, ys)]
+    d = np.array([np.mean(xs) - np.mean(ys) for xs, ys in zip(spiking_trained, rate_trained) if len(xs)])
+    ci, equivalent = None, None
+    if d.size >= 2:
+        se = float(np.std(d, ddof=1)) / np.sqrt(d.size)
+        m = float(np.mean(d))
+        t95, t90 = student_t.ppf(0.975, d.size - 1), student_t.ppf(0.95, d.size - 1)
+        ci = [m - t95 * se, m + t95 * se]
+        equivalent = bool(m - t90 * se > -margin and m + t90 * se < margin)
     return {"spiking_trained": a, "rate_trained": b, "difference": a["mean"] - b["mean"],
+            "difference_per_seed": d.tolist(), "difference_ci": ci,
             "same_outcome": float(np.mean(same)) if same else float("nan"),
-            "within_3_points": bool(abs(a["mean"] - b["mean"]) <= 0.03)}
+            "within_3_points": bool(abs(a["mean"] - b["mean"]) <= margin),
+            "equivalent_within_3_points": equivalent}

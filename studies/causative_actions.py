@@ -1063,8 +1063,7 @@ def main(argv=None) -> int:
                  f"{100 * t['tube_presentations_grasped_last_fifth_of_stage3']:.1f}%"))
     for k, v in measured.get("agreement", {}).items():
         rows.append((f"agreement {k}: spiking-trained / rate-trained twin ({args.backend} tests)", "-",
-                     f"{100 * v['spiking_trained']['mean']:.1f}% / {100 * v['rate_trained']['mean']:.1f}% "
-                     f"({100 * v['difference']:+.1f} points; same outcome {100 * v['same_outcome']:.0f}%)"))
+                     _common.fmt_agreement(v)))
     _common.print_table(rows, f"Causative actions (thesis table 5.1), {args.train_backend}-trained by "
                               f"{args.learning_rule}, {args.backend} tests, seeds {seeds[0]}-{seeds[-1]}, "
                               f"{elapsed:.0f} s wall")

@@ -735,8 +735,7 @@ def main(argv=None) -> dict:
         *[("  varied: best constant (mean or a mode of the learned)", "-", _common.fmt_rate(v))
           for v in [measured["baselines"].get("constant_plan_best")] if v],
         *[(f"agreement {k}: spiking-trained / rate-trained twin", "-",
-           f"{100 * v['spiking_trained']['mean']:.1f}% / {100 * v['rate_trained']['mean']:.1f}% "
-           f"({100 * v['difference']:+.1f} points; same outcome {100 * v['same_outcome']:.0f}%)")
+           _common.fmt_agreement(v))
           for k, v in measured.get("agreement", {}).items()],
         (f"removal sweep (retinal units), {measured['removal_rule']} rule (rate)", "fixed, arbitrary",
          " ".join(f"{float(k):.3g}:{100 * v:.0f}%" for k, v in measured["removal_sweep_rate_twin"].items())),

@@ -459,8 +459,7 @@ def main(argv=None) -> dict:
         ("babbling attempts", "not reported", f"{m['attempts']:.0f} [t95 {m['attempts_ci']['ci_low']:.0f}, {m['attempts_ci']['ci_high']:.0f}]"),
         ("held-out error after training, cm", "SSE ~1.5 (joint units)", f"{m['final_test_error_cm']['mean']:.2f}"),
         *[("agreement: spiking-trained / rate-trained twin", "-",
-           f"{100 * v['spiking_trained']['mean']:.1f}% / {100 * v['rate_trained']['mean']:.1f}% "
-           f"({100 * v['difference']:+.1f} points; same outcome {100 * v['same_outcome']:.0f}%)")
+           _common.fmt_agreement(v))
           for v in m.get("agreement", {}).values()],
     ], f"Reach-to-touch ({args.backend}, {len(seeds)} seeds, {elapsed:.0f} s) -> {path}")
     return result

@@ -192,6 +192,20 @@ def test_agreement_of_spiking_and_rate_trained_outcomes():
     assert a["difference"] == 0.0 and a["same_outcome"] == 0.5 and a["within_3_points"]
     b = _common.agreement([[True, True]], [[False, False]])
     assert b["difference"] == 1.0 and not b["within_3_points"] and b["same_outcome"] == 0.0
+    assert b["difference_ci"] is None and b["equivalent_within_3_points"] is None   # one seed: no interval
+    # seeds are the units: a difference of 0 made of +50 and -50 points per seed is "within 3
+    # points" as a point estimate, but its interval is wide and equivalence is not shown
+    assert a["difference_per_seed"] == [-0.5, 0.5]
+    assert a["difference_ci"][0] < -1.0 and a["difference_ci"][1] > 1.0 and not a["equivalent_within_3_points"]
+    # the same outcomes seed by seed (rates that differ between seeds): a zero-width interval
+    c = _common.agreement([[True, False], [True, True], [False, False]], [[True, False], [True, True], [False, False]])
+    assert c["difference_ci"] == [0.0, 0.0] and c["equivalent_within_3_points"]
+    # 2 points apart on every seed: inside the margin, and equivalent; 6 apart: neither
+    one = [[True] * 49 + [False]] * 3
+    assert _common.agreement(one, [[True] * 48 + [False] * 2] * 3)["equivalent_within_3_points"]
+    far = _common.agreement([[True] * 50] * 3, [[True] * 47 + [False] * 3] * 3)
+    assert not far["within_3_points"] and not far["equivalent_within_3_points"]
+    assert "t95 [" in _common.fmt_agreement(a) and "t95" not in _common.fmt_agreement(b)
     with pytest.raises(ParameterError, match="agreement"):
         _common.agreement([[True, False]], [[True]])
 
