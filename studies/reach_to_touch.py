@@ -124,6 +124,9 @@ def evaluate(agent, world, placements, seed_base: int) -> list:
     is from the tube's centre (the experimenter's measure, through the world's arm; NaN for a
     silent map). A touch scores any contact on the way, so a reach that swings through the
     tube counts as a success; its goal error shows it (docs/notes/2026-12-22-stage-1-knocks.md).
+    ``goal_elbow``: the arm branch of the proposed goal (+1, -1; 0 for a silent map). A map
+    that settled on the branch whose reaches knock in a region misses there
+    (docs/notes/2026-12-25-long-arm-holes-dev-seeds.md).
     """
     from neurocausal.worlds.kinematics import forward
 
@@ -133,9 +136,30 @@ def evaluate(agent, world, placements, seed_base: int) -> list:
         ep = agent.attempt_touch(world, "tube", learn=False, explore=False, stage="test")
         goal = np.asarray(ep.goal, dtype=float) if ep.goal is not None else np.full(2, np.nan)
         err = float(np.linalg.norm(forward(goal, world.geometry) - np.asarray(p, dtype=float))) if np.all(np.isfinite(goal)) else float("nan")
+        elbow = (1 if goal[1] >= 0 else -1) if np.all(np.isfinite(goal)) else 0
         out.append({"x": float(p[0]), "y": float(p[1]), "success": bool(ep.success),
-                    "miss_distance_m": float(ep.miss_distance), "outcome": ep.outcome, "goal_error_m": err})
+                    "miss_distance_m": float(ep.miss_distance), "outcome": ep.outcome, "goal_error_m": err,
+                    "goal_elbow": elbow})
     return out
+
+
+def grid_by_elbow(per_seed: list) -> dict:
+    """Grid success split by the arm branch of the map's proposal, pooled over seeds
+    (``{"+1": {...}, "-1": {...}}``, each ``successes``, ``trials``, ``rate``), and each seed's
+    share of elbow -1 proposals; empty for records without ``goal_elbow``."""
+    rows = [g for r in per_seed for g in r["grid"]]
+    if not rows or any("goal_elbow" not in g for g in rows):
+        return {}
+    out = {}
+    for name, sign in (("+1", 1), ("-1", -1)):
+        ok = [g["success"] for g in rows if g["goal_elbow"] == sign]
+        out[name] = {"successes": int(sum(ok)), "trials": len(ok), "rate": float(np.mean(ok)) if ok else float("nan")}
+    out["per_seed_share_-1"] = [float(np.mean([g["goal_elbow"] == -1 for g in r["grid"]])) for r in per_seed]
+    return out
+
+
+def _fmt_branch(d: dict) -> str:
+    return f"{100 * d['rate']:.1f}% ({d['successes']}/{d['trials']})" if d["trials"] else "no proposals"
 
 
 def goal_errors(per_seed: list) -> dict:
@@ -241,6 +265,7 @@ def summarise(per_seed: list) -> dict:
         "miss_distance_cm_std": float(np.std(misses, ddof=1)) if len(misses) > 1 else 0.0,
         "misses": len(misses),
         "goal_error_cm": goal_errors(per_seed),
+        "grid_by_elbow": grid_by_elbow(per_seed),
         "touch_events": float(np.mean([r["touch_events"] for r in per_seed])),
         "attempts": float(np.mean([r["attempts"] for r in per_seed])),
         # a count: at least one attempt per touch event
@@ -379,23 +404,41 @@ def plot(result: dict, out_dir) -> list:
         paths.append(atomic_savefig(fig, out / fig_name, dpi=120))
         plt.close(fig)
 
-    # Fig 4.6: grid success, the fraction of seeds that touched each grid point.
+    # Fig 4.6: grid success, the fraction of seeds that touched each grid point; beside it each
+    # seed's misses, marked by the arm branch of the goal F2/F4 proposed there (a region that a
+    # seed's map reaches on the branch that knocks there shows as a cluster of one marker).
     pts = np.array([[g["x"], g["y"]] for g in per_seed[0]["grid"]])
     frac = np.mean([[g["success"] for g in r["grid"]] for r in per_seed], axis=0)
-    fig, ax = plt.subplots(figsize=(5, 5))
-    from neurocausal.worlds import World
-
-    poly = World(objects=("tube",)).workspace("full")
-    ax.fill(poly[:, 0], poly[:, 1], color="0.92", zorder=0)
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 5), sharex=True, sharey=True)
+    poly = make_world(result["config"].get("world")).workspace("full")
+    for a in (ax, ax2):
+        a.fill(poly[:, 0], poly[:, 1], color="0.92", zorder=0)
+        a.plot([0], [0], "k+", ms=12)
+        a.set_aspect("equal")
+        a.set_xlabel("x (m, from the shoulder)")
     sc = ax.scatter(pts[:, 0], pts[:, 1], c=frac, s=20 + 60 * frac, cmap="viridis", vmin=0, vmax=1,
                     edgecolors="k", linewidths=0.3)
-    ax.plot([0], [0], "k+", ms=12)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m, from the shoulder)")
     ax.set_ylabel("y (m)")
     gs = result["measured"]["grid_success_rate"]
     ax.set_title(f"Fig 4.6: touched grid points ({100 * gs:.1f}%)\nfraction of {len(per_seed)} seeds")
     fig.colorbar(sc, ax=ax, shrink=0.7, label="fraction of seeds touching")
+    from matplotlib.lines import Line2D
+
+    colours = plt.get_cmap("tab10")
+    markers = {1: ("o", "elbow +1"), -1: ("v", "elbow -1"), 0: ("x", "silent map"), None: (".", "branch not recorded")}
+    seen = set()
+    for k, r in enumerate(per_seed):
+        for sign, (marker, _) in markers.items():
+            m = [g for g in r["grid"] if not g["success"] and g.get("goal_elbow") == sign]
+            if m:
+                seen.add(sign)
+                ax2.scatter([g["x"] for g in m], [g["y"] for g in m], marker=marker, s=22, color=colours(k % 10))
+    handles = [Line2D([], [], ls="", marker="s", color=colours(k % 10), label=f"seed {r['seed']}")
+               for k, r in enumerate(per_seed)]
+    handles += [Line2D([], [], ls="", marker=markers[sg][0], color="0.3", label=markers[sg][1])
+                for sg in markers if sg in seen]
+    ax2.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    ax2.set_title("missed grid points, by seed and\nthe arm branch of the goal F2/F4 proposed")
     fig.tight_layout()
     paths.append(atomic_savefig(fig, out / "fig4_6_grid_success.png", dpi=120))
     plt.close(fig)
@@ -455,6 +498,9 @@ def main(argv=None) -> dict:
         ("reach goal's palm from the tube, cm", "-",
          f"median {m['goal_error_cm']['median']:.1f}, p90 {m['goal_error_cm']['p90']:.1f}; "
          f"worst seed's median {max(m['goal_error_cm']['per_seed_median'], default=float('nan')):.1f}"),
+        *[("grid by the goal's elbow branch", "-",
+           f"+1: {_fmt_branch(e['+1'])}; -1: {_fmt_branch(e['-1'])}")
+          for e in [m["grid_by_elbow"]] if e],
         ("touch events", "200", f"{m['touch_events']:.0f}"),
         ("babbling attempts", "not reported", f"{m['attempts']:.0f} [t95 {m['attempts_ci']['ci_low']:.0f}, {m['attempts_ci']['ci_high']:.0f}]"),
         ("held-out error after training, cm", "SSE ~1.5 (joint units)", f"{m['final_test_error_cm']['mean']:.2f}"),

@@ -35,6 +35,14 @@ def test_reach_to_touch_quick(tmp_path):
     ge = m["goal_error_cm"]
     assert 1.0 < ge["median"] <= ge["p90"] < 200 and len(ge["per_seed_median"]) == 2
     assert all(np.isfinite(t["goal_error_m"]) or t["outcome"] == "NONE" for r in rec["per_seed"] for t in r["test"])
+    # grid success by the arm branch of the proposed goal: counts that add up to the records
+    grid = [g for r in rec["per_seed"] for g in r["grid"]]
+    e = m["grid_by_elbow"]
+    assert {g["goal_elbow"] for g in grid} <= {-1, 0, 1}
+    for name, sign in (("+1", 1), ("-1", -1)):
+        mine = [g["success"] for g in grid if g["goal_elbow"] == sign]
+        assert e[name]["trials"] == len(mine) and e[name]["successes"] == sum(mine)
+    assert e["+1"]["trials"] + e["-1"]["trials"] > 0 and len(e["per_seed_share_-1"]) == 2
     assert rec["seeds"] == [0, 1] and rec["config"]["backend"] == "rate"
     for png in ("fig4_4_test_error.png", "fig4_5_train_error.png", "fig4_6_grid_success.png"):
         assert (tmp_path / png).stat().st_size > 1000
