@@ -11,11 +11,16 @@ from neurocausal.circuits.dopamine import VTA, VTAParams
 WORLD = "docs/results/reach_to_touch/report_links15_workspace/long_arm.json"
 SECT = ((-90, -30), (-30, 0), (0, 32), (32, 90))
 seed, EXPLORE, MARGIN = int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3])
+import os
+NMIN = float(os.environ.get("NMIN", "0"))      # tries of the other branch here before a greedy switch
+BELOW = float(os.environ.get("BELOW", "1"))    # explore the other branch only where V_map < BELOW r_ref
 wf = sys.argv[4] if len(sys.argv) > 4 else WORLD
 world = rt.make_world(json.load(open(wf)) if wf != "default" else None)
 agent = rt.make_agent(world, seed, "rate", "cython")
 n = agent.brain.vta.v.size
 bv = VTA(2 * n, VTAParams(mode="positive", critic_rate=agent.brain.vta.params.critic_rate))
+tries = np.zeros(2 * n)
+count = lambda c: float(tries @ c) / float(c.sum()) if c.sum() > 0 else 0.0
 code = agent.brain.f2f4.code
 half = {1: code.preferred[:, 1] >= 0, -1: code.preferred[:, 1] < 0}
 ctx = lambda v1, b: np.concatenate([v1, np.zeros(n)]) if b > 0 else np.concatenate([np.zeros(n), v1])
@@ -28,9 +33,9 @@ def explore(senses, prop, v1, centroid, conf, explore_):
     b = sg(prop.goal)
     if b:
         vm, vo = bv.expectation(ctx(v1, b)), bv.expectation(ctx(v1, -b))
-        other = vo > vm + MARGIN
+        other = vo > vm + MARGIN and count(ctx(v1, -b)) >= NMIN
         stats["greedy_switch"] += other
-        if not other and explore_ and EXPLORE > 0:
+        if not other and explore_ and EXPLORE > 0 and vm < BELOW * ref:
             other = agent.rng.random() < EXPLORE * (1 - min(1.0, vm / ref))
         if other:
             act = np.where(half[-b], prop.activity, 0.0)
@@ -50,7 +55,9 @@ def learn(ep, plan, result, senses):
     if result is None or plan.memo.get("babble") or ep.executed_goal is None:
         return
     clean = bool(ep.success) and not ep.phases(name="knock")
-    bv.respond(float(result.movement.touch_score) if clean else 0.0, ctx(plan.memo["v1"], sg(ep.executed_goal)))
+    c = ctx(plan.memo["v1"], sg(ep.executed_goal))
+    bv.respond(float(result.movement.touch_score) if clean else 0.0, c)
+    tries[...] += c / c.max() if c.max() > 0 else 0.0
 agent.learn = learn
 
 eps = []
@@ -60,7 +67,7 @@ def recorded(*a, **k):
 agent.attempt_touch = recorded
 train_touch(agent, touch_events=200, seed=seed, world=world, max_attempts=4000, progress=False)
 agent.attempt_touch = attempt
-print(f"seed {seed} explore {EXPLORE} margin {MARGIN}: {len(eps)} attempts, switches {stats}")
+print(f"seed {seed} explore {EXPLORE} margin {MARGIN} nmin {NMIN} below {BELOW}: {len(eps)} attempts, switches {stats}")
 pl = np.array([ep.placement for ep in eps]); el = np.degrees(np.arctan2(pl[:, 1], pl[:, 0]))
 for lo, hi in SECT:
     idx = [i for i in range(len(eps)) if lo <= el[i] < hi]
@@ -83,4 +90,4 @@ for lo, hi in SECT:
 rng = __import__("neurocausal.seeding", fromlist=["SeedTree"]).SeedTree(seed).rng("test_placements")
 test_p = [world.sample_placement(rng, "full", "tube") for _ in range(30)]
 tests = rt.evaluate(agent, world, test_p, seed_base=10_000)
-print(f"  GRID seed {seed} explore {EXPLORE} margin {MARGIN}: {ok.sum()}/{len(ok)} = {100 * ok.mean():.1f} %; tests {sum(t['success'] for t in tests)}/30; test switches {stats['greedy_switch']}")
+print(f"  GRID seed {seed} explore {EXPLORE} margin {MARGIN} nmin {NMIN} below {BELOW}: {ok.sum()}/{len(ok)} = {100 * ok.mean():.1f} %; tests {sum(t['success'] for t in tests)}/30; test switches {stats['greedy_switch']}")
