@@ -48,6 +48,19 @@ def test_reach_to_touch_quick(tmp_path):
         assert (tmp_path / png).stat().st_size > 1000
 
 
+def test_grid_by_elbow_counts_each_branch():
+    sys.path.insert(0, str(STUDIES))
+    import reach_to_touch as rt
+
+    grid = [{"success": True, "goal_elbow": 1}, {"success": False, "goal_elbow": -1},
+            {"success": True, "goal_elbow": -1}, {"success": False, "goal_elbow": 0}]
+    e = rt.grid_by_elbow([{"grid": grid}, {"grid": grid[:1]}])
+    assert e["+1"] == {"successes": 2, "trials": 2, "rate": 1.0}
+    assert e["-1"] == {"successes": 1, "trials": 2, "rate": 0.5}     # the silent reach is in neither
+    assert e["per_seed_share_-1"] == [0.5, 0.0]
+    assert rt.grid_by_elbow([{"grid": [{"success": True}]}]) == {}  # a record from before the field
+
+
 def test_study_refuses_bad_arguments(tmp_path):
     out = subprocess.run([sys.executable, str(STUDIES / "reach_to_touch.py"), "--seeds", "0", "--out", str(tmp_path)],
                          capture_output=True, text=True, timeout=60)
