@@ -135,8 +135,9 @@ def evaluate(agent, world, placements, seed_base: int) -> list:
         world.reset(seed=seed_base + i, options={"placements": {"tube": tuple(p)}})
         ep = agent.attempt_touch(world, "tube", learn=False, explore=False, stage="test")
         goal = np.asarray(ep.goal, dtype=float) if ep.goal is not None else np.full(2, np.nan)
-        err = float(np.linalg.norm(forward(goal, world.geometry) - np.asarray(p, dtype=float))) if np.all(np.isfinite(goal)) else float("nan")
-        elbow = (1 if goal[1] >= 0 else -1) if np.all(np.isfinite(goal)) else 0
+        finite = bool(np.all(np.isfinite(goal)))   # NaN: a silent map
+        err = float(np.linalg.norm(forward(goal, world.geometry) - np.asarray(p, dtype=float))) if finite else float("nan")
+        elbow = (1 if goal[1] >= 0 else -1) if finite else 0
         out.append({"x": float(p[0]), "y": float(p[1]), "success": bool(ep.success),
                     "miss_distance_m": float(ep.miss_distance), "outcome": ep.outcome, "goal_error_m": err,
                     "goal_elbow": elbow})
@@ -372,6 +373,7 @@ def plot(result: dict, out_dir) -> list:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
     from neurocausal.io import atomic_savefig
 
@@ -422,8 +424,6 @@ def plot(result: dict, out_dir) -> list:
     gs = result["measured"]["grid_success_rate"]
     ax.set_title(f"Fig 4.6: touched grid points ({100 * gs:.1f}%)\nfraction of {len(per_seed)} seeds")
     fig.colorbar(sc, ax=ax, shrink=0.7, label="fraction of seeds touching")
-    from matplotlib.lines import Line2D
-
     colours = plt.get_cmap("tab10")
     markers = {1: ("o", "elbow +1"), -1: ("v", "elbow -1"), 0: ("x", "silent map"), None: (".", "branch not recorded")}
     seen = set()
