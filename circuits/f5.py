@@ -275,7 +275,7 @@ class SerialStages:
         return decoded, acts
 
     def learn(self, maps, rule, g, components, dopamine: float, extra=None, realisations=None,
-              delay: float | None = None) -> float:
+              delay: float | None = None, pre_threshold: float = 0.0) -> float:
         """Teach every stage its component of a successful plan (thesis §4.3.4): stage ``k``
         associates its input with ``component_code.encode(c_k)``.
 
@@ -283,14 +283,15 @@ class SerialStages:
         window per stage in which the stage's input and a population coding the executed
         component fire, in ``realisations[k]``'s spiking network when it is plastic, else as
         the rule's mean field (`RewardModulatedSTDP.reward_window`; ``delay``: a distal
-        reward, released that long after the window). Returns sum |dW|."""
+        reward, released that long after the window; ``pre_threshold``: the stages' learn
+        threshold, for `RewardModulatedSTDP.pre_gate`). Returns sum |dW|."""
         n = 0.0
         for k, m in enumerate(maps):
             a = self.stage_input_of(g, components, k, extra)
             p = self.component_code.encode(components[k])
             if isinstance(rule, RewardModulatedSTDP):
                 n += rule.reward_window(m, a, p, dopamine, None if realisations is None else realisations[k],
-                                        delay=delay)
+                                        delay=delay, pre_threshold=pre_threshold)
             else:
                 n += rule.update(m.weights, a, p, dopamine)
         return n
@@ -529,12 +530,13 @@ class PerturbationMap(BodyFrame):
         g = g_clip(goal, self.goal_code)
         c = np.clip(np.asarray(components, dtype=float), -1.0, 1.0)
         rule = self.rule if self.plasticity is None else self.plasticity
-        n = self._chain.learn(self.maps, rule, g, [c[0], c[1]], dopamine, realisations=realisations)
+        n = self._chain.learn(self.maps, rule, g, [c[0], c[1]], dopamine, realisations=realisations,
+                              pre_threshold=self.rule.pre_threshold)
         a0, p1 = self.goal_code.encode(g), self.component_code.encode(c[1])
         if self.plasticity is None:
             n += self.rule.update(self.parallel.weights, a0, p1, dopamine)
         else:
-            n += self.plasticity.reward_window(self.parallel, a0, p1, dopamine)
+            n += self.plasticity.reward_window(self.parallel, a0, p1, dopamine, pre_threshold=self.rule.pre_threshold)
         return n
 
 

@@ -437,7 +437,7 @@ class CausativeMap(BodyFrame):
             return self._chain.learn(self.maps[action], self.rule, g, comps, dopamine, extra)
         return self._chain.learn(self.maps[action], self.plasticity, g, comps, dopamine, extra,
                                  realisations=[self.realisation.get(m.name) for m in self.maps[action]],
-                                 delay=self.params.reward_delay)
+                                 delay=self.params.reward_delay, pre_threshold=self.rule.pre_threshold)
 
     def elapse(self, seconds: float) -> None:
         """``seconds`` pass for every plastic stage (the movement, in which the map is not

@@ -202,4 +202,5 @@ class ReachMap:
         """
         if self.plasticity is None:
             return self.rule.update(self.map.weights, v1_activity, pattern, dopamine)
-        return self.plasticity.reward_window(self.map, v1_activity, pattern, dopamine, realisation)
+        return self.plasticity.reward_window(self.map, v1_activity, pattern, dopamine, realisation,
+                                             pre_threshold=self.rule.pre_threshold)

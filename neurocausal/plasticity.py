@@ -350,6 +350,15 @@ class RewardModulatedSTDP:
         1-2 s later and F2/F4's weights run away to w_max (stage 1 in spikes, dev seed 1:
         35/60 tests with it, 57/60 without; docs/notes/2026-12-18-stage-1-in-spikes.md).
         In the brian2 synapses it is the shared flag ``stdp_off``.
+    pre_gate : bool
+        Whether, in a reward window, inputs less active than the map's learn threshold (its
+        outstar's ``pre_threshold``: ``ReachMapParams.learn_threshold`` and the F5 maps')
+        stay silent, so that the window's eligibility, like the outstar's update, is
+        confined to the core of the input bump. False (the default, and every record's): all
+        inputs fire at their rates and an association reaches as far as the input code's
+        Gaussian tails; stage 3's causative map then learns 3-5 times as many weights as the
+        outstar's (dev seed 0). Measured on dev seeds in
+        docs/notes/2026-12-25-reruns-after-knock-check.md; not yet in spikes.
     """
 
     tau_c: float = 1.0
@@ -364,9 +373,10 @@ class RewardModulatedSTDP:
     bound: str = "hard"
     teacher_forcing: bool = False
     recall_eligibility: bool = True
+    pre_gate: bool = False
 
     def __post_init__(self):
-        for name in ("teacher_forcing", "recall_eligibility"):
+        for name in ("teacher_forcing", "recall_eligibility", "pre_gate"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"RewardModulatedSTDP.{name}", getattr(self, name), "True or False")
         if self.bound not in ("hard", "soft"):
@@ -711,7 +721,7 @@ class RewardModulatedSTDP:
 
     def reward_window(self, m, pre_activity, pattern, dopamine: float, realisation=None, *,
                       duration: float = REWARD_WINDOW_S, after: float = AFTER_REWARD_S,
-                      delay: float | None = None) -> float:
+                      delay: float | None = None, pre_threshold: float = 0.0) -> float:
         """One reward of R-STDP learning on the map ``m`` (a `PopulationMap`): the input
         ``pre_activity`` and a teaching population over the output (``pattern``, e.g. the
         posture or the executed component) fire for ``duration`` s, the VTA releasing
@@ -724,7 +734,12 @@ class RewardModulatedSTDP:
 
         ``delay`` (s, None: the release at the window's start): a distal reward, released
         ``delay`` s after the window's end, crediting only the window's eligibility.
+        ``pre_threshold``: the map's learn threshold, the inputs silenced below it with
+        ``pre_gate`` (in both realisations).
         """
+        if self.pre_gate and pre_threshold > 0:
+            a = np.asarray(pre_activity, dtype=float)
+            pre_activity = np.where(a > pre_threshold, a, 0.0)
         if getattr(realisation, "plasticity", None) is not None:
             return realisation.reward_window(pre_activity, pattern, dopamine, duration=duration, after=after,
                                              delay=delay)

@@ -384,3 +384,39 @@ def test_reach_map_learning_rule_option_and_its_rate_mean_field():
         ReachMapParams(learning_rule="backprop")
     with pytest.raises(ParameterError, match="teach_activity"):
         SpikingMap(rm.map, codegen="numpy", plasticity=RULE_REACH).reward_window(v1, np.ones(3), 1.0)
+
+
+def test_pre_gate_silences_the_inputs_below_the_maps_learn_threshold_in_both_realisations():
+    """With ``pre_gate`` a reward window teaches only from inputs above the map's learn
+    threshold (the outstar's reach): their weights change as without the gate, the tails'
+    stay at zero; without it the tails learn too. The spiking realisation is handed the same
+    gated input."""
+    from dataclasses import replace
+
+    from neurocausal.circuits.premotor import ReachMap, ReachMapParams
+
+    retina = GridCode((6, 6))
+    lim = np.array([[-1.0, 1.0], [0.2, 2.0]])
+    v1, q = retina.encode([0.1, 0.2]), np.array([0.0, 1.0])
+    params = ReachMapParams(shape=(8, 8), learning_rule="r-stdp", learn_threshold=0.3)
+    assert ((v1 > 0.01) & (v1 <= 0.3)).sum() >= 3 and (v1 > 0.3).sum() >= 1   # the bump has tails
+    free = ReachMap(retina, lim, params)
+    gated = ReachMap(retina, lim, replace(params, rstdp=replace(params.rstdp, pre_gate=True)))
+    free.learn(v1, q, 1.0, RateMap(free.map))
+    gated.learn(v1, q, 1.0, RateMap(gated.map))
+    core, tail = v1 > 0.3, (v1 > 0.01) & (v1 <= 0.3)
+    np.testing.assert_allclose(gated.weights[:, core], free.weights[:, core], atol=1e-12)
+    assert np.all(gated.weights[:, tail] == 0.0) and np.all(free.weights[:, tail].max(axis=0) > 1e-4)
+
+    class Plastic:   # a stand-in for a plastic spiking realisation: records what it is given
+        plasticity = gated.plasticity
+
+        def reward_window(self, pre, pattern, dopamine, **kw):
+            self.pre = np.asarray(pre)
+            return 0.0
+
+    spk = Plastic()
+    gated.learn(v1, q, 1.0, spk)
+    np.testing.assert_array_equal(spk.pre, np.where(core, v1, 0.0))
+    with pytest.raises(ParameterError, match="pre_gate"):
+        RewardModulatedSTDP(pre_gate=1)
