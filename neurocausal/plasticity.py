@@ -359,6 +359,17 @@ class RewardModulatedSTDP:
         Gaussian tails; stage 3's causative map then learns 3-5 times as many weights as the
         outstar's (dev seed 0). Measured on dev seeds in
         docs/notes/2026-12-25-reruns-after-knock-check.md; not yet in spikes.
+    pre_depression : float >= 0
+        beta: each pre spike also subtracts :math:`\\beta\\, w / w_{max}` from c, whether or not
+        the output fires (homosynaptic LTD by presynaptic activity alone: the presynaptic
+        term :math:`w^{in}` of Kempter, Gerstner & van Hemmen 1999, made weight-dependent).
+        Under dopamine an active input's synapses onto outputs the teacher leaves silent then
+        weaken, and the mean field becomes the outstar's (Grossberg's dW ~ a (p - W)):
+        :math:`\\dot{E}[c] \\propto r_{pre}(r_{post} B - \\beta w / w_{max})`, B the net
+        window :math:`A_+\\tau_+ - A_-\\tau_-`, which moves w toward
+        :math:`w_{max} r_{post} B / \\beta`; with :math:`\\beta = r_{max} B` toward the taught
+        pattern. 0 (the default, and every record's): Hebbian growth only, every rewarded
+        association is kept.
     """
 
     tau_c: float = 1.0
@@ -374,6 +385,7 @@ class RewardModulatedSTDP:
     teacher_forcing: bool = False
     recall_eligibility: bool = True
     pre_gate: bool = False
+    pre_depression: float = 0.0
 
     def __post_init__(self):
         for name in ("teacher_forcing", "recall_eligibility", "pre_gate"):
@@ -383,7 +395,7 @@ class RewardModulatedSTDP:
             raise ParameterError("RewardModulatedSTDP.bound", self.bound, "'hard' or 'soft'")
         for name in ("tau_c", "tau_d", "tau_plus", "tau_minus", "learning_rate", "w_max", "c_max"):
             check_positive(f"RewardModulatedSTDP.{name}", getattr(self, name))
-        for name in ("a_plus", "a_minus"):
+        for name in ("a_plus", "a_minus", "pre_depression"):
             check_positive(f"RewardModulatedSTDP.{name}", getattr(self, name), allow_zero=True)
 
     @property
@@ -413,10 +425,12 @@ class RewardModulatedSTDP:
     def on_pre(self, transmit: str = "") -> str:
         """Pre spike: catch up, pre trace, depression of c by the post trace, then transmit."""
         dep = "apost * w / rstdp_w_max" if self.bound == "soft" else "apost"
+        if self.pre_depression > 0:   # the presynaptic term, whether or not the output fires
+            dep += " - rstdp_beta * w / rstdp_w_max"
         return (
             self.catch_up_code()
             + "apre += rstdp_a_plus\n"
-            + f"c = clip(c + (1 - stdp_off) * {dep}, -rstdp_c_max, rstdp_c_max)\n"
+            + f"c = clip(c + (1 - stdp_off) * ({dep}), -rstdp_c_max, rstdp_c_max)\n"
             + transmit
         )
 
@@ -451,6 +465,7 @@ class RewardModulatedSTDP:
             "rstdp_eta": self.learning_rate / s,
             "rstdp_w_max": self.w_max,
             "rstdp_c_max": self.c_max,
+            "rstdp_beta": self.pre_depression,
         }
 
     # -- numpy twin of the event code (used between runs and as the test reference) --------
@@ -624,17 +639,26 @@ class RewardModulatedSTDP:
         tp, tm = self.window_taus(dt)
         return _rates(r_pre, r_post) * (self.a_plus * tp - self.a_minus * tm)
 
-    def expected_eligibility(self, r_pre, r_post, t, *, duration: float, c0=0.0, dt: float | None = None):
+    def expected_eligibility(self, r_pre, r_post, t, *, duration: float, c0=0.0, dt: float | None = None, w=None):
         """E[c(t)] for independent Poisson firing at (r_pre, r_post) Hz during [0, duration]
-        (silence afterwards), traces empty and eligibility ``c0`` at 0 (see `expected_dw`)."""
+        (silence afterwards), traces empty and eligibility ``c0`` at 0 (see `expected_dw`);
+        hard bounds; ``w`` the (constant) weight, needed with ``pre_depression``."""
+        if self.bound == "soft":
+            raise ParameterError("RewardModulatedSTDP.bound", self.bound, "'hard' for expected_eligibility")
         rho = _rates(r_pre, r_post)
         t = np.asarray(t, dtype=float)
         T = check_positive("RewardModulatedSTDP.duration", duration, allow_zero=True)
         mus, alphas = self._c_terms(dt)
         tt = np.minimum(t, T)
-        unit = np.tensordot(alphas, np.exp(-np.multiply.outer(mus, tt)), axes=1)
-        unit = unit * np.exp(-np.maximum(t - T, 0.0) / self.tau_c)
-        return rho * unit + np.asarray(c0, dtype=float) * np.exp(-t / self.tau_c)
+        after = np.exp(-np.maximum(t - T, 0.0) / self.tau_c)
+        unit = np.tensordot(alphas, np.exp(-np.multiply.outer(mus, tt)), axes=1) * after
+        out = rho * unit + np.asarray(c0, dtype=float) * np.exp(-t / self.tau_c)
+        if self.pre_depression > 0:
+            if w is None:
+                raise ParameterError("RewardModulatedSTDP.expected_eligibility.w", None, "the weight, with pre_depression > 0")
+            x = np.asarray(w, dtype=float) / self.w_max
+            out = out - self.pre_depression * x * _rates(r_pre, 1.0) * self.tau_c * -np.expm1(-tt / self.tau_c) * after
+        return out
 
     def expected_dw(self, r_pre, r_post, *, duration: float, t_reward: float, dopamine: float = 1.0,
                     horizon: float = math.inf, c0=0.0, dt: float | None = None, w=None):
@@ -681,22 +705,27 @@ class RewardModulatedSTDP:
         w : float or array, optional
             The weight (with ``bound="soft"``, needed: the amplitudes become
             :math:`A_+(1 - w/w_{max})` and :math:`A_- w / w_{max}`, the weight taken as constant
-            over the window; E[dw] is linear in the amplitudes).
+            over the window; E[dw] is linear in the amplitudes); with ``pre_depression``
+            :math:`\\beta`, also needed: the presynaptic term adds
+            :math:`-\\eta D \\beta (w/w_{max}) r_{pre} \\int e^{-(t - t_r)/\\tau_d}\\,
+            \\tau_c (1 - e^{-t/\\tau_c})` (its E[c], decaying with tau_c after the firing).
 
         Returns
         -------
         float or ndarray
         """
+        needs_w = self.bound == "soft" or self.pre_depression > 0
+        if needs_w and w is None:
+            raise ParameterError("RewardModulatedSTDP.expected_dw.w", None,
+                                 "the weight, with bound='soft' or pre_depression > 0")
         if self.bound == "soft":
-            if w is None:
-                raise ParameterError("RewardModulatedSTDP.expected_dw.w", None, "the weight, with bound='soft'")
             from dataclasses import replace
 
             x = np.asarray(w, dtype=float) / self.w_max
-            kw = dict(duration=duration, t_reward=t_reward, dopamine=dopamine, horizon=horizon, dt=dt)
-            pot = replace(self, bound="hard", a_minus=0.0).expected_dw(r_pre, r_post, **kw)
-            dep = replace(self, bound="hard", a_plus=0.0).expected_dw(r_pre, r_post, **kw)
-            rest = replace(self, bound="hard").expected_dw(0.0, 0.0, c0=c0, **kw)
+            kw = dict(duration=duration, t_reward=t_reward, dopamine=dopamine, horizon=horizon, dt=dt, w=w)
+            pot = replace(self, bound="hard", a_minus=0.0, pre_depression=0.0).expected_dw(r_pre, r_post, **kw)
+            dep = replace(self, bound="hard", a_plus=0.0, pre_depression=0.0).expected_dw(r_pre, r_post, **kw)
+            rest = replace(self, bound="hard", a_plus=0.0, a_minus=0.0).expected_dw(r_pre, 0.0, c0=c0, **kw)
             out = pot * (1 - x) + dep * x + rest
             return out if np.ndim(out) else float(out)
         rho = _rates(r_pre, r_post)
@@ -704,8 +733,23 @@ class RewardModulatedSTDP:
         tr = check_positive("RewardModulatedSTDP.t_reward", t_reward, allow_zero=True)
         h = _horizon("RewardModulatedSTDP.horizon", horizon)
         D = _scalar("RewardModulatedSTDP.dopamine", dopamine)
+        unit = self._unit_dw(*self._c_terms(dt), T, tr, h)
+        from_c0 = self.distal_dw(1.0, tr, 1.0, h)
+        out = self.learning_rate * D * rho * unit + D * np.asarray(c0, dtype=float) * from_c0
+        if self.pre_depression > 0:
+            # the presynaptic term: dE[c]/dt = -E[c]/tau_c - beta (w/w_max) r_pre while firing,
+            # E[c] = -beta (w/w_max) r_pre tau_c (1 - e^{-t/tau_c}); w constant over the window
+            lc = 1 / self.tau_c
+            pre_unit = self._unit_dw(np.array([0.0, lc]), np.array([-self.tau_c, self.tau_c]), T, tr, h)
+            x = np.asarray(w, dtype=float) / self.w_max
+            r = _rates(r_pre, 1.0)
+            out = out + self.learning_rate * D * self.pre_depression * x * r * pre_unit
+        return out if np.ndim(out) else float(out)
+
+    def _unit_dw(self, mus, alphas, T: float, tr: float, h: float) -> float:
+        """:math:`\\int_{t_r}^{t_r+h} c(t) e^{-(t - t_r)/\\tau_d} dt` for
+        :math:`c(t) = \\sum_k \\alpha_k e^{-\\mu_k t}` on [0, T], decaying with tau_c after T."""
         ld, t_end = 1 / self.tau_d, tr + h
-        mus, alphas = self._c_terms(dt)
         unit = 0.0
         if tr < T:   # dopamine during the firing: integrate each exponential of E[c] over [tr, min(T, t_end)]
             b = min(T, t_end)
@@ -715,9 +759,7 @@ class RewardModulatedSTDP:
         if t_end > s0:   # after the firing: c decays from E[c(s0)], d from D e^{-(s0 - tr)/tau_d}
             c_s0 = float(np.sum(alphas * np.exp(-mus * T))) * math.exp(-(s0 - T) / self.tau_c)
             unit += c_s0 * math.exp(-(s0 - tr) * ld) * self.tau_cd * -math.expm1(-(t_end - s0) / self.tau_cd)
-        from_c0 = self.distal_dw(1.0, tr, 1.0, h)
-        out = self.learning_rate * D * rho * unit + D * np.asarray(c0, dtype=float) * from_c0
-        return out if np.ndim(out) else float(out)
+        return unit
 
     def reward_window(self, m, pre_activity, pattern, dopamine: float, realisation=None, *,
                       duration: float = REWARD_WINDOW_S, after: float = AFTER_REWARD_S,

@@ -173,7 +173,8 @@ class LearningRecorder:
                         "monitor": "brian2 StateMonitor of the random sample, corrected from tlast (when='start')",
                         "rule": {k: getattr(self.rule, k) for k in ("tau_c", "tau_d", "tau_plus", "tau_minus", "a_plus",
                                                                     "a_minus", "learning_rate", "w_max", "c_max", "bound",
-                                                                    "teacher_forcing", "recall_eligibility")}}}
+                                                                    "teacher_forcing", "recall_eligibility", "pre_gate",
+                                                                    "pre_depression")}}}
         return rec
 
     # -- replay (the rule's event code in numpy, for one synapse) ----------------------------
@@ -220,6 +221,7 @@ class LearningRecorder:
                     elif kind == "pre":
                         apre += R.a_plus
                         dep = apost * w / R.w_max if R.bound == "soft" else apost
+                        dep -= R.pre_depression * w / R.w_max
                         c = min(max(c + on * dep, -R.c_max), R.c_max)
                     else:
                         apost -= R.a_minus

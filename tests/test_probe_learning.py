@@ -26,11 +26,13 @@ from neurocausal.worlds import World  # noqa: E402
 SHAPE = (16, 16)
 
 
-def _small_agent(learning_rule: str, touches: int):
+def _small_agent(learning_rule: str, touches: int, pre_depression: float = 0.0):
     """A world with a tube and an agent with 16 x 16 V1 and F2/F4, trained on the rate twin
     for ``touches`` touches."""
     bc = BrainConfig()
-    bc = replace(bc, retina=RetinaParams(shape=SHAPE), reach=replace(bc.reach, shape=SHAPE, learning_rule=learning_rule))
+    rstdp = replace(bc.reach.rstdp, pre_depression=pre_depression)
+    bc = replace(bc, retina=RetinaParams(shape=SHAPE),
+                 reach=replace(bc.reach, shape=SHAPE, learning_rule=learning_rule, rstdp=rstdp))
     world = World(objects=("tube",))
     agent = Agent(world.geometry.limits, seed=3, backend="rate", codegen="numpy", brain_config=bc)
     k = 0
@@ -41,8 +43,8 @@ def _small_agent(learning_rule: str, touches: int):
     return world, agent
 
 
-def _agent():
-    world, agent = _small_agent("r-stdp", 6)
+def _agent(pre_depression: float = 0.0):
+    world, agent = _small_agent("r-stdp", 6, pre_depression)
     agent.brain.set_backend("spiking", codegen="numpy")
     return world, agent
 
@@ -50,7 +52,10 @@ def _agent():
 @pytest.fixture(scope="module")
 def learned():
     """``(agent, probe, W_before, W_after)`` of a rewarded learning attempt."""
-    world, agent = _agent()
+    return _rewarded_probe(*_agent())
+
+
+def _rewarded_probe(world, agent):
     m = agent.brain.f2f4.map
     n_post = m.n_post
     for s in range(60):
@@ -67,6 +72,24 @@ def learned():
         if "release" in kinds and not pr.meta["silent"]:
             return agent, pr, W0, m.weights.copy()
     pytest.fail("no rewarded attempt with a planning window in 60 tries")
+
+
+def test_the_replay_follows_the_presynaptic_term():
+    """With ``pre_depression`` (each pre spike takes beta w / w_max from c) the numpy replay
+    still gives brian2's weights (atol 1e-9) and the monitored eligibility, and the term is
+    at work: the attempt depresses more weights than it potentiates (the active inputs'
+    synapses onto outputs the teacher left silent; without the term 36 against 66)."""
+    agent, pr, W0, W1 = _rewarded_probe(*_agent(pre_depression=1.54))
+    L = pr.learning
+    assert L["meta"]["rule"]["pre_depression"] == 1.54
+    assert L["meta"]["replay_max_error"] < 1e-9
+    np.testing.assert_allclose(L["w"][:, -1], W1[L["post"], L["pre"]], atol=1e-9)
+    pos = {int(s): k for k, s in enumerate(L["synapse"])}
+    cols = np.round((L["monitor_t"] - L["t"][0]) / L["meta"]["record_dt_s"]).astype(int)
+    for r, s in enumerate(L["monitor_synapse"]):
+        if int(s) in pos:
+            np.testing.assert_allclose(L["c"][pos[int(s)], cols], L["monitor_c"][r], atol=1e-9)
+    assert (W1 < W0).sum() > (W1 > W0).sum() > 0
 
 
 def test_traces_are_nonzero_after_a_rewarded_trial_and_d_is_the_release(learned):

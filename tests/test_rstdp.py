@@ -3,6 +3,8 @@ of reward-modulated STDP, and the spiking map's own dynamics (the inhibitory poo
 
 All networks use the numpy codegen target (no Cython compile).
 """
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -142,8 +144,9 @@ def _independent_poisson_run(rule, m, seed, dt=5e-4, T=1.0, t_reward=1.2, horizo
     return c.reshape(len(COMBOS), m), dw.reshape(len(COMBOS), m), dict(T=T, t_reward=t_reward, horizon=horizon + dt / 2, dt=dt)
 
 
-@pytest.mark.parametrize("a_minus, bound", [(1.5, "hard"), (0.5, "hard"), (1.5, "soft")])
-def test_expected_dw_matches_brian2_spikes_under_independent_poisson_firing(a_minus, bound):
+@pytest.mark.parametrize("a_minus, bound, beta", [(1.5, "hard", 0.0), (0.5, "hard", 0.0), (1.5, "soft", 0.0),
+                                                  (0.5, "hard", 1.2)])
+def test_expected_dw_matches_brian2_spikes_under_independent_poisson_firing(a_minus, bound, beta):
     """`RewardModulatedSTDP.expected_dw` (the mean field) against 1500 independent synapses per
     rate pair in brian2 (1 s of Poisson firing, dopamine 0.2 s after it).
 
@@ -153,20 +156,26 @@ def test_expected_dw_matches_brian2_spikes_under_independent_poisson_firing(a_mi
     a wrong window integral, e.g. the continuous-time one, 2-7 % off here, or a wrong sign
     fails). a_minus = 1.5 (Izhikevich's) makes uncorrelated firing depress, 0.5 potentiate;
     with soft bounds at w = 0.5 the amplitudes are halved (1 - w and w), so 1.5 still
-    depresses (the weight is constant while the neurons fire: dopamine comes after)."""
-    rule = RewardModulatedSTDP(learning_rate=0.1, a_minus=a_minus, c_max=1e6, bound=bound)
+    depresses (the weight is constant while the neurons fire: dopamine comes after). With
+    ``pre_depression`` 1.2 every pre spike also takes 0.6 from c (w = 0.5): the potentiating
+    window turns depressing at every rate pair, by an amount the trace terms alone miss."""
+    rule = RewardModulatedSTDP(learning_rate=0.1, a_minus=a_minus, c_max=1e6, bound=bound, pre_depression=beta)
     m = 1500
     c, dw, cfg = _independent_poisson_run(rule, m, seed=19)
-    w = 0.5 if bound == "soft" else None
+    w = 0.5 if bound == "soft" or beta > 0 else None
     for k, (rp, rq) in enumerate(COMBOS):
         ew = rule.expected_dw(rp, rq, duration=cfg["T"], t_reward=cfg["t_reward"], horizon=cfg["horizon"], dt=cfg["dt"],
                               w=w)
         se_w = dw[k].std(ddof=1) / np.sqrt(m)
-        assert np.sign(ew) == np.sign(rule.a_plus - a_minus)
+        assert np.sign(ew) == (-1 if beta > 0 else np.sign(rule.a_plus - a_minus))
         assert se_w < 0.04 * abs(ew)
         assert abs(dw[k].mean() - ew) < 4 * se_w, (rp, rq, dw[k].mean(), ew, se_w)
+        if beta > 0:   # without the presynaptic term the expectation is far off
+            hebb = replace(rule, pre_depression=0.0).expected_dw(rp, rq, duration=cfg["T"], t_reward=cfg["t_reward"],
+                                                                 horizon=cfg["horizon"], dt=cfg["dt"])
+            assert abs(dw[k].mean() - hebb) > 20 * se_w
         if bound == "hard":
-            ec = rule.expected_eligibility(rp, rq, cfg["t_reward"] - cfg["dt"] / 2, duration=cfg["T"], dt=cfg["dt"])
+            ec = rule.expected_eligibility(rp, rq, cfg["t_reward"] - cfg["dt"] / 2, duration=cfg["T"], dt=cfg["dt"], w=w)
             se_c = c[k].std(ddof=1) / np.sqrt(m)
             assert abs(c[k].mean() - ec) < 4 * se_c, (rp, rq, c[k].mean(), ec, se_c)
 
@@ -391,7 +400,6 @@ def test_pre_gate_silences_the_inputs_below_the_maps_learn_threshold_in_both_rea
     threshold (the outstar's reach): their weights change as without the gate, the tails'
     stay at zero; without it the tails learn too. The spiking realisation is handed the same
     gated input."""
-    from dataclasses import replace
 
     from neurocausal.circuits.premotor import ReachMap, ReachMapParams
 
@@ -420,3 +428,36 @@ def test_pre_gate_silences_the_inputs_below_the_maps_learn_threshold_in_both_rea
     np.testing.assert_array_equal(spk.pre, np.where(core, v1, 0.0))
     with pytest.raises(ParameterError, match="pre_gate"):
         RewardModulatedSTDP(pre_gate=1)
+
+
+def test_pre_depression_moves_the_weights_toward_the_taught_pattern_and_forgets_an_earlier_one():
+    """The presynaptic term (``pre_depression``) turns the rule's mean field into an outstar:
+    teaching one input posture A ten times, then posture B ten times, leaves the input's
+    weight onto A's peak at w_max with Hebbian R-STDP (beta 0) and takes it below 5 % of the
+    weight onto B's with beta = 1.54 (the fixed point w = p for F2/F4's 100 ms window at
+    200 Hz); the weight onto B's peak then lies between 0.7 and the pattern's peak, approached
+    from below, while beta 0 runs it to w_max."""
+    from neurocausal.circuits.premotor import ReachMap, ReachMapParams
+
+    retina = GridCode((6, 6))
+    lim = np.array([[-1.0, 1.0], [0.2, 2.0]])
+    v1 = retina.encode([0.1, 0.2])
+    qa, qb = np.array([-0.6, 0.6]), np.array([0.6, 1.6])
+    i = int(np.argmax(v1))
+    out = {}
+    for beta in (0.0, 1.54):
+        params = ReachMapParams(shape=(8, 8), learning_rule="r-stdp")
+        rm = ReachMap(retina, lim, replace(params, rstdp=replace(params.rstdp, pre_depression=beta)))
+        pa, pb = rm.target_pattern(qa), rm.target_pattern(qb)
+        assert pa[np.argmax(pb)] < 1e-6   # two postures apart: A's pattern is silent at B's peak
+        for q in [qa] * 10 + [qb] * 10:
+            rm.learn(v1, q, 1.0, RateMap(rm.map))
+        out[beta] = (rm.weights[np.argmax(pa), i], rm.weights[np.argmax(pb), i], pb.max())
+    (wa0, wb0, _), (wa1, wb1, pk) = out[0.0], out[1.54]
+    assert wa0 == pytest.approx(1.0) and wb0 == pytest.approx(1.0)
+    assert wa1 < 0.05 * wb1
+    assert 0.7 < wb1 <= pk
+    with pytest.raises(ParameterError, match="w"):
+        RewardModulatedSTDP(pre_depression=1.0).expected_dw(1.0, 1.0, duration=1.0, t_reward=1.0)
+    with pytest.raises(ParameterError, match="pre_depression"):
+        RewardModulatedSTDP(pre_depression=-1.0)
