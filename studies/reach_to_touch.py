@@ -25,6 +25,7 @@ from __future__ import annotations
 import pathlib
 import sys
 import time
+from dataclasses import asdict, replace
 
 import numpy as np
 
@@ -32,6 +33,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import _common  # noqa: E402
 
 from neurocausal.agent import Agent  # noqa: E402
+from neurocausal.circuits.brain import BrainConfig  # noqa: E402
 from neurocausal.training import train_touch  # noqa: E402
 from neurocausal.seeding import SeedTree  # noqa: E402
 from neurocausal.stats import mean_ci, pooled_rate  # noqa: E402
@@ -483,7 +485,9 @@ def main(argv=None) -> dict:
     measured = summarise(per_seed)
     config = {"backend": args.backend, "codegen": args.codegen if "spiking" in (args.backend, args.train_backend) else None,
               "quick": args.quick, "jobs": args.jobs, "world": fixed_world, "train_backend": args.train_backend,
-              **options, **_config(args.quick)}
+              **options, **_config(args.quick),
+              # F2/F4's parameters, its R-STDP rule's included (which rule trained the agents)
+              "reach_params": asdict(replace(BrainConfig().reach, learning_rule=args.learning_rule))}
     elapsed = time.perf_counter() - t0
     result = {"thesis": THESIS, "measured": measured, "config": config, "seeds": seeds, "per_seed": per_seed}
     path = _common.write_result(args.out, NAME, thesis=THESIS, measured=measured, config=config, seeds=seeds,

@@ -30,6 +30,9 @@ def test_reach_to_touch_quick(tmp_path):
         assert key in m
     assert 0.0 <= m["test_success_rate"] <= 1.0 and 0.0 <= m["grid_success_rate"] <= 1.0
     assert m["touch_events"] == 40 and m["attempts"] >= 40
+    # the record says which rule F2/F4 learned by, and its R-STDP's parameters
+    reach = rec["config"]["reach_params"]
+    assert reach["learning_rule"] == "rate-outstar" and reach["rstdp"]["pre_depression"] == 0.0
     # the reach goal's palm error: a distance per test, a seed's median each (cm; a palm
     # touching a 2 cm tube sits at least ~2 cm from its centre)
     ge = m["goal_error_cm"]
