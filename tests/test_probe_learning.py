@@ -84,11 +84,7 @@ def test_the_replay_follows_the_presynaptic_term():
     assert L["meta"]["rule"]["pre_depression"] == 1.54
     assert L["meta"]["replay_max_error"] < 1e-9
     np.testing.assert_allclose(L["w"][:, -1], W1[L["post"], L["pre"]], atol=1e-9)
-    pos = {int(s): k for k, s in enumerate(L["synapse"])}
-    cols = np.round((L["monitor_t"] - L["t"][0]) / L["meta"]["record_dt_s"]).astype(int)
-    for r, s in enumerate(L["monitor_synapse"]):
-        if int(s) in pos:
-            np.testing.assert_allclose(L["c"][pos[int(s)], cols], L["monitor_c"][r], atol=1e-9)
+    _assert_replay_is_the_monitor(L, ("c",))
     assert (W1 < W0).sum() > (W1 > W0).sum() > 0
 
 
@@ -147,15 +143,21 @@ def test_the_replay_matches_brian2s_state_monitor(learned):
     L = pr.learning
     assert L["monitor_c"].shape[0] > 20 and L["monitor_t"].size > 0
     assert np.abs(L["monitor_c"]).max() > 0.1
-    pos = {int(s): k for k, s in enumerate(L["synapse"])}
-    dt = L["meta"]["record_dt_s"]
-    cols = np.round((L["monitor_t"] - L["t"][0]) / dt).astype(int)
+    cols = _assert_replay_is_the_monitor(L, ("c", "d", "w"))
     assert np.abs(L["t"][cols] - L["monitor_t"]).max() < 1e-9
-    for key in ("c", "d", "w"):
+
+
+def _assert_replay_is_the_monitor(L, keys):
+    """The replayed ``keys`` of every monitored synapse in the sample equal brian2's monitor
+    (atol 1e-9); returns the replay's columns at the monitor's times."""
+    pos = {int(s): k for k, s in enumerate(L["synapse"])}
+    cols = np.round((L["monitor_t"] - L["t"][0]) / L["meta"]["record_dt_s"]).astype(int)
+    for key in keys:
         mon = L[f"monitor_{key}"]
         for r, s in enumerate(L["monitor_synapse"]):
             if int(s) in pos:
                 np.testing.assert_allclose(L[key][pos[int(s)], cols], mon[r], atol=1e-9, err_msg=f"{key} of {s}")
+    return cols
 
 
 def test_npz_round_trip_and_validation(learned, tmp_path):
